@@ -1,0 +1,1 @@
+"""Sources of PHDController.fmu: the control laws (phd_law), the pythonfmu slave and the FMU builder."""
