@@ -1,0 +1,128 @@
+"""FMI 2.0 plumbing shared by the project's pythonfmu slaves (bundled inside each FMU; standard library + pythonfmu).
+
+A slave declares each variable once as a `Declared` row (name, type, causality, unit, range, description).
+`register_declared` registers them with pythonfmu; `complete_model_description` adds to pythonfmu's XML what it
+does not write: UnitDefinitions, `unit`/`min`/`max` on every variable, output dependencies and InitialUnknowns.
+pythonfmu calls `to_xml()` only when it builds the FMU, so none of the XML work runs inside a simulation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real
+
+# Unit name -> SI base-unit exponents (FMI 2.0 BaseUnit attributes).
+UNITS: dict[str, dict[str, int]] = {
+    "1": {},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "s": {"s": 1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "kg.m2": {"kg": 1, "m": 2},
+}
+
+# Order of the children of fmiModelDescription in the FMI 2.0 schema.
+_SCHEMA_ORDER = ["ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories",
+                 "DefaultExperiment", "VendorAnnotations", "ModelVariables", "ModelStructure"]
+
+
+@dataclass(frozen=True)
+class Declared:
+    """One FMU variable. causality: 'input' | 'output' | 'parameter'; kind: 'Real' | 'Integer'.
+
+    Parameters are 'tunable' unless fixed=True. min/max are the inclusive bounds written to the XML (stricter
+    checks, such as beta < 1, are the slave's job).
+    """
+
+    name: str
+    causality: str
+    description: str
+    unit: str = "1"
+    kind: str = "Real"
+    min: Optional[float] = None
+    max: Optional[float] = None
+    fixed: bool = False
+
+
+def register_declared(slave, declared: Sequence[Declared], on_parameter_set: Callable[[], None]) -> None:
+    """Register every row with pythonfmu. Value references are the row positions (0, 1, ...).
+
+    Setting a parameter stores the value and calls on_parameter_set(), so the slave can re-check its parameters.
+    """
+    for row in declared:
+        causality = Fmi2Causality[row.causality]
+        if row.causality == "parameter":
+            variability = Fmi2Variability.fixed if row.fixed else Fmi2Variability.tunable
+        elif row.kind == "Integer":
+            variability = Fmi2Variability.discrete
+        else:
+            variability = Fmi2Variability.continuous
+        setter = _parameter_setter(slave, row.name, on_parameter_set) if row.causality == "parameter" else None
+        cls = Integer if row.kind == "Integer" else Real
+        slave.register_variable(cls(row.name, causality=causality, variability=variability,
+                                    description=row.description, setter=setter))
+
+
+def _parameter_setter(slave, name: str, on_parameter_set: Callable[[], None]) -> Callable:
+    def set_parameter(value):
+        setattr(slave, name, value)
+        on_parameter_set()
+    return set_parameter
+
+
+def complete_model_description(root: Element, declared: Sequence[Declared],
+                               output_dependencies: dict[str, Sequence[str]],
+                               initial_dependencies: dict[str, Sequence[str]]) -> Element:
+    """Add units, ranges, UnitDefinitions, Outputs dependencies and InitialUnknowns to pythonfmu's XML root.
+
+    output_dependencies: output name -> inputs it depends on at a communication point (direct feedthrough).
+    initial_dependencies: output name -> inputs and exact parameters it depends on in initialization mode.
+    """
+    index = {row.name: i + 1 for i, row in enumerate(declared)}  # ModelStructure indices are 1-based
+    by_name = {row.name: row for row in declared}
+    for variable in root.find("ModelVariables"):
+        row = by_name[variable.get("name")]
+        typed = variable.find(row.kind)
+        if row.kind == "Real":
+            typed.set("unit", row.unit)
+        if row.min is not None:
+            typed.set("min", _number(row.min, row.kind))
+        if row.max is not None:
+            typed.set("max", _number(row.max, row.kind))
+
+    units = Element("UnitDefinitions")
+    for name in sorted({row.unit for row in declared if row.kind == "Real"}):
+        unit = SubElement(units, "Unit", name=name)
+        SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNITS[name].items()})
+    root.append(units)
+
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    outputs = SubElement(structure, "Outputs")
+    initial = SubElement(structure, "InitialUnknowns")
+    for row in declared:
+        if row.causality != "output":
+            continue
+        SubElement(outputs, "Unknown", index=str(index[row.name]),
+                   dependencies=" ".join(str(index[n]) for n in output_dependencies.get(row.name, ())))
+        SubElement(initial, "Unknown", index=str(index[row.name]),
+                   dependencies=" ".join(str(index[n]) for n in initial_dependencies.get(row.name, ())))
+    if len(initial) == 0:
+        structure.remove(initial)
+        structure.remove(outputs)
+
+    children = sorted(list(root), key=lambda e: _SCHEMA_ORDER.index(e.tag))
+    for child in list(root):
+        root.remove(child)
+    root.extend(children)
+    return root
+
+
+def _number(value: float, kind: str) -> str:
+    return str(int(value)) if kind == "Integer" else f"{value:.17g}"

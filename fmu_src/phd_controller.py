@@ -1,0 +1,132 @@
+"""PHDController: the PHD / PD / hysteretic joint-impedance law as an FMI 2.0 co-simulation slave (pythonfmu).
+
+Sampled-data semantics: tau is valid after initialization and, after every doStep(t, h), holds the law evaluated on
+the inputs set before that step (zero-order hold); the velocity low-pass then advances by h. The equations are in
+phd_law.py; this file only declares variables and calls it. Standard library + bundled pythonfmu only.
+"""
+import math
+
+from pythonfmu import DefaultExperiment, Fmi2Slave
+from pythonfmu.enums import Fmi2Status
+
+from fmi2_plumbing import Declared, complete_model_description, register_declared
+from phd_law import ControllerParams, FilterStep, ParameterError, controller_torque
+
+DEFAULTS = ControllerParams()
+INPUTS = ("q_des", "qd_des", "q", "qd")
+PARAMETERS = ("law", "k", "beta", "delta", "nu", "b", "wc", "tau_max", "mgl_ff")
+
+VARIABLES = (
+    Declared("q_des", "input", "Desired joint angle", "rad"),
+    Declared("qd_des", "input", "Desired joint velocity", "rad/s"),
+    Declared("q", "input", "Measured joint angle", "rad"),
+    Declared("qd", "input", "Measured joint velocity (low-passed inside when wc > 0)", "rad/s"),
+    Declared("tau", "output", "Commanded joint torque: feedback law + mgl_ff*sin(q), clipped to +-tau_max", "N.m"),
+    Declared("law", "parameter", "Control law: 1 = PHD eq. (20), 2 = PD eq. (23), 3 = ideal hysteretic eq. (3)",
+             kind="Integer", min=1, max=3, fixed=True),
+    Declared("k", "parameter", "Stiffness k_PHD (laws 1, 3) or k_PD (law 2)", "N.m/rad", min=0.0),
+    Declared("beta", "parameter", "Hysteretic damping factor, 0 <= beta < 1 (laws 1, 3)", "1", min=0.0, max=1.0),
+    Declared("delta", "parameter", "Velocity smoothing of eq. (20), > 0 for law 1", "rad/s", min=0.0),
+    Declared("nu", "parameter", "Minimum dissipation of eq. (20)", "N.m", min=0.0),
+    Declared("b", "parameter", "PD damping (law 2)", "N.m.s/rad", min=0.0),
+    Declared("wc", "parameter", "Cut-off of the 2nd-order velocity low-pass (zeta = 1/sqrt(2)); 0 = off", "rad/s",
+             min=0.0, fixed=True),
+    Declared("tau_max", "parameter", "Symmetric torque limit; 0 = none", "N.m", min=0.0),
+    Declared("mgl_ff", "parameter", "Gravity feed-forward gain, tau_FF = mgl_ff*sin(q)", "N.m"),
+)
+
+
+class PHDController(Fmi2Slave):
+    author = "phd-cosim developers"
+    description = ("Proportional-and-hysteretic-damping impedance controller (Brissonneau et al.), "
+                   "with PD and ideal hysteretic laws, velocity low-pass, feed-forward and saturation")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=0.001)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.q_des = self.qd_des = self.q = self.qd = 0.0
+        self.tau = 0.0
+        for name in PARAMETERS:
+            setattr(self, name, getattr(DEFAULTS, name))
+        self._params = DEFAULTS
+        self._params_changed = True
+        self._qd_filtered = 0.0   # low-pass output y [rad/s]
+        self._qdd_filtered = 0.0  # its derivative y' [rad/s2]
+        self._filter = None       # FilterStep for (wc, h) below
+        self._filter_wc = self._filter_h = 0.0
+        register_declared(self, VARIABLES, self._mark_params_changed)
+
+    def _mark_params_changed(self):
+        self._params_changed = True
+
+    def _current_params(self) -> ControllerParams:
+        """The parameters as set by the host, checked again after any change; raises ParameterError."""
+        if self._params_changed:
+            params = ControllerParams(**{name: getattr(self, name) for name in PARAMETERS})
+            try:
+                self._params = params.check()
+            except ParameterError as error:
+                self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
+                raise
+            self._params_changed = False
+        return self._params
+
+    def exit_initialization_mode(self):
+        params = self._current_params()
+        bad = self._non_finite_input()
+        if bad:
+            message = f"{self.instance_name}: {bad} at initialization"
+            self.log(message, Fmi2Status.error)
+            raise ValueError(message)
+        self._qd_filtered, self._qdd_filtered = self.qd, 0.0  # filter starts at rest on the measured velocity
+        self.tau = self._law_output(params)
+
+    def do_step(self, current_time, step_size):
+        params = self._current_params()
+        bad = self._non_finite_input()
+        if bad:
+            self.log(f"{self.instance_name}: {bad}; step at t = {current_time!r} s refused", Fmi2Status.discard)
+            return False
+        self.tau = self._law_output(params)
+        if params.wc > 0.0:
+            self._update_filter(params.wc, step_size)
+            self._qd_filtered, self._qdd_filtered = self._filter.advance(
+                self._qd_filtered, self._qdd_filtered, self.qd)
+        return True
+
+    def _update_filter(self, wc, h):
+        """Recompute the low-pass coefficients when wc or h changed by more than 1e-9 relative: hosts that take h
+        as a difference of float times (libcosim) jitter it by a few ulps, which must not change the result."""
+        if wc != self._filter_wc or abs(h - self._filter_h) > 1e-9 * h:
+            self._filter, self._filter_wc, self._filter_h = FilterStep.exact(wc, h), wc, h
+
+    def _law_output(self, params: ControllerParams) -> float:
+        qd = self._qd_filtered if params.wc > 0.0 else self.qd
+        return controller_torque(params, self.q_des, self.qd_des, self.q, qd)
+
+    def _non_finite_input(self) -> str:
+        for name in INPUTS:
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                return f"input {name} = {value!r} is not finite; inputs must be finite numbers"
+        return ""
+
+    # Whole state, low-pass included, for fmi2GetFMUstate / fmi2SetFMUstate (JSON-serialisable).
+    def _get_fmu_state(self):
+        state = {name: getattr(self, name) for name in INPUTS + PARAMETERS + ("tau",)}
+        for name in ("_qd_filtered", "_qdd_filtered", "_filter_wc", "_filter_h"):
+            state[name] = getattr(self, name)
+        return state
+
+    def _set_fmu_state(self, state):
+        for name, value in state.items():
+            setattr(self, name, value)
+        self._params_changed = True
+        if self._filter_wc > 0.0:
+            self._filter = FilterStep.exact(self._filter_wc, self._filter_h)
+
+    def to_xml(self, model_options=None):
+        root = super().to_xml(model_options or {})
+        return complete_model_description(
+            root, VARIABLES, output_dependencies={"tau": ()},
+            initial_dependencies={"tau": INPUTS + PARAMETERS})

@@ -1,0 +1,28 @@
+"""Session fixtures: every FMU the tests use is built once from the working tree, nothing is downloaded."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from fmi_host import Fmu  # noqa: E402
+from fmu_src.build import build_controller, build_fmu  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("fmus")
+
+
+@pytest.fixture(scope="session")
+def controller_fmu(fmu_dir) -> Fmu:
+    return Fmu(build_controller(fmu_dir))
+
+
+@pytest.fixture(scope="session")
+def signal_source_fmu(fmu_dir) -> Fmu:
+    return Fmu(build_fmu(HERE / "fmus" / "signal_source_fmu.py", [], fmu_dir))

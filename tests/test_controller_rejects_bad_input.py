@@ -1,0 +1,91 @@
+"""PHDController.fmu refuses bad parameters and inputs the FMI way: non-OK status, a message naming the variable,
+its value and the allowed range, a host that survives, an instance that can still be freed, new instances that run.
+"""
+import math
+
+import pytest
+
+from fmi_host import FMICallException
+
+FATAL, DISCARD = 4, 2
+BAD = [
+    ("k", -1.0, {}, "k = -1.0 is negative; it must be >= 0"),
+    ("beta", 1.0, {}, "beta = 1.0 is outside the allowed range 0 <= beta < 1"),
+    ("beta", -0.2, {}, "beta = -0.2 is outside the allowed range 0 <= beta < 1"),
+    ("delta", -0.1, {}, "delta = -0.1 is negative; it must be >= 0"),
+    ("delta", 0.0, {"law": 1}, "delta = 0.0 is not allowed with law = 1"),
+    ("nu", -0.5, {}, "nu = -0.5 is negative; it must be >= 0"),
+    ("b", -3.0, {"law": 2}, "b = -3.0 is negative; it must be >= 0"),
+    ("wc", -120.0, {}, "wc = -120.0 is negative; it must be >= 0"),
+    ("tau_max", -1.0, {}, "tau_max = -1.0 is negative; it must be >= 0"),
+    ("law", 4, {}, "law = 4 is not allowed; it must be 1 (PHD), 2 (PD) or 3 (hysteretic)"),
+    ("law", 0, {}, "law = 0 is not allowed"),
+    ("k", math.nan, {}, "k = nan is not finite"),
+    ("mgl_ff", math.inf, {}, "mgl_ff = inf is not finite"),
+    ("beta", -math.inf, {}, "beta = -inf is not finite"),
+]
+
+
+def ok_run(controller_fmu):
+    """A fresh instance initializes and steps normally."""
+    c = controller_fmu.instance("fresh")
+    try:
+        c.initialize(q_des=1.0)
+        c.step(0.0, 1e-3)
+        return c.get("tau")
+    finally:
+        c.free()
+
+
+@pytest.mark.parametrize("name,value,others,message", BAD)
+def test_bad_parameter_is_refused_at_initialization(controller_fmu, name, value, others, message):
+    c = controller_fmu.instance("bad")
+    c.slave.setupExperiment(startTime=0.0)
+    c.slave.enterInitializationMode()
+    c.set(**others, **{name: value})
+    with pytest.raises(FMICallException) as caught:
+        c.slave.exitInitializationMode()
+    assert caught.value.status == FATAL
+    assert message in c.texts(), c.texts()
+    c.free()
+    assert ok_run(controller_fmu) == pytest.approx(52.79)
+
+
+def test_tunable_parameter_made_bad_during_the_run_is_refused_at_the_next_step(controller_fmu):
+    c = controller_fmu.instance("tuned")
+    c.initialize(q_des=1.0)
+    c.step(0.0, 1e-3)
+    c.set(beta=1.5)
+    with pytest.raises(FMICallException) as caught:
+        c.step(1e-3, 1e-3)
+    assert caught.value.status == FATAL
+    assert "beta = 1.5 is outside the allowed range 0 <= beta < 1" in c.texts()
+    c.free()
+    assert ok_run(controller_fmu) == pytest.approx(52.79)
+
+
+@pytest.mark.parametrize("name", ["q_des", "qd_des", "q", "qd"])
+def test_non_finite_input_is_refused_at_that_step(controller_fmu, name):
+    c = controller_fmu.instance("nan_input")
+    c.initialize(q_des=1.0)
+    c.step(0.0, 1e-3)
+    tau_before = c.get("tau")
+    c.set(**{name: math.nan})
+    with pytest.raises(FMICallException) as caught:
+        c.step(1e-3, 1e-3)
+    assert caught.value.status == DISCARD
+    assert f"input {name} = nan is not finite" in c.texts() and "t = 0.001 s" in c.texts(), c.texts()
+    assert c.get("tau") == tau_before  # the last valid torque is held
+    c.free()
+
+
+def test_non_finite_input_at_initialization_is_refused(controller_fmu):
+    c = controller_fmu.instance("nan_init")
+    c.slave.setupExperiment(startTime=0.0)
+    c.slave.enterInitializationMode()
+    c.set(q=math.inf)
+    with pytest.raises(FMICallException) as caught:
+        c.slave.exitInitializationMode()
+    assert caught.value.status == FATAL and "input q = inf is not finite" in c.texts()
+    c.free()
+    assert ok_run(controller_fmu) == pytest.approx(52.79)

@@ -1,0 +1,137 @@
+"""The same PHDController.fmu gives identical tau sequences in fmpy, ecos (ecospy) and OSP libcosim (libcosimpy),
+and runs in a host that is not a Python process (the `ecos` binary) with the recipe of `phd-cosim host-env`.
+
+System: SignalSource (test FMU, outputs fixed functions of time) -> PHDController, Jacobi coupling, 1 ms step.
+"""
+import csv
+import os
+import shutil
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ssp_minimal import write_ssp
+
+H, STEPS = 1e-3, 400
+SIGNALS = ("q_des", "qd_des", "q", "qd")
+PARAMS = {"law": 1, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05, "wc": 120.0, "tau_max": 40.0}
+
+
+def run_fmpy(src_fmu, ctrl_fmu):
+    """Plain Jacobi loop; initial outputs propagated before the first step. tau at t = 0, h, ..., STEPS*h."""
+    src, ctrl = src_fmu.instance("src"), ctrl_fmu.instance("ctrl")
+    try:
+        src.initialize()
+        ctrl.initialize(**PARAMS, **{n: src.get(n) for n in SIGNALS})
+        taus = [ctrl.get("tau")]
+        for n in range(STEPS):
+            ctrl.set(**{name: src.get(name) for name in SIGNALS})
+            ctrl.step(n * H, H)
+            src.step(n * H, H)
+            taus.append(ctrl.get("tau"))
+    finally:
+        src.free(), ctrl.free()
+    return np.array(taus)
+
+
+def run_ecos(src_fmu, ctrl_fmu):
+    from ecospy import EcosSimulation, EcosSimulationStructure
+
+    structure = EcosSimulationStructure()
+    structure.add_model("src", str(src_fmu.path))
+    structure.add_model("ctrl", str(ctrl_fmu.path))
+    for name in SIGNALS:
+        structure.make_real_connection(f"src::{name}", f"ctrl::{name}")
+    structure.add_parameter_set("params", {f"ctrl::{k}": v for k, v in PARAMS.items()})
+    sim = EcosSimulation(structure=structure, step_size=H)
+    try:
+        assert sim.init(parameter_set="params") is not False
+        taus = [sim.get_real("ctrl::tau")]
+        for _ in range(STEPS):
+            sim.step(1)
+            taus.append(sim.get_real("ctrl::tau"))
+        sim.terminate()
+    finally:
+        sim.free()
+        structure.free()
+    return np.array(taus)
+
+
+def run_libcosim(src_fmu, ctrl_fmu):
+    """libcosim initializes on the first step, so its record starts at t = h."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_step_size(round(H * 1e9))
+    src = execution.add_local_slave(CosimLocalSlave(str(src_fmu.path), "src"))
+    ctrl = execution.add_local_slave(CosimLocalSlave(str(ctrl_fmu.path), "ctrl"))
+    for name in SIGNALS:
+        execution.connect_real_variables(src, src_fmu.vr[name], ctrl, ctrl_fmu.vr[name])
+    for name, value in PARAMS.items():
+        if isinstance(value, int):
+            execution.integer_initial_value(ctrl, ctrl_fmu.vr[name], value)
+        else:
+            execution.real_initial_value(ctrl, ctrl_fmu.vr[name], value)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    taus = []
+    for _ in range(STEPS):
+        execution.step(1)
+        taus.append(observer.last_real_values(ctrl, [ctrl_fmu.vr["tau"]])[0])
+    return np.array(taus)
+
+
+@pytest.fixture(scope="module")
+def fmpy_taus(signal_source_fmu, controller_fmu):
+    taus = run_fmpy(signal_source_fmu, controller_fmu)
+    assert np.ptp(taus) > 10.0 and np.any(np.diff(np.sign(np.diff(taus))) != 0)  # a non-trivial sequence
+    return taus
+
+
+def test_ecos_gives_identical_tau(signal_source_fmu, controller_fmu, fmpy_taus):
+    ecos = run_ecos(signal_source_fmu, controller_fmu)
+    assert np.array_equal(ecos, fmpy_taus), np.max(np.abs(ecos - fmpy_taus))
+
+
+def test_libcosim_gives_identical_tau(signal_source_fmu, controller_fmu, fmpy_taus):
+    libcosim = run_libcosim(signal_source_fmu, controller_fmu)
+    assert np.array_equal(libcosim, fmpy_taus[1:]), np.max(np.abs(libcosim - fmpy_taus[1:]))
+
+
+def test_non_python_host_runs_the_fmu_with_the_documented_recipe(signal_source_fmu, controller_fmu, fmpy_taus,
+                                                                tmp_path):
+    """The `ecos` command-line binary, with `phd-cosim host-env`'s variables added to its environment."""
+    import ecospy
+
+    binary = tmp_path / "ecos"
+    shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)  # shipped without its run bit
+    binary.chmod(binary.stat().st_mode | stat.S_IXUSR)
+    ssp = write_ssp(tmp_path / "system.ssp",
+                    {"src": (signal_source_fmu.path, {n: "output" for n in SIGNALS}),
+                     "ctrl": (controller_fmu.path, {**{n: "input" for n in SIGNALS}, "tau": "output"})},
+                    [("src", n, "ctrl", n) for n in SIGNALS],
+                    {"ctrl": {k: float(v) for k, v in PARAMS.items() if k != "law"}})
+    recipe = subprocess.run([sys.executable, "-m", "cosim.cli", "host-env"], capture_output=True, text=True,
+                            check=True).stdout
+    env = dict(os.environ)
+    for line in recipe.splitlines():
+        name, value = line.removeprefix("export ").split("=", 1)
+        env[name] = value
+    run = subprocess.run([str(binary), "simulate", "--path", str(ssp), "--stepSize", str(H),
+                          "--stopTime", str(STEPS * H), "--parameterSet", "ctrl", "-l", "warn"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    results = tmp_path / "system.csv"
+    assert run.returncode == 0 and results.is_file(), run.stdout + run.stderr
+    with results.open() as f:
+        rows = list(csv.DictReader(f, skipinitialspace=True))
+    times = np.array([float(r["time"]) for r in rows])
+    taus = np.array([float(r["ctrl::tau[REAL]"]) for r in rows])
+    assert len(rows) >= STEPS - 1 and np.allclose(times, np.arange(len(rows)) * H, atol=1e-12)
+    assert np.allclose(taus, fmpy_taus[:len(rows)], rtol=0, atol=6e-7)  # its CSV keeps 6 decimals

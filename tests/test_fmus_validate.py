@@ -1,0 +1,53 @@
+"""The built FMUs pass fmpy's validation and FMU Manipulation Toolbox's checks, with a complete description."""
+import subprocess
+
+import pytest
+from fmpy.validation import validate_fmu
+
+FMUS = ["controller_fmu"]
+
+
+@pytest.mark.parametrize("fixture", FMUS)
+def test_fmpy_validate_finds_no_problem(fixture, request):
+    fmu = request.getfixturevalue(fixture)
+    assert validate_fmu(str(fmu.path)) == []
+
+
+@pytest.mark.parametrize("fixture", FMUS)
+def test_fmutool_check_passes(fixture, request):
+    fmu = request.getfixturevalue(fixture)
+    run = subprocess.run(["fmutool", "-input", str(fmu.path), "-check"], capture_output=True, text=True)
+    out = run.stdout + run.stderr
+    assert run.returncode == 0, out
+    assert "compliant with FMI-2.0" in out and "No semantic error" in out, out
+
+
+@pytest.mark.parametrize("fixture", FMUS)
+def test_every_real_has_a_unit_and_every_variable_a_description(fixture, request):
+    md = request.getfixturevalue(fixture).md
+    units = {u.name for u in md.unitDefinitions}
+    for v in md.modelVariables:
+        assert v.description, v.name
+        if v.type == "Real":
+            assert v.unit in units, (v.name, v.unit)
+    assert md.coSimulation.canGetAndSetFMUstate and not md.coSimulation.needsExecutionTool
+
+
+def test_controller_interface_is_the_contract(controller_fmu):
+    md = controller_fmu.md
+    by_causality = {}
+    for v in md.modelVariables:
+        by_causality.setdefault(v.causality, []).append(v.name)
+    assert by_causality["input"] == ["q_des", "qd_des", "q", "qd"]
+    assert by_causality["output"] == ["tau"]
+    assert set(by_causality["parameter"]) == {"law", "k", "beta", "delta", "nu", "b", "wc", "tau_max", "mgl_ff"}
+    start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    assert start == {"law": "1", "k": "52.79", "beta": "0.76", "delta": "0.314", "nu": "0.1", "b": "0",
+                     "wc": "0", "tau_max": "0", "mgl_ff": "0"}
+    units = {v.name: v.unit for v in md.modelVariables if v.type == "Real"}
+    assert units["tau"] == "N.m" and units["k"] == "N.m/rad" and units["qd"] == "rad/s" and units["b"] == "N.m.s/rad"
+    tau = md.outputs[0]
+    assert tau.variable.name == "tau" and tau.dependencies == []  # held over the step: no direct feedthrough
+    initial = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
+    assert initial["tau"] == {"q_des", "qd_des", "q", "qd", "law", "k", "beta", "delta", "nu", "b", "wc",
+                              "tau_max", "mgl_ff"}
