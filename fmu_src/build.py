@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 from typing import Sequence
 
@@ -19,9 +20,15 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return Path(FmuBuilder.build_FMU(
-        script, dest=out, project_files=list(project_files),
-        needsExecutionTool=False, canGetAndSetFMUstate=True, canSerializeFMUstate=True))
+    folders = [str(Path(f).parent) for f in project_files if str(Path(f).parent) not in sys.path]
+    sys.path[:0] = folders  # pythonfmu imports the script before copying the files it imports
+    try:
+        return Path(FmuBuilder.build_FMU(
+            script, dest=out, project_files=list(project_files),
+            needsExecutionTool=False, canGetAndSetFMUstate=True, canSerializeFMUstate=True))
+    finally:
+        for folder in folders:
+            sys.path.remove(folder)
 
 
 def build_controller(out_dir: str | os.PathLike = "build/fmu") -> Path:

@@ -11,6 +11,7 @@ sys.path.insert(0, str(HERE))
 
 from fmi_host import Fmu  # noqa: E402
 from fmu_src.build import build_controller, build_fmu  # noqa: E402
+from plants.build import build_plant  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -26,3 +27,8 @@ def controller_fmu(fmu_dir) -> Fmu:
 @pytest.fixture(scope="session")
 def signal_source_fmu(fmu_dir) -> Fmu:
     return Fmu(build_fmu(HERE / "fmus" / "signal_source_fmu.py", [], fmu_dir))
+
+
+@pytest.fixture(scope="session")
+def plant_fmu(fmu_dir) -> Fmu:
+    return Fmu(build_plant(fmu_dir))

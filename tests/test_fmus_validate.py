@@ -4,7 +4,7 @@ import subprocess
 import pytest
 from fmpy.validation import validate_fmu
 
-FMUS = ["controller_fmu"]
+FMUS = ["controller_fmu", "plant_fmu"]
 
 
 @pytest.mark.parametrize("fixture", FMUS)
@@ -51,3 +51,21 @@ def test_controller_interface_is_the_contract(controller_fmu):
     initial = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
     assert initial["tau"] == {"q_des", "qd_des", "q", "qd", "law", "k", "beta", "delta", "nu", "b", "wc",
                               "tau_max", "mgl_ff"}
+
+
+def test_plant_interface_is_the_contract(plant_fmu):
+    md = plant_fmu.md
+    by_causality = {}
+    for v in md.modelVariables:
+        by_causality.setdefault(v.causality, []).append(v.name)
+    assert by_causality["input"] == ["tau_cmd", "tau_dist"]
+    assert by_causality["output"] == ["q", "qd", "q_meas", "qd_meas", "tau_act"]
+    assert set(by_causality["parameter"]) == {"J", "mgl", "b_visc", "sea_wn", "sea_zeta", "sea_delay", "q0", "qd0",
+                                              "enc_res", "noise_std", "seed"}
+    start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    assert (start["J"], start["sea_wn"], start["sea_zeta"], start["sea_delay"]) == ("0.187", "188.5", "0.7", "0.001")
+    units = {v.name: v.unit for v in md.modelVariables if v.type == "Real"}
+    assert units["J"] == "kg.m2" and units["tau_act"] == "N.m" and units["sea_delay"] == "s"
+    # No direct feedthrough: in particular tau_cmd does not reach q within a communication point.
+    assert all(output.dependencies == [] for output in md.outputs)
+    assert [o.variable.name for o in md.outputs] == ["q", "qd", "q_meas", "qd_meas", "tau_act"]

@@ -1,0 +1,14 @@
+"""Build the plant FMUs from their folders: `build_plant` writes ArmPlant.fmu."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from fmu_src.build import PLUMBING, build_fmu
+
+ARM_PLANT = Path(__file__).resolve().parent / "ArmPlant"
+
+
+def build_plant(out_dir: str | os.PathLike = "build/fmu") -> Path:
+    """Write `out_dir/ArmPlant.fmu` and return its path."""
+    return build_fmu(ARM_PLANT / "arm_plant.py", [PLUMBING, ARM_PLANT / "arm_dynamics.py"], out_dir)
