@@ -11,8 +11,10 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 def _build(args: argparse.Namespace) -> int:
     from fmu_src.build import build_controller
+    from plants.build import build_plant
 
     print(build_controller(args.out))
+    print(build_plant(args.out))
     return EXIT_OK
 
 
@@ -53,7 +55,7 @@ def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="phd-cosim", description="PHD impedance controller co-simulation")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    build = sub.add_parser("build", help="build PHDController.fmu")
+    build = sub.add_parser("build", help="build PHDController.fmu and ArmPlant.fmu")
     build.add_argument("--out", default="build/fmu", help="output folder (default: build/fmu)")
     build.set_defaults(run=_build)
 
