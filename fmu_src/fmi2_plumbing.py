@@ -7,11 +7,13 @@ pythonfmu calls `to_xml()` only when it builds the FMU, so none of the XML work 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
 from typing import Callable, Optional, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
 
 # Unit name -> SI base-unit exponents (FMI 2.0 BaseUnit attributes).
 UNITS: dict[str, dict[str, int]] = {
@@ -73,6 +75,41 @@ def _parameter_setter(slave, name: str, on_parameter_set: Callable[[], None]) ->
         setattr(slave, name, value)
         on_parameter_set()
     return set_parameter
+
+
+class CheckedParameters:
+    """A slave's parameters as one frozen dataclass with a check() method, rebuilt from the slave's attributes and
+    checked again after any change. A refusal is logged at error status, naming the instance, and re-raised:
+    pythonfmu then returns fmi2Fatal and the host survives."""
+
+    def __init__(self, slave, defaults):
+        self._slave, self._type = slave, type(defaults)
+        self.names = tuple(f.name for f in fields(defaults))
+        self._value, self._changed = defaults, True
+        for name in self.names:
+            setattr(slave, name, getattr(defaults, name))
+
+    def mark_changed(self) -> None:
+        self._changed = True
+
+    def current(self):
+        if self._changed:
+            try:
+                self._value = self._type(**{name: getattr(self._slave, name) for name in self.names}).check()
+            except ValueError as error:
+                self._slave.log(f"{self._slave.instance_name}: {error}", Fmi2Status.error)
+                raise
+            self._changed = False
+        return self._value
+
+
+def non_finite_input(slave, names: Sequence[str]) -> str:
+    """'' when every named input of the slave is finite, else a sentence naming the first bad one and its value."""
+    for name in names:
+        value = getattr(slave, name)
+        if not math.isfinite(value):
+            return f"input {name} = {value!r} is not finite; inputs must be finite numbers"
+    return ""
 
 
 def complete_model_description(root: Element, declared: Sequence[Declared],

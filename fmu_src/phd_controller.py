@@ -4,17 +4,17 @@ Sampled-data semantics: tau is valid after initialization and, after every doSte
 the inputs set before that step (zero-order hold); the velocity low-pass then advances by h. The equations are in
 phd_law.py; this file only declares variables and calls it. Standard library + bundled pythonfmu only.
 """
-import math
+from dataclasses import fields
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from fmi2_plumbing import Declared, complete_model_description, register_declared
-from phd_law import ControllerParams, FilterStep, ParameterError, controller_torque
+from fmi2_plumbing import CheckedParameters, Declared, complete_model_description, non_finite_input, register_declared
+from phd_law import ControllerParams, FilterStep, controller_torque
 
 DEFAULTS = ControllerParams()
 INPUTS = ("q_des", "qd_des", "q", "qd")
-PARAMETERS = ("law", "k", "beta", "delta", "nu", "b", "wc", "tau_max", "mgl_ff")
+PARAMETERS = tuple(f.name for f in fields(DEFAULTS))
 
 VARIABLES = (
     Declared("q_des", "input", "Desired joint angle", "rad"),
@@ -46,34 +46,16 @@ class PHDController(Fmi2Slave):
         super().__init__(**kwargs)
         self.q_des = self.qd_des = self.q = self.qd = 0.0
         self.tau = 0.0
-        for name in PARAMETERS:
-            setattr(self, name, getattr(DEFAULTS, name))
-        self._params = DEFAULTS
-        self._params_changed = True
+        self._params = CheckedParameters(self, DEFAULTS)
         self._qd_filtered = 0.0   # low-pass output y [rad/s]
         self._qdd_filtered = 0.0  # its derivative y' [rad/s2]
         self._filter = None       # FilterStep for (wc, h) below
         self._filter_wc = self._filter_h = 0.0
-        register_declared(self, VARIABLES, self._mark_params_changed)
-
-    def _mark_params_changed(self):
-        self._params_changed = True
-
-    def _current_params(self) -> ControllerParams:
-        """The parameters as set by the host, checked again after any change; raises ParameterError."""
-        if self._params_changed:
-            params = ControllerParams(**{name: getattr(self, name) for name in PARAMETERS})
-            try:
-                self._params = params.check()
-            except ParameterError as error:
-                self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
-                raise
-            self._params_changed = False
-        return self._params
+        register_declared(self, VARIABLES, self._params.mark_changed)
 
     def exit_initialization_mode(self):
-        params = self._current_params()
-        bad = self._non_finite_input()
+        params = self._params.current()
+        bad = non_finite_input(self, INPUTS)
         if bad:
             message = f"{self.instance_name}: {bad} at initialization"
             self.log(message, Fmi2Status.error)
@@ -82,8 +64,8 @@ class PHDController(Fmi2Slave):
         self.tau = self._law_output(params)
 
     def do_step(self, current_time, step_size):
-        params = self._current_params()
-        bad = self._non_finite_input()
+        params = self._params.current()
+        bad = non_finite_input(self, INPUTS)
         if bad:
             self.log(f"{self.instance_name}: {bad}; step at t = {current_time!r} s refused", Fmi2Status.discard)
             return False
@@ -104,13 +86,6 @@ class PHDController(Fmi2Slave):
         qd = self._qd_filtered if params.wc > 0.0 else self.qd
         return controller_torque(params, self.q_des, self.qd_des, self.q, qd)
 
-    def _non_finite_input(self) -> str:
-        for name in INPUTS:
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                return f"input {name} = {value!r} is not finite; inputs must be finite numbers"
-        return ""
-
     # Whole state, low-pass included, for fmi2GetFMUstate / fmi2SetFMUstate (JSON-serialisable).
     def _get_fmu_state(self):
         state = {name: getattr(self, name) for name in INPUTS + PARAMETERS + ("tau",)}
@@ -121,7 +96,7 @@ class PHDController(Fmi2Slave):
     def _set_fmu_state(self, state):
         for name, value in state.items():
             setattr(self, name, value)
-        self._params_changed = True
+        self._params.mark_changed()
         if self._filter_wc > 0.0:
             self._filter = FilterStep.exact(self._filter_wc, self._filter_h)
 

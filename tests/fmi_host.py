@@ -10,7 +10,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
 
-__all__ = ["FMICallException", "Fmu", "Instance"]
+__all__ = ["FMICallException", "Fmu", "Instance", "refused_at_initialization"]
 
 _unzipped: dict[Path, str] = {}
 
@@ -88,3 +88,21 @@ class Instance:
 
     def texts(self) -> str:
         return "\n".join(text for _, text in self.messages)
+
+
+def refused_at_initialization(fmu: Fmu, values: dict) -> tuple[int, str]:
+    """Set `values` in initialization mode; return the status exitInitializationMode failed with and the log text.
+
+    The instance is freed afterwards (which must work after any failure)."""
+    inst = fmu.instance("refused")
+    try:
+        inst.slave.setupExperiment(startTime=0.0)
+        inst.slave.enterInitializationMode()
+        inst.set(**values)
+        try:
+            inst.slave.exitInitializationMode()
+        except FMICallException as error:
+            return error.status, inst.texts()
+        raise AssertionError(f"exitInitializationMode accepted {values}")
+    finally:
+        inst.free()

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from fmi_host import FMICallException
+from fmi_host import FMICallException, refused_at_initialization
 
 FATAL, DISCARD = 4, 2
 BAD = [
@@ -39,15 +39,8 @@ def ok_run(controller_fmu):
 
 @pytest.mark.parametrize("name,value,others,message", BAD)
 def test_bad_parameter_is_refused_at_initialization(controller_fmu, name, value, others, message):
-    c = controller_fmu.instance("bad")
-    c.slave.setupExperiment(startTime=0.0)
-    c.slave.enterInitializationMode()
-    c.set(**others, **{name: value})
-    with pytest.raises(FMICallException) as caught:
-        c.slave.exitInitializationMode()
-    assert caught.value.status == FATAL
-    assert message in c.texts(), c.texts()
-    c.free()
+    status, log = refused_at_initialization(controller_fmu, {**others, name: value})
+    assert status == FATAL and message in log, log
     assert ok_run(controller_fmu) == pytest.approx(52.79)
 
 
@@ -80,12 +73,6 @@ def test_non_finite_input_is_refused_at_that_step(controller_fmu, name):
 
 
 def test_non_finite_input_at_initialization_is_refused(controller_fmu):
-    c = controller_fmu.instance("nan_init")
-    c.slave.setupExperiment(startTime=0.0)
-    c.slave.enterInitializationMode()
-    c.set(q=math.inf)
-    with pytest.raises(FMICallException) as caught:
-        c.slave.exitInitializationMode()
-    assert caught.value.status == FATAL and "input q = inf is not finite" in c.texts()
-    c.free()
+    status, log = refused_at_initialization(controller_fmu, {"q": math.inf})
+    assert status == FATAL and "input q = inf is not finite" in log, log
     assert ok_run(controller_fmu) == pytest.approx(52.79)

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from fmi_host import FMICallException
+from fmi_host import FMICallException, refused_at_initialization
 
 FATAL, DISCARD = 4, 2
 BAD = [
@@ -37,15 +37,8 @@ def fresh_run_works(plant_fmu):
 
 @pytest.mark.parametrize("name,value,others,message", BAD)
 def test_bad_parameter_is_refused_at_initialization(plant_fmu, name, value, others, message):
-    p = plant_fmu.instance("bad")
-    p.slave.setupExperiment(startTime=0.0)
-    p.slave.enterInitializationMode()
-    p.set(**others, **{name: value})
-    with pytest.raises(FMICallException) as caught:
-        p.slave.exitInitializationMode()
-    assert caught.value.status == FATAL
-    assert message in p.texts(), p.texts()
-    p.free()
+    status, log = refused_at_initialization(plant_fmu, {**others, name: value})
+    assert status == FATAL and message in log, log
     assert fresh_run_works(plant_fmu)
 
 

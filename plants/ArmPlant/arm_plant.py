@@ -5,18 +5,18 @@ values at the communication point: the states q, qd, the actuator torque tau_act
 delayed command applied just before that point) and the encoder readings. No output depends directly on an input.
 The equations are in arm_dynamics.py; this file only declares variables and calls it.
 """
-import math
+from dataclasses import fields
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from arm_dynamics import DelayLine, Encoder, PlantParameterError, PlantParams, integrate
-from fmi2_plumbing import Declared, complete_model_description, register_declared
+from arm_dynamics import DelayLine, Encoder, PlantParams, integrate
+from fmi2_plumbing import CheckedParameters, Declared, complete_model_description, non_finite_input, register_declared
 
 DEFAULTS = PlantParams()
 INPUTS = ("tau_cmd", "tau_dist")
 OUTPUTS = ("q", "qd", "q_meas", "qd_meas", "tau_act")
-PARAMETERS = ("J", "mgl", "b_visc", "sea_wn", "sea_zeta", "sea_delay", "q0", "qd0", "enc_res", "noise_std", "seed")
+PARAMETERS = tuple(f.name for f in fields(DEFAULTS))
 
 VARIABLES = (
     Declared("tau_cmd", "input", "Torque command to the actuator", "N.m"),
@@ -50,55 +50,36 @@ class ArmPlant(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.tau_cmd = self.tau_dist = 0.0
-        for name in PARAMETERS:
-            setattr(self, name, getattr(DEFAULTS, name))
-        self._params = DEFAULTS
-        self._params_changed = True
+        self._params = CheckedParameters(self, DEFAULTS)
         self._x = (DEFAULTS.q0, DEFAULTS.qd0, 0.0, 0.0)
         self._delay = DelayLine(DEFAULTS.sea_delay)
         self._encoder = Encoder(DEFAULTS.seed)
-        self._publish(first=True)
-        register_declared(self, VARIABLES, self._mark_params_changed)
-
-    def _mark_params_changed(self):
-        self._params_changed = True
-
-    def _current_params(self) -> PlantParams:
-        if self._params_changed:
-            try:
-                self._params = PlantParams(**{name: getattr(self, name) for name in PARAMETERS}).check()
-            except PlantParameterError as error:
-                self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
-                raise
-            self._params_changed = False
-        return self._params
+        self._publish(DEFAULTS, first=True)
+        register_declared(self, VARIABLES, self._params.mark_changed)
 
     def exit_initialization_mode(self):
-        p = self._current_params()
+        p = self._params.current()
         self._x = (p.q0, p.qd0, 0.0, 0.0)  # the actuator starts unloaded; commands before the start are 0
         self._delay = DelayLine(p.sea_delay)
         self._encoder = Encoder(p.seed)
-        self._publish(first=True)
+        self._publish(p, first=True)
 
     def do_step(self, current_time, step_size):
-        p = self._current_params()
-        for name in INPUTS:
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                self.log(f"{self.instance_name}: input {name} = {value!r} is not finite; inputs must be finite "
-                         f"numbers; step at t = {current_time!r} s refused", Fmi2Status.discard)
-                return False
+        p = self._params.current()
+        bad = non_finite_input(self, INPUTS)
+        if bad:
+            self.log(f"{self.instance_name}: {bad}; step at t = {current_time!r} s refused", Fmi2Status.discard)
+            return False
         self._delay.push(current_time, self.tau_cmd)
         x = self._x
         for duration, u_d in self._delay.pieces(current_time, current_time + step_size):
             x = integrate(p, x, u_d, self.tau_dist, duration)
         self._x = x
-        self._publish(step_size=step_size)
+        self._publish(p, step_size=step_size)
         return True
 
-    def _publish(self, first=False, step_size=0.0):
+    def _publish(self, p: PlantParams, first=False, step_size=0.0):
         """Copy the state to the outputs and take an encoder reading."""
-        p = self._params
         self.q, self.qd, self.tau_act, _ = self._x
         if p.enc_res == 0.0 and p.noise_std == 0.0:
             self.q_meas, self.qd_meas = self.q, self.qd
@@ -117,7 +98,7 @@ class ArmPlant(Fmi2Slave):
     def _set_fmu_state(self, state):
         for name in INPUTS + OUTPUTS + PARAMETERS:
             setattr(self, name, state[name])
-        self._params_changed = True
+        self._params.mark_changed()
         self._x = tuple(state["_x"])
         self._delay = DelayLine.from_list(state["sea_delay"], state["_delay"])
         self._encoder.set_state(state["_encoder"])
