@@ -1,0 +1,17 @@
+"""Gauss-Seidel: components step one after another in dependency order; each sees the outputs of the components
+that already stepped (at t + h) and of the others at t. A sampled-data controller placed before its plant thus
+feeds the plant the torque computed from the plant's state at t, held over the step."""
+from .base import Algorithm
+
+
+class GaussSeidel(Algorithm):
+    name = "gauss-seidel"
+
+    def __init__(self, order: list[int] | None = None):
+        self.order = order
+
+    def step(self, coupling, t, h):
+        for i in self.order if self.order is not None else coupling.step_order:
+            coupling.pull(i)
+            coupling.slaves[i].do_step(t, h)
+            coupling.mark_stepped(i)

@@ -1,0 +1,89 @@
+"""Connections compiled for one run: which outputs feed which inputs, in what order components go.
+
+`Coupling.pull(i)` sets component i's connected inputs from the current outputs of their sources, reading each
+source's outputs again only after that source stepped (`mark_stepped`).
+"""
+from __future__ import annotations
+
+from graphlib import CycleError, TopologicalSorter
+
+from .slave import FmuSlave, SimulationError
+from .system import System, split_name
+
+
+class Coupling:
+    def __init__(self, system: System, slaves: list[FmuSlave]):
+        self.slaves = slaves
+        index = {s.name: i for i, s in enumerate(slaves)}
+        published: list[list[str]] = [[] for _ in slaves]  # per component, its outputs that feed someone
+        wiring: list[list[tuple]] = [[] for _ in slaves]   # per target, (input, source, output slot, gain, offset)
+        for c in system.connections:
+            (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
+            for comp in (sc, tc):
+                if comp not in index:
+                    raise SimulationError(f"connection {c.source} -> {c.target}: no component named {comp!r}")
+            source, target = slaves[index[sc]], slaves[index[tc]]
+            out, inp = source.variable(sv, "output"), target.variable(tv, "input")
+            if out.type != "Real" or inp.type != "Real":
+                raise SimulationError(f"connection {c.source} -> {c.target}: only Real variables can be connected "
+                                      f"({out.type} -> {inp.type})")
+            if (out.unit or "") != (inp.unit or "") and out.unit and inp.unit:
+                raise SimulationError(f"connection {c.source} -> {c.target}: unit {out.unit!r} does not match "
+                                      f"{inp.unit!r}")
+            if any(w[0] == tv for w in wiring[index[tc]]):
+                raise SimulationError(f"input {c.target} is connected twice")
+            if sv not in published[index[sc]]:
+                published[index[sc]].append(sv)
+            wiring[index[tc]].append((tv, index[sc], published[index[sc]].index(sv), c.gain, c.offset))
+        self.outputs = [s.reals_out(names) for s, names in zip(slaves, published)]
+        self.inputs = [s.reals_in([w[0] for w in wires]) for s, wires in zip(slaves, wiring)]
+        self.wiring = [[w[1:] for w in wires] for wires in wiring]
+        self._fresh = [False] * len(slaves)
+        self._values = [None] * len(slaves)
+        self.step_order = self._order(system, feedthrough=True)
+        self.init_order = self._order(system, feedthrough=False)
+
+    def mark_stepped(self, i: int) -> None:
+        self._fresh[i] = False
+
+    def outputs_of(self, i: int):
+        if not self._fresh[i]:
+            self._values[i] = list(self.outputs[i].get())
+            self._fresh[i] = True
+        return self._values[i]
+
+    def pull(self, i: int) -> None:
+        """Set component i's connected inputs: gain * source output + offset."""
+        if self.wiring[i]:
+            self.inputs[i].set([gain * self.outputs_of(src)[slot] + offset
+                                for src, slot, gain, offset in self.wiring[i]])
+
+    def _order(self, system: System, feedthrough: bool) -> list[int]:
+        """Components so that each comes after the sources of inputs its outputs depend on (direct feedthrough
+        at communication points, or in initialization mode); declaration order breaks ties."""
+        index = {s.name: i for i, s in enumerate(self.slaves)}
+        depends = {i: set() for i in range(len(self.slaves))}
+        edges = {}
+        for c in system.connections:
+            (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
+            target = self.slaves[index[tc]]
+            unknowns = target.md.outputs if feedthrough else (target.md.initialUnknowns or target.md.outputs)
+            for u in unknowns:
+                needs = u.dependencies if u.dependencies is not None else target.md.modelVariables
+                if any(d.name == tv for d in needs):
+                    depends[index[tc]].add(index[sc])
+                    edges.setdefault((index[sc], index[tc]), f"{c.source} -> {c.target} -> {tc}.{u.variable.name}")
+        sorter = TopologicalSorter(depends)
+        try:
+            sorter.prepare()
+        except CycleError as error:
+            cycle = error.args[1]
+            path = [edges.get((a, b), "") for a, b in zip(cycle, cycle[1:])]
+            raise SimulationError("algebraic loop " + ("in initialization" if not feedthrough else "") +
+                                  ": " + "; ".join(p for p in path if p)) from None
+        order = []
+        while sorter.is_active():
+            ready = sorted(sorter.get_ready())
+            order.extend(ready)
+            sorter.done(*ready)
+        return order

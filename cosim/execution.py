@@ -1,0 +1,79 @@
+"""Run a System: instantiate, initialize with outputs propagated through the connections, step on an integer
+grid t_n = start_time + n*step, record, and free every instance whatever happens."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .algorithms import ALGORITHMS
+from .coupling import Coupling
+from .observers import Recorder
+from .slave import FmuSlave, SimulationError
+from .system import System
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step."""
+
+    stop_time: float
+    step: float
+    start_time: float = 0.0
+    algorithm: str = "gauss-seidel"
+    record_every: int = 1
+
+    def steps(self) -> int:
+        """Number of macro steps; the step must divide the simulated time."""
+        if not (self.step > 0.0):
+            raise ValueError(f"step = {self.step!r} is not allowed; it must be > 0")
+        ratio = (self.stop_time - self.start_time) / self.step
+        n = round(ratio)
+        if n < 1 or abs(n - ratio) > 1e-9 * max(1.0, ratio):
+            raise ValueError(f"step = {self.step!r} s does not divide stop_time - start_time = "
+                             f"{self.stop_time - self.start_time!r} s into a whole number of steps")
+        return n
+
+
+class PartialResultError(SimulationError):
+    """A run stopped early; `result` holds every row recorded before the failure."""
+
+    def __init__(self, message: str, result: np.ndarray):
+        super().__init__(message)
+        self.result = result
+
+
+def simulate(system: System, config: SimulationConfig) -> np.ndarray:
+    """Run `system` and return its recorded variables as a structured array with a `time` column [s]."""
+    n_steps = config.steps()
+    if config.algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm = {config.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
+    algorithm = ALGORITHMS[config.algorithm]()
+    slaves: list[FmuSlave] = []
+    recorder = None
+    t0, h = config.start_time, config.step
+    try:
+        for component in system.components:
+            slaves.append(FmuSlave(component.name, component.fmu))
+        coupling = Coupling(system, slaves)
+        for slave, component in zip(slaves, system.components):
+            slave.enter_initialization(t0)
+            slave.set_start_values(component.start_values)
+        for i in coupling.init_order:  # each after the sources its initial outputs depend on
+            coupling.pull(i)
+            slaves[i].exit_initialization()
+            coupling.mark_stepped(i)
+        names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
+                                        if v.causality == "output" and v.type == "Real"]
+        recorder = Recorder(slaves, names, n_steps // config.record_every + 1)
+        recorder.sample(t0)
+        for n in range(n_steps):
+            algorithm.step(coupling, t0 + n * h, h)
+            if (n + 1) % config.record_every == 0:
+                recorder.sample(t0 + (n + 1) * h)
+        return recorder.result()
+    except SimulationError as error:
+        raise PartialResultError(str(error), recorder.result() if recorder else np.empty(0)) from error
+    finally:
+        for slave in slaves:
+            slave.free()

@@ -1,0 +1,132 @@
+"""One FMI 2.0 co-simulation instance over fmpy's low-level API, with preallocated value-reference arrays.
+
+Errors become SimulationError naming the component, the FMI function, the status and the simulation time.
+"""
+from __future__ import annotations
+
+import ctypes
+from collections import deque
+
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
+                       fmi2ValueReference)
+from fmpy.logging import addLoggerProxy
+
+STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+class SimulationError(RuntimeError):
+    """A co-simulation failed; the message names the component, the variable or function, and the time [s]."""
+
+
+class FmuSlave:
+    """Instantiates `fmu_path` as `name`; `reals_out(names)` / `reals_in(names)` give fast batched accessors."""
+
+    def __init__(self, name: str, fmu_path, unzipped: str | None = None):
+        self.name = name
+        self.md = read_model_description(str(fmu_path))
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.unzipped = unzipped or extract(str(fmu_path))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
+        self._callbacks = self._capturing_callbacks()
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.freed = False
+        self.time = 0.0
+
+    def _capturing_callbacks(self) -> fmi2CallbackFunctions:
+        def log(_env, _instance, status, _category, message):
+            self.log.append((status, message.decode("utf-8", "replace")))
+
+        callbacks = fmi2CallbackFunctions()
+        self._logger = fmi2CallbackLoggerTYPE(log)  # kept alive as long as the instance
+        callbacks.logger = self._logger
+        callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(ctypes.byref(callbacks))
+        return callbacks
+
+    def variable(self, name: str, causality: str | None = None):
+        """The model variable `name`, checked to exist (and to have `causality`)."""
+        if name not in self.variables:
+            raise SimulationError(f"component {self.name!r} has no variable {name!r}")
+        v = self.variables[name]
+        if causality and v.causality != causality:
+            raise SimulationError(f"{self.name}.{name} is an {v.causality}, not an {causality}")
+        return v
+
+    def _call(self, what: str, function, *args):
+        self.log.clear()
+        try:
+            return function(*args)
+        except FMICallException as error:
+            said = "; ".join(text for status, text in self.log if status >= 1)
+            raise SimulationError(f"{self.name}: {what} returned {STATUS[error.status]} at t = {self.time!r} s"
+                                  + (f": {said}" if said else "")) from error
+
+    def set_start_values(self, values: dict) -> None:
+        for name, value in values.items():
+            v = self.variable(name)
+            if v.type == "Real":
+                self._call(f"fmi2SetReal({name})", self.fmu.setReal, [v.valueReference], [float(value)])
+            elif v.type in ("Integer", "Enumeration"):
+                self._call(f"fmi2SetInteger({name})", self.fmu.setInteger, [v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self._call(f"fmi2SetBoolean({name})", self.fmu.setBoolean, [v.valueReference], [bool(value)])
+            else:
+                raise SimulationError(f"{self.name}.{name} is a {v.type}; only numbers can be set")
+
+    def enter_initialization(self, start_time: float) -> None:
+        self.time = start_time
+        self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time)
+        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+
+    def reals_out(self, names) -> "RealAccess":
+        return RealAccess(self, [self.variable(n).valueReference for n in names], names)
+
+    def reals_in(self, names) -> "RealAccess":
+        return RealAccess(self, [self.variable(n, "input").valueReference for n in names], names)
+
+    def do_step(self, t: float, h: float) -> None:
+        self.time = t
+        self._call("fmi2DoStep", self.fmu.fmi2DoStep, self.fmu.component, t, h, 1)
+
+    def free(self) -> None:
+        """Terminate (best effort) and free the instance; safe to call twice and after any failure."""
+        if self.freed:
+            return
+        self.freed = True
+        try:
+            self.fmu.terminate()
+        except Exception:  # noqa: BLE001 - a failed instance may refuse to terminate; freeing must still happen
+            pass
+        self.fmu.freeInstance()
+
+
+class RealAccess:
+    """Get or set a fixed list of Real variables of one slave through preallocated ctypes arrays."""
+
+    def __init__(self, slave: FmuSlave, vrs: list, names):
+        self.slave, self.names, self.n = slave, list(names), len(vrs)
+        self.vrs = (fmi2ValueReference * self.n)(*vrs)
+        self.values = (fmi2Real * self.n)()
+
+    def get(self) -> "ctypes.Array":
+        if self.n:
+            self.slave._call("fmi2GetReal", self.slave.fmu.fmi2GetReal, self.slave.fmu.component, self.vrs, self.n,
+                             self.values)
+        return self.values
+
+    def set(self, values) -> None:
+        if self.n:
+            self.values[:] = values
+            self.slave._call("fmi2SetReal", self.slave.fmu.fmi2SetReal, self.slave.fmu.component, self.vrs, self.n,
+                             self.values)
+
+
+__all__ = ["FmuSlave", "RealAccess", "SimulationError"]

@@ -1,0 +1,49 @@
+"""Bad systems and failing FMUs give an error naming component, variable and time; rows so far are kept."""
+import numpy as np
+import pytest
+
+from closed_loop import closed_loop
+from cosim.execution import PartialResultError, SimulationConfig, simulate
+from cosim.slave import SimulationError
+from cosim.system import Component, Connection, System
+
+CONFIG = SimulationConfig(stop_time=0.05, step=1e-3)
+
+
+def two(controller_fmu, plant_fmu, *connections):
+    return System(components=(Component("ctrl", controller_fmu.path), Component("plant", plant_fmu.path)),
+                  connections=tuple(Connection(a, b) for a, b in connections))
+
+
+@pytest.mark.parametrize("connection,message", [
+    (("plant.angle", "ctrl.q"), "component 'plant' has no variable 'angle'"),
+    (("plant.q", "ctrl.tau"), "ctrl.tau is an output, not an input"),
+    (("plant.q", "ctrl.k"), "ctrl.k is an parameter, not an input"),
+    (("arm.q", "ctrl.q"), "no component named 'arm'"),
+    (("plant.q", "ctrl.qd"), "unit 'rad' does not match 'rad/s'"),
+])
+def test_bad_connection_is_refused_by_name(controller_fmu, plant_fmu, connection, message):
+    with pytest.raises(SimulationError, match=message.replace("(", r"\(")):
+        simulate(two(controller_fmu, plant_fmu, connection), CONFIG)
+
+
+def test_input_connected_twice_is_refused(controller_fmu, plant_fmu):
+    with pytest.raises(SimulationError, match="input ctrl.q is connected twice"):
+        simulate(two(controller_fmu, plant_fmu, ("plant.q", "ctrl.q"), ("plant.q_meas", "ctrl.q")), CONFIG)
+
+
+def test_failing_fmu_stops_the_run_with_time_and_keeps_the_rows(controller_fmu, plant_fmu):
+    """A diverging loop: the controller's torque overflows and the plant refuses the infinite input (Discard)."""
+    system = closed_loop(controller_fmu, plant_fmu, dict(q_des=1.0, law=2, k=1e200), dict(J=1e-100, sea_wn=0.0,
+                                                                                          sea_delay=0.0))
+    with pytest.raises(PartialResultError) as caught:
+        simulate(system, SimulationConfig(stop_time=1.0, step=1e-3))
+    message = str(caught.value)
+    assert message.startswith("plant: fmi2DoStep returned Discard at t = 0.001 s"), message
+    assert "input tau_cmd = -inf is not finite" in message, message  # the FMU's own log names the variable
+    rows = caught.value.result
+    failed_at = 0.001
+    assert len(rows) >= 2 and rows["time"][-1] == pytest.approx(failed_at) and np.isfinite(rows["time"]).all()
+    # the same process runs the next simulation
+    ok = simulate(closed_loop(controller_fmu, plant_fmu, dict(q_des=1.0), {}), CONFIG)
+    assert len(ok) == 51
