@@ -40,8 +40,14 @@ class Coupling:
         self.wiring = [[w[1:] for w in wires] for wires in wiring]
         self._fresh = [False] * len(slaves)
         self._values = [None] * len(slaves)
+        self.multiples = [c.step_multiple for c in system.components]
+        self.connected_inputs = {f"{slaves[i].name}.{w[0]}" for i, wires in enumerate(wiring) for w in wires}
         self.step_order = self._order(system, feedthrough=True)
         self.init_order = self._order(system, feedthrough=False)
+
+    def due(self, n: int) -> list[int]:
+        """Components that step at macro step n."""
+        return [i for i, k in enumerate(self.multiples) if n % k == 0]
 
     def mark_stepped(self, i: int) -> None:
         self._fresh[i] = False

@@ -8,6 +8,7 @@ import numpy as np
 
 from .algorithms import ALGORITHMS
 from .coupling import Coupling
+from .manipulators import InputSignals
 from .observers import Recorder
 from .slave import FmuSlave, SimulationError
 from .system import System
@@ -56,9 +57,15 @@ def simulate(system: System, config: SimulationConfig) -> np.ndarray:
         for component in system.components:
             slaves.append(FmuSlave(component.name, component.fmu))
         coupling = Coupling(system, slaves)
+        for component in system.components:
+            if n_steps % component.step_multiple:
+                raise ValueError(f"component {component.name}: step_multiple = {component.step_multiple} does not "
+                                 f"divide the {n_steps} macro steps")
+        signals = InputSignals(slaves, system.signals, coupling.connected_inputs)
         for slave, component in zip(slaves, system.components):
             slave.enter_initialization(t0)
             slave.set_start_values(component.start_values)
+        signals.apply(t0)
         for i in coupling.init_order:  # each after the sources its initial outputs depend on
             coupling.pull(i)
             slaves[i].exit_initialization()
@@ -68,7 +75,9 @@ def simulate(system: System, config: SimulationConfig) -> np.ndarray:
         recorder = Recorder(slaves, names, n_steps // config.record_every + 1)
         recorder.sample(t0)
         for n in range(n_steps):
-            algorithm.step(coupling, t0 + n * h, h)
+            t = t0 + n * h
+            signals.apply(t)
+            algorithm.step(coupling, n, t, h)
             if (n + 1) % config.record_every == 0:
                 recorder.sample(t0 + (n + 1) * h)
         return recorder.result()

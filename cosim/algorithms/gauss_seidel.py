@@ -10,8 +10,10 @@ class GaussSeidel(Algorithm):
     def __init__(self, order: list[int] | None = None):
         self.order = order
 
-    def step(self, coupling, t, h):
+    def step(self, coupling, n, t, h):
+        due = set(coupling.due(n))
         for i in self.order if self.order is not None else coupling.step_order:
-            coupling.pull(i)
-            coupling.slaves[i].do_step(t, h)
-            coupling.mark_stepped(i)
+            if i in due:
+                coupling.pull(i)
+                coupling.slaves[i].do_step(t, coupling.multiples[i] * h)
+                coupling.mark_stepped(i)

@@ -1,14 +1,14 @@
-"""Jacobi: every component's inputs are set from the outputs at t, then all components step."""
+"""Jacobi: the inputs of every due component are set from the outputs at t, then all due components step."""
 from .base import Algorithm
 
 
 class Jacobi(Algorithm):
     name = "jacobi"
 
-    def step(self, coupling, t, h):
-        n = len(coupling.slaves)
-        for i in range(n):
+    def step(self, coupling, n, t, h):
+        due = coupling.due(n)
+        for i in due:
             coupling.pull(i)
-        for i in range(n):
-            coupling.slaves[i].do_step(t, h)
+        for i in due:
+            coupling.slaves[i].do_step(t, coupling.multiples[i] * h)
             coupling.mark_stepped(i)

@@ -1,0 +1,175 @@
+"""External signals for FMU inputs: functions of time t [s] -> value, built from plain data.
+
+Each signal is evaluated at the start of every macro step and held over it (like an FMU output). A switching
+instant within 1e-12 s (relative) of a grid point lands on that grid point.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+EPS = 1e-12
+
+
+def _reached(t: float, instant: float) -> bool:
+    return t >= instant - EPS * max(1.0, abs(instant))
+
+
+@dataclass(frozen=True)
+class Constant:
+    value: float
+
+    def __call__(self, t: float) -> float:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Step:
+    """`before` until `time` [s], `after` from then on."""
+
+    time: float
+    after: float
+    before: float = 0.0
+
+    def __call__(self, t: float) -> float:
+        return self.after if _reached(t, self.time) else self.before
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """`offset` until start_time, then rising with `slope` [unit/s] for `duration` [s] (inf: forever)."""
+
+    slope: float
+    start_time: float = 0.0
+    offset: float = 0.0
+    duration: float = math.inf
+
+    def __call__(self, t: float) -> float:
+        elapsed = min(max(t - self.start_time, 0.0), self.duration)
+        return self.offset + self.slope * elapsed
+
+
+@dataclass(frozen=True)
+class Sine:
+    """offset + amplitude*sin(omega*(t - start_time) + phase) from start_time on, `offset` before; omega [rad/s]."""
+
+    amplitude: float
+    omega: float
+    phase: float = 0.0
+    offset: float = 0.0
+    start_time: float = 0.0
+
+    def __call__(self, t: float) -> float:
+        if not _reached(t, self.start_time):
+            return self.offset
+        return self.offset + self.amplitude * math.sin(self.omega * (t - self.start_time) + self.phase)
+
+
+@dataclass(frozen=True)
+class Chirp:
+    """amplitude*sin(phi(t)) between start_time and start_time + duration, 0 outside; frequency sweeping from
+    omega0 to omega1 [rad/s], linearly ('linear') or geometrically ('exponential') in time."""
+
+    amplitude: float
+    omega0: float
+    omega1: float
+    duration: float
+    start_time: float = 0.0
+    sweep: str = "linear"
+
+    def __post_init__(self):
+        if self.sweep not in ("linear", "exponential"):
+            raise ValueError(f"chirp sweep = {self.sweep!r} is not allowed; it must be 'linear' or 'exponential'")
+        if not self.duration > 0.0:
+            raise ValueError(f"chirp duration = {self.duration!r} is not allowed; it must be > 0")
+        if self.sweep == "exponential" and not (self.omega0 > 0.0 and self.omega1 > 0.0):
+            raise ValueError("an exponential chirp needs omega0 > 0 and omega1 > 0")
+
+    def omega(self, t: float) -> float:
+        """Instantaneous frequency [rad/s] at t."""
+        s = min(max(t - self.start_time, 0.0), self.duration) / self.duration
+        if self.sweep == "linear":
+            return self.omega0 + (self.omega1 - self.omega0) * s
+        return self.omega0 * (self.omega1 / self.omega0) ** s
+
+    def __call__(self, t: float) -> float:
+        tau = t - self.start_time
+        if tau < 0.0 or tau > self.duration:
+            return 0.0
+        if self.sweep == "linear":
+            phase = self.omega0 * tau + 0.5 * (self.omega1 - self.omega0) / self.duration * tau * tau
+        else:
+            rate = math.log(self.omega1 / self.omega0) / self.duration
+            phase = self.omega0 / rate * math.expm1(rate * tau) if rate else self.omega0 * tau
+        return self.amplitude * math.sin(phase)
+
+
+@dataclass(frozen=True)
+class Table:
+    """Piecewise signal through (times [s], values): 'hold' keeps each value until the next time, 'linear'
+    interpolates; before the first time the first value, after the last the last."""
+
+    times: tuple
+    values: tuple
+    interpolation: str = "hold"
+
+    def __post_init__(self):
+        if self.interpolation not in ("hold", "linear"):
+            raise ValueError(f"table interpolation = {self.interpolation!r} is not allowed; use 'hold' or 'linear'")
+        if len(self.times) != len(self.values) or not self.times:
+            raise ValueError("a table needs as many values as times, at least one")
+        if any(b < a for a, b in zip(self.times, self.times[1:])):
+            raise ValueError("table times must not decrease")
+
+    @classmethod
+    def from_csv(cls, path, column: str | None = None, interpolation: str = "hold") -> "Table":
+        """First column time [s]; `column` (default: the second) the values."""
+        with Path(path).open(newline="") as f:
+            rows = list(csv.reader(f))
+        header, body = rows[0], [r for r in rows[1:] if r]
+        k = header.index(column) if column else 1
+        return cls(tuple(float(r[0]) for r in body), tuple(float(r[k]) for r in body), interpolation)
+
+    def __call__(self, t: float) -> float:
+        i = bisect_right(self.times, t + EPS * max(1.0, abs(t))) - 1
+        if i < 0:
+            return self.values[0]
+        if i >= len(self.times) - 1 or self.interpolation == "hold":
+            return self.values[i]
+        t0, t1, v0, v1 = self.times[i], self.times[i + 1], self.values[i], self.values[i + 1]
+        return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+
+@dataclass(frozen=True)
+class FromCallable:
+    """Any Python function of t [s]."""
+
+    function: Callable[[float], float]
+
+    def __call__(self, t: float) -> float:
+        return float(self.function(t))
+
+
+KINDS = {"constant": Constant, "step": Step, "ramp": Ramp, "sine": Sine, "chirp": Chirp, "table": Table}
+
+
+def signal_from_dict(spec: dict, base_dir: Path | None = None):
+    """Build a signal from plain data, e.g. {'kind': 'step', 'time': 0.0, 'after': 1.0}; a table may name a CSV
+    file ({'kind': 'table', 'csv': 'path.csv', 'column': 'tau'}) relative to base_dir."""
+    spec = dict(spec)
+    kind = spec.pop("kind", None)
+    if kind not in KINDS:
+        raise ValueError(f"signal kind = {kind!r} is not known; choose one of {sorted(KINDS)}")
+    if kind == "table" and "csv" in spec:
+        path = Path(spec.pop("csv"))
+        return Table.from_csv(path if path.is_absolute() or base_dir is None else base_dir / path, **spec)
+    if kind == "table":
+        spec["times"], spec["values"] = tuple(spec["times"]), tuple(spec["values"])
+    try:
+        return KINDS[kind](**spec)
+    except TypeError as error:
+        raise ValueError(f"signal of kind {kind!r}: {error}") from None
