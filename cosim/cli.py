@@ -51,6 +51,107 @@ def _match(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _parse_sets(items: Sequence[str]) -> dict[str, dict]:
+    """['comp.var=value', ...] -> {comp: {var: int or float}}; ValueError names the bad item."""
+    values: dict[str, dict] = {}
+    for item in items:
+        target, equals, text = item.partition("=")
+        component, dot, variable = target.partition(".")
+        if not (equals and dot and component and variable):
+            raise ValueError(f"--set {item!r}: expected component.variable=number")
+        try:
+            number = int(text) if text.strip().lstrip("+-").isdigit() else float(text)
+        except ValueError:
+            raise ValueError(f"--set {item!r}: {text!r} is not a number") from None
+        values.setdefault(component, {})[variable] = number
+    return values
+
+
+def _with_sets(system, sets: dict[str, dict]):
+    from dataclasses import replace
+
+    known = {c.name for c in system.components}
+    for name in sets:
+        if name not in known:
+            raise ValueError(f"--set: no component named {name!r}; the system has {sorted(known)}")
+    return replace(system, components=tuple(replace(c, start_values={**c.start_values, **sets.get(c.name, {})})
+                                            for c in system.components))
+
+
+def _export_ssp(args: argparse.Namespace) -> int:
+    import tempfile
+
+    from cosim.scenarios.standard_loop import standard_closed_loop
+    from cosim.ssp import write_ssp
+    from fmu_src.build import build_controller
+    from plants.build import build_plant
+
+    try:
+        sets = _parse_sets(args.set)
+    except ValueError as error:
+        print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    with tempfile.TemporaryDirectory() as build:
+        system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
+        try:
+            system = _with_sets(system, sets)
+            print(write_ssp(system, args.out, name="phd_closed_loop", stop_time=args.stop_time))
+        except ValueError as error:
+            print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    return EXIT_OK
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    import tempfile
+    from dataclasses import replace
+    from pathlib import Path
+
+    from cosim.execution import PartialResultError, SimulationConfig, simulate
+    from cosim.metadata import run_metadata
+    from cosim.results import write_result
+    from cosim.signals_file import read_signals_file, signals_file_for
+    from cosim.slave import SimulationError
+    from cosim.ssp import SspError, read_ssp
+    from cosim.ssp.reader import default_experiment
+
+    def fail(message: str, code: int) -> int:
+        print(f"phd-cosim simulate: {message}", file=sys.stderr)
+        return code
+
+    with tempfile.TemporaryDirectory() as fmu_dir:
+        try:
+            system = _with_sets(read_ssp(args.system, fmu_dir), _parse_sets(args.set))
+            start, stop = default_experiment(args.system)
+            stop_time = args.stop_time if args.stop_time is not None else stop
+            if stop_time is None:
+                return fail(f"{args.system} has no DefaultExperiment stopTime: give --stop-time", EXIT_BAD_INPUT)
+            signals_path = Path(args.signals) if args.signals else signals_file_for(args.system)
+            if args.signals or signals_path.is_file():
+                signals, record = read_signals_file(signals_path)
+                system = replace(system, signals=signals, record=record or system.record)
+            config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
+                                      algorithm=args.algorithm, progress=not args.quiet)
+            config.steps()
+        except (SspError, ValueError, OSError) as error:
+            return fail(str(error), EXIT_BAD_INPUT)
+        metadata = run_metadata(system, config)
+        try:
+            result = simulate(system, config)
+        except PartialResultError as error:
+            if len(error.result):
+                write_result(error.result, args.out, {**metadata, "error": str(error)})
+                print(f"{len(error.result)} rows recorded before the failure written to {args.out}", file=sys.stderr)
+            return fail(str(error), EXIT_FAILED)
+        except (SimulationError, ValueError) as error:
+            return fail(str(error), EXIT_BAD_INPUT)
+        write_result(result, args.out, metadata)
+    if not args.quiet:
+        print(f"{len(result)} rows, t = {result['time'][0]:g} .. {result['time'][-1]:g} s, "
+              f"{len(result.dtype.names) - 1} variables -> {args.out}")
+    return EXIT_OK
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="phd-cosim", description="PHD impedance controller co-simulation")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -61,6 +162,25 @@ def make_parser() -> argparse.ArgumentParser:
 
     host_env = sub.add_parser("host-env", help="environment a non-Python FMI host needs to run the FMUs")
     host_env.set_defaults(run=_host_env)
+
+    export = sub.add_parser("export-ssp", help="the standard closed loop (unit step on q_des) as SSP, FMUs inside")
+    export.add_argument("--out", default="system.ssp", help="SSP file to write (default: system.ssp)")
+    export.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                        help="start value of a parameter or input, e.g. plant.J=1.0 (repeatable)")
+    export.add_argument("--stop-time", type=float, default=2.0, help="DefaultExperiment stop time [s] (2)")
+    export.set_defaults(run=_export_ssp)
+
+    simulate = sub.add_parser("simulate", help="run any SSP (ours or another tool's) on this master")
+    simulate.add_argument("system", help="the .ssp file")
+    simulate.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSP's DefaultExperiment)")
+    simulate.add_argument("--step", type=float, required=True, help="macro step [s]; must divide the run")
+    simulate.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"], default="gauss-seidel")
+    simulate.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
+                          help="override a start value (repeatable)")
+    simulate.add_argument("--signals", help="signals file (default: SYSTEM.signals.yaml beside the SSP, if any)")
+    simulate.add_argument("--out", default="results.csv", help="results: .csv or .npz (default: results.csv)")
+    simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+    simulate.set_defaults(run=_simulate)
 
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")
     match.add_argument("--k-pd", type=float, required=True, help="PD stiffness [N.m/rad]")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import sys
+
 import numpy as np
 
 from .algorithms import ALGORITHMS
@@ -16,13 +18,15 @@ from .system import System
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step."""
+    """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step;
+    progress: show a progress bar on runs longer than a second when stderr is a terminal."""
 
     stop_time: float
     step: float
     start_time: float = 0.0
     algorithm: str = "gauss-seidel"
     record_every: int = 1
+    progress: bool = True
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time."""
@@ -74,15 +78,29 @@ def simulate(system: System, config: SimulationConfig) -> np.ndarray:
                                         if v.causality == "output" and v.type == "Real"]
         recorder = Recorder(slaves, names, n_steps // config.record_every + 1)
         recorder.sample(t0)
-        for n in range(n_steps):
-            t = t0 + n * h
-            signals.apply(t)
-            algorithm.step(coupling, n, t, h)
-            if (n + 1) % config.record_every == 0:
-                recorder.sample(t0 + (n + 1) * h)
+        with _progress_bar(config, n_steps) as bar:
+            for n in range(n_steps):
+                t = t0 + n * h
+                signals.apply(t)
+                algorithm.step(coupling, n, t, h)
+                if (n + 1) % config.record_every == 0:
+                    recorder.sample(t0 + (n + 1) * h)
+                if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
+                    bar.update(PROGRESS_CHUNK + 1)
         return recorder.result()
     except SimulationError as error:
         raise PartialResultError(str(error), recorder.result() if recorder else np.empty(0)) from error
     finally:
         for slave in slaves:
             slave.free()
+
+
+PROGRESS_CHUNK = 1023  # update the bar every 1024 steps
+
+
+def _progress_bar(config: SimulationConfig, n_steps: int):
+    """tqdm bar that appears only after a second, only on a terminal, only if config.progress."""
+    from tqdm import tqdm
+
+    return tqdm(total=n_steps, unit="step", delay=1.0, leave=False,
+                disable=not (config.progress and sys.stderr.isatty()))

@@ -173,3 +173,15 @@ def signal_from_dict(spec: dict, base_dir: Path | None = None):
         return KINDS[kind](**spec)
     except TypeError as error:
         raise ValueError(f"signal of kind {kind!r}: {error}") from None
+
+
+def signal_to_dict(signal) -> dict:
+    """Plain data for signal_from_dict; a FromCallable cannot be written down and is refused."""
+    for kind, cls in KINDS.items():
+        if type(signal) is cls:
+            data = {"kind": kind}
+            for name in signal.__dataclass_fields__:
+                value = getattr(signal, name)
+                data[name] = list(value) if isinstance(value, tuple) else value
+            return data
+    raise ValueError(f"signal {signal!r} is a Python callable; only data signals can be written to a file")

@@ -15,6 +15,33 @@ from fmpy.logging import addLoggerProxy
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
+# fmpy's native logger proxy keeps one Python logger for the whole process, so every instance shares one callback
+# structure and the messages are routed by instance name.
+_LOGS: dict[str, object] = {}
+
+
+def _route_log(_env, instance, status, _category, message):
+    log = _LOGS.get(instance.decode("utf-8", "replace") if instance else "")
+    if log is not None:
+        log.append((status, message.decode("utf-8", "replace")))
+
+
+def logging_callbacks(instance_name: str, sink) -> fmi2CallbackFunctions:
+    """The process's shared FMI callbacks; messages of `instance_name` are appended to `sink` as (status, text).
+
+    Any host code in this process that instantiates FMUs through fmpy with its own logger should use this, since
+    fmpy's proxy would route every instance's messages to whichever logger was registered last."""
+    _LOGS[instance_name] = sink
+    return _CALLBACKS
+
+
+_CALLBACKS = fmi2CallbackFunctions()
+_LOGGER = fmi2CallbackLoggerTYPE(_route_log)
+_CALLBACKS.logger = _LOGGER
+_CALLBACKS.allocateMemory = defaultCallbacks.allocateMemory
+_CALLBACKS.freeMemory = defaultCallbacks.freeMemory
+addLoggerProxy(ctypes.byref(_CALLBACKS))
+
 
 class SimulationError(RuntimeError):
     """A co-simulation failed; the message names the component, the variable or function, and the time [s]."""
@@ -31,22 +58,9 @@ class FmuSlave:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
-        self._callbacks = self._capturing_callbacks()
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
         self.freed = False
         self.time = 0.0
-
-    def _capturing_callbacks(self) -> fmi2CallbackFunctions:
-        def log(_env, _instance, status, _category, message):
-            self.log.append((status, message.decode("utf-8", "replace")))
-
-        callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(log)  # kept alive as long as the instance
-        callbacks.logger = self._logger
-        callbacks.allocateMemory = defaultCallbacks.allocateMemory
-        callbacks.freeMemory = defaultCallbacks.freeMemory
-        addLoggerProxy(ctypes.byref(callbacks))
-        return callbacks
 
     def variable(self, name: str, causality: str | None = None):
         """The model variable `name`, checked to exist (and to have `causality`)."""
@@ -62,7 +76,7 @@ class FmuSlave:
         try:
             return function(*args)
         except FMICallException as error:
-            said = "; ".join(text for status, text in self.log if status >= 1)
+            said = "; ".join(" ".join(text.split()) for status, text in self.log if status >= 1)
             raise SimulationError(f"{self.name}: {what} returned {STATUS[error.status]} at t = {self.time!r} s"
                                   + (f": {said}" if said else "")) from error
 
@@ -101,6 +115,8 @@ class FmuSlave:
         if self.freed:
             return
         self.freed = True
+        if _LOGS.get(self.name) is self.log:
+            del _LOGS[self.name]
         try:
             self.fmu.terminate()
         except Exception:  # noqa: BLE001 - a failed instance may refuse to terminate; freeing must still happen

@@ -1,9 +1,6 @@
-"""The standard closed loop for tests: PHDController -> ArmPlant, plant q, qd fed back."""
-from cosim.system import Component, Connection, System
-
-FEEDBACK = (Connection("plant.q", "ctrl.q"), Connection("plant.qd", "ctrl.qd"), Connection("ctrl.tau", "plant.tau_cmd"))
+"""The standard closed loop for tests, from the FMU fixtures (cosim.scenarios.standard_loop)."""
+from cosim.scenarios.standard_loop import standard_closed_loop
 
 
 def closed_loop(controller_fmu, plant_fmu, ctrl: dict, plant: dict, record=("plant.q", "plant.qd", "ctrl.tau")):
-    return System(components=(Component("ctrl", controller_fmu.path, ctrl), Component("plant", plant_fmu.path, plant)),
-                  connections=FEEDBACK, record=tuple(record))
+    return standard_closed_loop(controller_fmu.path, plant_fmu.path, ctrl, plant, record)

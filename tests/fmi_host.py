@@ -1,14 +1,14 @@
 """A minimal FMI 2.0 co-simulation host over fmpy's low-level API, for tests: instances with captured logs."""
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave
+
+from cosim.slave import logging_callbacks
 
 __all__ = ["FMICallException", "Fmu", "Instance", "refused_at_initialization"]
 
@@ -43,19 +43,11 @@ class Instance:
     messages: list = field(default_factory=list)
 
     def __post_init__(self):
-        def log(_env, _instance, status, _category, message):
-            self.messages.append((status, message.decode("utf-8", "replace")))
-
-        self._logger = fmi2CallbackLoggerTYPE(log)
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = self._logger
-        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
-        self._callbacks.freeMemory = defaultCallbacks.freeMemory
-        addLoggerProxy(ctypes.byref(self._callbacks))
         md = self.fmu.md
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.fmu.unzipped,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+        # fmpy's logger proxy is process-wide: share the project's router (cosim.slave) instead of a second one.
+        self.slave.instantiate(callbacks=logging_callbacks(self.name, self.messages), loggingOn=True)
         self.freed = False
 
     def set(self, **values) -> None:

@@ -1,0 +1,52 @@
+"""The small file beside an SSP that holds what SSP cannot express: input signals and the variables to record.
+
+Format (YAML), for `system.ssp` by default `system.signals.yaml`:
+
+    # phd-cosim signals file
+    signals:                      # input 'component.variable' -> signal (see cosim.signals for the kinds)
+      ctrl.q_des: {kind: step, time: 0.5, after: 1.0}
+      plant.tau_dist: {kind: chirp, amplitude: 4.0, omega0: 4.0, omega1: 40.0, duration: 10.0}
+    record: [plant.q, ctrl.tau]   # optional; default every Real output
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from .signals import signal_from_dict, signal_to_dict
+
+
+def signals_file_for(ssp_path) -> Path:
+    """The default signals file beside an SSP: X.ssp -> X.signals.yaml."""
+    ssp_path = Path(ssp_path)
+    return ssp_path.with_name(ssp_path.stem + ".signals.yaml")
+
+
+def write_signals_file(path, signals: dict, record=()) -> Path:
+    data = {"signals": {target: signal_to_dict(s) for target, s in signals.items()}}
+    if record:
+        data["record"] = list(record)
+    Path(path).write_text("# phd-cosim signals file: input signals and recorded variables for the SSP beside it\n"
+                          + yaml.safe_dump(data, sort_keys=False))
+    return Path(path)
+
+
+def read_signals_file(path) -> tuple[dict, tuple]:
+    """(signals, record) from the file; a table's CSV path is relative to the file's folder."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as error:
+        raise ValueError(f"{path}: not valid YAML: {error}") from None
+    if not isinstance(data, dict) or not set(data) <= {"signals", "record"}:
+        raise ValueError(f"{path}: expected the keys 'signals' and 'record', found {sorted(data) if isinstance(data, dict) else type(data).__name__}")
+    signals = {}
+    for target, spec in (data.get("signals") or {}).items():
+        if not isinstance(spec, dict):
+            raise ValueError(f"{path}: signal for {target} must be a mapping with a 'kind'")
+        try:
+            signals[target] = signal_from_dict(spec, base_dir=path.parent)
+        except (ValueError, OSError) as error:
+            raise ValueError(f"{path}: signal for {target}: {error}") from None
+    return signals, tuple(data.get("record") or ())
