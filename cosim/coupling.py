@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from graphlib import CycleError, TopologicalSorter
 
-from .slave import FmuSlave, SimulationError
+from .slave import ConfigurationError, FmuSlave, SimulationError
 from .system import System, split_name
 
 
@@ -21,17 +21,17 @@ class Coupling:
             (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
             for comp in (sc, tc):
                 if comp not in index:
-                    raise SimulationError(f"connection {c.source} -> {c.target}: no component named {comp!r}")
+                    raise ConfigurationError(f"connection {c.source} -> {c.target}: no component named {comp!r}")
             source, target = slaves[index[sc]], slaves[index[tc]]
             out, inp = source.variable(sv, "output"), target.variable(tv, "input")
             if out.type != "Real" or inp.type != "Real":
-                raise SimulationError(f"connection {c.source} -> {c.target}: only Real variables can be connected "
+                raise ConfigurationError(f"connection {c.source} -> {c.target}: only Real variables can be connected "
                                       f"({out.type} -> {inp.type})")
             if (out.unit or "") != (inp.unit or "") and out.unit and inp.unit:
-                raise SimulationError(f"connection {c.source} -> {c.target}: unit {out.unit!r} does not match "
+                raise ConfigurationError(f"connection {c.source} -> {c.target}: unit {out.unit!r} does not match "
                                       f"{inp.unit!r}")
             if any(w[0] == tv for w in wiring[index[tc]]):
-                raise SimulationError(f"input {c.target} is connected twice")
+                raise ConfigurationError(f"input {c.target} is connected twice")
             if sv not in published[index[sc]]:
                 published[index[sc]].append(sv)
             wiring[index[tc]].append((tv, index[sc], published[index[sc]].index(sv), c.gain, c.offset))
@@ -53,8 +53,13 @@ class Coupling:
         self._fresh[i] = False
 
     def outputs_of(self, i: int):
+        """Component i's connected outputs now; a NaN is refused with the variable's name and the time."""
         if not self._fresh[i]:
-            self._values[i] = list(self.outputs[i].get())
+            values = list(self.outputs[i].get())
+            for name, value in zip(self.outputs[i].names, values):
+                if value != value:
+                    raise SimulationError(f"{self.slaves[i].name}.{name} is NaN at t = {self.slaves[i].time!r} s")
+            self._values[i] = values
             self._fresh[i] = True
         return self._values[i]
 
@@ -85,8 +90,8 @@ class Coupling:
         except CycleError as error:
             cycle = error.args[1]
             path = [edges.get((a, b), "") for a, b in zip(cycle, cycle[1:])]
-            raise SimulationError("algebraic loop " + ("in initialization" if not feedthrough else "") +
-                                  ": " + "; ".join(p for p in path if p)) from None
+            where = "between communication points" if feedthrough else "in initialization"
+            raise ConfigurationError(f"algebraic loop {where}: " + "; ".join(p for p in path if p)) from None
         order = []
         while sorter.is_active():
             ready = sorted(sorter.get_ready())

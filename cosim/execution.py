@@ -12,7 +12,7 @@ from .algorithms import ALGORITHMS
 from .coupling import Coupling
 from .manipulators import InputSignals
 from .observers import Recorder
-from .slave import FmuSlave, SimulationError
+from .slave import ConfigurationError, FmuSlave, SimulationError
 from .system import System
 
 
@@ -88,6 +88,8 @@ def simulate(system: System, config: SimulationConfig) -> np.ndarray:
                 if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
                     bar.update(PROGRESS_CHUNK + 1)
         return recorder.result()
+    except ConfigurationError:
+        raise
     except SimulationError as error:
         raise PartialResultError(str(error), recorder.result() if recorder else np.empty(0)) from error
     finally:

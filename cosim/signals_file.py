@@ -40,7 +40,8 @@ def read_signals_file(path) -> tuple[dict, tuple]:
     except yaml.YAMLError as error:
         raise ValueError(f"{path}: not valid YAML: {error}") from None
     if not isinstance(data, dict) or not set(data) <= {"signals", "record"}:
-        raise ValueError(f"{path}: expected the keys 'signals' and 'record', found {sorted(data) if isinstance(data, dict) else type(data).__name__}")
+        found = sorted(data) if isinstance(data, dict) else type(data).__name__
+        raise ValueError(f"{path}: expected the keys 'signals' and 'record', found {found}")
     signals = {}
     for target, spec in (data.get("signals") or {}).items():
         if not isinstance(spec, dict):

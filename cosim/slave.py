@@ -47,6 +47,10 @@ class SimulationError(RuntimeError):
     """A co-simulation failed; the message names the component, the variable or function, and the time [s]."""
 
 
+class ConfigurationError(SimulationError, ValueError):
+    """The system description does not fit its FMUs (unknown variable, wrong causality, bad connection)."""
+
+
 class FmuSlave:
     """Instantiates `fmu_path` as `name`; `reals_out(names)` / `reals_in(names)` give fast batched accessors."""
 
@@ -65,10 +69,10 @@ class FmuSlave:
     def variable(self, name: str, causality: str | None = None):
         """The model variable `name`, checked to exist (and to have `causality`)."""
         if name not in self.variables:
-            raise SimulationError(f"component {self.name!r} has no variable {name!r}")
+            raise ConfigurationError(f"component {self.name!r} has no variable {name!r}")
         v = self.variables[name]
         if causality and v.causality != causality:
-            raise SimulationError(f"{self.name}.{name} is an {v.causality}, not an {causality}")
+            raise ConfigurationError(f"{self.name}.{name} is an {v.causality}, not an {causality}")
         return v
 
     def _call(self, what: str, function, *args):
@@ -90,7 +94,7 @@ class FmuSlave:
             elif v.type == "Boolean":
                 self._call(f"fmi2SetBoolean({name})", self.fmu.setBoolean, [v.valueReference], [bool(value)])
             else:
-                raise SimulationError(f"{self.name}.{name} is a {v.type}; only numbers can be set")
+                raise ConfigurationError(f"{self.name}.{name} is a {v.type}; only numbers can be set")
 
     def enter_initialization(self, start_time: float) -> None:
         self.time = start_time
@@ -107,8 +111,10 @@ class FmuSlave:
         return RealAccess(self, [self.variable(n, "input").valueReference for n in names], names)
 
     def do_step(self, t: float, h: float) -> None:
+        """Step from t by h [s]; `time` is t while the call runs (errors name it) and t + h after it."""
         self.time = t
         self._call("fmi2DoStep", self.fmu.fmi2DoStep, self.fmu.component, t, h, 1)
+        self.time = t + h
 
     def free(self) -> None:
         """Terminate (best effort) and free the instance; safe to call twice and after any failure."""
@@ -145,4 +151,4 @@ class RealAccess:
                              self.values)
 
 
-__all__ = ["FmuSlave", "RealAccess", "SimulationError"]
+__all__ = ["ConfigurationError", "FmuSlave", "RealAccess", "SimulationError", "logging_callbacks"]

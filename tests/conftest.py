@@ -32,3 +32,13 @@ def signal_source_fmu(fmu_dir) -> Fmu:
 @pytest.fixture(scope="session")
 def plant_fmu(fmu_dir) -> Fmu:
     return Fmu(build_plant(fmu_dir))
+
+
+@pytest.fixture(scope="session")
+def gain_fmu(fmu_dir) -> Fmu:
+    return Fmu(build_fmu(HERE / "fmus" / "gain_fmu.py", [], fmu_dir))
+
+
+@pytest.fixture(scope="session")
+def faulty_fmu(fmu_dir) -> Fmu:
+    return Fmu(build_fmu(HERE / "fmus" / "faulty_fmu.py", [], fmu_dir))

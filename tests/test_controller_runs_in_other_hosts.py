@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ssp_minimal import write_ssp
+from cosim.ssp import write_ssp
+from cosim.system import Component, Connection, System
 
 H, STEPS = 1e-3, 400
 SIGNALS = ("q_des", "qd_des", "q", "qd")
@@ -113,11 +114,10 @@ def test_non_python_host_runs_the_fmu_with_the_documented_recipe(signal_source_f
     binary = tmp_path / "ecos"
     shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)  # shipped without its run bit
     binary.chmod(binary.stat().st_mode | stat.S_IXUSR)
-    ssp = write_ssp(tmp_path / "system.ssp",
-                    {"src": (signal_source_fmu.path, {n: "output" for n in SIGNALS}),
-                     "ctrl": (controller_fmu.path, {**{n: "input" for n in SIGNALS}, "tau": "output"})},
-                    [("src", n, "ctrl", n) for n in SIGNALS],
-                    {"ctrl": {k: float(v) for k, v in PARAMS.items() if k != "law"}})
+    system = System(components=(Component("src", signal_source_fmu.path),
+                                Component("ctrl", controller_fmu.path, PARAMS)),
+                    connections=tuple(Connection(f"src.{n}", f"ctrl.{n}") for n in SIGNALS))
+    ssp = write_ssp(system, tmp_path / "system.ssp")
     recipe = subprocess.run([sys.executable, "-m", "cosim.cli", "host-env"], capture_output=True, text=True,
                             check=True).stdout
     env = dict(os.environ)
@@ -125,7 +125,7 @@ def test_non_python_host_runs_the_fmu_with_the_documented_recipe(signal_source_f
         name, value = line.removeprefix("export ").split("=", 1)
         env[name] = value
     run = subprocess.run([str(binary), "simulate", "--path", str(ssp), "--stepSize", str(H),
-                          "--stopTime", str(STEPS * H), "--parameterSet", "ctrl", "-l", "warn"],
+                          "--stopTime", str(STEPS * H), "--parameterSet", "initialValues", "-l", "warn"],
                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
     results = tmp_path / "system.csv"
     assert run.returncode == 0 and results.is_file(), run.stdout + run.stderr

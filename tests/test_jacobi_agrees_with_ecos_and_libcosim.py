@@ -20,7 +20,8 @@ LINKS = [("plant.q_meas", "ctrl.q"), ("plant.qd_meas", "ctrl.qd"), ("ctrl.tau", 
 
 @pytest.fixture(scope="module")
 def master(controller_fmu, plant_fmu):
-    system = System(components=(Component("ctrl", controller_fmu.path, CTRL), Component("plant", plant_fmu.path, PLANT)),
+    components = (Component("ctrl", controller_fmu.path, CTRL), Component("plant", plant_fmu.path, PLANT))
+    system = System(components=components,
                     connections=tuple(Connection(a, b) for a, b in LINKS), record=("plant.q",))
     q = simulate(system, SimulationConfig(stop_time=STEPS * H, step=H, algorithm="jacobi"))["plant.q"]
     assert q.max() > 1.2  # overshoots: a non-trivial comparison

@@ -4,7 +4,7 @@ import pytest
 
 from closed_loop import closed_loop
 from cosim.execution import PartialResultError, SimulationConfig, simulate
-from cosim.slave import SimulationError
+from cosim.slave import FmuSlave, SimulationError
 from cosim.system import Component, Connection, System
 
 CONFIG = SimulationConfig(stop_time=0.05, step=1e-3)
@@ -47,3 +47,37 @@ def test_failing_fmu_stops_the_run_with_time_and_keeps_the_rows(controller_fmu, 
     # the same process runs the next simulation
     ok = simulate(closed_loop(controller_fmu, plant_fmu, dict(q_des=1.0), {}), CONFIG)
     assert len(ok) == 51
+
+
+def faulty_system(faulty_fmu, signal_source_fmu, mode):
+    return System(components=(Component("src", signal_source_fmu.path),
+                              Component("bad", faulty_fmu.path, {"mode": mode, "fail_at": 3}),
+                              Component("sink", faulty_fmu.path)),
+                  connections=(Connection("src.q", "bad.u"), Connection("bad.y", "sink.u")), record=("bad.y",))
+
+
+@pytest.mark.parametrize("mode,message", [
+    (1, "bad: fmi2DoStep returned Discard at t = 0.003 s"),
+    (2, "bad: fmi2DoStep returned Fatal at t = 0.003 s"),
+    (3, "bad.y is NaN at t = 0.004 s"),
+], ids=["discard", "raises", "nan output"])
+def test_faults_stop_the_run_free_every_instance_and_keep_the_rows(faulty_fmu, signal_source_fmu, monkeypatch,
+                                                                  mode, message):
+    freed = []
+    real_free = FmuSlave.free
+    monkeypatch.setattr(FmuSlave, "free", lambda self: (freed.append(self.name), real_free(self)))
+    with pytest.raises(PartialResultError) as caught:
+        simulate(faulty_system(faulty_fmu, signal_source_fmu, mode), SimulationConfig(stop_time=0.01, step=1e-3))
+    assert message in str(caught.value), str(caught.value)
+    if mode == 2:
+        assert "deliberate failure at step 3" in str(caught.value)  # the FMU's traceback message reaches the user
+    assert sorted(freed) == ["bad", "sink", "src"]
+    assert list(caught.value.result["time"]) == pytest.approx([0.0, 0.001, 0.002, 0.003][: len(caught.value.result)])
+    assert len(caught.value.result) >= 3
+
+
+def test_integer_output_to_real_input_is_a_type_mismatch(faulty_fmu, controller_fmu):
+    system = System(components=(Component("bad", faulty_fmu.path), Component("ctrl", controller_fmu.path)),
+                    connections=(Connection("bad.count", "ctrl.q"),))
+    with pytest.raises(SimulationError, match="only Real variables can be connected \\(Integer -> Real\\)"):
+        simulate(system, CONFIG)

@@ -77,7 +77,8 @@ def test_signals_file_round_trip(tmp_path):
 @pytest.mark.parametrize("damage,message", [
     (lambda p: p.write_bytes(p.read_bytes()[:200]), "cannot be read as an SSP"),
     (lambda p: _replace(p, "SystemStructure.ssd", b"<ssd:Sys"), "is not well-formed XML"),
-    (lambda p: _replace(p, "SystemStructure.ssd", _ssd(p).replace(b'kind="input"', b'kind="sideways"')), "is not valid SSP 1.0"),
+    (lambda p: _replace(p, "SystemStructure.ssd", _ssd(p).replace(b'kind="input"', b'kind="sideways"')),
+     "is not valid SSP 1.0"),
     (lambda p: _replace(p, "SystemStructure.ssd", _ssd(p).replace(b'endElement="plant"', b'endElement="arm"')),
      "refers to component 'arm'"),
     (lambda p: _replace(p, "SystemStructure.ssd", _ssd(p).replace(b'name="plant" source', b'name="ctrl" source')),

@@ -1,7 +1,7 @@
 """Drive unconnected inputs from external signals, evaluated at the start of each macro step and held over it."""
 from __future__ import annotations
 
-from ..slave import FmuSlave, SimulationError
+from ..slave import ConfigurationError, FmuSlave
 from ..system import split_name
 
 
@@ -12,9 +12,9 @@ class InputSignals:
         for target, signal in signals.items():
             component, variable = split_name(target)
             if component not in by_name:
-                raise SimulationError(f"signal on {target}: no component named {component!r}")
+                raise ConfigurationError(f"signal on {target}: no component named {component!r}")
             if target in connected_inputs:
-                raise SimulationError(f"input {target} has both a connection and a signal")
+                raise ConfigurationError(f"input {target} has both a connection and a signal")
             by_name[component].variable(variable, "input")
             groups.setdefault(component, []).append((variable, signal))
         self._groups = [(by_name[c].reals_in([v for v, _ in pairs]), [s for _, s in pairs])

@@ -2,8 +2,8 @@
 
 After initialization the outputs hold the signals at t = 0; after the n-th doStep they hold them at n*h, with h
 the first step size, counted from the steps rather than from the host's t and h (hosts accumulate time or take h as
-a difference of times in floating point), so that every host feeds the controller bit-identical inputs. A host that transfers outputs before stepping (Jacobi) then feeds the controller
-the signals sampled at each grid point.
+a difference of times in floating point), so that every host feeds the controller bit-identical inputs. A host
+that transfers outputs before stepping (Jacobi) then feeds the controller the signals sampled at each grid point.
 """
 import math
 
