@@ -64,6 +64,8 @@ class FmuSlave:
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
         self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
         self.freed = False
+        self.initialized = False  # left initialization mode: fmi2Terminate is allowed
+        self.broken = False       # a call returned Error or Fatal: only fmi2FreeInstance is allowed
         self.time = 0.0
 
     def variable(self, name: str, causality: str | None = None):
@@ -80,6 +82,7 @@ class FmuSlave:
         try:
             return function(*args)
         except FMICallException as error:
+            self.broken = self.broken or error.status >= 3
             said = "; ".join(" ".join(text.split()) for status, text in self.log if status >= 1)
             raise SimulationError(f"{self.name}: {what} returned {STATUS[error.status]} at t = {self.time!r} s"
                                   + (f": {said}" if said else "")) from error
@@ -103,6 +106,7 @@ class FmuSlave:
 
     def exit_initialization(self) -> None:
         self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+        self.initialized = True
 
     def reals_out(self, names) -> "RealAccess":
         return RealAccess(self, [self.variable(n).valueReference for n in names], names)
@@ -117,17 +121,21 @@ class FmuSlave:
         self.time = t + h
 
     def free(self) -> None:
-        """Terminate (best effort) and free the instance; safe to call twice and after any failure."""
+        """Terminate (when the FMI state machine allows it) and free the instance; safe to call twice.
+
+        After Error or Fatal only fmi2FreeInstance is called: pythonfmu drops a failed instance's Python object,
+        and calling into it again (fmi2Terminate) would touch freed memory."""
         if self.freed:
             return
         self.freed = True
+        if self.initialized and not self.broken:
+            try:
+                self.fmu.terminate()
+            except FMICallException:
+                pass  # freeing must still happen
+        self.fmu.freeInstance()
         if _LOGS.get(self.name) is self.log:
             del _LOGS[self.name]
-        try:
-            self.fmu.terminate()
-        except Exception:  # noqa: BLE001 - a failed instance may refuse to terminate; freeing must still happen
-            pass
-        self.fmu.freeInstance()
 
 
 class RealAccess:

@@ -2,35 +2,45 @@
 from __future__ import annotations
 
 import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 HERE = Path(__file__).resolve().parent
 PLUMBING = HERE / "fmi2_plumbing.py"
 
 
-def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.PathLike) -> Path:
+def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.PathLike,
+              private: Mapping[Path, str] | None = None) -> Path:
     """Package `script` (one Fmi2Slave subclass) and the stdlib-only modules it imports as an FMI 2.0 CS FMU.
 
-    The FMU can save and restore its whole state and declares needsExecutionTool = false (it runs on the
-    host's own Python); returns the path of the written `<modelIdentifier>.fmu`.
+    `private` maps shared source files to the module names they get inside this FMU: FMUs loaded into one Python
+    process share `sys.modules`, so a module that several FMUs bundle (the FMI plumbing) needs a name per model,
+    or the first FMU's copy would serve all of them. The FMU can save and restore its whole state and declares
+    needsExecutionTool = false (it runs on the host's own Python); returns the path of `<modelIdentifier>.fmu`.
     """
     from pythonfmu import FmuBuilder  # build-time only
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    folders = [str(Path(f).parent) for f in project_files if str(Path(f).parent) not in sys.path]
-    sys.path[:0] = folders  # pythonfmu imports the script before copying the files it imports
-    try:
-        return Path(FmuBuilder.build_FMU(
-            script, dest=out, project_files=list(project_files),
-            needsExecutionTool=False, canGetAndSetFMUstate=True, canSerializeFMUstate=True))
-    finally:
-        for folder in folders:
-            sys.path.remove(folder)
+    with tempfile.TemporaryDirectory(prefix="phd_cosim_build_") as staging:
+        files = [Path(f) for f in project_files]
+        for source, module in (private or {}).items():
+            files.append(Path(shutil.copy(source, Path(staging) / f"{module}.py")))
+        folders = list(dict.fromkeys(str(f.parent) for f in files))
+        sys.path[:0] = folders  # pythonfmu imports the script before copying the files it imports
+        try:
+            return Path(FmuBuilder.build_FMU(
+                script, dest=out, project_files=files,
+                needsExecutionTool=False, canGetAndSetFMUstate=True, canSerializeFMUstate=True))
+        finally:
+            for folder in folders:
+                sys.path.remove(folder)
 
 
 def build_controller(out_dir: str | os.PathLike = "build/fmu") -> Path:
     """Write `out_dir/PHDController.fmu` and return its path."""
-    return build_fmu(HERE / "phd_controller.py", [PLUMBING, HERE / "phd_law.py"], out_dir)
+    return build_fmu(HERE / "phd_controller.py", [HERE / "phd_law.py"], out_dir,
+                     private={PLUMBING: "PHDController_fmi2_plumbing"})

@@ -9,7 +9,8 @@ from dataclasses import fields
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from fmi2_plumbing import CheckedParameters, Declared, complete_model_description, non_finite_input, register_declared
+from PHDController_fmi2_plumbing import (CheckedParameters, Declared, complete_model_description, non_finite_input,
+                                          register_declared)
 from phd_law import ControllerParams, FilterStep, controller_torque
 
 DEFAULTS = ControllerParams()

@@ -11,4 +11,5 @@ ARM_PLANT = Path(__file__).resolve().parent / "ArmPlant"
 
 def build_plant(out_dir: str | os.PathLike = "build/fmu") -> Path:
     """Write `out_dir/ArmPlant.fmu` and return its path."""
-    return build_fmu(ARM_PLANT / "arm_plant.py", [PLUMBING, ARM_PLANT / "arm_dynamics.py"], out_dir)
+    return build_fmu(ARM_PLANT / "arm_plant.py", [ARM_PLANT / "arm_dynamics.py"], out_dir,
+                     private={PLUMBING: "ArmPlant_fmi2_plumbing"})

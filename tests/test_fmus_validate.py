@@ -69,3 +69,18 @@ def test_plant_interface_is_the_contract(plant_fmu):
     # No direct feedthrough: in particular tau_cmd does not reach q within a communication point.
     assert all(output.dependencies == [] for output in md.outputs)
     assert [o.variable.name for o in md.outputs] == ["q", "qd", "q_meas", "qd_meas", "tau_act"]
+
+
+def test_the_two_fmus_share_no_module_name_but_pythonfmu(controller_fmu, plant_fmu):
+    """FMUs in one Python process share sys.modules: a module both bundled would be served from whichever FMU
+    loaded first, so each carries its own copy of the plumbing under a per-model name."""
+    import zipfile
+
+    def top_level_modules(fmu):
+        with zipfile.ZipFile(fmu.path) as archive:
+            return {n.split("/")[1].removesuffix(".py") for n in archive.namelist()
+                    if n.startswith("resources/") and (n.endswith(".py") or n.count("/") > 1)}
+
+    controller, plant = top_level_modules(controller_fmu), top_level_modules(plant_fmu)
+    assert "PHDController_fmi2_plumbing" in controller and "ArmPlant_fmi2_plumbing" in plant
+    assert controller & plant == {"pythonfmu"}

@@ -81,3 +81,15 @@ def test_integer_output_to_real_input_is_a_type_mismatch(faulty_fmu, controller_
                     connections=(Connection("bad.count", "ctrl.q"),))
     with pytest.raises(SimulationError, match="only Real variables can be connected \\(Integer -> Real\\)"):
         simulate(system, CONFIG)
+
+
+def test_many_fatal_runs_leave_the_process_healthy(faulty_fmu, signal_source_fmu):
+    """pythonfmu drops a failed instance's Python object; calling fmi2Terminate on it afterwards corrupted memory
+    and crashed a later garbage collection. The master now only frees such an instance."""
+    import gc
+
+    for _ in range(10):
+        with pytest.raises(PartialResultError):
+            simulate(faulty_system(faulty_fmu, signal_source_fmu, 2), SimulationConfig(stop_time=0.01, step=1e-3))
+        gc.collect()
+    assert len(simulate(faulty_system(faulty_fmu, signal_source_fmu, 0), CONFIG)) == 51

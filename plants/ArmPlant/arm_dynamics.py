@@ -15,6 +15,7 @@ import math
 import random
 from collections import deque
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 RK4_PHASE_PER_SUBSTEP = 0.05
 """Largest |lambda|*h of an RK4 substep [rad]: global error ~ 1e-8 relative per radian of the fastest mode."""
@@ -70,8 +71,9 @@ class PlantParams:
             rates.append(self.sea_wn * (zeta + math.sqrt(zeta * zeta - 1.0) if zeta > 1.0 else 1.0))
         return max(rates)
 
+    @cached_property
     def max_substep(self) -> float:
-        """Longest RK4 substep [s]."""
+        """Longest RK4 substep [s] (computed once per parameter set)."""
         rate = self.fastest_rate()
         return RK4_PHASE_PER_SUBSTEP / rate if rate > 0.0 else math.inf
 
@@ -114,10 +116,10 @@ def rk4_step(p: PlantParams, x: State, u_d: float, tau_dist: float, h: float) ->
 
 
 def integrate(p: PlantParams, x: State, u_d: float, tau_dist: float, duration: float) -> State:
-    """x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than p.max_substep()."""
+    """x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than p.max_substep."""
     if duration <= 0.0:
         return x
-    n = max(1, math.ceil(duration / p.max_substep() - 1e-9))
+    n = max(1, math.ceil(duration / p.max_substep - 1e-9))
     h = duration / n
     for _ in range(n):
         x = rk4_step(p, x, u_d, tau_dist, h)

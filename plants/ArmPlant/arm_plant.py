@@ -11,7 +11,8 @@ from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from arm_dynamics import DelayLine, Encoder, PlantParams, integrate
-from fmi2_plumbing import CheckedParameters, Declared, complete_model_description, non_finite_input, register_declared
+from ArmPlant_fmi2_plumbing import (CheckedParameters, Declared, complete_model_description, non_finite_input,
+                                     register_declared)
 
 DEFAULTS = PlantParams()
 INPUTS = ("tau_cmd", "tau_dist")
@@ -70,11 +71,14 @@ class ArmPlant(Fmi2Slave):
         if bad:
             self.log(f"{self.instance_name}: {bad}; step at t = {current_time!r} s refused", Fmi2Status.discard)
             return False
-        self._delay.push(current_time, self.tau_cmd)
-        x = self._x
-        for duration, u_d in self._delay.pieces(current_time, current_time + step_size):
-            x = integrate(p, x, u_d, self.tau_dist, duration)
-        self._x = x
+        if p.sea_delay == 0.0:  # no delay: the held command acts over the whole step
+            self._x = integrate(p, self._x, self.tau_cmd, self.tau_dist, step_size)
+        else:
+            self._delay.push(current_time, self.tau_cmd)
+            x = self._x
+            for duration, u_d in self._delay.pieces(current_time, current_time + step_size):
+                x = integrate(p, x, u_d, self.tau_dist, duration)
+            self._x = x
         self._publish(p, step_size=step_size)
         return True
 
