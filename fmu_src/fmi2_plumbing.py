@@ -9,6 +9,8 @@ pythonfmu calls `to_xml()` only when it builds the FMU, so none of the XML work 
 """
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
 from dataclasses import dataclass, fields
 from typing import Callable, Optional, Sequence
@@ -77,6 +79,39 @@ def _parameter_setter(slave, name: str, on_parameter_set: Callable[[], None]) ->
         setattr(slave, name, value)
         on_parameter_set()
     return set_parameter
+
+
+# Methods pythonfmu 0.7.0 calls on the slave through PyObject_CallMethod (and so through handle_py_exception).
+ENTRY_POINTS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step", "terminate",
+                "get_real", "get_integer", "get_boolean", "get_string", "set_real", "set_integer", "set_boolean",
+                "set_string", "_get_fmu_state", "_set_fmu_state")
+
+
+def _balance_pythonfmu_release(slave) -> None:
+    """pythonfmu 0.7.0 releases its references to the slave class, the slave and its log queue once when a slave
+    method raises (handle_py_exception -> cleanPyObject) and again when the instance is freed, because
+    cleanPyObject does not clear its pointers. That double release frees live objects and crashes the host later.
+    Giving pythonfmu one more reference to each, per exception, balances it."""
+    for obj in (type(slave), slave, slave.log_queue):
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+
+
+def survives_exceptions(cls):
+    """Class decorator: an exception escaping any FMI entry point still becomes fmi2Fatal with its message logged,
+    but no longer corrupts the host's memory (see _balance_pythonfmu_release)."""
+    for name in ENTRY_POINTS:
+        method = getattr(cls, name)
+
+        @functools.wraps(method)
+        def guarded(self, *args, _method=method):
+            try:
+                return _method(self, *args)
+            except BaseException:
+                _balance_pythonfmu_release(self)
+                raise
+
+        setattr(cls, name, guarded)
+    return cls
 
 
 class CheckedParameters:

@@ -10,7 +10,7 @@ from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from PHDController_fmi2_plumbing import (CheckedParameters, Declared, complete_model_description, non_finite_input,
-                                          register_declared)
+                                          register_declared, survives_exceptions)
 from phd_law import ControllerParams, FilterStep, controller_torque
 
 DEFAULTS = ControllerParams()
@@ -37,6 +37,7 @@ VARIABLES = (
 )
 
 
+@survives_exceptions
 class PHDController(Fmi2Slave):
     author = "phd-cosim developers"
     description = ("Proportional-and-hysteretic-damping impedance controller (Brissonneau et al.), "

@@ -10,7 +10,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from fmi_host import Fmu  # noqa: E402
-from fmu_src.build import build_controller, build_fmu  # noqa: E402
+from fmu_src.build import PLUMBING, build_controller, build_fmu  # noqa: E402
 from plants.build import build_plant  # noqa: E402
 
 
@@ -41,4 +41,4 @@ def gain_fmu(fmu_dir) -> Fmu:
 
 @pytest.fixture(scope="session")
 def faulty_fmu(fmu_dir) -> Fmu:
-    return Fmu(build_fmu(HERE / "fmus" / "faulty_fmu.py", [], fmu_dir))
+    return Fmu(build_fmu(HERE / "fmus" / "faulty_fmu.py", [], fmu_dir, private={PLUMBING: "Faulty_fmi2_plumbing"}))

@@ -83,13 +83,17 @@ def test_integer_output_to_real_input_is_a_type_mismatch(faulty_fmu, controller_
         simulate(system, CONFIG)
 
 
-def test_many_fatal_runs_leave_the_process_healthy(faulty_fmu, signal_source_fmu):
-    """pythonfmu drops a failed instance's Python object; calling fmi2Terminate on it afterwards corrupted memory
-    and crashed a later garbage collection. The master now only frees such an instance."""
+def test_many_fatal_runs_leave_the_process_healthy(faulty_fmu, signal_source_fmu, controller_fmu, plant_fmu):
+    """pythonfmu 0.7.0 releases a failed slave's references twice (once on the exception, once on free), and the
+    master used to call fmi2Terminate on the dropped slave: both corrupted memory and crashed a later garbage
+    collection. survives_exceptions balances the first, the master frees failed instances without terminating."""
     import gc
 
-    for _ in range(10):
-        with pytest.raises(PartialResultError):
+    bad_beta = closed_loop(controller_fmu, plant_fmu, dict(beta=2.0), {})
+    for _ in range(30):
+        with pytest.raises(PartialResultError, match="Fatal"):
             simulate(faulty_system(faulty_fmu, signal_source_fmu, 2), SimulationConfig(stop_time=0.01, step=1e-3))
+        with pytest.raises(PartialResultError, match="beta = 2.0 is outside the allowed range"):
+            simulate(bad_beta, CONFIG)
         gc.collect()
     assert len(simulate(faulty_system(faulty_fmu, signal_source_fmu, 0), CONFIG)) == 51

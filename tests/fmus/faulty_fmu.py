@@ -1,10 +1,13 @@
 """Faulty: a test FMU that fails on purpose at a chosen step: y = u until step `fail_at`, where `mode` decides
-1 = doStep returns Discard, 2 = doStep raises (fmi2Fatal), 3 = y becomes NaN. `count` is an Integer output."""
+1 = doStep returns Discard, 2 = doStep raises (fmi2Fatal), 3 = y becomes NaN. `count` is an Integer output.
+Like the project's FMUs it uses the plumbing's survives_exceptions guard against pythonfmu's double release."""
 import math
 
+from Faulty_fmi2_plumbing import survives_exceptions
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
 
+@survives_exceptions
 class Faulty(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
