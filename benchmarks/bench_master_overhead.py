@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.execution import SimulationConfig, simulate
-from cosim.scenarios.standard_loop import RECORD, standard_closed_loop
+from cosim.scenarios.standard_loop import RECORD, standard_closed_loop  # plant.q, plant.qd, plant.tau_act, ctrl.tau
 from fmu_src.build import build_controller
 from plants.build import build_plant
 
@@ -34,7 +34,9 @@ def run_master(ctrl_fmu, plant_fmu, steps):
 
 
 def run_raw(ctrl_fmu, plant_fmu, steps):
-    """The same FMI calls as the master's Gauss-Seidel step and recorder, straight through ctypes."""
+    """The FMI calls the master makes per Gauss-Seidel step and record, straight through ctypes: set the
+    controller's inputs, step it, get its torque, set the plant's command, step it, get the plant's feedback and
+    recorded outputs in one call (they are reused as the next step's feedback)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -52,41 +54,33 @@ def run_raw(ctrl_fmu, plant_fmu, steps):
             (s.setInteger if k == "law" else s.setReal)([vr[name][k]], [v])
         slaves.append(s)
     ctrl, plant = slaves
-    plant.exitInitializationMode()
     lib_c, lib_p = ctrl.dll, plant.dll
     c, p = ctrl.component, plant.component
-    Arr, Vr = ctypes.c_double * 4, ctypes.c_uint * 4
-    feedback_vr = Vr(vr["plant"]["q_meas"], vr["plant"]["qd_meas"])
-    feedback_in = Vr(vr["ctrl"]["q"], vr["ctrl"]["qd"])
-    tau_vr, cmd_vr = Vr(vr["ctrl"]["tau"]), Vr(vr["plant"]["tau_cmd"])
-    rec_p = Vr(*[vr["plant"][n.split(".")[1]] for n in RECORD if n.startswith("plant.")])
-    rec_c = Vr(*[vr["ctrl"][n.split(".")[1]] for n in RECORD if n.startswith("ctrl.")])
-    n_p, n_c = sum(n.startswith("plant.") for n in RECORD), sum(n.startswith("ctrl.") for n in RECORD)
-    buf, tau, out_p, out_c = Arr(), Arr(), Arr(), Arr()
-    table = np.empty((steps + 1, 1 + n_p + n_c))
-    lib_p.fmi2GetReal(p, feedback_vr, 2, buf)
-    lib_c.fmi2SetReal(c, feedback_in, 2, buf)
+    plant_names = ["q_meas", "qd_meas"] + [n.split(".")[1] for n in RECORD if n.startswith("plant.")]
+    plant_vr = (ctypes.c_uint * len(plant_names))(*[vr["plant"][n] for n in plant_names])
+    plant_out = (ctypes.c_double * len(plant_names))()
+    feedback_in = (ctypes.c_uint * 2)(vr["ctrl"]["q"], vr["ctrl"]["qd"])
+    tau_vr, cmd_vr, tau = (ctypes.c_uint * 1)(vr["ctrl"]["tau"]), (ctypes.c_uint * 1)(vr["plant"]["tau_cmd"]), \
+        (ctypes.c_double * 1)()
+    n_plant = len(plant_names)
+    table = np.empty((steps + 1, 1 + len(RECORD)))
+    plant.exitInitializationMode()
+    lib_p.fmi2GetReal(p, plant_vr, n_plant, plant_out)
+    lib_c.fmi2SetReal(c, feedback_in, 2, plant_out)
     ctrl.exitInitializationMode()
-
-    def record(row, t):
-        lib_p.fmi2GetReal(p, rec_p, n_p, out_p)
-        lib_c.fmi2GetReal(c, rec_c, n_c, out_c)
-        table[row, 0] = t
-        table[row, 1:1 + n_p] = out_p[:n_p]
-        table[row, 1 + n_p:] = out_c[:n_c]
-
-    record(0, 0.0)
+    lib_c.fmi2GetReal(c, tau_vr, 1, tau)
+    table[0] = [0.0, *plant_out[2:], tau[0]]
     for n in range(steps):
         t = n * H
-        lib_p.fmi2GetReal(p, feedback_vr, 2, buf)
-        lib_c.fmi2SetReal(c, feedback_in, 2, buf)
+        lib_c.fmi2SetReal(c, feedback_in, 2, plant_out)
         if lib_c.fmi2DoStep(c, ctypes.c_double(t), ctypes.c_double(H), 1):
             raise RuntimeError("controller step failed")
         lib_c.fmi2GetReal(c, tau_vr, 1, tau)
         lib_p.fmi2SetReal(p, cmd_vr, 1, tau)
         if lib_p.fmi2DoStep(p, ctypes.c_double(t), ctypes.c_double(H), 1):
             raise RuntimeError("plant step failed")
-        record(n + 1, t + H)
+        lib_p.fmi2GetReal(p, plant_vr, n_plant, plant_out)
+        table[n + 1] = [t + H, *plant_out[2:], tau[0]]
     for s in slaves:
         s.terminate()
         s.freeInstance()
@@ -143,12 +137,15 @@ def main():
     steps = round(parser.parse_args().seconds / H)
     with tempfile.TemporaryDirectory() as build:
         ctrl_fmu, plant_fmu = build_controller(build), build_plant(build)
-        costs = {}
+        costs, q = {}, {}
         for name, run in (("raw ctypes loop", run_raw), ("phd-cosim master", run_master), ("ecos", run_ecos),
                           ("libcosim", run_libcosim)):
-            seconds, _ = run(ctrl_fmu, plant_fmu, steps)
+            seconds, q[name] = run(ctrl_fmu, plant_fmu, steps)
             costs[name] = seconds / steps * 1e6
             print(f"{name:18s} {costs[name]:8.1f} us/step  ({seconds:.2f} s for {steps} steps)")
+    same = np.array_equal(q["raw ctypes loop"], q["phd-cosim master"])
+    print(f"master and raw loop give {'identical' if same else 'DIFFERENT'} trajectories; final q: master "
+          f"{q['phd-cosim master'][-1]:.12f}, ecos (Jacobi) {q['ecos']:.12f} rad")
     master = costs["phd-cosim master"]
     print(f"master / raw ctypes loop = {master / costs['raw ctypes loop']:.3f}   (goal <= 1.3)")
     print(f"ecos / master            = {costs['ecos'] / master:.2f}    (goal >= 8)")

@@ -1,7 +1,8 @@
 """Connections compiled for one run: which outputs feed which inputs, in what order components go.
 
-`Coupling.pull(i)` sets component i's connected inputs from the current outputs of their sources, reading each
-source's outputs again only after that source stepped (`mark_stepped`).
+Each component has one list of published variables: its connected outputs and its recorded variables, read in
+one fmi2GetReal. `Coupling.pull(i)` sets component i's connected inputs from its sources' published values,
+reading a source again only after it stepped (`mark_stepped`); the recorder reads the same values.
 """
 from __future__ import annotations
 
@@ -12,10 +13,10 @@ from .system import System, split_name
 
 
 class Coupling:
-    def __init__(self, system: System, slaves: list[FmuSlave]):
+    def __init__(self, system: System, slaves: list[FmuSlave], record: list[str]):
         self.slaves = slaves
         index = {s.name: i for i, s in enumerate(slaves)}
-        published: list[list[str]] = [[] for _ in slaves]  # per component, its outputs that feed someone
+        published: list[list[str]] = [[] for _ in slaves]  # per component, its connected and recorded variables
         wiring: list[list[tuple]] = [[] for _ in slaves]   # per target, (input, source, output slot, gain, offset)
         for c in system.connections:
             (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
@@ -35,39 +36,61 @@ class Coupling:
             if sv not in published[index[sc]]:
                 published[index[sc]].append(sv)
             wiring[index[tc]].append((tv, index[sc], published[index[sc]].index(sv), c.gain, c.offset))
+        self.record_slots = []  # (component, slot in its published values) per recorded column
+        for qualified in record:
+            component, variable = split_name(qualified)
+            if component not in index:
+                raise ConfigurationError(f"recorded variable {qualified}: no component named {component!r}")
+            if slaves[index[component]].variable(variable).type != "Real":
+                raise ConfigurationError(f"recorded variable {qualified} is not a Real")
+            names = published[index[component]]
+            if variable not in names:
+                names.append(variable)
+            self.record_slots.append((index[component], names.index(variable)))
         self.outputs = [s.reals_out(names) for s, names in zip(slaves, published)]
         self.inputs = [s.reals_in([w[0] for w in wires]) for s, wires in zip(slaves, wiring)]
-        self.wiring = [[w[1:] for w in wires] for wires in wiring]
+        self.wiring = [[(j, *w[1:]) for j, w in enumerate(wires)] for wires in wiring]
         self._fresh = [False] * len(slaves)
         self._values = [None] * len(slaves)
         self.multiples = [c.step_multiple for c in system.components]
+        self._single_rate, self._everyone = all(k == 1 for k in self.multiples), list(range(len(slaves)))
         self.connected_inputs = {f"{slaves[i].name}.{w[0]}" for i, wires in enumerate(wiring) for w in wires}
         self.step_order = self._order(system, feedthrough=True)
         self.init_order = self._order(system, feedthrough=False)
 
     def due(self, n: int) -> list[int]:
         """Components that step at macro step n."""
+        if self._single_rate:
+            return self._everyone
         return [i for i, k in enumerate(self.multiples) if n % k == 0]
 
     def mark_stepped(self, i: int) -> None:
+        """Component i stepped or its inputs changed: read its published values again when next needed."""
         self._fresh[i] = False
 
     def outputs_of(self, i: int):
-        """Component i's connected outputs now; a NaN is refused with the variable's name and the time."""
+        """Component i's published values now; a NaN is refused with the variable's name and the time."""
         if not self._fresh[i]:
-            values = list(self.outputs[i].get())
-            for name, value in zip(self.outputs[i].names, values):
-                if value != value:
-                    raise SimulationError(f"{self.slaves[i].name}.{name} is NaN at t = {self.slaves[i].time!r} s")
+            values = self.outputs[i].get()[: self.outputs[i].n]
+            total = sum(values)  # NaN if any value is (or for inf + -inf, sorted out below): one cheap test
+            if total != total:
+                for name, value in zip(self.outputs[i].names, values):
+                    if value != value:
+                        raise SimulationError(f"{self.slaves[i].name}.{name} is NaN at t = {self.slaves[i].time!r} s")
             self._values[i] = values
             self._fresh[i] = True
         return self._values[i]
 
     def pull(self, i: int) -> None:
         """Set component i's connected inputs: gain * source output + offset."""
-        if self.wiring[i]:
-            self.inputs[i].set([gain * self.outputs_of(src)[slot] + offset
-                                for src, slot, gain, offset in self.wiring[i]])
+        wiring = self.wiring[i]
+        if wiring:
+            target = self.inputs[i].values
+            outputs_of = self.outputs_of
+            for j, src, slot, gain, offset in wiring:
+                target[j] = gain * outputs_of(src)[slot] + offset
+            self.inputs[i].set()
+            self._fresh[i] = False  # outputs with direct feedthrough have changed
 
     def _order(self, system: System, feedthrough: bool) -> list[int]:
         """Components so that each comes after the sources of inputs its outputs depend on (direct feedthrough

@@ -60,7 +60,9 @@ def simulate(system: System, config: SimulationConfig) -> np.ndarray:
     try:
         for component in system.components:
             slaves.append(FmuSlave(component.name, component.fmu))
-        coupling = Coupling(system, slaves)
+        names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
+                                        if v.causality == "output" and v.type == "Real"]
+        coupling = Coupling(system, slaves, names)
         for component in system.components:
             if n_steps % component.step_multiple:
                 raise ValueError(f"component {component.name}: step_multiple = {component.step_multiple} does not "
@@ -69,19 +71,18 @@ def simulate(system: System, config: SimulationConfig) -> np.ndarray:
         for slave, component in zip(slaves, system.components):
             slave.enter_initialization(t0)
             slave.set_start_values(component.start_values)
-        signals.apply(t0)
+        signals.apply(t0, coupling)
         for i in coupling.init_order:  # each after the sources its initial outputs depend on
             coupling.pull(i)
             slaves[i].exit_initialization()
             coupling.mark_stepped(i)
-        names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
-                                        if v.causality == "output" and v.type == "Real"]
-        recorder = Recorder(slaves, names, n_steps // config.record_every + 1)
+        recorder = Recorder(coupling, names, n_steps // config.record_every + 1)
         recorder.sample(t0)
         with _progress_bar(config, n_steps) as bar:
             for n in range(n_steps):
                 t = t0 + n * h
-                signals.apply(t)
+                if signals:
+                    signals.apply(t, coupling)
                 algorithm.step(coupling, n, t, h)
                 if (n + 1) % config.record_every == 0:
                     recorder.sample(t0 + (n + 1) * h)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ctypes
 from collections import deque
+from functools import partial
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
@@ -63,6 +64,14 @@ class FmuSlave:
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
         self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
+        self.component = self.fmu.component
+        dll = self.fmu.dll  # hot-path calls go straight to the binary; fmpy's wrappers cost ~2.5 us a call
+        self.raw_get_real, self.raw_set_real, self._raw_do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
+        for f in (self.raw_get_real, self.raw_set_real):
+            f.argtypes, f.restype = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
+                                     ctypes.POINTER(fmi2Real)], ctypes.c_int
+        self._raw_do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+        self._raw_do_step.restype = ctypes.c_int
         self.freed = False
         self.initialized = False  # left initialization mode: fmi2Terminate is allowed
         self.broken = False       # a call returned Error or Fatal: only fmi2FreeInstance is allowed
@@ -82,10 +91,15 @@ class FmuSlave:
         try:
             return function(*args)
         except FMICallException as error:
-            self.broken = self.broken or error.status >= 3
-            said = "; ".join(" ".join(text.split()) for status, text in self.log if status >= 1)
-            raise SimulationError(f"{self.name}: {what} returned {STATUS[error.status]} at t = {self.time!r} s"
-                                  + (f": {said}" if said else "")) from error
+            self.fail(what, error.status)
+
+    def fail(self, what: str, status: int):
+        """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
+        self.broken = self.broken or status >= 3
+        said = "; ".join(" ".join(text.split()) for level, text in self.log if level >= 1)
+        label = STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
+        raise SimulationError(f"{self.name}: {what} returned {label} at t = {self.time!r} s"
+                              + (f": {said}" if said else ""))
 
     def set_start_values(self, values: dict) -> None:
         for name, value in values.items():
@@ -117,7 +131,9 @@ class FmuSlave:
     def do_step(self, t: float, h: float) -> None:
         """Step from t by h [s]; `time` is t while the call runs (errors name it) and t + h after it."""
         self.time = t
-        self._call("fmi2DoStep", self.fmu.fmi2DoStep, self.fmu.component, t, h, 1)
+        status = self._raw_do_step(self.component, t, h, 1)
+        if status > 1:
+            self.fail("fmi2DoStep", status)
         self.time = t + h
 
     def free(self) -> None:
@@ -139,24 +155,34 @@ class FmuSlave:
 
 
 class RealAccess:
-    """Get or set a fixed list of Real variables of one slave through preallocated ctypes arrays."""
+    """Get or set a fixed list of Real variables of one slave through preallocated ctypes arrays.
+
+    `values` is the ctypes buffer, `bytes` the size of its first n values. The FMI call with all its arguments
+    is bound once (functools.partial), which keeps the per-step cost to the call itself."""
 
     def __init__(self, slave: FmuSlave, vrs: list, names):
         self.slave, self.names, self.n = slave, list(names), len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
-        self.values = (fmi2Real * self.n)()
+        self.values = (fmi2Real * max(1, self.n))()
+        self.bytes = ctypes.sizeof(fmi2Real) * self.n
+        self._get = partial(slave.raw_get_real, slave.component, self.vrs, self.n, self.values)
+        self._set = partial(slave.raw_set_real, slave.component, self.vrs, self.n, self.values)
 
     def get(self) -> "ctypes.Array":
         if self.n:
-            self.slave._call("fmi2GetReal", self.slave.fmu.fmi2GetReal, self.slave.fmu.component, self.vrs, self.n,
-                             self.values)
+            status = self._get()
+            if status > 1:
+                self.slave.fail("fmi2GetReal", status)
         return self.values
 
-    def set(self, values) -> None:
+    def set(self, values=None) -> None:
+        """Send `values` (or, when None, what is already in `self.values`) to the FMU."""
         if self.n:
-            self.values[:] = values
-            self.slave._call("fmi2SetReal", self.slave.fmu.fmi2SetReal, self.slave.fmu.component, self.vrs, self.n,
-                             self.values)
+            if values is not None:
+                self.values[: self.n] = values
+            status = self._set()
+            if status > 1:
+                self.slave.fail("fmi2SetReal", status)
 
 
 __all__ = ["ConfigurationError", "FmuSlave", "RealAccess", "SimulationError", "logging_callbacks"]

@@ -60,6 +60,7 @@ def register_declared(slave, declared: Sequence[Declared], on_parameter_set: Cal
 
     Setting a parameter stores the value and calls on_parameter_set(), so the slave can re-check its parameters.
     """
+    slave._real_names, slave._real_setters = {}, {}
     for row in declared:
         causality = Fmi2Causality[row.causality]
         if row.causality == "parameter":
@@ -70,8 +71,12 @@ def register_declared(slave, declared: Sequence[Declared], on_parameter_set: Cal
             variability = Fmi2Variability.continuous
         setter = _parameter_setter(slave, row.name, on_parameter_set) if row.causality == "parameter" else None
         cls = Integer if row.kind == "Integer" else Real
-        slave.register_variable(cls(row.name, causality=causality, variability=variability,
-                                    description=row.description, setter=setter))
+        variable = cls(row.name, causality=causality, variability=variability, description=row.description,
+                       setter=setter)
+        slave.register_variable(variable)
+        if row.kind == "Real":  # for the fast get_real / set_real of fmi2_entry_points
+            slave._real_names[variable.value_reference] = row.name
+            slave._real_setters[variable.value_reference] = setter
 
 
 def _parameter_setter(slave, name: str, on_parameter_set: Callable[[], None]) -> Callable:
@@ -96,6 +101,27 @@ def _balance_pythonfmu_release(slave) -> None:
         ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
 
 
+def _get_real(self, vrs):
+    """pythonfmu's get_real without its per-variable isinstance checks and getter lambdas."""
+    names = self._real_names
+    try:
+        return [getattr(self, names[vr]) for vr in vrs]
+    except KeyError as error:
+        raise TypeError(f"variable with valueReference={error.args[0]} is not a Real") from None
+
+
+def _set_real(self, vrs, values):
+    names, setters = self._real_names, self._real_setters
+    for vr, value in zip(vrs, values):
+        if vr not in names:
+            raise TypeError(f"variable with valueReference={vr} is not a Real")
+        setter = setters[vr]
+        if setter is None:
+            setattr(self, names[vr], value)
+        else:
+            setter(value)
+
+
 def survives_exceptions(cls):
     """Class decorator: an exception escaping any FMI entry point still becomes fmi2Fatal with its message logged,
     but no longer corrupts the host's memory (see _balance_pythonfmu_release)."""
@@ -112,6 +138,13 @@ def survives_exceptions(cls):
 
         setattr(cls, name, guarded)
     return cls
+
+
+def fmi2_entry_points(cls):
+    """Class decorator for slaves that register their variables with register_declared: fast Real access, and
+    every entry point guarded as by survives_exceptions."""
+    cls.get_real, cls.set_real = _get_real, _set_real
+    return survives_exceptions(cls)
 
 
 class CheckedParameters:

@@ -9,8 +9,8 @@ from dataclasses import fields
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from PHDController_fmi2_plumbing import (CheckedParameters, Declared, complete_model_description, non_finite_input,
-                                          register_declared, survives_exceptions)
+from PHDController_fmi2_plumbing import (CheckedParameters, Declared, complete_model_description, fmi2_entry_points,
+                                          non_finite_input, register_declared)
 from phd_law import ControllerParams, FilterStep, controller_torque
 
 DEFAULTS = ControllerParams()
@@ -37,7 +37,7 @@ VARIABLES = (
 )
 
 
-@survives_exceptions
+@fmi2_entry_points
 class PHDController(Fmi2Slave):
     author = "phd-cosim developers"
     description = ("Proportional-and-hysteretic-damping impedance controller (Brissonneau et al.), "

@@ -33,3 +33,17 @@ def test_algebraic_loop_is_reported_with_its_variables(gain_fmu):
     with pytest.raises(ConfigurationError, match="algebraic loop") as caught:
         simulate(system, SimulationConfig(stop_time=0.1, step=H))
     assert "a.y -> b.u -> b.y" in str(caught.value) and "b.y -> a.u -> a.y" in str(caught.value), str(caught.value)
+
+
+def test_a_signal_on_a_feedthrough_input_reaches_its_output_at_once(gain_fmu):
+    """gain.y = 3*u: with a signal on u, the recorded y after each step is 3 * the signal at that step's start,
+    and a second gain fed by y sees it in the same macro step (Gauss-Seidel)."""
+    from cosim.signals import Sine
+
+    system = System(components=(Component("a", gain_fmu.path, {"k": 3.0}), Component("b", gain_fmu.path, {"k": 2.0})),
+                    connections=(Connection("a.y", "b.u"),), record=("a.y", "b.y"),
+                    signals={"a.u": Sine(amplitude=1.0, omega=5.0)})
+    r = simulate(system, SimulationConfig(stop_time=0.5, step=H))
+    expected = 3.0 * np.sin(5.0 * np.concatenate([[0.0], r["time"][:-1]]))
+    assert np.allclose(r["a.y"], expected, rtol=0, atol=1e-15)
+    assert np.allclose(r["b.y"], 2.0 * expected, rtol=0, atol=1e-15)

@@ -11,9 +11,9 @@ class GaussSeidel(Algorithm):
         self.order = order
 
     def step(self, coupling, n, t, h):
-        due = set(coupling.due(n))
-        for i in self.order if self.order is not None else coupling.step_order:
-            if i in due:
-                coupling.pull(i)
-                coupling.slaves[i].do_step(t, coupling.multiples[i] * h)
-                coupling.mark_stepped(i)
+        order = self.order if self.order is not None else coupling.step_order
+        due = coupling.due(n)
+        for i in order if len(due) == len(order) else [i for i in order if i in due]:
+            coupling.pull(i)
+            coupling.slaves[i].do_step(t, coupling.multiples[i] * h)
+            coupling.mark_stepped(i)

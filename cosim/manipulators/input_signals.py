@@ -17,10 +17,15 @@ class InputSignals:
                 raise ConfigurationError(f"input {target} has both a connection and a signal")
             by_name[component].variable(variable, "input")
             groups.setdefault(component, []).append((variable, signal))
-        self._groups = [(by_name[c].reals_in([v for v, _ in pairs]), [s for _, s in pairs])
+        index = {s.name: i for i, s in enumerate(slaves)}
+        self._groups = [(index[c], by_name[c].reals_in([v for v, _ in pairs]), [s for _, s in pairs])
                         for c, pairs in groups.items()]
 
-    def apply(self, t: float) -> None:
-        """Set every driven input to its signal's value at t [s]."""
-        for access, signals in self._groups:
+    def __bool__(self) -> bool:
+        return bool(self._groups)
+
+    def apply(self, t: float, coupling) -> None:
+        """Set every driven input to its signal's value at t [s]; the component's outputs may follow at once."""
+        for i, access, signals in self._groups:
             access.set([signal(t) for signal in signals])
+            coupling.mark_stepped(i)

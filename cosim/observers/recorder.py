@@ -3,30 +3,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..slave import FmuSlave
+from ..coupling import Coupling
 
 
 class Recorder:
-    """Columns `component.variable`; rows appended by `sample(t)`, each labelled with the time its values hold."""
+    """Columns `component.variable` as given to the Coupling; rows appended by `sample(t)`, each labelled with the
+    time its values hold. Values come from the coupling's published values, fetched at most once per step."""
 
-    def __init__(self, slaves: list[FmuSlave], names: list[str], capacity: int):
-        by_name = {s.name: s for s in slaves}
-        groups: dict[str, list[str]] = {}
-        for qualified in names:
-            component, variable = qualified.split(".", 1)
-            groups.setdefault(component, []).append(variable)
-        self.columns = [f"{c}.{v}" for c, vs in groups.items() for v in vs]
-        self._access = [by_name[c].reals_out(vs) for c, vs in groups.items()]
+    def __init__(self, coupling: Coupling, columns: list[str], capacity: int):
+        self.columns = list(columns)
+        self._coupling = coupling
+        self._slots = coupling.record_slots
         self._table = np.empty((capacity, 1 + len(self.columns)))
         self._rows = 0
 
     def sample(self, t: float) -> None:
+        values_of = self._coupling.outputs_of
         row = self._table[self._rows]
         row[0] = t
-        k = 1
-        for access in self._access:
-            row[k:k + access.n] = access.get()
-            k += access.n
+        row[1:] = [values_of(i)[slot] for i, slot in self._slots]
         self._rows += 1
 
     def result(self) -> np.ndarray:

@@ -11,8 +11,8 @@ from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from arm_dynamics import DelayLine, Encoder, PlantParams, integrate
-from ArmPlant_fmi2_plumbing import (CheckedParameters, Declared, complete_model_description, non_finite_input,
-                                     register_declared, survives_exceptions)
+from ArmPlant_fmi2_plumbing import (CheckedParameters, Declared, complete_model_description, fmi2_entry_points,
+                                     non_finite_input, register_declared)
 
 DEFAULTS = PlantParams()
 INPUTS = ("tau_cmd", "tau_dist")
@@ -42,7 +42,7 @@ VARIABLES = (
 )
 
 
-@survives_exceptions
+@fmi2_entry_points
 class ArmPlant(Fmi2Slave):
     author = "phd-cosim developers"
     description = ("1-DOF arm with gravity and viscous friction, driven through a series-elastic actuator's "
