@@ -152,6 +152,34 @@ def _simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _paper(args: argparse.Namespace) -> int:
+    from cosim.paper import write_paper
+
+    data = write_paper(args.out, workers=args.workers)
+    print(f"{len(data['step'])} step runs, stability margins, impedance and loops in {data['runtime_s']:.1f} s "
+          f"-> {args.out}/report.md, results.json and the figures")
+    return EXIT_OK
+
+
+def _run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from cosim.paper import write_paper
+    from cosim.scenarios.loader import DATA, ScenarioError, load_scenario
+
+    path = Path(args.scenario)
+    if not path.is_file() and (DATA / f"{args.scenario}.yaml").is_file():
+        path = DATA / f"{args.scenario}.yaml"  # a bundled scenario by name, e.g. t1_t3_steps
+    try:
+        load_scenario(path)
+    except ScenarioError as error:
+        print(f"phd-cosim run: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    write_paper(args.out, workers=1, scenarios=[path])
+    print(f"{path.name} -> {args.out}/report.md, results.json and its figures")
+    return EXIT_OK
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="phd-cosim", description="PHD impedance controller co-simulation")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -181,6 +209,17 @@ def make_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--out", default="results.csv", help="results: .csv or .npz (default: results.csv)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     simulate.set_defaults(run=_simulate)
+
+    paper = sub.add_parser("paper", help="reproduce the paper's experiments: figures, report.md, results.json")
+    paper.add_argument("--out", default="out/paper", help="output folder (default: out/paper)")
+    paper.add_argument("--workers", type=int, default=2, help="processes to run the scenarios in (2)")
+    paper.set_defaults(run=_paper)
+
+    run = sub.add_parser("run", help="run one scenario file (or a bundled one by name) and write its results")
+    run.add_argument("scenario", help="a scenario .yaml, or the name of a bundled one: " +
+                     "t1_t3_steps, t4_hardware_steps, t4_stability, f1_frequency, hysteresis_loops")
+    run.add_argument("--out", default="out/run", help="output folder (default: out/run)")
+    run.set_defaults(run=_run)
 
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")
     match.add_argument("--k-pd", type=float, required=True, help="PD stiffness [N.m/rad]")

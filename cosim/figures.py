@@ -1,0 +1,172 @@
+"""PNG figures of the paper's experiments from scenario results (matplotlib, imported only here)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+COLORS = {"PHD": "tab:blue", "PD": "tab:orange"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _plt().close(fig)
+    return path
+
+
+def hysteresis_loops(result: dict, path: Path) -> Path:
+    """Fig. 1: tau against dq for the reference setting and the nu, delta, beta variations."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(8, 6.5), sharex=True, sharey=True)
+    for ax, loop, row in zip(axes.flat, result["loops"], result["hysteresis"]):
+        ax.plot(loop["dq"], loop["tau"], color="tab:blue")
+        ax.set_title(f"{loop['name']}: beta={row['beta']}, delta={row['delta']}, nu={row['nu']}", fontsize=9)
+        ax.text(0.03, 0.92, f"dissipated {row['dissipated_energy_J']:.2f} J/period", transform=ax.transAxes,
+                fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("dq = q_des - q [rad]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("tau [N.m]")
+    fig.suptitle("Fig. 1 - PHD hysteresis loops over one period of q = a cos(w t)")
+    return _save(fig, path)
+
+
+def phases(result: dict, path: Path) -> Path:
+    """Fig. 2: the reference loop by phase (reactive / proactive) and its time response."""
+    plt = _plt()
+    loop = result["loops"][0]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    for phase, color in (("reactive", "tab:red"), ("proactive", "tab:green")):
+        mask = loop["phase"] == phase
+        left.scatter(loop["dq"][mask], loop["tau"][mask], s=2, color=color, label=f"{phase} phase")
+    left.set_xlabel("dq [rad]")
+    left.set_ylabel("tau [N.m]")
+    left.legend(loc="upper left", fontsize=8)
+    left.set_title("(a) phases; the transitions are at dq' = 0", fontsize=9)
+    right.plot(loop["t"], loop["tau"], label="tau [N.m]")
+    right.plot(loop["t"], loop["dq"] * np.max(np.abs(loop["tau"])), label="dq (scaled)", linestyle="--")
+    right.set_xlabel("t [s]")
+    right.legend(fontsize=8)
+    right.set_title("(b) time response to a sinusoidal position", fontsize=9)
+    for ax in (left, right):
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"Fig. 2 - PHD controller force period, {loop['name']}")
+    return _save(fig, path)
+
+
+def step_grid(result: dict, path: Path) -> Path:
+    """Fig. 5: step responses of PD and PHD, one row per case, one column per inertia."""
+    plt = _plt()
+    cases = list(dict.fromkeys(t["case"] for t in result["traces"]))
+    inertias = list(dict.fromkeys(t["inertia"] for t in result["traces"]))
+    fig, axes = plt.subplots(len(cases), len(inertias), figsize=(3.6 * len(inertias), 2.6 * len(cases)),
+                             squeeze=False)
+    rows = {(r["case"], r["controller"], r["inertia"]): r for r in result["step"]}
+    for trace in result["traces"]:
+        ax = axes[cases.index(trace["case"])][inertias.index(trace["inertia"])]
+        row = rows[(trace["case"], trace["controller"], trace["inertia"])]
+        ax.plot(trace["time"], trace["q"], color=COLORS[trace["controller"]],
+                label=f"{trace['controller']} {row['overshoot_pct']:.1f} %")
+        ax.set_title(f"{trace['case']}, m = {trace['inertia']:g} kg.m2", fontsize=9)
+        ax.legend(fontsize=8, loc="lower right")
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("q [rad]")
+    fig.suptitle("Fig. 5 - step responses: PHD overshoot stays put as the inertia changes, PD's does not")
+    return _save(fig, path)
+
+
+def inertia_invariance(result: dict, path: Path) -> Path:
+    """Fig. 6: T.4's two inertias overlaid, each on its own time axis (t / peak time)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    rows = {(r["controller"], r["inertia"]): r for r in result["step"]}
+    for ax, controller in zip(axes, ("PHD", "PD")):
+        for trace, style in zip([t for t in result["traces"] if t["controller"] == controller], ("-", "--")):
+            row = rows[(controller, trace["inertia"])]
+            ax.plot(trace["time"] / row["peak_time_s"], trace["q"], linestyle=style, color=COLORS[controller],
+                    label=f"m = {trace['inertia']:.3g} kg.m2: {row['overshoot_pct']:.1f} %")
+        ax.set_xlim(0, 6)
+        ax.set_xlabel("t / peak time")
+        ax.set_title(f"{controller} ({result['step'][0]['case']}, hardware-like plant)", fontsize=9)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("q [rad]")
+    fig.suptitle("Fig. 6 - the same controller on two inertias 5.36x apart, on normalised time axes")
+    return _save(fig, path)
+
+
+def bode(result: dict, path: Path) -> Path:
+    """Fig. 7: |Z| and arg Z of the model eq. (24) and the three identifications."""
+    plt = _plt()
+    fig, (mag, phase) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True)
+    styles = {"model": ("k-", "complex stiffness eq. (24)"),
+              "position_input": ("o", "q as input (eq. 20)"),
+              "position_input_ideal": ("x", "q as input (ideal eq. 3)"),
+              "torque_input": ("-", "torque as input, ideal actuator"),
+              "torque_input_hardware": ("-", "torque as input, hardware-like plant")}
+    for key, (style, label) in styles.items():
+        points = result["frequency"][key]
+        w = np.array([p["omega"] for p in points])
+        z = np.array([complex(p["re"], p["im"]) for p in points])
+        mag.loglog(w, np.abs(z), style, label=label, markersize=4)
+        phase.semilogx(w, np.degrees(np.unwrap(np.angle(z))), style, label=label, markersize=4)
+    mag.set_ylabel("|Z| [N.m/rad]")
+    phase.set_ylabel("arg Z [deg]")
+    phase.set_xlabel("omega [rad/s]")
+    mag.legend(fontsize=8)
+    for ax in (mag, phase):
+        ax.grid(alpha=0.3, which="both")
+    fig.suptitle("Fig. 7 - F.1 impedance Z = external torque / q")
+    return _save(fig, path)
+
+
+def stability(result: dict, path: Path) -> Path:
+    """The actuator-lag margins of PHD and PD."""
+    plt = _plt()
+    fig, (bandwidth, delay) = plt.subplots(1, 2, figsize=(9, 3.6))
+    names = list(result["stability"])
+    bw = [result["stability"][n]["lowest_bandwidth_hz"]["boundary"] or np.nan for n in names]
+    dl = [1e3 * (result["stability"][n]["largest_delay_s"]["boundary"] or np.nan) for n in names]
+    bandwidth.bar(names, bw, color=[COLORS.get(n, "gray") for n in names])
+    bandwidth.set_ylabel("lowest SEA bandwidth that settles [Hz]")
+    delay.bar(names, dl, color=[COLORS.get(n, "gray") for n in names])
+    delay.set_ylabel("largest delay that settles [ms]")
+    for ax, values, unit in ((bandwidth, bw, "Hz"), (delay, dl, "ms")):
+        for i, v in enumerate(values):
+            ax.text(i, v, f"{v:.3g} {unit}", ha="center", va="bottom", fontsize=9)
+        ax.grid(alpha=0.3, axis="y")
+    fig.suptitle(f"{result['scenario']}: how much actuator lag each controller tolerates")
+    return _save(fig, path)
+
+
+def figures_for(result: dict, out: Path) -> list[Path]:
+    """Every figure a scenario result has, written into `out`."""
+    out.mkdir(parents=True, exist_ok=True)
+    kind, name = result["kind"], result["scenario"]
+    if kind == "hysteresis":
+        return [hysteresis_loops(result, out / "fig1_hysteresis_loops.png"), phases(result, out / "fig2_phases.png")]
+    if kind == "step" and len({t["inertia"] for t in result["traces"]}) == 2:
+        return [inertia_invariance(result, out / f"fig6_{_slug(name)}_inertia_invariance.png")]
+    if kind == "step":
+        return [step_grid(result, out / f"fig5_{_slug(name)}_steps.png")]
+    if kind == "frequency":
+        return [bode(result, out / f"fig7_{_slug(name)}_impedance.png")]
+    return [stability(result, out / f"{_slug(name)}.png")]
+
+
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in name).strip("_").lower()

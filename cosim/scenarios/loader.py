@@ -1,0 +1,45 @@
+"""Read scenario files (YAML data in cosim/scenarios/data, or any path) and check the keys their kind needs."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+DATA = Path(__file__).resolve().parent / "data"
+REQUIRED = {
+    "step": ("name", "inertias", "target", "simulation", "cases", "nominal_inertia"),
+    "stability": ("name", "inertia", "target", "simulation", "settle", "controllers", "bandwidth_hz", "delay_s"),
+    "frequency": ("name", "controller", "inertia", "position_input", "torque_input"),
+    "hysteresis": ("name", "amplitude", "omega", "samples_per_period", "settings"),
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file cannot be used; the message names the file and the key."""
+
+
+def bundled_scenarios() -> list[Path]:
+    """The paper's scenario files, in the order `phd-cosim paper` runs them."""
+    return [DATA / name for name in ("t1_t3_steps.yaml", "t4_hardware_steps.yaml", "t4_stability.yaml",
+                                     "f1_frequency.yaml", "hysteresis_loops.yaml")]
+
+
+def load_scenario(path) -> dict:
+    """The scenario as plain data, with `kind` checked and its required keys present."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise ScenarioError(f"{path}: cannot be read: {error.strerror or error}") from None
+    except yaml.YAMLError as error:
+        raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(error).split())}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: a scenario is a mapping of keys, found {type(data).__name__}")
+    kind = data.get("kind")
+    if kind not in REQUIRED:
+        raise ScenarioError(f"{path}: kind = {kind!r} is not known; it must be one of {sorted(REQUIRED)}")
+    missing = [key for key in REQUIRED[kind] if key not in data]
+    if missing:
+        raise ScenarioError(f"{path}: a {kind} scenario needs the keys {missing}")
+    data["source"] = str(path)
+    return data

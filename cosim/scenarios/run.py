@@ -1,0 +1,19 @@
+"""Run one scenario file through the master and the FMUs: dispatch on its kind."""
+from __future__ import annotations
+
+from .frequency import run_frequency
+from .hysteresis import run_hysteresis
+from .loader import load_scenario
+from .stability import run_stability
+from .step import run_step
+
+RUNNERS = {"step": run_step, "stability": run_stability, "frequency": run_frequency, "hysteresis": run_hysteresis}
+
+
+def run_scenario(path, fmus: dict) -> dict:
+    """The scenario's results; fmus: {'controller': PHDController.fmu, 'plant': ArmPlant.fmu}. Arrays for the
+    figures are under 'traces' / 'loops'; everything else is JSON data."""
+    scenario = load_scenario(path)
+    result = RUNNERS[scenario["kind"]](scenario, fmus)
+    result["source"] = scenario["source"]
+    return result
