@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from graphlib import CycleError, TopologicalSorter
 
-from .slave import ConfigurationError, FmuSlave, SimulationError
+from .slave import ConfigurationError, DiscreteAccess, FmuSlave, SimulationError
 from .system import System, split_name
 
 
@@ -36,13 +36,20 @@ class Coupling:
             if sv not in published[index[sc]]:
                 published[index[sc]].append(sv)
             wiring[index[tc]].append((tv, index[sc], published[index[sc]].index(sv), c.gain, c.offset))
-        self.record_slots = []  # (component, slot in its published values) per recorded column
+        self.record_slots = []  # per recorded column: (component, slot in its published Reals) or (None, reader)
         for qualified in record:
             component, variable = split_name(qualified)
             if component not in index:
                 raise ConfigurationError(f"recorded variable {qualified}: no component named {component!r}")
-            if slaves[index[component]].variable(variable).type != "Real":
-                raise ConfigurationError(f"recorded variable {qualified} is not a Real")
+            slave = slaves[index[component]]
+            kind = slave.variable(variable).type
+            if kind in ("Integer", "Enumeration", "Boolean"):
+                reader = DiscreteAccess(slave, [slave.variable(variable).valueReference],
+                                        "Boolean" if kind == "Boolean" else "Integer")
+                self.record_slots.append((None, reader))
+                continue
+            if kind != "Real":
+                raise ConfigurationError(f"recorded variable {qualified} is a {kind}; only numbers are recorded")
             names = published[index[component]]
             if variable not in names:
                 names.append(variable)

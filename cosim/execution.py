@@ -2,9 +2,9 @@
 grid t_n = start_time + n*step, record, and free every instance whatever happens."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sys
+from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -12,6 +12,7 @@ from .algorithms import ALGORITHMS
 from .coupling import Coupling
 from .manipulators import InputSignals
 from .observers import Recorder
+from .rollback import DiscardRetry
 from .slave import ConfigurationError, FmuSlave, SimulationError
 from .system import System
 
@@ -19,7 +20,9 @@ from .system import System
 @dataclass(frozen=True)
 class SimulationConfig:
     """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step;
-    progress: show a progress bar on runs longer than a second when stderr is a terminal."""
+    progress: show a progress bar on runs longer than a second when stderr is a terminal; discard_retries: when
+    an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
+    (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step)."""
 
     stop_time: float
     step: float
@@ -27,6 +30,7 @@ class SimulationConfig:
     algorithm: str = "gauss-seidel"
     record_every: int = 1
     progress: bool = True
+    discard_retries: int = 0
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time."""
@@ -40,6 +44,21 @@ class SimulationConfig:
         return n
 
 
+class SimulationResult(np.ndarray):
+    """The recorded rows (a numpy structured array with a `time` column [s]); `events` lists what the master did
+    besides plain steps (retried steps: time, step, substeps, reason)."""
+
+    def __array_finalize__(self, obj):
+        self.events = getattr(obj, "events", [])
+
+
+class Observer:
+    """Called as function(steps_done, t) after every `every`-th macro step (for monitoring long runs)."""
+
+    def __init__(self, every: int, function: Callable[[int, float], None]):
+        self.every, self.function = every, function
+
+
 class PartialResultError(SimulationError):
     """A run stopped early; `result` holds every row recorded before the failure."""
 
@@ -48,7 +67,7 @@ class PartialResultError(SimulationError):
         self.result = result
 
 
-def simulate(system: System, config: SimulationConfig) -> np.ndarray:
+def simulate(system: System, config: SimulationConfig, observers: Sequence[Observer] = ()) -> SimulationResult:
     """Run `system` and return its recorded variables as a structured array with a `time` column [s]."""
     n_steps = config.steps()
     if config.algorithm not in ALGORITHMS:
@@ -78,17 +97,30 @@ def simulate(system: System, config: SimulationConfig) -> np.ndarray:
             coupling.mark_stepped(i)
         recorder = Recorder(coupling, names, n_steps // config.record_every + 1)
         recorder.sample(t0)
+        retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
+
+        def take(n: int, t: float, step: float) -> None:
+            if signals:
+                signals.apply(t, coupling)
+            algorithm.step(coupling, n, t, step)
+
         with _progress_bar(config, n_steps) as bar:
             for n in range(n_steps):
                 t = t0 + n * h
-                if signals:
-                    signals.apply(t, coupling)
-                algorithm.step(coupling, n, t, h)
+                if retry:
+                    retry.step(take, n, t, h)
+                else:
+                    take(n, t, h)
                 if (n + 1) % config.record_every == 0:
                     recorder.sample(t0 + (n + 1) * h)
                 if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
                     bar.update(PROGRESS_CHUNK + 1)
-        return recorder.result()
+                for observer in observers:
+                    if (n + 1) % observer.every == 0:
+                        observer.function(n + 1, t + h)
+        result = recorder.result().view(SimulationResult)
+        result.events = retry.events if retry else []
+        return result
     except ConfigurationError:
         raise
     except SimulationError as error:

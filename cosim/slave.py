@@ -48,6 +48,10 @@ class SimulationError(RuntimeError):
     """A co-simulation failed; the message names the component, the variable or function, and the time [s]."""
 
 
+class DiscardError(SimulationError):
+    """An FMU returned fmi2Discard: it could not complete the call (a step it may manage in smaller pieces)."""
+
+
 class ConfigurationError(SimulationError, ValueError):
     """The system description does not fit its FMUs (unknown variable, wrong causality, bad connection)."""
 
@@ -98,8 +102,8 @@ class FmuSlave:
         self.broken = self.broken or status >= 3
         said = "; ".join(" ".join(text.split()) for level, text in self.log if level >= 1)
         label = STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
-        raise SimulationError(f"{self.name}: {what} returned {label} at t = {self.time!r} s"
-                              + (f": {said}" if said else ""))
+        error = DiscardError if status == 2 else SimulationError
+        raise error(f"{self.name}: {what} returned {label} at t = {self.time!r} s" + (f": {said}" if said else ""))
 
     def set_start_values(self, values: dict) -> None:
         for name, value in values.items():
@@ -135,6 +139,19 @@ class FmuSlave:
         if status > 1:
             self.fail("fmi2DoStep", status)
         self.time = t + h
+
+    @property
+    def can_save_state(self) -> bool:
+        return bool(self.md.coSimulation.canGetAndSetFMUstate)
+
+    def get_state(self):
+        return self._call("fmi2GetFMUstate", self.fmu.getFMUstate)
+
+    def set_state(self, state) -> None:
+        self._call("fmi2SetFMUstate", self.fmu.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        self._call("fmi2FreeFMUstate", self.fmu.freeFMUstate, state)
 
     def free(self) -> None:
         """Terminate (when the FMI state machine allows it) and free the instance; safe to call twice.
@@ -185,4 +202,24 @@ class RealAccess:
                 self.slave.fail("fmi2SetReal", status)
 
 
-__all__ = ["ConfigurationError", "FmuSlave", "RealAccess", "SimulationError", "logging_callbacks"]
+class DiscreteAccess:
+    """Read a fixed list of Integer or Boolean variables (recording only; values as Python ints)."""
+
+    def __init__(self, slave: FmuSlave, vrs: list, kind: str):
+        function = getattr(slave.fmu.dll, f"fmi2Get{kind}")
+        function.argtypes = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
+                             ctypes.POINTER(ctypes.c_int)]
+        function.restype = ctypes.c_int
+        self.slave, self.kind, self.n = slave, kind, len(vrs)
+        self.vrs = (fmi2ValueReference * self.n)(*vrs)
+        self.values = (ctypes.c_int * max(1, self.n))()
+        self._get = partial(function, slave.component, self.vrs, self.n, self.values)
+
+    def get(self) -> list[int]:
+        status = self._get()
+        if status > 1:
+            self.slave.fail(f"fmi2Get{self.kind}", status)
+        return self.values[: self.n]
+
+
+__all__ = ["ConfigurationError", "DiscardError", "DiscreteAccess", "FmuSlave", "RealAccess", "SimulationError", "logging_callbacks"]

@@ -21,7 +21,7 @@ class Recorder:
         values_of = self._coupling.outputs_of
         row = self._table[self._rows]
         row[0] = t
-        row[1:] = [values_of(i)[slot] for i, slot in self._slots]
+        row[1:] = [values_of(i)[slot] if i is not None else slot.get()[0] for i, slot in self._slots]
         self._rows += 1
 
     def result(self) -> np.ndarray:

@@ -1,0 +1,62 @@
+"""A discarded macro step is rolled back and retaken in smaller substeps when every component can save its
+state (opt-in, bounded), and the result records it; otherwise the run stops with an error."""
+import zipfile
+
+import numpy as np
+import pytest
+
+from cosim.execution import PartialResultError, SimulationConfig, simulate
+from cosim.signals import Sine
+from cosim.slave import ConfigurationError
+from cosim.system import Component, Connection, System
+
+H = 1e-3
+U = Sine(amplitude=1.0, omega=50.0)
+
+
+def chain(faulty_path, max_step):
+    """src (healthy) -> bad (discards steps longer than max_step from its 4th step on) -> sink."""
+    return System(components=(Component("src", faulty_path),
+                              Component("bad", faulty_path, {"mode": 1, "fail_at": 3, "max_step": max_step}),
+                              Component("sink", faulty_path)),
+                  connections=(Connection("src.y", "bad.u"), Connection("bad.y", "sink.u")),
+                  record=("bad.y", "src.count"), signals={"src.u": U})
+
+
+def test_discarded_steps_are_retaken_in_substeps_and_recorded(faulty_fmu):
+    r = simulate(chain(faulty_fmu.path, 3e-4), SimulationConfig(stop_time=10 * H, step=H, discard_retries=3))
+    # steps 0-2 whole; from step 3 on halves (5e-4) are still too long, quarters pass
+    assert [e["substeps"] for e in r.events] == [4] * 7 and [e["time"] for e in r.events] == pytest.approx(
+        [n * H for n in range(3, 10)])
+    assert "bad: fmi2DoStep returned Discard at t = 0.003 s" in r.events[0]["reason"]
+    # src stepped before bad failed; rolled back, it counts only the steps that were kept (else 9, 15, ...)
+    assert list(r["src.count"]) == [0, 1, 2, 3, 7, 11, 15, 19, 23, 27, 31]
+    # y holds the input of the last substep: the signal at t + 3h/4 for retried steps, at t otherwise
+    starts = [n * H for n in range(3)] + [n * H + 0.75 * H for n in range(3, 10)]
+    assert np.allclose(r["bad.y"][1:], [U(t) for t in starts], rtol=0, atol=1e-15)
+
+
+def test_retries_are_bounded(faulty_fmu):
+    with pytest.raises(PartialResultError, match=r"still discarded after 2 halvings of the step \(4 substeps\)") \
+            as caught:
+        simulate(chain(faulty_fmu.path, 1e-6), SimulationConfig(stop_time=10 * H, step=H, discard_retries=2))
+    assert list(caught.value.result["time"]) == pytest.approx([0.0, H, 2 * H, 3 * H])
+
+
+def test_without_retries_a_discard_stops_the_run(faulty_fmu):
+    with pytest.raises(PartialResultError, match="bad: fmi2DoStep returned Discard at t = 0.003 s"):
+        simulate(chain(faulty_fmu.path, 3e-4), SimulationConfig(stop_time=10 * H, step=H))
+
+
+def test_retry_needs_every_component_to_save_its_state(faulty_fmu, tmp_path):
+    stateless = tmp_path / "Stateless.fmu"
+    with zipfile.ZipFile(faulty_fmu.path) as src, zipfile.ZipFile(stateless, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            if item == "modelDescription.xml":
+                data = data.replace(b'canGetAndSetFMUstate="true"', b'canGetAndSetFMUstate="false"')
+            dst.writestr(item, data)
+    system = System(components=(Component("bad", faulty_fmu.path, {"mode": 1}), Component("old", stateless)),
+                    connections=(Connection("bad.y", "old.u"),))
+    with pytest.raises(ConfigurationError, match="component 'old' cannot get and set its FMU state"):
+        simulate(system, SimulationConfig(stop_time=10 * H, step=H, discard_retries=2))
