@@ -4,10 +4,16 @@ Errors become SimulationError naming the component, the FMI function, the status
 """
 from __future__ import annotations
 
+import atexit
 import ctypes
+import os
+import shutil
+import zipfile
 from collections import deque
 from functools import partial
+from pathlib import Path
 
+import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
@@ -56,14 +62,50 @@ class ConfigurationError(SimulationError, ValueError):
     """The system description does not fit its FMUs (unknown variable, wrong causality, bad connection)."""
 
 
+_EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (and one loaded binary) per FMU file
+
+
+@atexit.register
+def _remove_extracted() -> None:
+    for folder in _EXTRACTED.values():
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def open_fmu(name: str, fmu_path) -> tuple:
+    """(model description, extracted folder) of an FMU file, checked to be a co-simulation FMU with a binary for
+    this platform; ConfigurationError names the component and what is wrong."""
+    path = Path(fmu_path)
+    if not path.is_file():
+        raise ConfigurationError(f"component {name!r}: FMU {path} does not exist")
+    if not zipfile.is_zipfile(path):
+        raise ConfigurationError(f"component {name!r}: {path} is not an FMU (not a zip archive)")
+    try:
+        md = read_model_description(str(path))
+    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
+        raise ConfigurationError(f"component {name!r}: {path.name} has no valid modelDescription.xml: "
+                                 f"{' '.join(str(error).split())}") from None
+    if md.coSimulation is None:
+        raise ConfigurationError(f"component {name!r}: {path.name} is not a co-simulation FMU")
+    with zipfile.ZipFile(path) as archive:
+        platforms = sorted({n.split("/")[1] for n in archive.namelist()
+                            if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")})
+    if fmpy.platform not in platforms:
+        raise ConfigurationError(f"component {name!r}: {path.name} has no binary for {fmpy.platform} (it has: "
+                                 f"{', '.join(platforms) or 'none'})")
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key not in _EXTRACTED or not os.path.isdir(_EXTRACTED[key]):
+        _EXTRACTED[key] = extract(str(path))
+    return md, _EXTRACTED[key]
+
+
 class FmuSlave:
     """Instantiates `fmu_path` as `name`; `reals_out(names)` / `reals_in(names)` give fast batched accessors."""
 
-    def __init__(self, name: str, fmu_path, unzipped: str | None = None):
+    def __init__(self, name: str, fmu_path):
         self.name = name
-        self.md = read_model_description(str(fmu_path))
+        self.md, self.unzipped = open_fmu(name, fmu_path)
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.unzipped = unzipped or extract(str(fmu_path))
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
@@ -222,4 +264,5 @@ class DiscreteAccess:
         return self.values[: self.n]
 
 
-__all__ = ["ConfigurationError", "DiscardError", "DiscreteAccess", "FmuSlave", "RealAccess", "SimulationError", "logging_callbacks"]
+__all__ = ["ConfigurationError", "DiscardError", "DiscreteAccess", "FmuSlave", "RealAccess", "SimulationError",
+           "logging_callbacks", "open_fmu"]

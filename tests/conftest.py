@@ -1,7 +1,9 @@
 """Session fixtures: every FMU the tests use is built once from the working tree, nothing is downloaded."""
 from __future__ import annotations
 
+import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -42,3 +44,16 @@ def gain_fmu(fmu_dir) -> Fmu:
 @pytest.fixture(scope="session")
 def faulty_fmu(fmu_dir) -> Fmu:
     return Fmu(build_fmu(HERE / "fmus" / "faulty_fmu.py", [], fmu_dir, private={PLUMBING: "Faulty_fmi2_plumbing"}))
+
+
+@pytest.fixture(scope="session")
+def status_fmu(fmu_dir) -> Fmu:
+    """StatusFmu, compiled here from tests/fmus/status_fmu (C): it returns fmi2Error or fmi2Fatal on purpose."""
+    source = HERE / "fmus" / "status_fmu"
+    library = fmu_dir / "StatusFmu.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(library), str(source / "status_fmu.c")], check=True)
+    path = fmu_dir / "StatusFmu.fmu"
+    with zipfile.ZipFile(path, "w") as fmu:
+        fmu.write(source / "modelDescription.xml", "modelDescription.xml")
+        fmu.write(library, "binaries/linux64/StatusFmu.so")
+    return Fmu(path)

@@ -97,3 +97,21 @@ def test_many_fatal_runs_leave_the_process_healthy(faulty_fmu, signal_source_fmu
             simulate(bad_beta, CONFIG)
         gc.collect()
     assert len(simulate(faulty_system(faulty_fmu, signal_source_fmu, 0), CONFIG)) == 51
+
+
+@pytest.mark.parametrize("status,label", [(3, "Error"), (4, "Fatal")])
+def test_fmu_returning_error_or_fatal_stops_the_run(status_fmu, signal_source_fmu, monkeypatch, status, label):
+    """A C FMU (pythonfmu has no path to fmi2Error) fails at its 4th step; its own log message reaches the user."""
+    freed = []
+    real_free = FmuSlave.free
+    monkeypatch.setattr(FmuSlave, "free", lambda self: (freed.append(self.name), real_free(self)))
+    system = System(components=(Component("src", signal_source_fmu.path),
+                                Component("c", status_fmu.path, {"status_at_fail": status})),
+                    connections=(Connection("src.q", "c.u"),), record=("c.y",))
+    with pytest.raises(PartialResultError) as caught:
+        simulate(system, CONFIG)
+    message = str(caught.value)
+    assert message.startswith(f"c: fmi2DoStep returned {label} at t = 0.003 s"), message
+    assert f"StatusFmu c: deliberate status {status} at step 3" in message, message
+    assert sorted(freed) == ["c", "src"] and len(caught.value.result) == 4
+    assert len(simulate(system.__class__(components=system.components[:1]), CONFIG)) == 51  # the process goes on

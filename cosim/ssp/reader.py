@@ -5,10 +5,11 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
+from fmpy import read_model_description
 from lxml import etree
 
 from ..system import Component, Connection, System
-from .namespaces import NS
+from .namespaces import FMU_ANNOTATION, NS, PHD
 
 
 class SspError(ValueError):
@@ -45,6 +46,21 @@ def _value(element) -> float | int | bool:
     raise SspError(f"parameter {element.get('name')!r} has no Real, Integer or Boolean value")
 
 
+def _check_guid(element, fmu: Path, where: str, name: str) -> None:
+    """The FMU's GUID must be the one recorded when the SSP was written (when it was: our annotation)."""
+    recorded = element.find(f"ssd:Annotations/ssc:Annotation[@type='{FMU_ANNOTATION}']/{{{PHD}}}Fmu", NS)
+    if recorded is None:
+        return
+    try:
+        guid = read_model_description(str(fmu), validate=False).guid
+    except Exception as error:  # noqa: BLE001 - any unreadable FMU is reported the same way
+        raise SspError(f"{where}: component {name!r}: the FMU's modelDescription.xml cannot be read: "
+                       f"{' '.join(str(error).split())}") from None
+    if guid != recorded.get("guid"):
+        raise SspError(f"{where}: component {name!r}: the FMU's GUID {guid} does not match the GUID "
+                       f"{recorded.get('guid')} recorded in the SSP: the FMU was replaced")
+
+
 def read_ssp(path, fmu_dir) -> System:
     """The System in the SSP at `path`, its FMUs extracted under `fmu_dir` (which must outlive the run)."""
     path, fmu_dir = Path(path), Path(fmu_dir)
@@ -69,6 +85,7 @@ def read_ssp(path, fmu_dir) -> System:
             fmu.write_bytes(archive.read(source))
             if not zipfile.is_zipfile(fmu):
                 raise SspError(f"{where}: component {name!r}: {source} is not an FMU (not a zip archive)")
+            _check_guid(element, fmu, where, name)
             values = {}
             for binding in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
                 parameter_sets = binding.findall("ssd:ParameterValues/ssv:ParameterSet", NS)

@@ -14,9 +14,9 @@ from xml.etree.ElementTree import Element, SubElement, register_namespace, tostr
 from fmpy import read_model_description
 
 from ..system import System, split_name
-from .namespaces import SSC, SSD, SSV
+from .namespaces import FMU_ANNOTATION, PHD, SSC, SSD, SSV
 
-for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV)):
+for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("phd", PHD)):
     register_namespace(_prefix, _uri)
 
 PARAMETER_SET = "initialValues"
@@ -51,6 +51,9 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
             bindings = SubElement(element, f"{{{SSD}}}ParameterBindings")
             SubElement(bindings, f"{{{SSD}}}ParameterBinding", source=source)
             parameter_sets[source] = _parameter_set(component.name, component.start_values, variables)
+        annotations = SubElement(element, f"{{{SSD}}}Annotations")  # lets a reader notice a replaced FMU
+        annotation = SubElement(annotations, f"{{{SSC}}}Annotation", type=FMU_ANNOTATION)
+        SubElement(annotation, f"{{{PHD}}}Fmu", guid=md.guid, modelName=md.modelName)
     connections = SubElement(ssd_system, f"{{{SSD}}}Connections")
     for c in system.connections:
         (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
