@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from typing import Sequence
 
@@ -133,9 +134,9 @@ def _simulate(args: argparse.Namespace) -> int:
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
                                       algorithm=args.algorithm, progress=not args.quiet)
             config.steps()
+            metadata = run_metadata(system, config)
         except (SspError, ValueError, OSError) as error:
             return fail(str(error), EXIT_BAD_INPUT)
-        metadata = run_metadata(system, config)
         try:
             result = simulate(system, config)
         except PartialResultError as error:
@@ -170,12 +171,18 @@ def _run(args: argparse.Namespace) -> int:
     path = Path(args.scenario)
     if not path.is_file() and (DATA / f"{args.scenario}.yaml").is_file():
         path = DATA / f"{args.scenario}.yaml"  # a bundled scenario by name, e.g. t1_t3_steps
+    from cosim.execution import PartialResultError
+    from cosim.slave import SimulationError
+
     try:
         load_scenario(path)
-    except ScenarioError as error:
+        write_paper(args.out, workers=1, scenarios=[path])
+    except (ScenarioError, ValueError) as error:  # ConfigurationError is a ValueError too
         print(f"phd-cosim run: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    write_paper(args.out, workers=1, scenarios=[path])
+    except (PartialResultError, SimulationError) as error:
+        print(f"phd-cosim run: {path.name}: {error}", file=sys.stderr)
+        return EXIT_FAILED
     print(f"{path.name} -> {args.out}/report.md, results.json and its figures")
     return EXIT_OK
 
@@ -231,8 +238,19 @@ def make_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
+    PHD_COSIM_TRACEBACK=1 to see it)."""
     args = make_parser().parse_args(argv)
-    return args.run(args)
+    try:
+        return args.run(args)
+    except KeyboardInterrupt:
+        print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:  # noqa: BLE001 - the last line of defence of a command-line tool
+        if os.environ.get("PHD_COSIM_TRACEBACK"):
+            raise
+        print(f"phd-cosim {args.command}: {type(error).__name__}: {' '.join(str(error).split())}", file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":

@@ -4,9 +4,8 @@ from __future__ import annotations
 import platform
 from importlib.metadata import PackageNotFoundError, version
 
-from fmpy import read_model_description
-
 from .execution import SimulationConfig
+from .slave import open_fmu
 from .system import System
 
 
@@ -20,7 +19,7 @@ def _version(package: str) -> str | None:
 def run_metadata(system: System, config: SimulationConfig) -> dict:
     components = {}
     for c in system.components:
-        md = read_model_description(str(c.fmu))
+        md, _ = open_fmu(c.name, c.fmu)
         components[c.name] = {"fmu": c.fmu.name, "model": md.modelName, "guid": md.guid,
                               "start_values": dict(c.start_values), "step_multiple": c.step_multiple}
     return {

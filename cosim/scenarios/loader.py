@@ -5,6 +5,8 @@ from pathlib import Path
 
 import yaml
 
+from .validation import ScenarioError, check_scenario
+
 DATA = Path(__file__).resolve().parent / "data"
 REQUIRED = {
     "step": ("name", "inertias", "target", "simulation", "cases", "nominal_inertia"),
@@ -14,10 +16,6 @@ REQUIRED = {
 }
 
 
-class ScenarioError(ValueError):
-    """A scenario file cannot be used; the message names the file and the key."""
-
-
 def bundled_scenarios() -> list[Path]:
     """The paper's scenario files, in the order `phd-cosim paper` runs them."""
     return [DATA / name for name in ("t1_t3_steps.yaml", "t4_hardware_steps.yaml", "t4_stability.yaml",
@@ -25,7 +23,7 @@ def bundled_scenarios() -> list[Path]:
 
 
 def load_scenario(path) -> dict:
-    """The scenario as plain data, with `kind` checked and its required keys present."""
+    """The scenario as plain data: `kind` known, its keys present, their values of the right type and range."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text())
@@ -41,5 +39,6 @@ def load_scenario(path) -> dict:
     missing = [key for key in REQUIRED[kind] if key not in data]
     if missing:
         raise ScenarioError(f"{path}: a {kind} scenario needs the keys {missing}")
+    check_scenario(data, str(path))
     data["source"] = str(path)
     return data
