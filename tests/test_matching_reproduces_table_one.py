@@ -7,7 +7,9 @@ import sys
 import pytest
 
 from cosim.analysis.matching import (beta_matching_overshoot, k_phd_matching_frequency, match_pd,
-                                     pd_damped_frequency, pd_overshoot_pct, phd_damped_frequency, phd_overshoot_pct)
+                                     pd_damped_frequency, pd_overshoot_pct, phd_damped_frequency,
+                                     phd_damped_frequency_from_stiffnesses, phd_overshoot_pct, phd_peak_ratio,
+                                     phd_stiffnesses)
 
 
 @pytest.mark.parametrize("b_pd,beta,k_phd", [(89.44, 0.5658, 1288.0), (178.89, 0.879, 2727.0)])
@@ -49,6 +51,16 @@ def test_phd_frequency_is_the_harmonic_mean_of_the_two_stiffnesses():
     k, beta, m = 81.81, 0.88, 0.187
     w1, w2 = math.sqrt(k * (1 - beta) / m), math.sqrt(k * (1 + beta) / m)
     assert phd_damped_frequency(k, beta, m) == pytest.approx(2 * w1 * w2 / (w1 + w2), rel=1e-13)
+    k1, k2 = phd_stiffnesses(k, beta)
+    assert (k1, k2) == pytest.approx((k * 0.12, k * 1.88), rel=1e-15)
+    assert phd_damped_frequency_from_stiffnesses(k1, k2, m) == pytest.approx(phd_damped_frequency(k, beta, m),
+                                                                             rel=1e-13)
+
+
+@pytest.mark.parametrize("beta", [0.1, 0.5658, 0.88, 0.9822])
+def test_peak_ratio_of_the_two_stiffnesses_is_the_overshoot(beta):
+    """Eq. (5) with eq. (4) gives eq. (6): 100 sqrt(k1 / k2) = 100 sqrt((1 - beta) / (1 + beta))."""
+    assert 100 * phd_peak_ratio(*phd_stiffnesses(1000.0, beta)) == pytest.approx(phd_overshoot_pct(beta), rel=1e-14)
 
 
 def test_overdamped_pd_has_no_match():

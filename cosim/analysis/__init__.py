@@ -1,12 +1,14 @@
 """Paper knowledge: predictions of the paper's equations and measurements on simulated results.
 
-matching: eqs. (6), (10)-(13); step_response: overshoot, peak time, damped frequency, settling time;
+matching: eqs. (4)-(13); step_response: overshoot, peak time, damped frequency, settling time;
 frequency_response: describing functions (eq. 15), eq. (24), H1 FRF with coherence."""
 from .frequency_response import complex_stiffness_impedance, describing_function, first_harmonic, h1_frf
 from .matching import (Match, beta_matching_overshoot, k_phd_matching_frequency, match_pd, pd_damped_frequency,
-                       pd_damping_ratio, pd_overshoot_pct, phd_damped_frequency, phd_overshoot_pct)
+                       pd_damping_ratio, pd_overshoot_pct, phd_damped_frequency,
+                       phd_damped_frequency_from_stiffnesses, phd_overshoot_pct, phd_peak_ratio, phd_stiffnesses)
 from .step_response import StepMetrics, step_metrics
 
 __all__ = ["Match", "StepMetrics", "beta_matching_overshoot", "complex_stiffness_impedance", "describing_function",
            "first_harmonic", "h1_frf", "k_phd_matching_frequency", "match_pd", "pd_damped_frequency",
-           "pd_damping_ratio", "pd_overshoot_pct", "phd_damped_frequency", "phd_overshoot_pct", "step_metrics"]
+           "pd_damping_ratio", "pd_overshoot_pct", "phd_damped_frequency", "phd_damped_frequency_from_stiffnesses",
+           "phd_overshoot_pct", "phd_peak_ratio", "phd_stiffnesses", "step_metrics"]

@@ -1,4 +1,5 @@
-"""Step-response predictions of the paper, eqs. (6), (10)-(13): matching PHD gains to a PD controller.
+"""Step-response predictions of the paper, eqs. (4)-(13): PHD's two stiffnesses, overshoot and damped frequency,
+and matching PHD gains to a PD controller.
 
 A PD controller (k_PD [N.m/rad], b_PD [N.m.s/rad]) on an inertia m [kg.m2] has the damping ratio
 zeta = b_PD / (2 sqrt(k_PD m)). The PHD controller with beta from eq. (12) and k_PHD from eq. (13) has the same
@@ -24,6 +25,22 @@ def pd_overshoot_pct(zeta: float) -> float:
 def pd_damped_frequency(k_pd: float, zeta: float, inertia: float) -> float:
     """Eq. (11): sqrt(k_PD / m (1 - zeta^2)) [rad/s]."""
     return math.sqrt(k_pd / inertia * (1.0 - zeta * zeta))
+
+
+def phd_stiffnesses(k_phd: float, beta: float) -> tuple[float, float]:
+    """Eq. (4): (k1, k2) = (k (1 - beta), k (1 + beta)) [N.m/rad], the proactive and reactive stiffness."""
+    return k_phd * (1.0 - beta), k_phd * (1.0 + beta)
+
+
+def phd_peak_ratio(k1: float, k2: float) -> float:
+    """Eq. (5): |q2| / |q1| = sqrt(k1 / k2) between successive peaks (energy conservation)."""
+    return math.sqrt(k1 / k2)
+
+
+def phd_damped_frequency_from_stiffnesses(k1: float, k2: float, inertia: float) -> float:
+    """Eqs. (8)-(9): 2 w1 w2 / (w1 + w2) with w1,2 = sqrt(k1,2 / m) [rad/s]."""
+    w1, w2 = math.sqrt(k1 / inertia), math.sqrt(k2 / inertia)
+    return 2.0 * w1 * w2 / (w1 + w2)
 
 
 def phd_overshoot_pct(beta: float) -> float:
