@@ -26,11 +26,11 @@ class Coupling:
             source, target = slaves[index[sc]], slaves[index[tc]]
             out, inp = source.variable(sv, "output"), target.variable(tv, "input")
             if out.type != "Real" or inp.type != "Real":
-                raise ConfigurationError(f"connection {c.source} -> {c.target}: only Real variables can be connected "
-                                      f"({out.type} -> {inp.type})")
-            if (out.unit or "") != (inp.unit or "") and out.unit and inp.unit:
+                raise ConfigurationError(f"connection {c.source} -> {c.target}: only Real variables can be "
+                                         f"connected ({out.type} -> {inp.type})")
+            if out.unit and inp.unit and out.unit != inp.unit:
                 raise ConfigurationError(f"connection {c.source} -> {c.target}: unit {out.unit!r} does not match "
-                                      f"{inp.unit!r}")
+                                         f"{inp.unit!r}")
             if any(w[0] == tv for w in wiring[index[tc]]):
                 raise ConfigurationError(f"input {c.target} is connected twice")
             if sv not in published[index[sc]]:

@@ -33,9 +33,16 @@ class SimulationConfig:
     discard_retries: int = 0
 
     def steps(self) -> int:
-        """Number of macro steps; the step must divide the simulated time."""
+        """Number of macro steps; the step must divide the simulated time. Checks every field."""
         if not (self.step > 0.0):
             raise ValueError(f"step = {self.step!r} is not allowed; it must be > 0")
+        if self.algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm = {self.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
+        if not (isinstance(self.record_every, int) and self.record_every >= 1):
+            raise ValueError(f"record_every = {self.record_every!r} is not allowed; it must be an integer >= 1")
+        if not (isinstance(self.discard_retries, int) and 0 <= self.discard_retries <= 20):
+            raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
+                             "from 0 to 20")
         ratio = (self.stop_time - self.start_time) / self.step
         n = round(ratio)
         if n < 1 or abs(n - ratio) > 1e-9 * max(1.0, ratio):
@@ -70,33 +77,13 @@ class PartialResultError(SimulationError):
 def simulate(system: System, config: SimulationConfig, observers: Sequence[Observer] = ()) -> SimulationResult:
     """Run `system` and return its recorded variables as a structured array with a `time` column [s]."""
     n_steps = config.steps()
-    if config.algorithm not in ALGORITHMS:
-        raise ValueError(f"algorithm = {config.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
     algorithm = ALGORITHMS[config.algorithm]()
     slaves: list[FmuSlave] = []
     recorder = None
-    t0, h = config.start_time, config.step
     try:
-        for component in system.components:
-            slaves.append(FmuSlave(component.name, component.fmu))
-        names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
-                                        if v.causality == "output" and v.type == "Real"]
-        coupling = Coupling(system, slaves, names)
-        for component in system.components:
-            if n_steps % component.step_multiple:
-                raise ValueError(f"component {component.name}: step_multiple = {component.step_multiple} does not "
-                                 f"divide the {n_steps} macro steps")
-        signals = InputSignals(slaves, system.signals, coupling.connected_inputs)
-        for slave, component in zip(slaves, system.components):
-            slave.enter_initialization(t0)
-            slave.set_start_values(component.start_values)
-        signals.apply(t0, coupling)
-        for i in coupling.init_order:  # each after the sources its initial outputs depend on
-            coupling.pull(i)
-            slaves[i].exit_initialization()
-            coupling.mark_stepped(i)
+        coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves)
         recorder = Recorder(coupling, names, n_steps // config.record_every + 1)
-        recorder.sample(t0)
+        recorder.sample(config.start_time)
         retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
 
         def take(n: int, t: float, step: float) -> None:
@@ -104,8 +91,9 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                 signals.apply(t, coupling)
             algorithm.step(coupling, n, t, step)
 
+        t0, h = config.start_time, config.step
         with _progress_bar(config, n_steps) as bar:
-            for n in range(n_steps):
+            for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
                 t = t0 + n * h
                 if retry:
                     retry.step(take, n, t, h)
@@ -128,6 +116,31 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
     finally:
         for slave in slaves:
             slave.free()
+
+
+def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave]):
+    """Instantiate every component into `slaves` (so the caller frees them whatever happens), check the system
+    against the FMUs, and initialize: start values and signals at t0, then each instance leaves initialization
+    after the sources its initial outputs depend on. Returns (coupling, signals, recorded names)."""
+    for component in system.components:
+        slaves.append(FmuSlave(component.name, component.fmu))
+    names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
+                                    if v.causality == "output" and v.type == "Real"]
+    coupling = Coupling(system, slaves, names)
+    for component in system.components:
+        if n_steps % component.step_multiple:
+            raise ConfigurationError(f"component {component.name}: step_multiple = {component.step_multiple} does "
+                                     f"not divide the {n_steps} macro steps")
+    signals = InputSignals(slaves, system.signals, coupling.connected_inputs)
+    for slave, component in zip(slaves, system.components):
+        slave.enter_initialization(t0)
+        slave.set_start_values(component.start_values)
+    signals.apply(t0, coupling)
+    for i in coupling.init_order:
+        coupling.pull(i)
+        slaves[i].exit_initialization()
+        coupling.mark_stepped(i)
+    return coupling, signals, names
 
 
 PROGRESS_CHUNK = 1023  # update the bar every 1024 steps

@@ -109,7 +109,13 @@ class FmuSlave:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
-        self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
+        try:
+            self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
+        except Exception:  # noqa: BLE001 - fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            _LOGS.pop(name, None)
+            said = "; ".join(" ".join(text.split()) for _, text in self.log)
+            raise ConfigurationError(f"component {name!r}: fmi2Instantiate failed" + (f": {said}" if said else ""))\
+                from None
         self.component = self.fmu.component
         dll = self.fmu.dll  # hot-path calls go straight to the binary; fmpy's wrappers cost ~2.5 us a call
         self.raw_get_real, self.raw_set_real, self._raw_do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
@@ -129,7 +135,7 @@ class FmuSlave:
             raise ConfigurationError(f"component {self.name!r} has no variable {name!r}")
         v = self.variables[name]
         if causality and v.causality != causality:
-            raise ConfigurationError(f"{self.name}.{name} is an {v.causality}, not an {causality}")
+            raise ConfigurationError(f"{self.name}.{name} has causality {v.causality}, not {causality}")
         return v
 
     def _call(self, what: str, function, *args):

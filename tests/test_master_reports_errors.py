@@ -17,8 +17,8 @@ def two(controller_fmu, plant_fmu, *connections):
 
 @pytest.mark.parametrize("connection,message", [
     (("plant.angle", "ctrl.q"), "component 'plant' has no variable 'angle'"),
-    (("plant.q", "ctrl.tau"), "ctrl.tau is an output, not an input"),
-    (("plant.q", "ctrl.k"), "ctrl.k is an parameter, not an input"),
+    (("plant.q", "ctrl.tau"), "ctrl.tau has causality output, not input"),
+    (("plant.q", "ctrl.k"), "ctrl.k has causality parameter, not input"),
     (("arm.q", "ctrl.q"), "no component named 'arm'"),
     (("plant.q", "ctrl.qd"), "unit 'rad' does not match 'rad/s'"),
 ])
@@ -115,3 +115,15 @@ def test_fmu_returning_error_or_fatal_stops_the_run(status_fmu, signal_source_fm
     assert f"StatusFmu c: deliberate status {status} at step 3" in message, message
     assert sorted(freed) == ["c", "src"] and len(caught.value.result) == 4
     assert len(simulate(system.__class__(components=system.components[:1]), CONFIG)) == 51  # the process goes on
+
+
+def test_an_instance_that_cannot_be_created_is_reported_with_the_fmus_reason(status_fmu, signal_source_fmu,
+                                                                            monkeypatch):
+    freed = []
+    real_free = FmuSlave.free
+    monkeypatch.setattr(FmuSlave, "free", lambda self: (freed.append(self.name), real_free(self)))
+    system = System(components=(Component("src", signal_source_fmu.path), Component("refuse", status_fmu.path)))
+    with pytest.raises(SimulationError, match="component 'refuse': fmi2Instantiate failed: StatusFmu: instance "
+                                              "name refuse refused"):
+        simulate(system, CONFIG)
+    assert freed == ["src"]

@@ -1,6 +1,7 @@
 /* StatusFmu: a minimal FMI 2.0 co-simulation FMU in C for tests of how hosts handle fmi2Error and fmi2Fatal
    (pythonfmu cannot return fmi2Error). y = u; from step `fail_at` on, fmi2DoStep logs a message and returns
-   `status_at_fail` (3 = fmi2Error, 4 = fmi2Fatal). Value references: u 0, y 1, fail_at 2, status_at_fail 3. */
+   `status_at_fail` (3 = fmi2Error, 4 = fmi2Fatal). An instance named "refuse" is not created (fmi2Instantiate
+   logs why and returns NULL). Value references: u 0, y 1, fail_at 2, status_at_fail 3. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -41,6 +42,10 @@ EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
 
 EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                                      const fmi2CallbackFunctions *cb, fmi2Boolean visible, fmi2Boolean logging) {
+    if (name && strcmp(name, "refuse") == 0) {
+        cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", "StatusFmu: instance name %s refused", name);
+        return NULL;
+    }
     Instance *in = calloc(1, sizeof(Instance));
     if (!in) return NULL;
     strncpy(in->name, name ? name : "", sizeof(in->name) - 1);
