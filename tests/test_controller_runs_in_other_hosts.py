@@ -16,6 +16,7 @@ import pytest
 
 from cosim.ssp import write_ssp
 from cosim.system import Component, Connection, System
+from other_hosts import ecos_run, libcosim_run
 
 H, STEPS = 1e-3, 400
 SIGNALS = ("q_des", "qd_des", "q", "qd")
@@ -35,58 +36,14 @@ def run_fmpy(src_fmu, ctrl_fmu):
             src.step(n * H, H)
             taus.append(ctrl.get("tau"))
     finally:
-        src.free(), ctrl.free()
+        src.free()
+        ctrl.free()
     return np.array(taus)
 
 
-def run_ecos(src_fmu, ctrl_fmu):
-    from ecospy import EcosSimulation, EcosSimulationStructure
-
-    structure = EcosSimulationStructure()
-    structure.add_model("src", str(src_fmu.path))
-    structure.add_model("ctrl", str(ctrl_fmu.path))
-    for name in SIGNALS:
-        structure.make_real_connection(f"src::{name}", f"ctrl::{name}")
-    structure.add_parameter_set("params", {f"ctrl::{k}": v for k, v in PARAMS.items()})
-    sim = EcosSimulation(structure=structure, step_size=H)
-    try:
-        assert sim.init(parameter_set="params") is not False
-        taus = [sim.get_real("ctrl::tau")]
-        for _ in range(STEPS):
-            sim.step(1)
-            taus.append(sim.get_real("ctrl::tau"))
-        sim.terminate()
-    finally:
-        sim.free()
-        structure.free()
-    return np.array(taus)
-
-
-def run_libcosim(src_fmu, ctrl_fmu):
-    """libcosim initializes on the first step, so its record starts at t = h."""
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    log_output_level(CosimLogLevel.WARNING)
-    execution = CosimExecution.from_step_size(round(H * 1e9))
-    src = execution.add_local_slave(CosimLocalSlave(str(src_fmu.path), "src"))
-    ctrl = execution.add_local_slave(CosimLocalSlave(str(ctrl_fmu.path), "ctrl"))
-    for name in SIGNALS:
-        execution.connect_real_variables(src, src_fmu.vr[name], ctrl, ctrl_fmu.vr[name])
-    for name, value in PARAMS.items():
-        if isinstance(value, int):
-            execution.integer_initial_value(ctrl, ctrl_fmu.vr[name], value)
-        else:
-            execution.real_initial_value(ctrl, ctrl_fmu.vr[name], value)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    taus = []
-    for _ in range(STEPS):
-        execution.step(1)
-        taus.append(observer.last_real_values(ctrl, [ctrl_fmu.vr["tau"]])[0])
-    return np.array(taus)
+def run_other(run, src_fmu, ctrl_fmu):
+    return run("ctrl.tau", STEPS, H, fmus={"src": src_fmu, "ctrl": ctrl_fmu},
+               connections=[(f"src.{n}", f"ctrl.{n}") for n in SIGNALS], values={"ctrl": PARAMS})
 
 
 @pytest.fixture(scope="module")
@@ -97,12 +54,12 @@ def fmpy_taus(signal_source_fmu, controller_fmu):
 
 
 def test_ecos_gives_identical_tau(signal_source_fmu, controller_fmu, fmpy_taus):
-    ecos = run_ecos(signal_source_fmu, controller_fmu)
+    ecos = run_other(ecos_run, signal_source_fmu, controller_fmu)
     assert np.array_equal(ecos, fmpy_taus), np.max(np.abs(ecos - fmpy_taus))
 
 
 def test_libcosim_gives_identical_tau(signal_source_fmu, controller_fmu, fmpy_taus):
-    libcosim = run_libcosim(signal_source_fmu, controller_fmu)
+    libcosim = run_other(libcosim_run, signal_source_fmu, controller_fmu)
     assert np.array_equal(libcosim, fmpy_taus[1:]), np.max(np.abs(libcosim - fmpy_taus[1:]))
 
 

@@ -11,6 +11,7 @@ import pytest
 
 from cosim.execution import SimulationConfig, simulate
 from cosim.system import Component, Connection, System
+from other_hosts import ecos_run, libcosim_run
 
 H, STEPS = 1e-3, 1500
 CTRL = {"q_des": 1.0, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05, "wc": 120.0}
@@ -28,53 +29,15 @@ def master(controller_fmu, plant_fmu):
     return q
 
 
-def test_ecos_equals_the_master(controller_fmu, plant_fmu, master):
-    from ecospy import EcosSimulation, EcosSimulationStructure
+def run_other(run, controller_fmu, plant_fmu):
+    return run("plant.q", STEPS, H, fmus={"ctrl": controller_fmu, "plant": plant_fmu}, connections=LINKS,
+               values={"ctrl": CTRL, "plant": PLANT})
 
-    structure = EcosSimulationStructure()
-    structure.add_model("ctrl", str(controller_fmu.path))
-    structure.add_model("plant", str(plant_fmu.path))
-    for a, b in LINKS:
-        structure.make_real_connection(a.replace(".", "::"), b.replace(".", "::"))
-    values = {f"ctrl::{k}": v for k, v in CTRL.items()} | {f"plant::{k}": v for k, v in PLANT.items()}
-    structure.add_parameter_set("params", values)
-    sim = EcosSimulation(structure=structure, step_size=H)
-    try:
-        sim.init(parameter_set="params")
-        q = [sim.get_real("plant::q")]
-        for _ in range(STEPS):
-            sim.step(1)
-            q.append(sim.get_real("plant::q"))
-        sim.terminate()
-    finally:
-        sim.free()
-        structure.free()
-    assert np.max(np.abs(np.array(q) - master)) < 1e-9
+
+def test_ecos_equals_the_master(controller_fmu, plant_fmu, master):
+    assert np.max(np.abs(run_other(ecos_run, controller_fmu, plant_fmu) - master)) < 1e-9
 
 
 def test_libcosim_equals_the_master(controller_fmu, plant_fmu, master):
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    log_output_level(CosimLogLevel.WARNING)
-    execution = CosimExecution.from_step_size(round(H * 1e9))
-    fmus = {"ctrl": controller_fmu, "plant": plant_fmu}
-    index = {name: execution.add_local_slave(CosimLocalSlave(str(f.path), name)) for name, f in fmus.items()}
-    for a, b in LINKS:
-        (sa, va), (sb, vb) = a.split("."), b.split(".")
-        execution.connect_real_variables(index[sa], fmus[sa].vr[va], index[sb], fmus[sb].vr[vb])
-    for name, values in (("ctrl", CTRL), ("plant", PLANT)):
-        for k, v in values.items():
-            if isinstance(v, int):
-                execution.integer_initial_value(index[name], fmus[name].vr[k], v)
-            else:
-                execution.real_initial_value(index[name], fmus[name].vr[k], v)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    q = []
-    for _ in range(STEPS):
-        execution.step(1)
-        q.append(observer.last_real_values(index["plant"], [plant_fmu.vr["q"]])[0])
-    assert np.max(np.abs(np.array(q) - master[1:])) < 1e-9
+    """libcosim's record starts at t = h."""
+    assert np.max(np.abs(run_other(libcosim_run, controller_fmu, plant_fmu) - master[1:])) < 1e-9

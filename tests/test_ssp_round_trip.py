@@ -11,6 +11,7 @@ from cosim.signals import Chirp, Step
 from cosim.signals_file import read_signals_file, write_signals_file
 from cosim.ssp import SspError, read_ssp, write_ssp
 from cosim.system import Component, Connection, System
+from other_hosts import ecos_run
 
 CTRL = {"q_des": 1.0, "law": 2, "k": 30.0, "b": 1.83, "wc": 120.0}
 PLANT = {"J": 0.187, "mgl": 0.4, "seed": 5}
@@ -50,21 +51,10 @@ def test_fmpys_reader_validates_and_reads_the_same_structure(system, tmp_path):
 
 
 def test_ecos_runs_the_exported_ssp_and_agrees_with_jacobi(system, tmp_path):
-    from ecospy import EcosSimulation
-
     path = write_ssp(system, tmp_path / "loop.ssp", stop_time=1.0)
     master = simulate(system, SimulationConfig(stop_time=1.0, step=1e-3, algorithm="jacobi"))["plant.q"]
-    sim = EcosSimulation(ssp_path=str(path), step_size=1e-3)
-    try:
-        sim.init(parameter_set="initialValues")
-        q = [sim.get_real("plant::q")]
-        for _ in range(1000):
-            sim.step(1)
-            q.append(sim.get_real("plant::q"))
-        sim.terminate()
-    finally:
-        sim.free()
-    assert np.ptp(master) > 0.5 and np.max(np.abs(np.array(q) - master)) < 1e-9
+    q = ecos_run("plant.q", 1000, 1e-3, ssp=path)
+    assert np.ptp(master) > 0.5 and np.max(np.abs(q - master)) < 1e-9
 
 
 def test_signals_file_round_trip(tmp_path):
