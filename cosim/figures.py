@@ -24,6 +24,14 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _label_grid(axes, xlabel: str, ylabel: str) -> None:
+    """Axis labels on the bottom row and the left column of a grid of axes."""
+    for ax in axes[-1]:
+        ax.set_xlabel(xlabel)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(ylabel)
+
+
 def hysteresis_loops(result: dict, path: Path) -> Path:
     """Fig. 1: tau against dq for the reference setting and the nu, delta, beta variations."""
     plt = _plt()
@@ -34,10 +42,7 @@ def hysteresis_loops(result: dict, path: Path) -> Path:
         ax.text(0.03, 0.92, f"dissipated {row['dissipated_energy_J']:.2f} J/period", transform=ax.transAxes,
                 fontsize=8)
         ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("dq = q_des - q [rad]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("tau [N.m]")
+    _label_grid(axes, "dq = q_des - q [rad]", "tau [N.m]")
     fig.suptitle("Fig. 1 - PHD hysteresis loops over one period of q = a cos(w t)")
     return _save(fig, path)
 
@@ -81,10 +86,7 @@ def step_grid(result: dict, path: Path) -> Path:
         ax.set_title(f"{trace['case']}, m = {trace['inertia']:g} kg.m2", fontsize=9)
         ax.legend(fontsize=8, loc="lower right")
         ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("q [rad]")
+    _label_grid(axes, "t [s]", "q [rad]")
     fig.suptitle("Fig. 5 - step responses: PHD overshoot stays put as the inertia changes, PD's does not")
     return _save(fig, path)
 
