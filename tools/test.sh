@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-DEBIAN_PACKAGES="libtbb12"  # ecos (ecospy) links against oneTBB
+DEBIAN_PACKAGES="libtbb12 gcc"  # ecos (ecospy) links against oneTBB; gcc builds the C test FMU
 if ! dpkg -s $DEBIAN_PACKAGES >/dev/null 2>&1; then
     $SUDO apt-get update -qq
     $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $DEBIAN_PACKAGES
