@@ -15,7 +15,8 @@ from cosim.scenarios.standard_loop import standard_closed_loop
 from cosim.slave import ConfigurationError
 from cosim.ssp import SspError, read_ssp, write_ssp
 
-SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,  # the same examples on every CI run
+                    suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 @pytest.fixture(scope="module")
