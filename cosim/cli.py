@@ -132,7 +132,8 @@ def _simulate(args: argparse.Namespace) -> int:
                 signals, record = read_signals_file(signals_path)
                 system = replace(system, signals=signals, record=record or system.record)
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
-                                      algorithm=args.algorithm, progress=not args.quiet)
+                                      algorithm=args.algorithm, progress=not args.quiet,
+                                      discard_retries=args.discard_retries)
             config.steps()
             metadata = run_metadata(system, config)
         except (SspError, ValueError, OSError) as error:
@@ -146,10 +147,12 @@ def _simulate(args: argparse.Namespace) -> int:
             return fail(str(error), EXIT_FAILED)
         except (SimulationError, ValueError) as error:
             return fail(str(error), EXIT_BAD_INPUT)
-        write_result(result, args.out, metadata)
+        write_result(result, args.out, {**metadata, "events": result.events})
     if not args.quiet:
         print(f"{len(result)} rows, t = {result['time'][0]:g} .. {result['time'][-1]:g} s, "
               f"{len(result.dtype.names) - 1} variables -> {args.out}")
+        if result.events:
+            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)")
     return EXIT_OK
 
 
@@ -214,6 +217,8 @@ def make_parser() -> argparse.ArgumentParser:
                           help="override a start value (repeatable)")
     simulate.add_argument("--signals", help="signals file (default: SYSTEM.signals.yaml beside the SSP, if any)")
     simulate.add_argument("--out", default="results.csv", help="results: .csv or .npz (default: results.csv)")
+    simulate.add_argument("--discard-retries", type=int, default=0, metavar="D",
+                          help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     simulate.set_defaults(run=_simulate)
 

@@ -60,3 +60,18 @@ def test_retry_needs_every_component_to_save_its_state(faulty_fmu, tmp_path):
                     connections=(Connection("bad.y", "old.u"),))
     with pytest.raises(ConfigurationError, match="component 'old' cannot get and set its FMU state"):
         simulate(system, SimulationConfig(stop_time=10 * H, step=H, discard_retries=2))
+
+
+def test_cli_retries_discarded_steps_and_records_them(faulty_fmu, tmp_path, capsys):
+    from cosim.cli import main
+    from cosim.results import read_npz
+    from cosim.ssp import write_ssp
+
+    system = chain(faulty_fmu.path, 3e-4)
+    path = write_ssp(System(system.components, system.connections), tmp_path / "chain.ssp", stop_time=10 * H)
+    out = tmp_path / "r.npz"
+    assert main(["simulate", str(path), "--step", str(H), "--discard-retries", "2", "--out", str(out)]) == 0
+    assert "7 discarded steps were retaken in substeps" in capsys.readouterr().out  # steps 3 to 9
+    _, meta = read_npz(out)
+    assert [e["substeps"] for e in meta["events"]] == [4] * 7
+    assert [e["time"] for e in meta["events"]] == pytest.approx([n * H for n in range(3, 10)])
