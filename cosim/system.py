@@ -50,12 +50,6 @@ class System:
     record: tuple = ()
     signals: dict = field(default_factory=dict)
 
-    def component(self, name: str) -> Component:
-        for c in self.components:
-            if c.name == name:
-                return c
-        raise KeyError(f"no component named {name!r}; the system has {[c.name for c in self.components]}")
-
 
 def split_name(qualified: str) -> tuple[str, str]:
     """'comp.var.sub' -> ('comp', 'var.sub')."""
