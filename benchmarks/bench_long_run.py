@@ -11,6 +11,8 @@ import argparse
 import tempfile
 import time
 
+import numpy as np
+
 from cosim.execution import Observer, SimulationConfig, simulate
 from cosim.scenarios.standard_loop import standard_closed_loop
 from fmu_src.build import build_controller
@@ -52,8 +54,10 @@ def main():
         result = simulate(system, config, observers=[Observer(1000, baseline), Observer(chunk, sample)])
     costs = [(b[1] - a[1]) / (b[0] - a[0]) for a, b in zip(samples[1:], samples[2:])]
     print(f"{len(result)} rows recorded; memory from step 1000 to the end: {samples[-1][2] - samples[0][2]:+.1f} MB "
-          f"(goal < 20 MB, the table itself is {result.nbytes / 2 ** 20:.1f} MB, allocated up front)")
-    print(f"cost per step, last chunk / first chunk = {costs[-1] / costs[0]:.3f} (flat: close to 1)")
+          f"(goal < 20 MB; the result table itself is {result.nbytes / 2 ** 20:.1f} MB)")
+    first, last = np.median(costs[:3]), np.median(costs[-3:])
+    print(f"cost per step, median of the last three chunks / of the first three = {last / first:.3f} "
+          "(flat: close to 1)")
 
 
 if __name__ == "__main__":

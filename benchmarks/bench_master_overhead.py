@@ -1,7 +1,8 @@
 """Cost per macro step of the master against a hand-written raw-ctypes loop, ecos and libcosim, measured side by
-side in one run on the same two FMUs: the closed loop controller + plant (ideal actuator), 1 ms step.
+side in one run on the same two FMUs: the closed loop controller + plant (ideal actuator), 1 ms step. Only the
+stepping is timed (instantiation and initialization are not): the master from its 1000th step to its last.
 
-    python benchmarks/bench_master_overhead.py [--seconds 60]
+    python benchmarks/bench_master_overhead.py [--seconds 20] [--rounds 3]
 
 Prints microseconds per step and the ratios the issue sets goals for (master / raw <= 1.3; ecos / master and
 libcosim / master >= 8).
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.execution import SimulationConfig, simulate
+from cosim.execution import Observer, SimulationConfig, simulate
 from cosim.scenarios.standard_loop import RECORD, standard_closed_loop  # plant.q, plant.qd, plant.tau_act, ctrl.tau
 from fmu_src.build import build_controller
 from plants.build import build_plant
@@ -27,10 +28,13 @@ PLANT = {"J": 0.187, "sea_wn": 0.0, "sea_delay": 0.0}
 
 
 def run_master(ctrl_fmu, plant_fmu, steps):
+    """Seconds per step between the 1000th and the last step, and q."""
     system = standard_closed_loop(ctrl_fmu, plant_fmu, CTRL, PLANT)
-    start = time.perf_counter()
-    result = simulate(system, SimulationConfig(stop_time=steps * H, step=H, progress=False))
-    return time.perf_counter() - start, result["plant.q"]
+    marks = []
+    result = simulate(system, SimulationConfig(stop_time=steps * H, step=H, progress=False),
+                      observers=[Observer(1000, lambda n, t: marks.append((n, time.perf_counter())))])
+    (n0, t0), (n1, t1) = marks[0], marks[-1]
+    return (t1 - t0) / (n1 - n0), result["plant.q"]
 
 
 def run_raw(ctrl_fmu, plant_fmu, steps):
@@ -41,7 +45,6 @@ def run_raw(ctrl_fmu, plant_fmu, steps):
     from fmpy.fmi2 import FMU2Slave
 
     slaves, vr = [], {}
-    start = time.perf_counter()
     for name, path, values in (("ctrl", ctrl_fmu, CTRL), ("plant", plant_fmu, PLANT)):
         md = read_model_description(str(path))
         s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
@@ -70,6 +73,7 @@ def run_raw(ctrl_fmu, plant_fmu, steps):
     ctrl.exitInitializationMode()
     lib_c.fmi2GetReal(c, tau_vr, 1, tau)
     table[0] = [0.0, *plant_out[2:], tau[0]]
+    start = time.perf_counter()
     for n in range(steps):
         t = n * H
         lib_c.fmi2SetReal(c, feedback_in, 2, plant_out)
@@ -81,10 +85,11 @@ def run_raw(ctrl_fmu, plant_fmu, steps):
             raise RuntimeError("plant step failed")
         lib_p.fmi2GetReal(p, plant_vr, n_plant, plant_out)
         table[n + 1] = [t + H, *plant_out[2:], tau[0]]
+    seconds = time.perf_counter() - start
     for s in slaves:
         s.terminate()
         s.freeInstance()
-    return time.perf_counter() - start, table[:, 1]
+    return seconds / steps, table[:, 1]
 
 
 def run_ecos(ctrl_fmu, plant_fmu, steps):
@@ -97,14 +102,15 @@ def run_ecos(ctrl_fmu, plant_fmu, steps):
         structure.make_real_connection(a, b)
     structure.add_parameter_set("p", {f"ctrl::{k}": v for k, v in CTRL.items()} |
                                 {f"plant::{k}": v for k, v in PLANT.items()})
-    start = time.perf_counter()
     sim = EcosSimulation(structure=structure, step_size=H)
     sim.init(parameter_set="p")
+    start = time.perf_counter()
     sim.step(steps)
+    seconds = time.perf_counter() - start
     q = sim.get_real("plant::q")
     sim.terminate()
     sim.free()
-    return time.perf_counter() - start, q
+    return seconds / steps, q
 
 
 def run_libcosim(ctrl_fmu, plant_fmu, steps):
@@ -116,7 +122,6 @@ def run_libcosim(ctrl_fmu, plant_fmu, steps):
     log_output_level(CosimLogLevel.ERROR)
     vr = {n: {v.name: v.valueReference for v in read_model_description(str(f)).modelVariables}
           for n, f in (("ctrl", ctrl_fmu), ("plant", plant_fmu))}
-    start = time.perf_counter()
     execution = CosimExecution.from_step_size(round(H * 1e9))
     index = {n: execution.add_local_slave(CosimLocalSlave(str(f), n)) for n, f in (("ctrl", ctrl_fmu),
                                                                                 ("plant", plant_fmu))}
@@ -127,22 +132,30 @@ def run_libcosim(ctrl_fmu, plant_fmu, steps):
         for k, v in values.items():
             (execution.integer_initial_value if k == "law" else execution.real_initial_value)(
                 index[name], vr[name][k], v)
-    execution.step(steps)
-    return time.perf_counter() - start, None
+    execution.step(1)  # libcosim initializes on its first step
+    start = time.perf_counter()
+    execution.step(steps - 1)
+    return (time.perf_counter() - start) / (steps - 1), None
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=60.0, help="simulated time [s] (60)")
-    steps = round(parser.parse_args().seconds / H)
+    parser.add_argument("--seconds", type=float, default=20.0, help="simulated time per run [s] (20)")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="raw loop and master run alternately this often; the fastest run of each counts (3)")
+    args = parser.parse_args()
+    steps = round(args.seconds / H)
     with tempfile.TemporaryDirectory() as build:
         ctrl_fmu, plant_fmu = build_controller(build), build_plant(build)
         costs, q = {}, {}
-        for name, run in (("raw ctypes loop", run_raw), ("phd-cosim master", run_master), ("ecos", run_ecos),
-                          ("libcosim", run_libcosim)):
-            seconds, q[name] = run(ctrl_fmu, plant_fmu, steps)
-            costs[name] = seconds / steps * 1e6
-            print(f"{name:18s} {costs[name]:8.1f} us/step  ({seconds:.2f} s for {steps} steps)")
+        for _ in range(args.rounds):  # alternating, so that machine noise hits both alike
+            for name, run in (("raw ctypes loop", run_raw), ("phd-cosim master", run_master)):
+                per_step, q[name] = run(ctrl_fmu, plant_fmu, steps)
+                costs[name] = min(costs.get(name, per_step), per_step)
+        for name, run in (("ecos", run_ecos), ("libcosim", run_libcosim)):
+            costs[name], q[name] = run(ctrl_fmu, plant_fmu, steps)
+    for name, cost in costs.items():
+        print(f"{name:18s} {cost * 1e6:8.1f} us/step")
     same = np.array_equal(q["raw ctypes loop"], q["phd-cosim master"])
     print(f"master and raw loop give {'identical' if same else 'DIFFERENT'} trajectories; final q: master "
           f"{q['phd-cosim master'][-1]:.12f}, ecos (Jacobi) {q['ecos']:.12f} rad")

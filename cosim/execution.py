@@ -82,7 +82,7 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
     recorder = None
     try:
         coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves)
-        recorder = Recorder(coupling, names, n_steps // config.record_every + 1)
+        recorder = Recorder(coupling, names)
         recorder.sample(config.start_time)
         retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
 
@@ -91,16 +91,19 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                 signals.apply(t, coupling)
             algorithm.step(coupling, n, t, step)
 
-        t0, h = config.start_time, config.step
+        t0, h, every, sample = config.start_time, config.step, config.record_every, recorder.sample
+        plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
         with _progress_bar(config, n_steps) as bar:
             for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
                 t = t0 + n * h
-                if retry:
+                if plain:
+                    plain(coupling, n, t, h)
+                elif retry:
                     retry.step(take, n, t, h)
                 else:
                     take(n, t, h)
-                if (n + 1) % config.record_every == 0:
-                    recorder.sample(t0 + (n + 1) * h)
+                if (n + 1) % every == 0:
+                    sample(t0 + (n + 1) * h)
                 if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
                     bar.update(PROGRESS_CHUNK + 1)
                 for observer in observers:
