@@ -13,7 +13,8 @@ class GaussSeidel(Algorithm):
     def step(self, coupling, n, t, h):
         order = self.order if self.order is not None else coupling.step_order
         due = coupling.due(n)
-        pull, slaves, multiples, mark_stepped = coupling.pull, coupling.slaves, coupling.multiples, coupling.mark_stepped
+        pull, slaves, multiples = coupling.pull, coupling.slaves, coupling.multiples
+        mark_stepped = coupling.mark_stepped
         for i in order if len(due) == len(order) else [i for i in order if i in due]:
             pull(i)
             slaves[i].do_step(t, multiples[i] * h)

@@ -6,14 +6,12 @@ Torque as input: the closed loop with a chirp on plant.tau_dist; Z = 1 / H1(q / 
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..analysis import complex_stiffness_impedance, describing_function, h1_frf
 from ..execution import SimulationConfig, simulate
-from ..signals import Chirp, Sine
-from ..system import Component, System
+from ..signals import Chirp
+from .prescribed_motion import controller_on_sinusoid
 from .standard_loop import standard_closed_loop
 
 
@@ -23,17 +21,9 @@ def omegas(spec: dict) -> np.ndarray:
 
 def position_input_impedance(fmus: dict, params: dict, inertia: float, amplitude: float, omega: float,
                              samples_per_period: int, periods: int) -> complex:
-    """Z at one frequency with q prescribed; the controller's torque after step n belongs to the inputs of t_n."""
-    period = 2.0 * math.pi / omega
-    system = System(components=(Component("ctrl", fmus["controller"], params),),
-                    signals={"ctrl.q": Sine(amplitude, omega, phase=math.pi / 2),
-                             "ctrl.qd": Sine(-amplitude * omega, omega)},
-                    record=("ctrl.tau",))
-    r = simulate(system, SimulationConfig(stop_time=periods * period, step=period / samples_per_period,
-                                          progress=False))
-    t = r["time"][:-1]
-    q = amplitude * np.cos(omega * t)
-    return complex(-inertia * omega ** 2 + describing_function(t, q, -r["ctrl.tau"][1:], omega))
+    """Z at one frequency with q prescribed."""
+    t, tau = controller_on_sinusoid(fmus, params, amplitude, omega, samples_per_period, periods)
+    return complex(-inertia * omega ** 2 + describing_function(t, amplitude * np.cos(omega * t), -tau, omega))
 
 
 def torque_input_impedance(fmus: dict, params: dict, inertia: float, spec: dict, plant: dict) -> dict:

@@ -1,27 +1,18 @@
 """Hysteresis loops (Figs. 1, 2): the controller's torque against dq = q_des - q for q = a cos(w t), q_des = 0."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..execution import SimulationConfig, simulate
-from ..signals import Sine
-from ..system import Component, System
+from .prescribed_motion import controller_on_sinusoid
 
 
 def loop(fmus: dict, params: dict, amplitude: float, omega: float, samples: int) -> dict:
     """One period: t [s], dq [rad], tau [N.m] and the phase of each sample ('reactive' while |dq| grows,
     'proactive' while it shrinks), the torque after step n paired with the inputs of t_n."""
-    period = 2.0 * math.pi / omega
-    system = System(components=(Component("ctrl", fmus["controller"], {"law": 1, **params}),),
-                    signals={"ctrl.q": Sine(amplitude, omega, phase=math.pi / 2),
-                             "ctrl.qd": Sine(-amplitude * omega, omega)}, record=("ctrl.tau",))
-    r = simulate(system, SimulationConfig(stop_time=period, step=period / samples, progress=False))
-    t = r["time"][:-1]
+    t, tau = controller_on_sinusoid(fmus, {"law": 1, **params}, amplitude, omega, samples)
     dq, dqd = -amplitude * np.cos(omega * t), amplitude * omega * np.sin(omega * t)
     phase = np.where(dq * dqd > 0, "reactive", "proactive")
-    return {"t": t, "dq": dq, "tau": r["ctrl.tau"][1:], "phase": phase}
+    return {"t": t, "dq": dq, "tau": tau, "phase": phase}
 
 
 def dissipated_energy(dq: np.ndarray, tau: np.ndarray) -> float:
