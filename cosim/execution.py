@@ -1,5 +1,5 @@
 """Run a System: instantiate, initialize with outputs propagated through the connections, step on an integer
-grid t_n = start_time + n*step, record, and free every instance whatever happens."""
+grid t_n = start_time + n*step (exact, see cosim.time_grid), record, and free every instance whatever happens."""
 from __future__ import annotations
 
 import sys
@@ -15,6 +15,7 @@ from .observers import Recorder
 from .rollback import DiscardRetry
 from .slave import ConfigurationError, FmuSlave, SimulationError
 from .system import System
+from .time_grid import TimeGrid
 
 
 @dataclass(frozen=True)
@@ -91,11 +92,13 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                 signals.apply(t, coupling)
             algorithm.step(coupling, n, t, step)
 
-        t0, h, every, sample = config.start_time, config.step, config.record_every, recorder.sample
+        grid, h, every, sample = TimeGrid(config.start_time, config.step), config.step, config.record_every, \
+            recorder.sample
         plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
+        t_next = grid(0)
         with _progress_bar(config, n_steps) as bar:
             for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
-                t = t0 + n * h
+                t, t_next = t_next, grid(n + 1)
                 if plain:
                     plain(coupling, n, t, h)
                 elif retry:
@@ -103,12 +106,12 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                 else:
                     take(n, t, h)
                 if (n + 1) % every == 0:
-                    sample(t0 + (n + 1) * h)
+                    sample(t_next)
                 if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
                     bar.update(PROGRESS_CHUNK + 1)
                 for observer in observers:
                     if (n + 1) % observer.every == 0:
-                        observer.function(n + 1, t + h)
+                        observer.function(n + 1, t_next)
         result = recorder.result().view(SimulationResult)
         result.events = retry.events if retry else []
         return result

@@ -1,4 +1,6 @@
 """Results are labelled with the times their values hold: t_n = start + n*h exactly, first row after init."""
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,20 @@ def system(controller_fmu, plant_fmu):
 def test_time_column_is_the_integer_grid(system):
     r = simulate(system, SimulationConfig(stop_time=1.0, step=0.1, algorithm="jacobi"))
     assert r.dtype.names == ("time", "plant.q", "plant.qd", "ctrl.tau")
-    assert np.array_equal(r["time"], np.arange(11) * 0.1) and r["time"][-1] == 1.0
+    exact = [float(Fraction(n, 10)) for n in range(11)]  # the floats nearest to n/10, not n*0.1
+    assert r["time"].tolist() == exact and r["time"][-1] == 1.0
+    assert r["time"][3] == 0.3 != 3 * 0.1  # a case that would fail with accumulated or multiplied floats
+
+
+def test_grid_times_read_as_the_decimals_of_the_step(system, tmp_path):
+    from cosim.results import read_csv, write_csv
+
+    r = simulate(system, SimulationConfig(start_time=0.2, stop_time=1.5, step=0.1, algorithm="jacobi"))
+    path = write_csv(r, tmp_path / "r.csv")
+    texts = [line.split(",")[0] for line in path.read_text().splitlines()[1:]]
+    assert texts == [repr(round(t, 12)) for t in r["time"].tolist()]  # 0.3, not 0.30000000000000004
+    assert texts[:3] == ["0.2", "0.3", "0.4"] and texts[-1] == "1.5"
+    assert read_csv(path)["time"].tolist() == r["time"].tolist()
 
 
 def test_first_row_holds_the_initialized_values(system):
@@ -25,7 +40,7 @@ def test_first_row_holds_the_initialized_values(system):
 
 def test_record_every_keeps_every_nth_row(system):
     r = simulate(system, SimulationConfig(stop_time=0.1, step=1e-3, record_every=10))
-    assert np.allclose(r["time"], np.arange(11) * 0.01, rtol=0, atol=1e-15) and len(r) == 11
+    assert r["time"].tolist() == [float(Fraction(n, 100)) for n in range(11)] and len(r) == 11
 
 
 @pytest.mark.parametrize("stop,step", [(1.0, 0.3), (1.0, 0.0), (1.0, -1e-3)])

@@ -1,0 +1,48 @@
+"""The communication points t_n = start + n*step [s], computed exactly and rounded once.
+
+`start + n*step` in floating point drifts (3*0.1 = 0.30000000000000004). Here start and step are taken as the
+decimals the user wrote (the shortest text that reads back as the same float, `repr`), t_n is computed in integer
+ticks of their common denominator and divided once, so each t_n is the float nearest to the exact decimal value:
+a 0.1 s step gives 0.3, and the CSV shows 0.3.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+from math import lcm
+
+import numpy as np
+
+
+def exact(value: float | str) -> Fraction:
+    """The decimal a float was written as (its shortest round-trip text), or the text itself, as a fraction."""
+    return Fraction(value if isinstance(value, str) else repr(float(value)))
+
+
+class TimeGrid:
+    """t(n) = start + n*step, exactly, as the nearest float; start and step [s] as floats or decimal text."""
+
+    def __init__(self, start: float | str, step: float | str):
+        s, h = exact(start), exact(step)
+        if h <= 0:
+            raise ValueError(f"step = {step!r} is not allowed; it must be > 0")
+        self.denominator = lcm(s.denominator, h.denominator)
+        self.start_ticks = s.numerator * (self.denominator // s.denominator)
+        self.step_ticks = h.numerator * (self.denominator // h.denominator)
+
+    def __call__(self, n: int) -> float:
+        """t_n [s]; int / int is correctly rounded in Python, so this is the float nearest to the exact value."""
+        return (self.start_ticks + n * self.step_ticks) / self.denominator
+
+    def times(self, n_first: int, n_last: int, every: int = 1) -> np.ndarray:
+        """t_n for n = n_first, n_first + every, ... n_last (inclusive), as float64 [s]."""
+        return np.array([self(n) for n in range(n_first, n_last + 1, every)], dtype=np.float64)
+
+    def steps_to(self, stop: float | str) -> Fraction:
+        """(stop - start) / step, exactly: a whole number when the step divides the run."""
+        return (exact(stop) * self.denominator - self.start_ticks) / self.step_ticks
+
+
+def whole_multiple(value: float | str, step: float | str) -> int | None:
+    """value / step when it is a whole number >= 1 exactly in the written decimals, else None."""
+    ratio = exact(value) / exact(step)
+    return int(ratio) if ratio.denominator == 1 and ratio >= 1 else None
