@@ -2,6 +2,8 @@
 every n-th macro step with n times the step."""
 import math
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
@@ -88,7 +90,7 @@ def test_multirate_equals_the_single_rate_loop_on_the_slow_grid(controller_fmu, 
     single = simulate(loop(controller_fmu, plant_fmu), SimulationConfig(stop_time=2.0, step=1e-3))
     multi = simulate(loop(controller_fmu, plant_fmu, ctrl_multiple, plant_multiple),
                      SimulationConfig(stop_time=2.0, step=h, record_every=10))
-    assert np.array_equal(multi["time"][::1], np.arange(len(multi)) * 10 * h)
+    assert multi["time"].tolist() == single["time"].tolist() == [float(Fraction(n, 1000)) for n in range(len(multi))]
     assert np.max(np.abs(multi["plant.q"] - single["plant.q"])) < 1e-11
     if ctrl_multiple > 1:  # the fast plant moved in between, the slow controller's torque did not
         fine = simulate(loop(controller_fmu, plant_fmu, ctrl_multiple, plant_multiple),
