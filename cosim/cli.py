@@ -7,6 +7,12 @@ import os
 import sys
 from typing import Sequence
 
+from .commands import info as info_command
+from .commands import plot as plot_command
+from .commands import simulate as simulate_command
+from .commands import ssp as ssp_command
+from .commands.version import version_text
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -103,63 +109,10 @@ def _export_ssp(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _simulate(args: argparse.Namespace) -> int:
-    import tempfile
-    from dataclasses import replace
-    from pathlib import Path
-
-    from cosim.execution import PartialResultError, SimulationConfig, simulate
-    from cosim.metadata import run_metadata
-    from cosim.results import write_result
-    from cosim.signals_file import read_signals_file, signals_file_for
-    from cosim.slave import SimulationError
-    from cosim.ssp import SspError, read_ssp
-    from cosim.ssp.reader import default_experiment
-
-    def fail(message: str, code: int) -> int:
-        print(f"phd-cosim simulate: {message}", file=sys.stderr)
-        return code
-
-    with tempfile.TemporaryDirectory() as fmu_dir:
-        try:
-            system = _with_sets(read_ssp(args.system, fmu_dir), _parse_sets(args.set))
-            start, stop = default_experiment(args.system)
-            stop_time = args.stop_time if args.stop_time is not None else stop
-            if stop_time is None:
-                return fail(f"{args.system} has no DefaultExperiment stopTime: give --stop-time", EXIT_BAD_INPUT)
-            signals_path = Path(args.signals) if args.signals else signals_file_for(args.system)
-            if args.signals or signals_path.is_file():
-                signals, record = read_signals_file(signals_path)
-                system = replace(system, signals=signals, record=record or system.record)
-            config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
-                                      algorithm=args.algorithm, progress=not args.quiet,
-                                      discard_retries=args.discard_retries)
-            config.steps()
-            metadata = run_metadata(system, config)
-        except (SspError, ValueError, OSError) as error:
-            return fail(str(error), EXIT_BAD_INPUT)
-        try:
-            result = simulate(system, config)
-        except PartialResultError as error:
-            if len(error.result):
-                write_result(error.result, args.out, {**metadata, "error": str(error)})
-                print(f"{len(error.result)} rows recorded before the failure written to {args.out}", file=sys.stderr)
-            return fail(str(error), EXIT_FAILED)
-        except (SimulationError, ValueError) as error:
-            return fail(str(error), EXIT_BAD_INPUT)
-        write_result(result, args.out, {**metadata, "events": result.events})
-    if not args.quiet:
-        print(f"{len(result)} rows, t = {result['time'][0]:g} .. {result['time'][-1]:g} s, "
-              f"{len(result.dtype.names) - 1} variables -> {args.out}")
-        if result.events:
-            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)")
-    return EXIT_OK
-
-
 def _paper(args: argparse.Namespace) -> int:
     from cosim.paper import write_paper
 
-    data = write_paper(args.out, workers=args.workers)
+    data = write_paper(args.out, workers=args.workers, progress=not args.quiet)
     print(f"{len(data['step'])} step runs, stability margins, impedance and loops in {data['runtime_s']:.1f} s "
           f"-> {args.out}/report.md, results.json and the figures")
     return EXIT_OK
@@ -179,7 +132,7 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         load_scenario(path)
-        write_paper(args.out, workers=1, scenarios=[path])
+        write_paper(args.out, workers=1, scenarios=[path], progress=not args.quiet)
     except (ScenarioError, ValueError) as error:  # ConfigurationError is a ValueError too
         print(f"phd-cosim run: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -192,6 +145,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="phd-cosim", description="PHD impedance controller co-simulation")
+    parser.add_argument("--version", action="version", version=version_text())
     sub = parser.add_subparsers(dest="command", required=True)
 
     build = sub.add_parser("build", help="build PHDController.fmu and ArmPlant.fmu")
@@ -208,29 +162,22 @@ def make_parser() -> argparse.ArgumentParser:
     export.add_argument("--stop-time", type=float, default=2.0, help="DefaultExperiment stop time [s] (2)")
     export.set_defaults(run=_export_ssp)
 
-    simulate = sub.add_parser("simulate", help="run any SSP (ours or another tool's) on this master")
-    simulate.add_argument("system", help="the .ssp file")
-    simulate.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSP's DefaultExperiment)")
-    simulate.add_argument("--step", type=float, required=True, help="macro step [s]; must divide the run")
-    simulate.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"], default="gauss-seidel")
-    simulate.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
-                          help="override a start value (repeatable)")
-    simulate.add_argument("--signals", help="signals file (default: SYSTEM.signals.yaml beside the SSP, if any)")
-    simulate.add_argument("--out", default="results.csv", help="results: .csv or .npz (default: results.csv)")
-    simulate.add_argument("--discard-retries", type=int, default=0, metavar="D",
-                          help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
-    simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
-    simulate.set_defaults(run=_simulate)
+    simulate_command.register(sub)
+    ssp_command.register(sub)
+    info_command.register(sub)
+    plot_command.register(sub)
 
     paper = sub.add_parser("paper", help="reproduce the paper's experiments: figures, report.md, results.json")
     paper.add_argument("--out", default="out/paper", help="output folder (default: out/paper)")
     paper.add_argument("--workers", type=int, default=2, help="processes to run the scenarios in (2)")
+    paper.add_argument("--quiet", action="store_true", help="no progress bar")
     paper.set_defaults(run=_paper)
 
     run = sub.add_parser("run", help="run one scenario file (or a bundled one by name) and write its results")
     run.add_argument("scenario", help="a scenario .yaml, or the name of a bundled one: " +
                      "t1_t3_steps, t4_hardware_steps, t4_stability, f1_frequency, hysteresis_loops")
     run.add_argument("--out", default="out/run", help="output folder (default: out/run)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(run=_run)
 
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from .figures import figures_for
@@ -23,16 +24,26 @@ def build_fmus(folder: Path) -> dict:
     return {"controller": str(build_controller(folder)), "plant": str(build_plant(folder))}
 
 
-def run_all(paths, fmus: dict, workers: int) -> list[dict]:
-    """Results in the order of `paths`; the longest scenarios are submitted first."""
+def run_all(paths, fmus: dict, workers: int, progress: bool = False) -> list[dict]:
+    """Results in the order of `paths`; the longest scenarios are submitted first. progress: a bar over the
+    scenarios on stderr when it is a terminal."""
+    from tqdm import tqdm
+
     paths = list(paths)
     order = sorted(range(len(paths)), key=lambda i: ("stability" not in paths[i].name, "frequency" not in
                                                      paths[i].name))
-    if workers <= 1:
-        return [run_scenario(p, fmus) for p in paths]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {i: pool.submit(run_scenario, paths[i], fmus) for i in order}
-        return [futures[i].result() for i in range(len(paths))]
+    with tqdm(total=len(paths), unit="scenario", leave=False, disable=not (progress and sys.stderr.isatty())) as bar:
+        if workers <= 1:
+            results = []
+            for p in paths:
+                results.append(run_scenario(p, fmus))
+                bar.update()
+            return results
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {i: pool.submit(run_scenario, paths[i], fmus) for i in order}
+            for _ in as_completed(futures.values()):
+                bar.update()
+            return [futures[i].result() for i in range(len(paths))]
 
 
 def json_results(results: list[dict]) -> dict:
@@ -48,13 +59,14 @@ def json_results(results: list[dict]) -> dict:
     return merged
 
 
-def write_paper(out_dir, workers: int = 2, scenarios=None) -> dict:
-    """Run the scenarios (default: all of the paper's), write everything under out_dir; returns results.json."""
+def write_paper(out_dir, workers: int = 2, scenarios=None, progress: bool = False) -> dict:
+    """Run the scenarios (default: all of the paper's), write everything under out_dir; returns results.json.
+    progress: a bar over the scenarios on a terminal."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     fmus = build_fmus(out / "fmu")
-    results = run_all(scenarios or bundled_scenarios(), fmus, workers)
+    results = run_all(scenarios or bundled_scenarios(), fmus, workers, progress)
     figures = [path.name for r in results for path in figures_for(r, out)]
     data = json_results(results)
     data["runtime_s"] = time.perf_counter() - start

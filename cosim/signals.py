@@ -141,7 +141,8 @@ class Table:
         if i >= len(self.times) - 1 or self.interpolation == "hold":
             return self.values[i]
         t0, t1, v0, v1 = self.times[i], self.times[i + 1], self.values[i], self.values[i + 1]
-        return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+        w0 = (t1 - t) / (t1 - t0)  # fmpy's Input.interpolate, operation for operation: the same floats
+        return w0 * v0 + (1 - w0) * v1
 
 
 @dataclass(frozen=True)

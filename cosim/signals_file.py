@@ -7,6 +7,7 @@ Format (YAML), for `system.ssp` by default `system.signals.yaml`:
       ctrl.q_des: {kind: step, time: 0.5, after: 1.0}
       plant.tau_dist: {kind: chirp, amplitude: 4.0, omega0: 4.0, omega1: 40.0, duration: 10.0}
     record: [plant.q, ctrl.tau]   # optional; default every Real output
+    experiment: {step: 0.001}     # optional; what SSP 1.0 cannot say (keys as in the system file)
 """
 from __future__ import annotations
 
@@ -23,10 +24,12 @@ def signals_file_for(ssp_path) -> Path:
     return ssp_path.with_name(ssp_path.stem + ".signals.yaml")
 
 
-def write_signals_file(path, signals: dict, record=()) -> Path:
+def write_signals_file(path, signals: dict, record=(), experiment: dict | None = None) -> Path:
     data = {"signals": {target: signal_to_dict(s) for target, s in signals.items()}}
     if record:
         data["record"] = list(record)
+    if experiment:
+        data["experiment"] = dict(experiment)
     Path(path).write_text("# phd-cosim signals file: input signals and recorded variables for the SSP beside it\n"
                           + yaml.safe_dump(data, sort_keys=False))
     return Path(path)
@@ -39,9 +42,9 @@ def read_signals_file(path) -> tuple[dict, tuple]:
         data = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as error:
         raise ValueError(f"{path}: not valid YAML: {error}") from None
-    if not isinstance(data, dict) or not set(data) <= {"signals", "record"}:
+    if not isinstance(data, dict) or not set(data) <= {"signals", "record", "experiment"}:
         found = sorted(data) if isinstance(data, dict) else type(data).__name__
-        raise ValueError(f"{path}: expected the keys 'signals' and 'record', found {found}")
+        raise ValueError(f"{path}: expected the keys 'signals', 'record' and 'experiment', found {found}")
     signals = {}
     for target, spec in (data.get("signals") or {}).items():
         if not isinstance(spec, dict):

@@ -1,0 +1,138 @@
+"""Command-line run options turned into a System: start values, input tables from CSV, recorded-variable patterns.
+
+Names are `component.variable`; for a system of one component the component may be left out (`k=30`, as fmpy)."""
+from __future__ import annotations
+
+import csv
+import fnmatch
+from dataclasses import replace
+from pathlib import Path
+from typing import Sequence
+
+from .signals import Table
+from .system import System
+
+INTERPOLATIONS = ("auto", "hold", "linear")
+
+
+def _number(text: str):
+    """'3' -> 3, '2.5' -> 2.5, 'true'/'false' -> bool; anything else stays text (string parameters)."""
+    stripped = text.strip()
+    if stripped.lstrip("+-").isdigit():
+        return int(stripped)
+    if stripped.lower() in ("true", "false"):
+        return stripped.lower() == "true"
+    try:
+        return float(stripped)
+    except ValueError:
+        return text
+
+
+def qualify(system: System, name: str, option: str) -> tuple[str, str]:
+    """(component, variable) for `name`; ValueError names the option, the name and the components."""
+    components = [c.name for c in system.components]
+    component, dot, variable = name.partition(".")
+    if dot and component in components and variable:
+        return component, variable
+    if len(components) == 1:
+        return components[0], name
+    if dot and component and variable:
+        raise ValueError(f"{option}: no component named {component!r}; the system has {sorted(components)}")
+    raise ValueError(f"{option} {name!r}: expected component.variable with a component from {components}")
+
+
+def with_start_values(system: System, sets: Sequence[str], pairs: Sequence[str] = ()) -> System:
+    """Apply `--set NAME=VALUE` items and fmpy's `--start-values NAME VALUE ...` pairs."""
+    if len(pairs) % 2:
+        raise ValueError(f"--start-values {' '.join(pairs)}: expected pairs NAME VALUE")
+    items = [(item.partition("=")[0], item.partition("=")[2], item) for item in sets]
+    for item in sets:
+        if "=" not in item or not item.partition("=")[0]:
+            raise ValueError(f"--set {item!r}: expected component.variable=number (for a single FMU the "
+                             "component may be left out)")
+    items += [(pairs[i], pairs[i + 1], f"{pairs[i]} {pairs[i + 1]}") for i in range(0, len(pairs), 2)]
+    values: dict[str, dict] = {}
+    for name, text, item in items:
+        component, variable = qualify(system, name.strip(), "--set")
+        if not text.strip():
+            raise ValueError(f"--set {item!r}: no value")
+        values.setdefault(component, {})[variable] = _number(text)
+    return replace(system, components=tuple(replace(c, start_values={**c.start_values, **values.get(c.name, {})})
+                                            for c in system.components))
+
+
+def input_table_signals(system: System, path, interpolation: str = "auto") -> dict:
+    """Signals from a CSV table: first column time [s] (non-decreasing; a repeated time is a jump), then one
+    column per input. 'auto' interpolates continuous Real inputs linearly and holds discrete ones (fmpy's rule);
+    before the first row the first value, after the last the last."""
+    from .slave import open_fmu
+
+    path = Path(path)
+    if interpolation not in INTERPOLATIONS:
+        raise ValueError(f"--interpolation {interpolation!r}: choose one of {list(INTERPOLATIONS)}")
+    try:
+        with path.open(newline="") as f:
+            rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"--input {path}: cannot be read: {error}") from None
+    if len(rows) < 2 or len(rows[0]) < 2:
+        raise ValueError(f"--input {path}: expected a header 'time,input,...' and at least one row")
+    header = [h.strip() for h in rows[0]]
+    columns = list(zip(*[[_float(path, i + 2, j, cell) for j, cell in enumerate(r)] for i, r in
+                         enumerate(rows[1:]) if _width(path, i + 2, r, len(header))]))
+    times = columns[0]
+    if any(b < a for a, b in zip(times, times[1:])):
+        raise ValueError(f"--input {path}: the time column decreases; it must not")
+    components = {c.name: c for c in system.components}
+    signals = {}
+    for name, values in zip(header[1:], columns[1:]):
+        component, variable = qualify(system, name, f"--input {path}: column")
+        md, _ = open_fmu(component, components[component].fmu)
+        found = [v for v in md.modelVariables if v.name == variable]
+        if not found or found[0].causality != "input":
+            inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+            raise ValueError(f"--input {path}: column {name!r} is not an input of {component}; its inputs: {inputs}")
+        mode = interpolation
+        if mode == "auto":
+            mode = "linear" if found[0].type == "Real" and found[0].variability == "continuous" else "hold"
+        signals[f"{component}.{variable}"] = Table(tuple(times), tuple(values), mode)
+    return signals
+
+
+def _width(path, line: int, row: list, width: int) -> bool:
+    if len(row) != width:
+        raise ValueError(f"--input {path}: line {line} has {len(row)} cells, the header {width}")
+    return True
+
+
+def _float(path, line: int, column: int, cell: str) -> float:
+    try:
+        value = float(cell)
+    except ValueError:
+        raise ValueError(f"--input {path}: line {line}, column {column + 1}: {cell!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise ValueError(f"--input {path}: line {line}, column {column + 1}: {cell!r} is not a finite number")
+    return value
+
+
+def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
+    """Recorded names from names or glob patterns (`plant.*`, `*.tau`), over every numeric variable of every
+    component, in the FMUs' order; a pattern that matches nothing is refused. Empty patterns: empty (default)."""
+    from .slave import open_fmu
+
+    if not patterns:
+        return ()
+    available = []
+    for c in system.components:
+        md, _ = open_fmu(c.name, c.fmu)
+        available += [f"{c.name}.{v.name}" for v in md.modelVariables
+                      if v.type in ("Real", "Integer", "Enumeration", "Boolean")]
+    chosen: list[str] = []
+    for pattern in patterns:
+        qualified = pattern if len(system.components) > 1 or pattern.startswith(system.components[0].name + ".") \
+            else f"{system.components[0].name}.{pattern}"
+        matches = [name for name in available if fnmatch.fnmatchcase(name, qualified)]
+        if not matches:
+            raise ValueError(f"--record {pattern!r} matches no variable; e.g. {', '.join(available[:6])}")
+        chosen += [m for m in matches if m not in chosen]
+    return tuple(chosen)

@@ -1,0 +1,115 @@
+"""What `phd-cosim simulate` and `info` can open: a single FMU, an SSP (with its signals file) or a system file.
+
+Each gives a System and the defaults of its experiment (start, stop, step [s], algorithm, output interval)."""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import yaml
+
+from .system import Component, System
+from .system_file import EXPERIMENT_KEYS, Experiment, SystemFileError, read_system_file
+
+DEFAULT_STEPS = 500  # a single FMU without a DefaultExperiment stepSize is run in this many steps
+
+
+def kind_of(path) -> str:
+    """'fmu', 'ssp' or 'system' by the file's suffix; ValueError names what is allowed."""
+    suffix = Path(path).suffix.lower()
+    kinds = {".fmu": "fmu", ".ssp": "ssp", ".yaml": "system", ".yml": "system"}
+    if suffix not in kinds:
+        raise ValueError(f"{path}: expected an .fmu, an .ssp or a system file (.yaml), not {suffix or 'no suffix'!r}")
+    if not Path(path).is_file():
+        raise ValueError(f"{path} does not exist")
+    return kinds[suffix]
+
+
+def single_fmu(path) -> tuple[System, Experiment]:
+    """One component named after the FMU's model identifier; the experiment from its DefaultExperiment (FMI:
+    startTime, stopTime, stepSize), a missing stopTime is start + 1 s (as fmpy), a missing stepSize divides the run
+    into DEFAULT_STEPS steps."""
+    from .slave import open_fmu
+
+    md, _ = open_fmu(Path(path).stem, path)
+    name = md.coSimulation.modelIdentifier
+    experiment = md.defaultExperiment
+    get = (lambda key: float(getattr(experiment, key)) if experiment is not None and
+           getattr(experiment, key) not in (None, "") else None)
+    start = get("startTime") or 0.0
+    stop = get("stopTime") if get("stopTime") is not None else start + 1.0
+    step = get("stepSize")
+    if step is None:
+        from .time_grid import exact
+        step = float((exact(stop) - exact(start)) / DEFAULT_STEPS)
+    return System(components=(Component(name, Path(path), {}),)), Experiment(start, stop, step)
+
+
+def ssp_system(path, fmu_dir, signals_path=None) -> tuple[System, Experiment]:
+    """The SSP's System with the signals file (given, or X.signals.yaml beside X.ssp when present) applied; its
+    optional `experiment` key holds what SSP 1.0 cannot say (the step)."""
+    from .signals_file import read_signals_file, signals_file_for
+    from .ssp import read_ssp
+    from .ssp.reader import default_experiment
+
+    system = read_ssp(path, fmu_dir)
+    start, stop = default_experiment(path)
+    experiment = Experiment(start_time=start, stop_time=stop)
+    signals_path = Path(signals_path) if signals_path else signals_file_for(path)
+    if signals_path.is_file():
+        signals, record = read_signals_file(signals_path)
+        system = replace(system, signals=signals, record=record or system.record)
+        experiment = _merge(experiment, signals_file_experiment(signals_path))
+    return system, experiment
+
+
+def signals_file_experiment(path) -> Experiment:
+    """The `experiment` mapping of a signals file (keys as in the system file), empty when absent."""
+    path = Path(path)
+    data = yaml.safe_load(path.read_text()) or {}
+    spec = data.get("experiment") or {} if isinstance(data, dict) else {}
+    if not isinstance(spec, dict) or not set(spec) <= EXPERIMENT_KEYS:
+        raise SystemFileError(f"{path}: experiment must be a mapping with keys from {sorted(EXPERIMENT_KEYS)}, "
+                              f"found {spec!r}")
+    for key, value in spec.items():
+        if key != "algorithm" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise SystemFileError(f"{path}: experiment.{key} = {value!r} is not allowed; it must be a number")
+    return Experiment(**spec)
+
+
+def _merge(base: Experiment, override: Experiment) -> Experiment:
+    return Experiment(**{k: getattr(override, k) if getattr(override, k) is not None else getattr(base, k)
+                         for k in base.__dataclass_fields__})
+
+
+def open_source(path, fmu_dir, signals_path=None) -> tuple[System, Experiment, str]:
+    """(System, Experiment, kind) for an .fmu, .ssp or system .yaml file."""
+    kind = kind_of(path)
+    if kind == "fmu":
+        system, experiment = single_fmu(path)
+        if signals_path:
+            from .signals_file import read_signals_file
+
+            signals, record = read_signals_file(signals_path)
+            name = system.components[0].name
+            system = replace(system, signals=_qualified(signals, name), record=tuple(_qualify(r, name)
+                                                                                   for r in record))
+    elif kind == "ssp":
+        system, experiment = ssp_system(path, fmu_dir, signals_path)
+    else:
+        system, experiment = read_system_file(path)
+        if signals_path:
+            from .signals_file import read_signals_file
+
+            signals, record = read_signals_file(signals_path)
+            system = replace(system, signals={**system.signals, **signals}, record=record or system.record)
+    return system, experiment, kind
+
+
+def _qualify(name: str, component: str) -> str:
+    """For a single FMU 'x' means 'component.x'; 'component.x' stays."""
+    return name if name.startswith(component + ".") else f"{component}.{name}"
+
+
+def _qualified(signals: dict, component: str) -> dict:
+    return {_qualify(target, component): signal for target, signal in signals.items()}
