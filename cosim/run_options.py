@@ -15,8 +15,8 @@ from .system import System
 INTERPOLATIONS = ("auto", "hold", "linear")
 
 
-def _number(text: str):
-    """'3' -> 3, '2.5' -> 2.5, 'true'/'false' -> bool; anything else stays text (string parameters)."""
+def _number(text: str, item: str):
+    """'3' -> 3, '2.5' -> 2.5, 'true'/'false' -> bool; ValueError names the item otherwise."""
     stripped = text.strip()
     if stripped.lstrip("+-").isdigit():
         return int(stripped)
@@ -25,7 +25,7 @@ def _number(text: str):
     try:
         return float(stripped)
     except ValueError:
-        return text
+        raise ValueError(f"--set {item!r}: {text!r} is not a number (or true/false)") from None
 
 
 def qualify(system: System, name: str, option: str) -> tuple[str, str]:
@@ -56,7 +56,7 @@ def with_start_values(system: System, sets: Sequence[str], pairs: Sequence[str] 
         component, variable = qualify(system, name.strip(), "--set")
         if not text.strip():
             raise ValueError(f"--set {item!r}: no value")
-        values.setdefault(component, {})[variable] = _number(text)
+        values.setdefault(component, {})[variable] = _number(text, item)
     return replace(system, components=tuple(replace(c, start_values={**c.start_values, **values.get(c.name, {})})
                                             for c in system.components))
 

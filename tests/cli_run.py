@@ -1,0 +1,40 @@
+"""Run `phd-cosim` as a user does (a subprocess, this worktree's code), and build FMUs the way third parties do."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+
+def cli(*args, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd)
+
+
+PLAIN_INTEGRATOR = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+class PlainIntegrator(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.u, self.gain, self.x = 0.0, 1.0, 0.0
+        self.register_variable(Real("u", causality=Fmi2Causality.input))
+        self.register_variable(Real("gain", causality=Fmi2Causality.parameter, variability=Fmi2Variability.tunable))
+        self.register_variable(Real("x", causality=Fmi2Causality.output))
+
+    def do_step(self, current_time, step_size):
+        self.x += self.gain * self.u * step_size
+        return True
+'''
+
+
+def build_plain_integrator(folder: Path) -> Path:
+    """x' = gain*u (explicit Euler in doStep), built with plain `pythonfmu build`: no units, no dependencies, no
+    default experiment, no guards."""
+    script = folder / "plain_integrator.py"
+    script.write_text(textwrap.dedent(PLAIN_INTEGRATOR))
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(folder)], check=True,
+                   capture_output=True)
+    return folder / "PlainIntegrator.fmu"
