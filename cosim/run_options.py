@@ -136,3 +136,31 @@ def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
             raise ValueError(f"--record {pattern!r} matches no variable; e.g. {', '.join(available[:6])}")
         chosen += [m for m in matches if m not in chosen]
     return tuple(chosen)
+
+
+def check_names(system: System) -> None:
+    """Every connection, signal and start value names a variable its FMU has, of the right causality
+    (connections output -> input, signals on inputs); ValueError names the first that does not."""
+    from .slave import open_fmu
+    from .system import split_name
+
+    variables = {c.name: {v.name: v for v in open_fmu(c.name, c.fmu)[0].modelVariables} for c in system.components}
+
+    def find(name: str, causality: str | None, what: str):
+        component, variable = split_name(name)
+        if component not in variables:
+            raise ValueError(f"{what} {name}: no component named {component!r}; the system has {sorted(variables)}")
+        if variable not in variables[component]:
+            raise ValueError(f"{what} {name}: component {component!r} has no variable {variable!r}")
+        found = variables[component][variable]
+        if causality and found.causality != causality:
+            raise ValueError(f"{what} {name}: {variable} is a {found.causality}, not an {causality}")
+
+    for c in system.connections:
+        find(c.source, "output", f"connection {c.source} -> {c.target}:")
+        find(c.target, "input", f"connection {c.source} -> {c.target}:")
+    for target in system.signals:
+        find(target, "input", "signal on")
+    for c in system.components:
+        for variable in c.start_values:
+            find(f"{c.name}.{variable}", None, "start value of")

@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             system, config, metadata = prepare(args, fmu_dir)
         except (SspError, ValueError, OSError) as error:
-            return _fail(" ".join(str(error).split()), EXIT_BAD_INPUT)
+            return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         try:
             result = simulate(system, config)
         except PartialResultError as error:
@@ -69,8 +69,8 @@ def run(args: argparse.Namespace) -> int:
                 write_result(error.result, args.out, {**metadata, "error": str(error)})
                 print(f"{len(error.result)} rows recorded before the failure written to {args.out}", file=sys.stderr)
             return _fail(str(error), EXIT_FAILED)
-        except (SimulationError, ValueError) as error:
-            return _fail(str(error), EXIT_BAD_INPUT)
+        except (SimulationError, ValueError) as error:  # the system does not fit its FMUs
+            return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         write_result(result, args.out, {**metadata, "events": result.events})
         figure = _plot(args, result, metadata["units"]) if args.plot else None
     if not args.quiet:
@@ -130,6 +130,12 @@ def _default_record(system) -> list[str]:
 
     return [f"{c.name}.{v.name}" for c in system.components for v in open_fmu(c.name, c.fmu)[0].modelVariables
             if v.causality == "output" and v.type == "Real"]
+
+
+def _in_file(path, error) -> str:
+    """The message with the file it concerns in front, once."""
+    message = " ".join(str(error).split())
+    return message if str(path) in message else f"{path}: {message}"
 
 
 def _first(*values):

@@ -19,6 +19,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..signals_file import signals_file_for, write_signals_file
     from ..ssp import write_ssp
+    from ..run_options import check_names
     from ..system_file import read_system_file
 
     out = Path(args.out)
@@ -26,6 +27,11 @@ def run(args: argparse.Namespace) -> int:
         if out.suffix.lower() != ".ssp":
             raise ValueError(f"--out {out}: the file must end in .ssp")
         system, experiment = read_system_file(args.system)
+        try:
+            check_names(system)
+        except ValueError as error:
+            raise ValueError(f"{args.system}: {error}") from None
+        out.parent.mkdir(parents=True, exist_ok=True)
         ssp = write_ssp(system, out, name=Path(args.system).stem, start_time=experiment.start_time or 0.0,
                         stop_time=experiment.stop_time)
         rest = {k: getattr(experiment, k) for k in ("step", "algorithm", "output_interval")

@@ -1,0 +1,124 @@
+"""`phd-cosim simulate system.yaml` and `phd-cosim ssp system.yaml --out X.ssp`: the file, its SSP and the same
+system built in Python give identical results; every key is checked."""
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cli_run import cli
+from cosim.execution import SimulationConfig, simulate
+from cosim.results import read_npz
+from cosim.signals import Step
+from cosim.system import Component, Connection, System
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory, controller_fmu, plant_fmu):
+    """A folder laid out like the repository: examples/ and build/fmu/ with the three FMUs."""
+    import sys
+
+    root = tmp_path_factory.mktemp("project")
+    shutil.copytree(EXAMPLES, root / "examples", ignore=shutil.ignore_patterns("__pycache__"))
+    fmus = root / "build" / "fmu"
+    fmus.mkdir(parents=True)
+    shutil.copy(controller_fmu.path, fmus)
+    shutil.copy(plant_fmu.path, fmus)
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        from build_disturbance import build_disturbance
+    finally:
+        sys.path.remove(str(EXAMPLES))
+    build_disturbance(fmus)
+    return root
+
+
+def test_the_three_fmu_system_equals_its_ssp_and_the_python_api(project):
+    system_file = project / "examples" / "disturbed_loop.yaml"
+    run = cli("simulate", system_file, "--out", project / "file.npz", "--quiet")
+    assert run.returncode == 0, run.stderr
+    run = cli("ssp", system_file, "--out", project / "out" / "disturbed.ssp")
+    assert run.returncode == 0, run.stderr
+    assert (project / "out" / "disturbed.signals.yaml").is_file()
+    run = cli("simulate", project / "out" / "disturbed.ssp", "--out", project / "ssp.npz", "--quiet")
+    assert run.returncode == 0, run.stderr
+    from_file, meta = read_npz(project / "file.npz")
+    from_ssp, _ = read_npz(project / "ssp.npz")
+    assert from_file.dtype.names == ("time", "plant.q", "ctrl.tau", "plant.tau_dist", "load.tau")
+    assert from_file.tobytes() == from_ssp.tobytes() and len(from_file) == 301  # 3 s every 10 ms
+
+    fmus = project / "build" / "fmu"  # the same system written in Python, from the file's comments
+    system = System(
+        components=(Component("ctrl", fmus / "PHDController.fmu", dict(law=1, k=52.79, beta=0.76, delta=0.314,
+                                                                         nu=0.1)),
+                    Component("plant", fmus / "ArmPlant.fmu", dict(J=0.187, mgl=0.0)),
+                    Component("load", fmus / "LoadDisturbance.fmu", dict(amplitude=1.0, omega=4 * np.pi,
+                                                                         t_on=1.0))),
+        connections=(Connection("plant.q_meas", "ctrl.q"), Connection("plant.qd_meas", "ctrl.qd"),
+                     Connection("ctrl.tau", "plant.tau_cmd"), Connection("load.tau", "plant.tau_dist", gain=2.0)),
+        signals={"ctrl.q_des": Step(0.0, 0.5)}, record=("plant.q", "ctrl.tau", "plant.tau_dist", "load.tau"))
+    api = simulate(system, SimulationConfig(stop_time=3.0, step=0.001, record_every=10, progress=False))
+    assert api.tobytes() == from_file.tobytes()
+    t = from_file["time"]  # the disturbance is what its equation says, and the connection's gain applies
+    assert np.allclose(from_file["load.tau"], np.where(t < 1.0, 0.0, np.sin(4 * np.pi * (t - 1.0))), atol=1e-12)
+    # the plant steps before the load (declaration order), so its input holds 2 * load.tau of one step earlier
+    earlier = t - 0.001
+    assert np.allclose(from_file["plant.tau_dist"], np.where(earlier < 1.0, 0.0, 2.0 * np.sin(4 * np.pi * (earlier - 1.0))),
+                       atol=1e-12)
+    assert np.max(np.abs(from_file["load.tau"])) > 0.99 and meta["units"]["plant.q"] == "rad"
+
+
+def test_the_standard_loop_file_equals_export_ssp(project, tmp_path):
+    run = cli("simulate", project / "examples" / "standard_loop.yaml", "--out", tmp_path / "file.npz", "--quiet",
+              "--set", "plant.J=0.5")
+    assert run.returncode == 0, run.stderr
+    assert cli("export-ssp", "--out", tmp_path / "loop.ssp", "--set", "ctrl.law=2", "--set", "ctrl.k=30",
+               "--set", "ctrl.b=1.83", "--set", "plant.J=0.5").returncode == 0
+    run = cli("simulate", tmp_path / "loop.ssp", "--step", "0.001", "--out", tmp_path / "ssp.npz", "--quiet",
+              "--record", "plant.q", "plant.qd", "plant.tau_act", "ctrl.tau")
+    assert run.returncode == 0, run.stderr
+    a, b = read_npz(tmp_path / "file.npz")[0], read_npz(tmp_path / "ssp.npz")[0]
+    assert a.tobytes() == b.tobytes() and 0.3 < a["plant.q"].max() < 2.0
+
+
+BASE = """components:
+  ctrl: {fmu: ../build/fmu/PHDController.fmu, start: {law: 2}}
+  plant: {fmu: ../build/fmu/ArmPlant.fmu}
+connections:
+  - {from: ctrl.tau, to: plant.tau_cmd}
+experiment: {stop_time: 0.1, step: 0.001}
+"""
+
+
+@pytest.mark.parametrize("old,new,message", [
+    ("components:", "component:", "unknown key 'component'"),
+    ("start: {law: 2}", "strat: {law: 2}", "components.ctrl: unknown key 'strat'"),
+    ("{from: ctrl.tau,", "{form: ctrl.tau,", "connections[0]: unknown key 'form'"),
+    ("to: plant.tau_cmd}", "to: plant.tau_cmd, gain: fast}", "connections[0].gain = 'fast' is not allowed"),
+    ("step: 0.001", "step: -0.001", "experiment.step = -0.001 is not allowed; it must be a positive number"),
+    ("step: 0.001", "stepsize: 0.001", "experiment: unknown key 'stepsize'"),
+    ("ArmPlant.fmu}", "Armplant.fmu}", "components.plant.fmu:"),
+    ("{law: 2}", "{law: [2]}", "components.ctrl.start.law = [2] is not allowed"),
+    ("to: plant.tau_cmd", "to: plant.torque", "component 'plant' has no variable 'torque'"),
+    ("stop_time: 0.1, step: 0.001}", "stop_time: 0.1, step: 0.001, algorithm: newton}",
+     "experiment.algorithm = 'newton' is not known"),
+])
+def test_a_bad_system_file_is_refused_in_one_line_naming_the_key(project, tmp_path, old, new, message):
+    assert old in BASE
+    path = project / "examples" / f"bad_{tmp_path.name}.yaml"
+    path.write_text(BASE.replace(old, new))
+    for command in (["simulate", path, "--out", tmp_path / "r.csv"], ["ssp", path, "--out", tmp_path / "x.ssp"]):
+        run = cli(*command)
+        assert run.returncode == 2 and message in run.stderr and run.stderr.count("\n") == 1, run.stderr
+        assert str(path) in run.stderr
+        assert not (tmp_path / "r.csv").exists() and not (tmp_path / "x.ssp").exists()
+
+
+def test_the_good_base_file_runs(project, tmp_path):
+    """The cases above fail because of their one change, not because the base file is bad."""
+    path = project / "examples" / "good_base.yaml"
+    path.write_text(BASE)
+    assert cli("simulate", path, "--out", tmp_path / "r.csv", "--quiet").returncode == 0
+    assert cli("ssp", path, "--out", tmp_path / "x.ssp").returncode == 0
