@@ -32,7 +32,8 @@ def run_all(paths, fmus: dict, workers: int, progress: bool = False) -> list[dic
     paths = list(paths)
     order = sorted(range(len(paths)), key=lambda i: ("stability" not in paths[i].name, "frequency" not in
                                                      paths[i].name))
-    with tqdm(total=len(paths), unit="scenario", leave=False, disable=not (progress and sys.stderr.isatty())) as bar:
+    on_terminal = progress and sys.stderr.isatty()
+    with tqdm(total=len(paths), unit="scenario", leave=False, mininterval=0, disable=not on_terminal) as bar:
         if workers <= 1:
             results = []
             for p in paths:

@@ -65,8 +65,8 @@ def test_the_three_fmu_system_equals_its_ssp_and_the_python_api(project):
     assert np.allclose(from_file["load.tau"], np.where(t < 1.0, 0.0, np.sin(4 * np.pi * (t - 1.0))), atol=1e-12)
     # the plant steps before the load (declaration order), so its input holds 2 * load.tau of one step earlier
     earlier = t - 0.001
-    assert np.allclose(from_file["plant.tau_dist"], np.where(earlier < 1.0, 0.0, 2.0 * np.sin(4 * np.pi * (earlier - 1.0))),
-                       atol=1e-12)
+    expected = np.where(earlier < 1.0, 0.0, 2.0 * np.sin(4 * np.pi * (earlier - 1.0)))
+    assert np.allclose(from_file["plant.tau_dist"], expected, atol=1e-12)
     assert np.max(np.abs(from_file["load.tau"])) > 0.99 and meta["units"]["plant.q"] == "rad"
 
 
