@@ -38,3 +38,21 @@ def build_plain_integrator(folder: Path) -> Path:
     subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(folder)], check=True,
                    capture_output=True)
     return folder / "PlainIntegrator.fmu"
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def make_project(root: Path, controller_fmu: Path, plant_fmu: Path) -> Path:
+    """A folder laid out like the repository after `phd-cosim build` and `python examples/build_disturbance.py`:
+    examples/ and build/fmu/ with the three FMUs."""
+    import shutil
+
+    shutil.copytree(EXAMPLES, root / "examples", ignore=shutil.ignore_patterns("__pycache__"))
+    fmus = root / "build" / "fmu"
+    fmus.mkdir(parents=True)
+    shutil.copy(controller_fmu, fmus)
+    shutil.copy(plant_fmu, fmus)
+    subprocess.run([sys.executable, str(EXAMPLES / "build_disturbance.py"), str(fmus)], check=True,
+                   capture_output=True)
+    return root

@@ -1,38 +1,18 @@
 """`phd-cosim simulate system.yaml` and `phd-cosim ssp system.yaml --out X.ssp`: the file, its SSP and the same
 system built in Python give identical results; every key is checked."""
-import shutil
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from cli_run import cli
+from cli_run import cli, make_project
 from cosim.execution import SimulationConfig, simulate
 from cosim.results import read_npz
 from cosim.signals import Step
 from cosim.system import Component, Connection, System
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-
 
 @pytest.fixture(scope="module")
 def project(tmp_path_factory, controller_fmu, plant_fmu):
-    """A folder laid out like the repository: examples/ and build/fmu/ with the three FMUs."""
-    import sys
-
-    root = tmp_path_factory.mktemp("project")
-    shutil.copytree(EXAMPLES, root / "examples", ignore=shutil.ignore_patterns("__pycache__"))
-    fmus = root / "build" / "fmu"
-    fmus.mkdir(parents=True)
-    shutil.copy(controller_fmu.path, fmus)
-    shutil.copy(plant_fmu.path, fmus)
-    sys.path.insert(0, str(EXAMPLES))
-    try:
-        from build_disturbance import build_disturbance
-    finally:
-        sys.path.remove(str(EXAMPLES))
-    build_disturbance(fmus)
-    return root
+    return make_project(tmp_path_factory.mktemp("project"), controller_fmu.path, plant_fmu.path)
 
 
 def test_the_three_fmu_system_equals_its_ssp_and_the_python_api(project):
