@@ -3,9 +3,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from typing import Sequence
+
+from cosim.cli_options import OneLineParser, finite, integer, join_negative_numbers, options_with_values
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -40,6 +43,11 @@ def _match(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"phd-cosim match: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    overflow = [f"{key} = {value!r}" for key, value in m.as_dict().items() if not math.isfinite(value)]
+    if overflow:  # JSON has no Infinity, and an infinite gain is no design
+        print(f"phd-cosim match: --k-pd {args.k_pd!r} --b-pd {args.b_pd!r} --inertia {args.inertia!r} give "
+              f"{', '.join(overflow)}; choose inputs whose results are finite numbers", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.json:
         print(json.dumps(m.as_dict(), indent=2))
     else:
@@ -52,31 +60,10 @@ def _match(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _parse_sets(items: Sequence[str]) -> dict[str, dict]:
-    """['comp.var=value', ...] -> {comp: {var: int or float}}; ValueError names the bad item."""
-    values: dict[str, dict] = {}
-    for item in items:
-        target, equals, text = item.partition("=")
-        component, dot, variable = target.partition(".")
-        if not (equals and dot and component and variable):
-            raise ValueError(f"--set {item!r}: expected component.variable=number")
-        try:
-            number = int(text) if text.strip().lstrip("+-").isdigit() else float(text)
-        except ValueError:
-            raise ValueError(f"--set {item!r}: {text!r} is not a number") from None
-        values.setdefault(component, {})[variable] = number
-    return values
+def _with_sets(system, items: Sequence[str]):
+    from cosim.set_option import apply_sets
 
-
-def _with_sets(system, sets: dict[str, dict]):
-    from dataclasses import replace
-
-    known = {c.name for c in system.components}
-    for name in sets:
-        if name not in known:
-            raise ValueError(f"--set: no component named {name!r}; the system has {sorted(known)}")
-    return replace(system, components=tuple(replace(c, start_values={**c.start_values, **sets.get(c.name, {})})
-                                            for c in system.components))
+    return apply_sets(system, items)
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
@@ -87,15 +74,21 @@ def _export_ssp(args: argparse.Namespace) -> int:
     from fmu_src.build import build_controller
     from plants.build import build_plant
 
+    from cosim.dry_run import dry_initialize
+    from cosim.output_path import check_output_file
+    from cosim.set_option import parse_sets
+
     try:
-        sets = _parse_sets(args.set)
+        parse_sets(args.set)
+        check_output_file(args.out, suffixes=(".ssp",))
     except ValueError as error:
         print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     with tempfile.TemporaryDirectory() as build:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
         try:
-            system = _with_sets(system, sets)
+            system = _with_sets(system, args.set)
+            dry_initialize(system)  # the FMUs' own checks: no SSP that cannot run is written
             print(write_ssp(system, args.out, name="phd_closed_loop", stop_time=args.stop_time))
         except ValueError as error:
             print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
@@ -120,9 +113,18 @@ def _simulate(args: argparse.Namespace) -> int:
         print(f"phd-cosim simulate: {message}", file=sys.stderr)
         return code
 
+    from cosim.dry_run import dry_initialize
+    from cosim.output_path import check_output_file
+    from cosim.start_values import check_system
+
+    try:
+        check_output_file(args.out)
+        _refuse_an_fmu(args.system)
+    except ValueError as error:
+        return fail(str(error), EXIT_BAD_INPUT)
     with tempfile.TemporaryDirectory() as fmu_dir:
         try:
-            system = _with_sets(read_ssp(args.system, fmu_dir), _parse_sets(args.set))
+            system = _with_sets(read_ssp(args.system, fmu_dir), args.set)
             start, stop = default_experiment(args.system)
             stop_time = args.stop_time if args.stop_time is not None else stop
             if stop_time is None:
@@ -135,6 +137,8 @@ def _simulate(args: argparse.Namespace) -> int:
                                       algorithm=args.algorithm, progress=not args.quiet,
                                       discard_retries=args.discard_retries)
             config.steps()
+            system = check_system(system)
+            dry_initialize(system, config.start_time)
             metadata = run_metadata(system, config)
         except (SspError, ValueError, OSError) as error:
             return fail(str(error), EXIT_BAD_INPUT)
@@ -156,9 +160,28 @@ def _simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _refuse_an_fmu(path) -> None:
+    """`simulate` takes an SSP: say so when it is given an FMU (a zip with a modelDescription.xml, no SSD)."""
+    import zipfile
+
+    if not zipfile.is_zipfile(path):
+        return
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+    if "modelDescription.xml" in names and "SystemStructure.ssd" not in names:
+        raise ValueError(f"{path} is an FMU, not an SSP; simulate takes an SSP (write one around the FMU, e.g. "
+                         "with phd-cosim export-ssp for the standard loop)")
+
+
 def _paper(args: argparse.Namespace) -> int:
+    from cosim.output_path import check_output_folder
     from cosim.paper import write_paper
 
+    try:
+        check_output_folder(args.out)
+    except ValueError as error:
+        print(f"phd-cosim paper: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     data = write_paper(args.out, workers=args.workers)
     print(f"{len(data['step'])} step runs, stability margins, impedance and loops in {data['runtime_s']:.1f} s "
           f"-> {args.out}/report.md, results.json and the figures")
@@ -169,15 +192,21 @@ def _run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from cosim.paper import write_paper
-    from cosim.scenarios.loader import DATA, ScenarioError, load_scenario
+    from cosim.scenarios.loader import DATA, ScenarioError, bundled_scenarios, load_scenario
+
+    from cosim.execution import PartialResultError
+    from cosim.output_path import check_output_folder
+    from cosim.slave import SimulationError
 
     path = Path(args.scenario)
     if not path.is_file() and (DATA / f"{args.scenario}.yaml").is_file():
         path = DATA / f"{args.scenario}.yaml"  # a bundled scenario by name, e.g. t1_t3_steps
-    from cosim.execution import PartialResultError
-    from cosim.slave import SimulationError
-
     try:
+        if not path.exists():
+            bundled = ", ".join(p.stem for p in bundled_scenarios())
+            raise ScenarioError(f"{args.scenario}: no such file, and no bundled scenario of that name; the bundled "
+                                f"ones are {bundled}")
+        check_output_folder(args.out)
         load_scenario(path)
         write_paper(args.out, workers=1, scenarios=[path])
     except (ScenarioError, ValueError) as error:  # ConfigurationError is a ValueError too
@@ -191,8 +220,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def make_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="phd-cosim", description="PHD impedance controller co-simulation")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = OneLineParser(prog="phd-cosim", description="PHD impedance controller co-simulation")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     build = sub.add_parser("build", help="build PHDController.fmu and ArmPlant.fmu")
     build.add_argument("--out", default="build/fmu", help="output folder (default: build/fmu)")
@@ -205,26 +234,30 @@ def make_parser() -> argparse.ArgumentParser:
     export.add_argument("--out", default="system.ssp", help="SSP file to write (default: system.ssp)")
     export.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                         help="start value of a parameter or input, e.g. plant.J=1.0 (repeatable)")
-    export.add_argument("--stop-time", type=float, default=2.0, help="DefaultExperiment stop time [s] (2)")
+    export.add_argument("--stop-time", type=finite(positive=True), default=2.0,
+                        help="DefaultExperiment stop time [s] (2)")
     export.set_defaults(run=_export_ssp)
 
     simulate = sub.add_parser("simulate", help="run any SSP (ours or another tool's) on this master")
     simulate.add_argument("system", help="the .ssp file")
-    simulate.add_argument("--stop-time", type=float, help="stop time [s] (default: the SSP's DefaultExperiment)")
-    simulate.add_argument("--step", type=float, required=True, help="macro step [s]; must divide the run")
+    simulate.add_argument("--stop-time", type=finite(),
+                          help="stop time [s] (default: the SSP's DefaultExperiment)")
+    simulate.add_argument("--step", type=finite(positive=True), required=True,
+                          help="macro step [s]; must divide the run")
     simulate.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"], default="gauss-seidel")
     simulate.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                           help="override a start value (repeatable)")
     simulate.add_argument("--signals", help="signals file (default: SYSTEM.signals.yaml beside the SSP, if any)")
     simulate.add_argument("--out", default="results.csv", help="results: .csv or .npz (default: results.csv)")
-    simulate.add_argument("--discard-retries", type=int, default=0, metavar="D",
+    simulate.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     simulate.set_defaults(run=_simulate)
 
     paper = sub.add_parser("paper", help="reproduce the paper's experiments: figures, report.md, results.json")
     paper.add_argument("--out", default="out/paper", help="output folder (default: out/paper)")
-    paper.add_argument("--workers", type=int, default=2, help="processes to run the scenarios in (2)")
+    paper.add_argument("--workers", type=integer(1, 64), default=2,
+                       help="processes to run the scenarios in (2)")
     paper.set_defaults(run=_paper)
 
     run = sub.add_parser("run", help="run one scenario file (or a bundled one by name) and write its results")
@@ -234,9 +267,11 @@ def make_parser() -> argparse.ArgumentParser:
     run.set_defaults(run=_run)
 
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")
-    match.add_argument("--k-pd", type=float, required=True, help="PD stiffness [N.m/rad]")
-    match.add_argument("--b-pd", type=float, required=True, help="PD damping [N.m.s/rad]")
-    match.add_argument("--inertia", type=float, required=True, help="nominal inertia [kg.m2]")
+    match.add_argument("--k-pd", type=finite(positive=True), required=True, help="PD stiffness [N.m/rad]")
+    match.add_argument("--b-pd", type=finite(positive=True), required=True,
+                       help="PD damping [N.m.s/rad]")
+    match.add_argument("--inertia", type=finite(positive=True), required=True,
+                       help="nominal inertia [kg.m2]")
     match.add_argument("--json", action="store_true", help="print JSON instead of text")
     match.set_defaults(run=_match)
     return parser
@@ -245,7 +280,9 @@ def make_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
     PHD_COSIM_TRACEBACK=1 to see it)."""
-    args = make_parser().parse_args(argv)
+    parser = make_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser.parse_args(join_negative_numbers(argv, options_with_values(parser)))
     try:
         return args.run(args)
     except KeyboardInterrupt:

@@ -2,6 +2,7 @@
 grid t_n = start_time + n*step, record, and free every instance whatever happens."""
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -34,8 +35,15 @@ class SimulationConfig:
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time. Checks every field."""
+        for name in ("start_time", "stop_time", "step"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{name} = {value!r} is not allowed; it must be a finite number")
         if not (self.step > 0.0):
             raise ValueError(f"step = {self.step!r} is not allowed; it must be > 0")
+        if not self.stop_time > self.start_time:
+            raise ValueError(f"stop_time = {self.stop_time!r} s is not allowed; it must be after start_time = "
+                             f"{self.start_time!r} s")
         if self.algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm = {self.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
@@ -44,8 +52,13 @@ class SimulationConfig:
             raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
                              "from 0 to 20")
         ratio = (self.stop_time - self.start_time) / self.step
+        if not math.isfinite(ratio):
+            raise ValueError(f"step = {self.step!r} s is too small for stop_time - start_time = "
+                             f"{self.stop_time - self.start_time!r} s")
+        # absolute tolerance in steps (a relative one let stop 1e9, step 0.3 end at 999999999.9), but not below
+        # the resolution of the float division itself (1e6 s / 1e-5 s is 99999999999.99998)
         n = round(ratio)
-        if n < 1 or abs(n - ratio) > 1e-9 * max(1.0, ratio):
+        if n < 1 or abs(n - ratio) > max(1e-9, 4 * math.ulp(ratio)):
             raise ValueError(f"step = {self.step!r} s does not divide stop_time - start_time = "
                              f"{self.stop_time - self.start_time!r} s into a whole number of steps")
         return n

@@ -1,4 +1,5 @@
 """`phd-cosim export-ssp` and `phd-cosim simulate`: results files, exit codes and one-line messages."""
+import re
 import subprocess
 import sys
 import zipfile
@@ -27,8 +28,8 @@ def test_export_writes_the_standard_loop_with_a_unit_step_as_start_value(exporte
     with zipfile.ZipFile(exported) as archive:
         ssv = archive.read("resources/ctrl.ssv").decode()
         assert {"resources/PHDController.fmu", "resources/ArmPlant.fmu"} <= set(archive.namelist())
-    assert '<ssv:Parameter name="q_des"><ssv:Real value="1.0"' in ssv
-    assert '<ssv:Parameter name="law"><ssv:Integer value="2"' in ssv
+    assert re.search(r"<ssv:Parameter name=\"q_des\">\s*<ssv:Real value=\"1.0\"", ssv)
+    assert re.search(r"<ssv:Parameter name=\"law\">\s*<ssv:Integer value=\"2\"", ssv)
 
 
 def test_simulate_writes_a_csv_that_round_trips(exported, tmp_path):

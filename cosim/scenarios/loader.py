@@ -29,6 +29,9 @@ def load_scenario(path) -> dict:
         data = yaml.safe_load(path.read_text())
     except OSError as error:
         raise ScenarioError(f"{path}: cannot be read: {error.strerror or error}") from None
+    except UnicodeDecodeError:
+        hint = " (an SSP archive: run it with phd-cosim simulate)" if path.suffix.lower() == ".ssp" else ""
+        raise ScenarioError(f"{path}: is not a text (YAML) scenario file{hint}") from None
     except yaml.YAMLError as error:
         raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(error).split())}") from None
     if not isinstance(data, dict):

@@ -9,7 +9,7 @@ import os
 import tempfile
 import zipfile
 from pathlib import Path
-from xml.etree.ElementTree import Element, SubElement, register_namespace, tostring
+from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
 
 from fmpy import read_model_description
 
@@ -102,4 +102,6 @@ def _parameter_set(name: str, values: dict, variables: dict) -> Element:
 
 
 def _xml(element: Element) -> bytes:
+    """Indented, one element a line, so that a hand-edited file's XML errors point at a meaningful line."""
+    indent(element, space="  ")
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(element, encoding="utf-8")
