@@ -130,14 +130,16 @@ def _simulate(args: argparse.Namespace) -> int:
             if stop_time is None:
                 return fail(f"{args.system} has no DefaultExperiment stopTime: give --stop-time", EXIT_BAD_INPUT)
             signals_path = Path(args.signals) if args.signals else signals_file_for(args.system)
+            signals_source = None
             if args.signals or signals_path.is_file():
                 signals, record = read_signals_file(signals_path)
                 system = replace(system, signals=signals, record=record or system.record)
+                signals_source = str(signals_path)
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
                                       algorithm=args.algorithm, progress=not args.quiet,
                                       discard_retries=args.discard_retries)
             config.steps()
-            system = check_system(system)
+            system = check_system(system, signals_source)
             dry_initialize(system, config.start_time)
             metadata = run_metadata(system, config)
         except (SspError, ValueError, OSError) as error:
@@ -282,7 +284,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     PHD_COSIM_TRACEBACK=1 to see it)."""
     parser = make_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = parser.parse_args(join_negative_numbers(argv, options_with_values(parser)))
+    try:
+        args = parser.parse_args(join_negative_numbers(argv, options_with_values(parser)))
+    except SystemExit as stop:  # a usage error (one line, see OneLineParser) or --help
+        return stop.code if isinstance(stop.code, int) else EXIT_OK
     try:
         return args.run(args)
     except KeyboardInterrupt:

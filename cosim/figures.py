@@ -32,12 +32,18 @@ def _label_grid(axes, xlabel: str, ylabel: str) -> None:
         ax.set_ylabel(ylabel)
 
 
+def overshoot_text(overshoot_pct: float) -> str:
+    """'12.3 %', or 'no overshoot' for a response that never passes its target (not '-0.0 %')."""
+    return "no overshoot" if overshoot_pct <= 0.0 else f"{overshoot_pct:.1f} %"
+
+
 def hysteresis_loops(result: dict, path: Path) -> Path:
     """Fig. 1: tau against dq for the reference setting and the nu, delta, beta variations."""
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(8, 6.5), sharex=True, sharey=True)
     for ax, loop, row in zip(axes.flat, result["loops"], result["hysteresis"]):
-        ax.plot(loop["dq"], loop["tau"], color="tab:blue")
+        ax.plot(np.append(loop["dq"], loop["dq"][0]), np.append(loop["tau"], loop["tau"][0]), color="tab:blue")
+        # the period's first sample closes the loop (the samples stop one step short of t = T)
         ax.set_title(f"{loop['name']}: beta={row['beta']}, delta={row['delta']}, nu={row['nu']}", fontsize=9)
         ax.text(0.03, 0.92, f"dissipated {row['dissipated_energy_J']:.2f} J/period", transform=ax.transAxes,
                 fontsize=8)
@@ -60,7 +66,9 @@ def phases(result: dict, path: Path) -> Path:
     left.legend(loc="upper left", fontsize=8)
     left.set_title("(a) phases; the transitions are at dq' = 0", fontsize=9)
     right.plot(loop["t"], loop["tau"], label="tau [N.m]")
-    right.plot(loop["t"], loop["dq"] * np.max(np.abs(loop["tau"])), label="dq (scaled)", linestyle="--")
+    scale = float(np.max(np.abs(loop["tau"])) / np.max(np.abs(loop["dq"])))
+    right.plot(loop["t"], loop["dq"] * scale, label=f"dq x {scale:.3g} N.m/rad (scaled to tau's peak)",
+               linestyle="--")
     right.set_xlabel("t [s]")
     right.legend(fontsize=8)
     right.set_title("(b) time response to a sinusoidal position", fontsize=9)
@@ -82,7 +90,7 @@ def step_grid(result: dict, path: Path) -> Path:
         ax = axes[cases.index(trace["case"])][inertias.index(trace["inertia"])]
         row = rows[(trace["case"], trace["controller"], trace["inertia"])]
         ax.plot(trace["time"], trace["q"], color=COLORS[trace["controller"]],
-                label=f"{trace['controller']} {row['overshoot_pct']:.1f} %")
+                label=f"{trace['controller']} {overshoot_text(row['overshoot_pct'])}")
         ax.set_title(f"{trace['case']}, m = {trace['inertia']:g} kg.m2", fontsize=9)
         ax.legend(fontsize=8, loc="lower right")
         ax.grid(alpha=0.3)

@@ -62,6 +62,12 @@ def write_paper(out_dir, workers: int = 2, scenarios=None) -> dict:
         temporary.write_text(json.dumps(data, indent=1))
     from .report import report_markdown
 
+    chosen = None
+    if scenarios is not None:  # `phd-cosim run`: the report describes the scenarios it ran, not the paper
+        from .scenarios.loader import load_scenario
+
+        chosen = [{"name": s["name"], "description": s.get("description"), "source": Path(s["source"]).name}
+                  for s in map(load_scenario, scenarios)]
     with atomic_path(out / "report.md") as temporary:
-        temporary.write_text(report_markdown(data, figures))
+        temporary.write_text(report_markdown(data, figures, chosen))
     return data

@@ -130,9 +130,7 @@ class Table:
         """First column time [s]; `column` (default: the second) the values."""
         with Path(path).open(newline="") as f:
             rows = list(csv.reader(f))
-        header, body = rows[0], [r for r in rows[1:] if r]
-        k = header.index(column) if column else 1
-        return cls(tuple(float(r[0]) for r in body), tuple(float(r[k]) for r in body), interpolation)
+        return cls(*_csv_columns(path, rows, column), interpolation)
 
     def __call__(self, t: float) -> float:
         i = bisect_right(self.times, t + EPS * max(1.0, abs(t))) - 1
@@ -142,6 +140,38 @@ class Table:
             return self.values[i]
         t0, t1, v0, v1 = self.times[i], self.times[i + 1], self.values[i], self.values[i + 1]
         return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+
+def _csv_columns(path, rows: list[list[str]], column: str | None) -> tuple[tuple, tuple]:
+    """(times, values) of a CSV table's rows; ValueError naming the file, the line and what is wrong."""
+    if not rows or not any(rows[0]):
+        raise ValueError(f"{path}: is empty; a table needs a header line (time, then value columns) and rows")
+    header = [name.strip() for name in rows[0]]
+    if column is not None and column not in header[1:]:
+        raise ValueError(f"{path}: has no column {column!r}; its columns are {header[1:]}")
+    if len(header) < 2:
+        raise ValueError(f"{path}: line 1: a table needs a time column and at least one value column")
+    k = header.index(column) if column else 1
+    times, values = [], []
+    for line, row in enumerate(rows[1:], start=2):
+        if not row or not "".join(row).strip():
+            continue
+        if len(row) != len(header):
+            raise ValueError(f"{path}: line {line} has {len(row)} fields, the header has {len(header)}")
+        for text in (row[0], row[k]):
+            try:
+                number = float(text)
+            except ValueError:
+                number = math.nan
+            if not math.isfinite(number):
+                raise ValueError(f"{path}: line {line}: {text!r} is not a finite number")
+        times.append(float(row[0]))
+        values.append(float(row[k]))
+        if len(times) > 1 and times[-1] < times[-2]:
+            raise ValueError(f"{path}: line {line}: time {row[0]} is before {times[-2]!r}; times must not decrease")
+    if not times:
+        raise ValueError(f"{path}: has a header but no rows")
+    return tuple(times), tuple(values)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,8 @@ from pathlib import Path
 import yaml
 
 from .signals import signal_from_dict, signal_to_dict
+from .signals_schema import SignalsFileError, check_signals_data
+from .yaml_files import load_yaml_file
 
 
 def signals_file_for(ssp_path) -> Path:
@@ -35,13 +37,9 @@ def write_signals_file(path, signals: dict, record=()) -> Path:
 def read_signals_file(path) -> tuple[dict, tuple]:
     """(signals, record) from the file; a table's CSV path is relative to the file's folder."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as error:
-        raise ValueError(f"{path}: not valid YAML: {error}") from None
-    if not isinstance(data, dict) or not set(data) <= {"signals", "record"}:
-        found = sorted(data) if isinstance(data, dict) else type(data).__name__
-        raise ValueError(f"{path}: expected the keys 'signals' and 'record', found {found}")
+    data = load_yaml_file(path, SignalsFileError)
+    check_signals_data(data, str(path))  # types, ranges and keys of every signal, before anything runs
+    data = data or {}
     signals = {}
     for target, spec in (data.get("signals") or {}).items():
         if not isinstance(spec, dict):

@@ -92,9 +92,10 @@ def coerce_start_value(component: str, v, value):
     return value
 
 
-def check_system(system: System) -> System:
+def check_system(system: System, signals_source: str | None = None) -> System:
     """The system with every start value coerced to its variable's type; StartValueError for the first start value,
-    signal or recorded name that does not fit (unknown, wrong causality or type, out of range, connected input)."""
+    signal or recorded name that does not fit (unknown, wrong causality or type, out of range, connected input).
+    `signals_source` (a file name) prefixes the messages about signals and recorded names."""
     from dataclasses import replace
 
     by_name = {c.name: c for c in system.components}
@@ -123,18 +124,20 @@ def check_system(system: System) -> System:
                                       f"connected input takes no start value (found {value!r})")
             values[name] = value if v is None else coerce_start_value(c.name, v, value)
         components.append(replace(c, start_values=values))
+    origin = f"{signals_source}: " if signals_source else ""
     for target in system.signals:
-        v = lookup(target, "signal on")
+        v = lookup(target, f"{origin}signal on")
         if v is None:
             continue
         if v.causality != "input" or v.type != "Real":
-            raise StartValueError(f"signal on {target}: it is a {v.type} {v.causality}; signals drive Real inputs "
-                                  "only")
+            article = "an" if v.type[0] in "AEIOU" else "a"
+            raise StartValueError(f"{origin}signal on {target}: it is {article} {v.type} {v.causality}; signals "
+                                  "drive Real inputs only")
         if target in connected:
-            raise StartValueError(f"signal on {target}: the input is connected to {connected[target]}; an input "
-                                  "takes a connection or a signal, not both")
+            raise StartValueError(f"{origin}signal on {target}: the input is connected to {connected[target]}; an "
+                                  "input takes a connection or a signal, not both")
     for qualified in system.record:
-        lookup(qualified, "recorded variable")
+        lookup(qualified, f"{origin}recorded variable")
     return replace(system, components=tuple(components))
 
 

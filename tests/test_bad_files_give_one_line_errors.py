@@ -104,7 +104,7 @@ def test_damaged_ssp_is_refused_in_one_line(valid_ssp, tmp_path, how, seed):
 
 @pytest.mark.parametrize("how,message", [
     ("truncate", "cannot be read as an SSP"), ("duplicate component", "is defined twice"),
-    ("unknown connector", "has no variable 'angle'"), ("fmu not a zip", "is not an FMU"),
+    ("unknown connector", "component 'ctrl' declares no connector 'angle'"), ("fmu not a zip", "is not an FMU"),
     ("guid mismatch", "the FMU was replaced"), ("other platform", "has no binary for linux64 (it has: win64)"),
     ("drop ssv", "has no resources/ctrl.ssv"),
 ])

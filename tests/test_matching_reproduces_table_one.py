@@ -19,7 +19,7 @@ def test_table_one_rows_t1_t2(b_pd, beta, k_phd):
 
 
 def test_t3_printed_beta_is_rounded():
-    """Eq. (12) gives 0.9822 for zeta = 0.6, which the table prints as 0.98 (see DESIGN.md)."""
+    """Eq. (12) gives 0.9822 for zeta = 0.6, which the table prints as 0.98 (rounded)."""
     m = match_pd(1000.0, 268.33, 50.0)
     assert m.zeta == pytest.approx(0.6, abs=1e-5) and m.beta == pytest.approx(0.9822, abs=5e-5)
     assert round(m.beta, 2) == 0.98 and m.k_phd == pytest.approx(10770.0, rel=1e-3)
@@ -84,4 +84,4 @@ def test_cli_match_prints_table_one_t1():
 
 def test_cli_match_rejects_bad_numbers_with_exit_code_2():
     text = run_cli("match", "--k-pd", "-5", "--b-pd", "1", "--inertia", "1")
-    assert text.returncode == 2 and "k_pd = -5.0" in text.stderr, text.stderr
+    assert text.returncode == 2 and "argument --k-pd: '-5' is not allowed" in text.stderr, text.stderr

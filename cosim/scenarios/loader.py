@@ -3,8 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-
+from ..yaml_files import load_yaml_file
 from .validation import ScenarioError, check_scenario
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -25,15 +24,7 @@ def bundled_scenarios() -> list[Path]:
 def load_scenario(path) -> dict:
     """The scenario as plain data: `kind` known, its keys present, their values of the right type and range."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as error:
-        raise ScenarioError(f"{path}: cannot be read: {error.strerror or error}") from None
-    except UnicodeDecodeError:
-        hint = " (an SSP archive: run it with phd-cosim simulate)" if path.suffix.lower() == ".ssp" else ""
-        raise ScenarioError(f"{path}: is not a text (YAML) scenario file{hint}") from None
-    except yaml.YAMLError as error:
-        raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(error).split())}") from None
+    data = load_yaml_file(path, ScenarioError)  # one line; YAML 1.2 numbers (5e-1 is a number)
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: a scenario is a mapping of keys, found {type(data).__name__}")
     kind = data.get("kind")

@@ -5,6 +5,7 @@ from .frequency import run_frequency
 from .hysteresis import run_hysteresis
 from .loader import load_scenario
 from .stability import run_stability
+from .start_values import check_scenario_start_values
 from .step import run_step
 
 RUNNERS = {"step": run_step, "stability": run_stability, "frequency": run_frequency, "hysteresis": run_hysteresis}
@@ -14,6 +15,7 @@ def run_scenario(path, fmus: dict) -> dict:
     """The scenario's results; fmus: {'controller': PHDController.fmu, 'plant': ArmPlant.fmu}. Arrays for the
     figures are under 'traces' / 'loops'; everything else is JSON data."""
     scenario = load_scenario(path)
+    check_scenario_start_values(scenario, fmus)
     result = RUNNERS[scenario["kind"]](scenario, fmus)
     result["source"] = scenario["source"]
     return result

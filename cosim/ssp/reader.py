@@ -9,11 +9,10 @@ from fmpy import read_model_description
 from lxml import etree
 
 from ..system import Component, Connection, System
+from ..start_values import fmu_variables
 from .namespaces import FMU_ANNOTATION, NS, PHD
-
-
-class SspError(ValueError):
-    """The SSP archive cannot be used; the message names the file and what is wrong."""
+from .values import (SspError, add_parameters, check_connected_inputs, check_connection, check_structure,
+                     declared_connectors, finite_attribute)
 
 
 SCHEMA_DIR = Path(__import__("fmpy").__file__).parent / "ssp" / "schema"
@@ -29,21 +28,12 @@ def _parse(archive: zipfile.ZipFile, member: str, schema: str, where: str) -> et
     except KeyError:
         raise SspError(f"{where}: the archive has no {member}") from None
     except etree.XMLSyntaxError as error:
-        raise SspError(f"{where}: {member} is not well-formed XML: {error}") from None
+        raise SspError(f"{where}: {member} is not well-formed XML: {' '.join(str(error).split())}") from None
     checker = _schema(schema)
     if not checker.validate(root):
         first = checker.error_log[0]
-        raise SspError(f"{where}: {member} is not valid SSP 1.0 (line {first.line}): {first.message}")
+        raise SspError(f"{where}: {member} is not valid SSP 1.0 (line {first.line}): {' '.join(first.message.split())}")
     return root
-
-
-def _value(element) -> float | int | bool:
-    for kind in ("Real", "Integer", "Boolean", "Enumeration"):
-        typed = element.find(f"ssv:{kind}", NS)
-        if typed is not None:
-            text = typed.get("value")
-            return float(text) if kind == "Real" else (text == "true" if kind == "Boolean" else int(text))
-    raise SspError(f"parameter {element.get('name')!r} has no Real, Integer or Boolean value")
 
 
 def _check_guid(element, fmu: Path, where: str, name: str) -> None:
@@ -72,7 +62,9 @@ def read_ssp(path, fmu_dir) -> System:
     with archive:
         root = _parse(archive, "SystemStructure.ssd", "SystemStructureDescription.xsd", where)
         system = root.find("ssd:System", NS)
-        components, names = [], set()
+        ssd = f"{where}: SystemStructure.ssd"
+        check_structure(system, ssd)
+        components, names, origins = [], set(), {}
         for element in system.findall("ssd:Elements/ssd:Component", NS):
             name, source = element.get("name"), element.get("source")
             if name in names:
@@ -86,6 +78,11 @@ def read_ssp(path, fmu_dir) -> System:
             if not zipfile.is_zipfile(fmu):
                 raise SspError(f"{where}: component {name!r}: {source} is not an FMU (not a zip archive)")
             _check_guid(element, fmu, where, name)
+            try:
+                variables = fmu_variables(fmu)
+            except Exception as error:  # noqa: BLE001 - any unreadable FMU is reported the same way
+                raise SspError(f"{where}: component {name!r}: the FMU's modelDescription.xml cannot be read: "
+                               f"{' '.join(str(error).split())}") from None
             values = {}
             for binding in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
                 parameter_sets = binding.findall("ssd:ParameterValues/ssv:ParameterSet", NS)
@@ -94,10 +91,11 @@ def read_ssp(path, fmu_dir) -> System:
                                                  "SystemStructureParameterValues.xsd", where))
                 prefix = binding.get("prefix", "")
                 for parameter_set in parameter_sets:
-                    for p in parameter_set.findall("ssv:Parameters/ssv:Parameter", NS):
-                        values[p.get("name").removeprefix(prefix)] = _value(p)
+                    member = f"{where}: {binding.get('source')}" if binding.get("source") and \
+                        parameter_set is parameter_sets[-1] else ssd
+                    add_parameters(values, parameter_set, prefix, variables, name, member, origins)
             components.append(Component(name, fmu, values))
-        connections = []
+        connections, connectors = [], declared_connectors(system)
         for link in system.findall("ssd:Connections/ssd:Connection", NS):
             start, end = link.get("startElement"), link.get("endElement")
             if start is None or end is None:
@@ -107,11 +105,13 @@ def read_ssp(path, fmu_dir) -> System:
                 if element_name not in names:
                     raise SspError(f"{where}: a connection refers to component {element_name!r}, which is not "
                                    "in the system")
+            check_connection(link, connectors, ssd)
             linear = link.find("ssc:LinearTransformation", NS)
-            gain = float(linear.get("factor", 1.0)) if linear is not None else 1.0
-            offset = float(linear.get("offset", 0.0)) if linear is not None else 0.0
+            gain = finite_attribute(linear, "factor", 1.0, ssd)
+            offset = finite_attribute(linear, "offset", 0.0, ssd)
             connections.append(Connection(f"{start}.{link.get('startConnector')}",
                                           f"{end}.{link.get('endConnector')}", gain, offset))
+    check_connected_inputs(connections, origins)
     return System(components=tuple(components), connections=tuple(connections))
 
 
@@ -120,8 +120,8 @@ def default_experiment(path) -> tuple[float | None, float | None]:
     with zipfile.ZipFile(path) as archive:
         root = etree.fromstring(archive.read("SystemStructure.ssd"))
     experiment = root.find("ssd:DefaultExperiment", NS)
-    get = (lambda key: float(experiment.get(key)) if experiment is not None and experiment.get(key) else None)
-    return get("startTime"), get("stopTime")
+    return tuple(finite_attribute(experiment, key, None, f"{path}: SystemStructure.ssd DefaultExperiment")
+                 for key in ("startTime", "stopTime"))
 
 
 __all__ = ["SspError", "default_experiment", "read_ssp"]

@@ -4,7 +4,7 @@
 name: T.4
 kind: step
 description: PHD (81.81, 0.88, 0.05, 0.05) against PD (30, 1.83), hardware-like plant, two inertias 5.36x apart
-nominal_inertia: 0.174        # kg.m2: where (81.81, 0.88) matches PD (30, 1.83) (DESIGN.md)
+nominal_inertia: 0.174        # kg.m2: where (81.81, 0.88) matches PD (30, 1.83): eq. (12) gives beta = 0.88 there
 inertias: [0.187, 1.00232]    # kg.m2: the arm and 5.36 x the arm
 target: 1.0
 simulation: {step: 0.001, stop_time: 5.0, algorithm: gauss-seidel}

@@ -1,0 +1,80 @@
+"""YAML input files (scenarios, signals) read with YAML 1.2 numbers, and one-line messages for everything wrong.
+
+PyYAML follows YAML 1.1, where `5e-1` and `1e3` are strings (a 1.1 float needs a dot); a user writing `time: 5e-1`
+means the number, so unquoted YAML 1.2 floats are numbers here. Quoted text stays text and is refused where a
+number is needed.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from pathlib import Path
+
+import yaml
+
+YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
+                              |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X)
+
+
+class Yaml12Loader(yaml.SafeLoader):
+    """SafeLoader that also reads YAML 1.2 floats such as 5e-1 and 1E3 as numbers."""
+
+
+Yaml12Loader.add_implicit_resolver("tag:yaml.org,2002:float", YAML12_FLOAT, list("-+0123456789."))
+
+
+def one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def load_yaml_file(path, error: type[Exception] = ValueError):
+    """The file's data; `error` (one line: file, line and column where known, and the problem) if it cannot be
+    read or is not YAML."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        hint = " (an SSP archive? run it with phd-cosim simulate)" if path.suffix.lower() == ".ssp" else ""
+        raise error(f"{path}: is not a text (YAML) file{hint}") from None
+    except OSError as problem:
+        raise error(f"{path}: cannot be read: {problem.strerror or problem}") from None
+    try:
+        return yaml.load(text, Loader=Yaml12Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as problem:
+        mark = problem.problem_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        raise error(f"{path}: {where}not valid YAML: {one_line(problem.problem or problem)}") from None
+    except yaml.YAMLError as problem:
+        raise error(f"{path}: not valid YAML: {one_line(problem)}") from None
+
+
+def did_you_mean(name, candidates) -> str:
+    close = difflib.get_close_matches(str(name), [str(c) for c in candidates], n=3, cutoff=0.6)
+    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+
+
+def unknown_keys(data: dict, allowed, where: str) -> str | None:
+    """A message for the first key of `data` not in `allowed` (with close candidates), or None."""
+    for key in data:
+        if key not in allowed:
+            return (f"{where}{key}: unknown key{did_you_mean(key, allowed)} (allowed: "
+                    f"{', '.join(sorted(map(str, allowed)))})")
+    return None
+
+
+def is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def describe(value) -> str:
+    """How a wrong value is quoted in a message: its repr and, for text, that it is text."""
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{text} (text)" if isinstance(value, str) else f"{text} ({type(value).__name__})" \
+        if isinstance(value, (list, dict)) else text
+
+
+def finite(value) -> bool:
+    return is_number(value) and math.isfinite(value)
