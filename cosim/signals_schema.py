@@ -62,7 +62,7 @@ def check_signal(spec, key: str) -> str | None:
         return f"{key}: must be a mapping with a kind, e.g. {{kind: step, time: 0.5, after: 1.0}}, found " \
                f"{describe(spec)}"
     kind = spec.get("kind")
-    if kind not in FIELDS:
+    if not isinstance(kind, str) or kind not in FIELDS:
         from .yaml_files import did_you_mean
         return f"{key}.kind: {describe(kind)} is not a signal kind{did_you_mean(kind, FIELDS)} (allowed: " \
                f"{', '.join(FIELDS)})"

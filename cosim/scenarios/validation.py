@@ -1,6 +1,7 @@
 """Type and range checks of scenario files, so that a bad value is refused by file and key before any run."""
 from __future__ import annotations
 
+import difflib
 import math
 
 from ..algorithms import ALGORITHMS
@@ -134,14 +135,22 @@ def check_scenario(data: dict, source: str) -> None:
             if isinstance(phd, dict) and "match_pd" in phd and not isinstance(phd["match_pd"], bool):
                 c.fail(f"cases[{i}].phd.match_pd", f"must be true or false, found {case['phd']['match_pd']!r}")
             if "printed" in case:
-                printed = c.mapping(case, "printed")
+                printed = case["printed"]
+                if not isinstance(printed, dict):
+                    c.fail(f"cases[{i}].printed", f"must be a mapping like {{k: 1288.0, beta: 0.57}}, found "
+                           f"{printed!r}")
                 for key in printed:
                     c.number(printed, key, f"cases[{i}].printed.")
             pd, phd = c.mapping(case, "pd"), c.mapping(case, "phd")
             c.number(pd, "k", f"cases[{i}].pd.", positive=True)
             c.number(pd, "b", f"cases[{i}].pd.", positive=True)
             c.numbers(pd, f"cases[{i}].pd.")
+            for key in phd:
+                if key != "match_pd" and difflib.get_close_matches(str(key), ["match_pd"], cutoff=0.75):
+                    c.fail(f"cases[{i}].phd.{key}", "unknown key; did you mean 'match_pd'?")
             if not phd.get("match_pd"):
+                if "k" not in phd and "beta" not in phd:
+                    c.fail(f"cases[{i}].phd", "needs k and beta, or match_pd: true to compute them (eqs. 12-13)")
                 c.number(phd, "k", f"cases[{i}].phd.", positive=True)
                 c.number(phd, "beta", f"cases[{i}].phd.")
             c.numbers({k: v for k, v in phd.items() if k != "match_pd"}, f"cases[{i}].phd.")
