@@ -11,6 +11,17 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _build(args: argparse.Namespace) -> int:
+    if args.native:
+        from fmu_src.native_build import NativeBuildError, build_controller_native
+        from plants.build import build_plant_native
+
+        try:
+            print(build_controller_native(args.out))
+            print(build_plant_native(args.out))
+        except NativeBuildError as error:
+            print(f"phd-cosim build --native: {error}", file=sys.stderr)
+            return EXIT_FAILED
+        return EXIT_OK
     from fmu_src.build import build_controller
     from plants.build import build_plant
 
@@ -196,6 +207,8 @@ def make_parser() -> argparse.ArgumentParser:
 
     build = sub.add_parser("build", help="build PHDController.fmu and ArmPlant.fmu")
     build.add_argument("--out", default="build/fmu", help="output folder (default: build/fmu)")
+    build.add_argument("--native", action="store_true",
+                       help="build the C twins PHDController_native.fmu and ArmPlant_native.fmu instead (gcc)")
     build.set_defaults(run=_build)
 
     host_env = sub.add_parser("host-env", help="environment a non-Python FMI host needs to run the FMUs")

@@ -13,3 +13,13 @@ def build_plant(out_dir: str | os.PathLike = "build/fmu") -> Path:
     """Write `out_dir/ArmPlant.fmu` and return its path."""
     return build_fmu(ARM_PLANT / "arm_plant.py", [ARM_PLANT / "arm_dynamics.py"], out_dir,
                      private={PLUMBING: "ArmPlant_fmi2_plumbing"})
+
+
+def build_plant_native(out_dir: str | os.PathLike = "build/fmu") -> Path:
+    """Write `out_dir/ArmPlant_native.fmu`, the C twin of ArmPlant.fmu (see fmu_src/native_build.py)."""
+    import tempfile
+
+    from fmu_src.native_build import build_native_fmu
+
+    with tempfile.TemporaryDirectory(prefix="phd_cosim_python_") as folder:
+        return build_native_fmu(build_plant(folder), ARM_PLANT / "native", "ArmPlant_native", out_dir)

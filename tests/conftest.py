@@ -13,7 +13,8 @@ sys.path.insert(0, str(HERE))
 
 from fmi_host import Fmu  # noqa: E402
 from fmu_src.build import PLUMBING, build_controller, build_fmu  # noqa: E402
-from plants.build import build_plant  # noqa: E402
+from fmu_src.native_build import build_controller_native  # noqa: E402
+from plants.build import build_plant, build_plant_native  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -24,6 +25,18 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def controller_fmu(fmu_dir) -> Fmu:
     return Fmu(build_controller(fmu_dir))
+
+
+@pytest.fixture(scope="session")
+def controller_native_fmu(fmu_dir) -> Fmu:
+    """PHDController_native.fmu, the C twin of PHDController.fmu, built from fmu_src/native."""
+    return Fmu(build_controller_native(fmu_dir))
+
+
+@pytest.fixture(scope="session")
+def plant_native_fmu(fmu_dir) -> Fmu:
+    """ArmPlant_native.fmu, the C twin of ArmPlant.fmu, built from plants/ArmPlant/native."""
+    return Fmu(build_plant_native(fmu_dir))
 
 
 @pytest.fixture(scope="session")

@@ -4,7 +4,7 @@ import subprocess
 import pytest
 from fmpy.validation import validate_fmu
 
-FMUS = ["controller_fmu", "plant_fmu"]
+FMUS = ["controller_fmu", "plant_fmu", "controller_native_fmu", "plant_native_fmu"]
 
 
 @pytest.mark.parametrize("fixture", FMUS)

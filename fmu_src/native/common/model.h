@@ -1,0 +1,45 @@
+/* What each native model provides to the shared FMI 2.0 plumbing (fmi2_functions.c).
+
+   A model folder holds config.h (its ModelData struct; it includes the generated model_variables.h with the
+   value references VR_<name>, start values START_<name>, MODEL_IDENTIFIER and MODEL_GUID) and model.c (the
+   equations, one short function each, and the get/set switches). Every function that can refuse writes one
+   sentence into msg (size MESSAGE_SIZE) naming the variable, its value and what is allowed. */
+#ifndef PHD_COSIM_MODEL_H
+#define PHD_COSIM_MODEL_H
+
+#include <stddef.h>
+#include "fmi2Functions.h"
+#include "config.h"
+
+#define MESSAGE_SIZE 1024
+
+/* Defaults of every variable (the declared start values), as after fmi2Instantiate. */
+void model_set_start_values(ModelData *m);
+
+/* 0 when the parameters are valid, else 1 and every reason in msg ("; "-separated, as the Python twin). */
+int model_check_parameters(const ModelData *m, char *msg);
+
+/* fmi2ExitInitializationMode after the parameters passed: returns fmi2OK or fmi2Error (msg says why). */
+fmi2Status model_exit_initialization(ModelData *m, char *msg);
+
+/* One communication step from t [s] over h [s]: fmi2OK, or fmi2Discard with msg (bad input, step refused). */
+fmi2Status model_do_step(ModelData *m, double t, double h, char *msg);
+
+/* Get/set one variable by value reference: fmi2OK, or fmi2Error when vr is not a variable of that type. */
+fmi2Status model_get_real(const ModelData *m, fmi2ValueReference vr, double *value);
+fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value);
+fmi2Status model_get_integer(const ModelData *m, fmi2ValueReference vr, int *value);
+fmi2Status model_set_integer(ModelData *m, fmi2ValueReference vr, int value);
+
+/* Whole state as bytes (for fmi2GetFMUstate and serialization): size, write, and read back (0 = ok). */
+size_t model_state_size(const ModelData *m);
+void model_write_state(const ModelData *m, char *bytes);
+int model_read_state(ModelData *m, const char *bytes, size_t size);
+
+/* Release what the model allocated (called before the instance is freed or reset). */
+void model_release(ModelData *m);
+
+/* Shortest text that reads back as the same double (Python's repr for finite numbers; "nan", "inf", "-inf"). */
+const char *format_real(double value, char *buffer, size_t size);
+
+#endif
