@@ -115,10 +115,18 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
     except ConfigurationError:
         raise
     except SimulationError as error:
-        raise PartialResultError(str(error), recorder.result() if recorder else np.empty(0)) from error
+        raise PartialResultError(str(error), _rows_so_far(recorder)) from error
     finally:
         for slave in slaves:
             slave.free()
+
+
+def _rows_so_far(recorder) -> np.ndarray:
+    """The recorded rows for an error report; never raises, so the original cause stays the message."""
+    try:
+        return recorder.result() if recorder else np.empty(0)
+    except Exception:  # noqa: BLE001 - the error being reported matters more
+        return np.empty(0)
 
 
 def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave]):
@@ -139,11 +147,36 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave])
         slave.enter_initialization(t0)
         slave.set_start_values(component.start_values)
     signals.apply(t0, coupling)
-    for i in coupling.init_order:
-        coupling.pull(i)
-        slaves[i].exit_initialization()
-        coupling.mark_stepped(i)
+    for group in coupling.init_groups:
+        if len(group) > 1 or any(w.source == w.target == group[0] for w in coupling.wires):
+            _solve_initial_loop(coupling, group)
+        for i in group:
+            coupling.pull(i)
+            slaves[i].exit_initialization()
+            coupling.mark_stepped(i)
     return coupling, signals, names
+
+
+LOOP_RTOL, LOOP_ATOL, LOOP_SWEEPS = 1e-12, 1e-14, 100  # fixed-point iteration of initial loops
+
+
+def _solve_initial_loop(coupling: Coupling, group: list[int]) -> None:
+    """Fixed-point iteration in initialization mode over a strongly connected group of components: set their
+    inputs, get their outputs, until no value changes by more than LOOP_RTOL relative or LOOP_ATOL absolute,
+    at most LOOP_SWEEPS sweeps; SimulationError names the connections of the loop and the last change."""
+    previous = coupling.published_values(group)
+    change = float("nan")
+    for _ in range(LOOP_SWEEPS):
+        for i in group:
+            coupling.pull(i)
+        values = coupling.published_values(group)
+        changes = [abs(a - b) for a, b in zip(values, previous)]
+        if all(d <= max(LOOP_ATOL, LOOP_RTOL * abs(a)) for d, a in zip(changes, values)):
+            return
+        change, previous = max(changes), values
+    raise SimulationError(f"initialization of the loop {coupling.loop_variables(group)} did not converge in "
+                          f"{LOOP_SWEEPS} sweeps (relative {LOOP_RTOL:g}, absolute {LOOP_ATOL:g}): the last sweep "
+                          f"changed a value by {change!r}")
 
 
 PROGRESS_CHUNK = 1023  # update the bar every 1024 steps

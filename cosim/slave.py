@@ -12,6 +12,7 @@ import zipfile
 from collections import deque
 from functools import partial
 from pathlib import Path
+from xml.etree import ElementTree
 
 import fmpy
 from fmpy import extract, read_model_description
@@ -126,7 +127,9 @@ class FmuSlave:
         self._raw_do_step.restype = ctypes.c_int
         self.freed = False
         self.initialized = False  # left initialization mode: fmi2Terminate is allowed
-        self.broken = False       # a call returned Error or Fatal: only fmi2FreeInstance is allowed
+        self.broken = False       # a call returned Error or Fatal: nothing but (perhaps) fmi2FreeInstance
+        self.failure = 0          # the worst status a call returned (3 Error, 4 Fatal)
+        self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
         self.time = 0.0
 
     def variable(self, name: str, causality: str | None = None):
@@ -148,6 +151,7 @@ class FmuSlave:
     def fail(self, what: str, status: int):
         """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
         self.broken = self.broken or status >= 3
+        self.failure = max(self.failure, status)
         said = "; ".join(" ".join(text.split()) for level, text in self.log if level >= 1)
         label = STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
         error = DiscardError if status == 2 else SimulationError
@@ -201,22 +205,54 @@ class FmuSlave:
     def free_state(self, state) -> None:
         self._call("fmi2FreeFMUstate", self.fmu.freeFMUstate, state)
 
+    @property
+    def may_be_freed(self) -> bool:
+        """Whether fmi2FreeInstance is safe: always before a failure; after fmi2Error (FMI 2.0 allows freeing) unless
+        the FMU is an unguarded pythonfmu one; after fmi2Fatal (no call at all is allowed) only for FMUs that guard
+        themselves against pythonfmu's double release (this project's, marked in their model description)."""
+        if self.failure < 3 or self.guarded:
+            return True
+        return self.failure == 3 and not self.pythonfmu
+
     def free(self) -> None:
         """Terminate (when the FMI state machine allows it) and free the instance; safe to call twice.
 
-        After Error or Fatal only fmi2FreeInstance is called: pythonfmu drops a failed instance's Python object,
-        and calling into it again (fmi2Terminate) would touch freed memory."""
+        After Error or Fatal fmi2Terminate is never called. An instance that may not be freed (may_be_freed) is
+        left allocated and kept referenced for the life of the process: pythonfmu 0.7.0 has already released an
+        unguarded slave's Python objects, and freeing it (or calling into it at all) would crash the host."""
         if self.freed:
             return
         self.freed = True
+        if _LOGS.get(self.name) is self.log:
+            del _LOGS[self.name]
+        if not self.may_be_freed:
+            _ABANDONED.append(self.fmu)
+            return
         if self.initialized and not self.broken:
             try:
                 self.fmu.terminate()
             except FMICallException:
                 pass  # freeing must still happen
         self.fmu.freeInstance()
-        if _LOGS.get(self.name) is self.log:
-            del _LOGS[self.name]
+
+
+_ABANDONED: list = []  # instances that failed fatally and may not be freed: never called, never collected
+MARKER = ("VendorAnnotations/Tool[@name='phd-cosim']/SurvivesExceptions")
+"""Written into the model description by fmu_src.fmi2_plumbing.survives_exceptions: every FMI entry point of the
+slave is guarded, so the instance can be freed after it raised."""
+
+
+def guards_itself(unzipped: str) -> bool:
+    """The FMU says (MARKER) that its slave survives its own exceptions."""
+    try:
+        return ElementTree.parse(os.path.join(unzipped, "modelDescription.xml")).find(MARKER) is not None
+    except (OSError, ElementTree.ParseError):
+        return False
+
+
+def is_pythonfmu(unzipped: str) -> bool:
+    """Built by pythonfmu (its binary reads the slave's module name from resources/slavemodule.txt)."""
+    return os.path.isfile(os.path.join(unzipped, "resources", "slavemodule.txt"))
 
 
 class RealAccess:
@@ -251,23 +287,30 @@ class RealAccess:
 
 
 class DiscreteAccess:
-    """Read a fixed list of Integer or Boolean variables (recording only; values as Python ints)."""
+    """Get (or, with write=True, set) a fixed list of Integer or Boolean variables; values as Python ints."""
 
-    def __init__(self, slave: FmuSlave, vrs: list, kind: str):
-        function = getattr(slave.fmu.dll, f"fmi2Get{kind}")
+    def __init__(self, slave: FmuSlave, vrs: list, kind: str, write: bool = False):
+        self.what = f"fmi2{'Set' if write else 'Get'}{kind}"
+        function = getattr(slave.fmu.dll, self.what)
         function.argtypes = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
                              ctypes.POINTER(ctypes.c_int)]
         function.restype = ctypes.c_int
         self.slave, self.kind, self.n = slave, kind, len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
         self.values = (ctypes.c_int * max(1, self.n))()
-        self._get = partial(function, slave.component, self.vrs, self.n, self.values)
+        self._call = partial(function, slave.component, self.vrs, self.n, self.values)
 
     def get(self) -> list[int]:
-        status = self._get()
+        status = self._call()
         if status > 1:
-            self.slave.fail(f"fmi2Get{self.kind}", status)
+            self.slave.fail(self.what, status)
         return self.values[: self.n]
+
+    def set(self) -> None:
+        """Send what is in `values` to the FMU."""
+        status = self._call()
+        if status > 1:
+            self.slave.fail(self.what, status)
 
 
 __all__ = ["ConfigurationError", "DiscardError", "DiscreteAccess", "FmuSlave", "RealAccess", "SimulationError",

@@ -137,7 +137,25 @@ def survives_exceptions(cls):
                 raise
 
         setattr(cls, name, guarded)
+    cls.to_xml = _marked_to_xml(cls.to_xml)
     return cls
+
+
+def _marked_to_xml(to_xml):
+    """Wrap a slave's to_xml (called when the FMU is built) to write the marker hosts read to know that the slave
+    survives its exceptions: <VendorAnnotations><Tool name="phd-cosim"><SurvivesExceptions/>."""
+    @functools.wraps(to_xml)
+    def marked(self, *args, **kwargs):
+        root = to_xml(self, *args, **kwargs)
+        annotations = root.find("VendorAnnotations")
+        if annotations is None:
+            annotations = Element("VendorAnnotations")
+            later = [i for i, child in enumerate(root) if _SCHEMA_ORDER.index(child.tag) >
+                     _SCHEMA_ORDER.index("VendorAnnotations")]
+            root.insert(later[0] if later else len(root), annotations)
+        SubElement(SubElement(annotations, "Tool", name="phd-cosim"), "SurvivesExceptions")
+        return root
+    return marked
 
 
 def fmi2_entry_points(cls):

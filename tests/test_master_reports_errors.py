@@ -79,7 +79,7 @@ def test_faults_stop_the_run_free_every_instance_and_keep_the_rows(faulty_fmu, s
 def test_integer_output_to_real_input_is_a_type_mismatch(faulty_fmu, controller_fmu):
     system = System(components=(Component("bad", faulty_fmu.path), Component("ctrl", controller_fmu.path)),
                     connections=(Connection("bad.count", "ctrl.q"),))
-    with pytest.raises(SimulationError, match="only Real variables can be connected \\(Integer -> Real\\)"):
+    with pytest.raises(SimulationError, match="an Integer output can only feed an input of the same type, not Real"):
         simulate(system, CONFIG)
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cosim.execution import SimulationConfig, simulate
-from cosim.slave import ConfigurationError
+from cosim.slave import ConfigurationError, SimulationError
 from cosim.system import Component, Connection, System
 from fmus.signal_source_fmu import signals
 
@@ -27,12 +27,36 @@ def test_jacobi_lags_the_feedthrough_by_one_step(gain_fmu, signal_source_fmu):
     assert np.allclose(r["gain.y"][1:], [3.0 * signals(t)[2] for t in r["time"][:-1]], rtol=0, atol=1e-15)
 
 
-def test_algebraic_loop_is_reported_with_its_variables(gain_fmu):
-    system = System(components=(Component("a", gain_fmu.path), Component("b", gain_fmu.path)),
-                    connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u")))
-    with pytest.raises(ConfigurationError, match="algebraic loop") as caught:
+def test_algebraic_loop_is_broken_at_a_named_connection_with_a_warning(gain_fmu):
+    """a.y = 0.5*a.u, b.y = 0.5*b.u + ..., fed in a ring with an offset: Gauss-Seidel steps a first, so a.u takes
+    b.y of the previous communication point: y_a[n+1] = 0.5*(y_b[n] + 1), y_b[n+1] = 0.5*y_a[n+1]."""
+    from cosim.coupling import AlgebraicLoopWarning
+
+    system = System(components=(Component("a", gain_fmu.path, {"k": 0.5}), Component("b", gain_fmu.path, {"k": 0.5})),
+                    connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u", offset=1.0)),
+                    record=("a.y", "b.y"))
+    with pytest.warns(AlgebraicLoopWarning, match="algebraic loop") as caught:
+        r = simulate(system, SimulationConfig(stop_time=0.1, step=H))
+    message = str(caught[0].message)
+    assert "a.u" in message and "b.y" in message and "breaks it at b.y -> a.u" in message, message
+    ya, yb = [], []
+    a = b = 0.0
+    # initialization: the fixed point of a = 0.5*(b + 1), b = 0.5*a is a = 2/3, b = 1/3
+    a, b = 2.0 / 3.0, 1.0 / 3.0
+    ya.append(a), yb.append(b)
+    for _ in range(10):
+        a = 0.5 * (b + 1.0)
+        b = 0.5 * a
+        ya.append(a), yb.append(b)
+    assert np.allclose(r["a.y"], ya, rtol=0, atol=1e-12) and np.allclose(r["b.y"], yb, rtol=0, atol=1e-12)
+
+
+def test_an_initial_loop_that_does_not_converge_is_one_line_naming_the_loop(gain_fmu):
+    system = System(components=(Component("a", gain_fmu.path, {"k": 3.0}), Component("b", gain_fmu.path, {"k": 3.0})),
+                    connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u", offset=1.0)))
+    with pytest.warns(UserWarning), pytest.raises(SimulationError, match="did not converge in 100 sweeps") as caught:
         simulate(system, SimulationConfig(stop_time=0.1, step=H))
-    assert "a.y -> b.u -> b.y" in str(caught.value) and "b.y -> a.u -> a.y" in str(caught.value), str(caught.value)
+    assert "a.y -> b.u, b.y -> a.u" in str(caught.value) and "\n" not in str(caught.value), str(caught.value)
 
 
 def test_a_signal_on_a_feedthrough_input_reaches_its_output_at_once(gain_fmu):

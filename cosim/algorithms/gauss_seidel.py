@@ -1,6 +1,8 @@
 """Gauss-Seidel: components step one after another in dependency order; each sees the outputs of the components
 that already stepped (at t + h) and of the others at t. A sampled-data controller placed before its plant thus
-feeds the plant the torque computed from the plant's state at t, held over the step."""
+feeds the plant the torque computed from the plant's state at t, held over the step. When components form a
+cycle whose variables do not (Coupling.settle), the inputs concerned are set again at t + h after the step, so
+every output there holds its value for the inputs at t + h."""
 from .base import Algorithm
 
 
@@ -15,7 +17,11 @@ class GaussSeidel(Algorithm):
         due = coupling.due(n)
         pull, slaves, multiples = coupling.pull, coupling.slaves, coupling.multiples
         mark_stepped = coupling.mark_stepped
-        for i in order if len(due) == len(order) else [i for i in order if i in due]:
+        everyone = len(due) == len(order)
+        for i in order if everyone else [i for i in order if i in due]:
             pull(i)
             slaves[i].do_step(t, multiples[i] * h)
             mark_stepped(i)
+        if everyone and coupling.settle and self.order is None:
+            for i in coupling.settle:
+                pull(i)

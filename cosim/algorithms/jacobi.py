@@ -1,4 +1,6 @@
-"""Jacobi: the inputs of every due component are set from the outputs at t, then all due components step."""
+"""Jacobi: every connected output is read at t before any input is set, then all due components step. Each
+connection thus carries the value of the previous communication point (one step of lag per hop, also through
+direct feedthrough), whatever order the components are declared in."""
 from .base import Algorithm
 
 
@@ -7,8 +9,11 @@ class Jacobi(Algorithm):
 
     def step(self, coupling, n, t, h):
         due = coupling.due(n)
+        gather, send, slaves, multiples = coupling.gather, coupling.send, coupling.slaves, coupling.multiples
         for i in due:
-            coupling.pull(i)
+            gather(i)
         for i in due:
-            coupling.slaves[i].do_step(t, coupling.multiples[i] * h)
+            send(i)
+        for i in due:
+            slaves[i].do_step(t, multiples[i] * h)
             coupling.mark_stepped(i)

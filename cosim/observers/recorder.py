@@ -21,12 +21,14 @@ class Recorder:
 
     def sample(self, t: float) -> None:
         values_of = self._coupling.outputs_of
-        data = self._data
+        row = [values_of(i)[slot] if i is not None else slot.get()[0] for i, slot in self._slots]
+        data = self._data  # appended only once the row is complete: a failed read leaves no half row
         data.append(t)
-        data.extend([values_of(i)[slot] if i is not None else slot.get()[0] for i, slot in self._slots])
+        data.extend(row)
 
     def result(self) -> np.ndarray:
         """The rows recorded so far as a structured array (float64 fields: time, then the columns)."""
         dtype = np.dtype([("time", np.float64)] + [(name, np.float64) for name in self.columns])
-        table = np.frombuffer(self._data, dtype=np.float64).copy() if len(self._data) else np.empty(0)
+        complete = len(self._data) // len(dtype.names) * len(dtype.names)
+        table = np.frombuffer(self._data, dtype=np.float64, count=complete).copy() if complete else np.empty(0)
         return table.view(dtype).reshape(-1)
