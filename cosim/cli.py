@@ -111,7 +111,7 @@ def _simulate(args: argparse.Namespace) -> int:
     from cosim.execution import PartialResultError, SimulationConfig, simulate
     from cosim.metadata import run_metadata
     from cosim.results import write_result
-    from cosim.signals_file import read_signals_file, signals_file_for
+    from cosim.signals_file import default_signals_file, read_signals_file
     from cosim.slave import SimulationError
     from cosim.ssp import SspError, read_ssp
     from cosim.ssp.reader import default_experiment
@@ -127,9 +127,10 @@ def _simulate(args: argparse.Namespace) -> int:
             stop_time = args.stop_time if args.stop_time is not None else stop
             if stop_time is None:
                 return fail(f"{args.system} has no DefaultExperiment stopTime: give --stop-time", EXIT_BAD_INPUT)
-            signals_path = Path(args.signals) if args.signals else signals_file_for(args.system)
-            if args.signals or signals_path.is_file():
-                signals, record = read_signals_file(signals_path)
+            signals_path = (Path(args.signals) if args.signals else
+                            default_signals_file(args.system, args.allow_outside_paths))
+            if signals_path is not None:
+                signals, record = read_signals_file(signals_path, args.allow_outside_paths)
                 system = replace(system, signals=signals, record=record or system.record)
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
                                       algorithm=args.algorithm, progress=not args.quiet,
@@ -149,10 +150,12 @@ def _simulate(args: argparse.Namespace) -> int:
             return fail(str(error), EXIT_BAD_INPUT)
         write_result(result, args.out, {**metadata, "events": result.events})
     if not args.quiet:
+        summary = sys.stderr if args.out == "-" else sys.stdout  # `--out -`: stdout holds the CSV alone
         print(f"{len(result)} rows, t = {result['time'][0]:g} .. {result['time'][-1]:g} s, "
-              f"{len(result.dtype.names) - 1} variables -> {args.out}")
+              f"{len(result.dtype.names) - 1} variables -> {args.out}", file=summary)
         if result.events:
-            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)")
+            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)",
+                  file=summary)
     return EXIT_OK
 
 
@@ -216,7 +219,10 @@ def make_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                           help="override a start value (repeatable)")
     simulate.add_argument("--signals", help="signals file (default: SYSTEM.signals.yaml beside the SSP, if any)")
-    simulate.add_argument("--out", default="results.csv", help="results: .csv or .npz (default: results.csv)")
+    simulate.add_argument("--out", default="results.csv",
+                          help="results: .csv or .npz, - for CSV on standard output (default: results.csv)")
+    simulate.add_argument("--allow-outside-paths", action="store_true",
+                          help="let the signals file name CSV tables outside its own folder (refused by default)")
     simulate.add_argument("--discard-retries", type=int, default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")

@@ -18,8 +18,11 @@ def _plt():
 
 
 def _save(fig, path: Path) -> Path:
+    from .output_files import output_file
+
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with output_file(path, "wb") as f:  # atomically, like every output
+        fig.savefig(f, format=path.suffix.lstrip(".") or "png", dpi=110)
     _plt().close(fig)
     return path
 

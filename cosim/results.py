@@ -1,34 +1,18 @@
-"""Write result tables: full-precision CSV (values round-trip exactly) and .npz with metadata, atomically."""
+"""Write result tables: full-precision CSV (values round-trip exactly) and .npz with metadata, atomically (see
+cosim.output_files: `-` is standard output, devices and FIFOs are written through, symbolic links followed)."""
 from __future__ import annotations
 
 import json
-import os
-import tempfile
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-
-@contextmanager
-def atomic_path(path):
-    """Yield a temporary path beside `path`; on success it replaces `path`, on failure it is removed, so a
-    crash never leaves a truncated file under the final name."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    os.close(fd)
-    try:
-        yield Path(temporary)
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
+from .output_files import STDOUT, atomic_path, output_file
 
 
 def write_csv(result: np.ndarray, path) -> Path:
     """First column `time`, then one column per `component.variable`; shortest round-trip float text."""
-    with atomic_path(path) as temporary, open(temporary, "w") as f:
+    with output_file(path, "w") as f:
         f.write(",".join(result.dtype.names) + "\n")
         for row in result.tolist():
             f.write(",".join(map(repr, row)) + "\n")
@@ -45,9 +29,8 @@ def read_csv(path) -> np.ndarray:
 
 def write_npz(result: np.ndarray, path, metadata: dict) -> Path:
     """`result` (structured array) and `metadata` (JSON text) in one compressed .npz."""
-    with atomic_path(path) as temporary:
-        with open(temporary, "wb") as f:
-            np.savez_compressed(f, result=result, metadata=np.array(json.dumps(metadata, sort_keys=True)))
+    with output_file(path, "wb") as f:
+        np.savez_compressed(f, result=result, metadata=np.array(json.dumps(metadata, sort_keys=True)))
     return Path(path)
 
 
@@ -57,5 +40,10 @@ def read_npz(path) -> tuple[np.ndarray, dict]:
 
 
 def write_result(result: np.ndarray, path, metadata: dict) -> Path:
-    """By the file's suffix: .npz (with metadata) or CSV."""
-    return write_npz(result, path, metadata) if Path(path).suffix == ".npz" else write_csv(result, path)
+    """By the file's suffix: .npz (with metadata) or CSV; `-` writes CSV to standard output."""
+    if str(path) != STDOUT and Path(path).suffix == ".npz":
+        return write_npz(result, path, metadata)
+    return write_csv(result, path)
+
+
+__all__ = ["atomic_path", "read_csv", "read_npz", "write_csv", "write_npz", "write_result"]

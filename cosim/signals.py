@@ -157,16 +157,34 @@ class FromCallable:
 KINDS = {"constant": Constant, "step": Step, "ramp": Ramp, "sine": Sine, "chirp": Chirp, "table": Table}
 
 
-def signal_from_dict(spec: dict, base_dir: Path | None = None):
+def table_csv_path(text, base_dir: Path | None, allow_outside: bool = False) -> Path:
+    """The CSV file a table's `csv: text` names, relative to base_dir (the folder of the file it was read from).
+    A path that leads outside base_dir (absolute, `..`, a symbolic link out) is refused unless allow_outside, so
+    a file from someone else cannot make the tool read, or echo, a file elsewhere on the machine."""
+    if not isinstance(text, str) or not text:
+        raise ValueError(f"table csv = {text!r}: expected the name of a CSV file")
+    path = Path(text)
+    if base_dir is None:
+        return path
+    path = path if path.is_absolute() else Path(base_dir) / path
+    if not allow_outside and not path.resolve().is_relative_to(Path(base_dir).resolve()):
+        raise ValueError(f"table csv {text!r} is outside the folder {base_dir} of the file that names it; only "
+                         "files in that folder or below are read (--allow-outside-paths allows others)")
+    if not path.is_file():
+        raise ValueError(f"table csv {text!r}: {path} is not a regular file" if path.exists() else
+                         f"table csv {text!r}: {path} does not exist")
+    return path
+
+
+def signal_from_dict(spec: dict, base_dir: Path | None = None, allow_outside: bool = False):
     """Build a signal from plain data, e.g. {'kind': 'step', 'time': 0.0, 'after': 1.0}; a table may name a CSV
-    file ({'kind': 'table', 'csv': 'path.csv', 'column': 'tau'}) relative to base_dir."""
+    file ({'kind': 'table', 'csv': 'path.csv', 'column': 'tau'}) relative to base_dir (see table_csv_path)."""
     spec = dict(spec)
     kind = spec.pop("kind", None)
     if kind not in KINDS:
         raise ValueError(f"signal kind = {kind!r} is not known; choose one of {sorted(KINDS)}")
     if kind == "table" and "csv" in spec:
-        path = Path(spec.pop("csv"))
-        return Table.from_csv(path if path.is_absolute() or base_dir is None else base_dir / path, **spec)
+        return Table.from_csv(table_csv_path(spec.pop("csv"), base_dir, allow_outside), **spec)
     if kind == "table":
         spec["times"], spec["values"] = tuple(spec["times"]), tuple(spec["values"])
     try:

@@ -10,10 +10,12 @@ Format (YAML), for `system.ssp` by default `system.signals.yaml`:
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import yaml
 
+from .output_files import output_file
 from .signals import signal_from_dict, signal_to_dict
 
 
@@ -23,17 +25,34 @@ def signals_file_for(ssp_path) -> Path:
     return ssp_path.with_name(ssp_path.stem + ".signals.yaml")
 
 
+def default_signals_file(ssp_path, allow_outside_paths: bool = False) -> Path | None:
+    """The signals file loaded automatically beside an SSP, None when there is none. It came with the SSP, so it
+    must be a regular file in the SSP's folder: a symbolic link out of it is refused unless allow_outside_paths."""
+    path = signals_file_for(ssp_path)
+    if not os.path.lexists(path):
+        return None
+    folder = Path(ssp_path).resolve().parent
+    if not allow_outside_paths and not path.resolve().is_relative_to(folder):
+        raise ValueError(f"{path}: the signals file beside the SSP leads outside its folder {folder} (a symbolic "
+                         "link?); it is not read (--allow-outside-paths allows it)")
+    if not path.is_file():
+        raise ValueError(f"{path}: the signals file beside the SSP is not a regular file")
+    return path
+
+
 def write_signals_file(path, signals: dict, record=()) -> Path:
     data = {"signals": {target: signal_to_dict(s) for target, s in signals.items()}}
     if record:
         data["record"] = list(record)
-    Path(path).write_text("# phd-cosim signals file: input signals and recorded variables for the SSP beside it\n"
-                          + yaml.safe_dump(data, sort_keys=False))
+    with output_file(path, "w") as f:
+        f.write("# phd-cosim signals file: input signals and recorded variables for the SSP beside it\n"
+                + yaml.safe_dump(data, sort_keys=False))
     return Path(path)
 
 
-def read_signals_file(path) -> tuple[dict, tuple]:
-    """(signals, record) from the file; a table's CSV path is relative to the file's folder."""
+def read_signals_file(path, allow_outside_paths: bool = False) -> tuple[dict, tuple]:
+    """(signals, record) from the file; a table's CSV path is relative to the file's folder and must stay in it
+    (or below) unless allow_outside_paths (the user's explicit choice)."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text()) or {}
@@ -47,7 +66,7 @@ def read_signals_file(path) -> tuple[dict, tuple]:
         if not isinstance(spec, dict):
             raise ValueError(f"{path}: signal for {target} must be a mapping with a 'kind'")
         try:
-            signals[target] = signal_from_dict(spec, base_dir=path.parent)
+            signals[target] = signal_from_dict(spec, base_dir=path.parent, allow_outside=allow_outside_paths)
         except (ValueError, OSError) as error:
             raise ValueError(f"{path}: signal for {target}: {error}") from None
     return signals, tuple(data.get("record") or ())

@@ -14,11 +14,13 @@ from functools import partial
 from pathlib import Path
 
 import fmpy
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
                        fmi2ValueReference)
 from fmpy.logging import addLoggerProxy
+
+from .safe_zip import ArchiveError, check_archive_file, extract_archive
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -80,6 +82,10 @@ def open_fmu(name: str, fmu_path) -> tuple:
     if not zipfile.is_zipfile(path):
         raise ConfigurationError(f"component {name!r}: {path} is not an FMU (not a zip archive)")
     try:
+        check_archive_file(path)  # limits and member names, before fmpy reads a byte of it
+    except ArchiveError as error:
+        raise ConfigurationError(f"component {name!r}: {error}") from None
+    try:
         md = read_model_description(str(path))
     except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
         raise ConfigurationError(f"component {name!r}: {path.name} has no valid modelDescription.xml: "
@@ -95,7 +101,10 @@ def open_fmu(name: str, fmu_path) -> tuple:
     stat = path.stat()
     key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
     if key not in _EXTRACTED or not os.path.isdir(_EXTRACTED[key]):
-        _EXTRACTED[key] = extract(str(path))
+        try:
+            _EXTRACTED[key] = extract_archive(path)
+        except ArchiveError as error:  # the file changed since it was checked
+            raise ConfigurationError(f"component {name!r}: {error}") from None
     return md, _EXTRACTED[key]
 
 

@@ -20,8 +20,13 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
     process share `sys.modules`, so a module that several FMUs bundle (the FMI plumbing) needs a name per model,
     or the first FMU's copy would serve all of them. The FMU can save and restore its whole state and declares
     needsExecutionTool = false (it runs on the host's own Python); returns the path of `<modelIdentifier>.fmu`.
+
+    The FMU is built in a temporary folder and then renamed into `out_dir` (cosim.output_files.atomic_path), so
+    concurrent builds into one folder, or a build that is killed, never leave a truncated or mixed FMU there.
     """
     from pythonfmu import FmuBuilder  # build-time only
+
+    from cosim.output_files import atomic_path
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -32,12 +37,15 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
         folders = list(dict.fromkeys(str(f.parent) for f in files))
         sys.path[:0] = folders  # pythonfmu imports the script before copying the files it imports
         try:
-            return Path(FmuBuilder.build_FMU(
-                script, dest=out, project_files=files,
+            built = Path(FmuBuilder.build_FMU(
+                script, dest=Path(staging) / "out", project_files=files,
                 needsExecutionTool=False, canGetAndSetFMUstate=True, canSerializeFMUstate=True))
         finally:
             for folder in folders:
                 sys.path.remove(folder)
+        with atomic_path(out / built.name) as temporary:
+            shutil.copyfile(built, temporary)
+        return out / built.name
 
 
 def build_controller(out_dir: str | os.PathLike = "build/fmu") -> Path:

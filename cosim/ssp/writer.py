@@ -5,14 +5,13 @@ Every SSV holds a ParameterSet named PARAMETER_SET, so that tools which apply pa
 `--parameterSet initialValues`) apply all components' values at once."""
 from __future__ import annotations
 
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, register_namespace, tostring
 
 from fmpy import read_model_description
 
+from ..output_files import output_file
 from ..system import System, split_name
 from .namespaces import FMU_ANNOTATION, PHD, SSC, SSD, SSV
 
@@ -25,7 +24,7 @@ TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolea
 
 def write_ssp(system: System, path, name: str = "system", start_time: float = 0.0,
               stop_time: float | None = None) -> Path:
-    """Write `system` to `path` (.ssp) atomically and return the path."""
+    """Write `system` to `path` (.ssp) atomically (cosim.output_files) and return the path."""
     path = Path(path)
     resources: dict[Path, str] = {}  # FMU file -> archive name, one copy per distinct file
     root = Element(f"{{{SSD}}}SystemStructureDescription", version="1.0", name=name)
@@ -68,19 +67,12 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
         experiment["stopTime"] = repr(float(stop_time))
     SubElement(root, f"{{{SSD}}}DefaultExperiment", experiment)
 
-    fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    os.close(fd)
-    try:
-        with zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("SystemStructure.ssd", _xml(root))
-            for fmu, arcname in resources.items():
-                archive.write(fmu, arcname)
-            for source, parameter_set in parameter_sets.items():
-                archive.writestr(source, _xml(parameter_set))
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
+    with output_file(path, "wb") as f, zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("SystemStructure.ssd", _xml(root))
+        for fmu, arcname in resources.items():
+            archive.write(fmu, arcname)
+        for source, parameter_set in parameter_sets.items():
+            archive.writestr(source, _xml(parameter_set))
     return path
 
 
