@@ -14,6 +14,17 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _build(args: argparse.Namespace) -> int:
+    if args.native:
+        from fmu_src.native_build import NativeBuildError, build_controller_native
+        from plants.build import build_plant_native
+
+        try:
+            print(build_controller_native(args.out))
+            print(build_plant_native(args.out))
+        except NativeBuildError as error:
+            print(f"phd-cosim build --native: {error}", file=sys.stderr)
+            return EXIT_FAILED
+        return EXIT_OK
     from fmu_src.build import build_controller
     from plants.build import build_plant
 
@@ -104,7 +115,7 @@ def _simulate(args: argparse.Namespace) -> int:
     from cosim.execution import PartialResultError, SimulationConfig, simulate
     from cosim.metadata import run_metadata
     from cosim.results import write_result
-    from cosim.signals_file import read_signals_file, signals_file_for
+    from cosim.signals_file import default_signals_file, read_signals_file
     from cosim.slave import SimulationError
     from cosim.ssp import SspError, read_ssp
     from cosim.ssp.reader import default_experiment
@@ -118,7 +129,7 @@ def _simulate(args: argparse.Namespace) -> int:
     from cosim.start_values import check_system
 
     try:
-        check_output_file(args.out)
+        check_output_file(args.out, allow_stdout=True)
         _refuse_an_fmu(args.system)
     except ValueError as error:
         return fail(str(error), EXIT_BAD_INPUT)
@@ -129,10 +140,11 @@ def _simulate(args: argparse.Namespace) -> int:
             stop_time = args.stop_time if args.stop_time is not None else stop
             if stop_time is None:
                 return fail(f"{args.system} has no DefaultExperiment stopTime: give --stop-time", EXIT_BAD_INPUT)
-            signals_path = Path(args.signals) if args.signals else signals_file_for(args.system)
+            signals_path = (Path(args.signals) if args.signals else
+                            default_signals_file(args.system, args.allow_outside_paths))
             signals_source = None
-            if args.signals or signals_path.is_file():
-                signals, record = read_signals_file(signals_path)
+            if signals_path is not None:
+                signals, record = read_signals_file(signals_path, args.allow_outside_paths)
                 system = replace(system, signals=signals, record=record or system.record)
                 signals_source = str(signals_path)
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
@@ -155,10 +167,12 @@ def _simulate(args: argparse.Namespace) -> int:
             return fail(str(error), EXIT_BAD_INPUT)
         write_result(result, args.out, {**metadata, "events": result.events})
     if not args.quiet:
+        summary = sys.stderr if args.out == "-" else sys.stdout  # `--out -`: stdout holds the CSV alone
         print(f"{len(result)} rows, t = {result['time'][0]:g} .. {result['time'][-1]:g} s, "
-              f"{len(result.dtype.names) - 1} variables -> {args.out}")
+              f"{len(result.dtype.names) - 1} variables -> {args.out}", file=summary)
         if result.events:
-            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)")
+            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)",
+                  file=summary)
     return EXIT_OK
 
 
@@ -227,6 +241,8 @@ def make_parser() -> argparse.ArgumentParser:
 
     build = sub.add_parser("build", help="build PHDController.fmu and ArmPlant.fmu")
     build.add_argument("--out", default="build/fmu", help="output folder (default: build/fmu)")
+    build.add_argument("--native", action="store_true",
+                       help="build the C twins PHDController_native.fmu and ArmPlant_native.fmu instead (gcc)")
     build.set_defaults(run=_build)
 
     host_env = sub.add_parser("host-env", help="environment a non-Python FMI host needs to run the FMUs")
@@ -250,7 +266,10 @@ def make_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                           help="override a start value (repeatable)")
     simulate.add_argument("--signals", help="signals file (default: SYSTEM.signals.yaml beside the SSP, if any)")
-    simulate.add_argument("--out", default="results.csv", help="results: .csv or .npz (default: results.csv)")
+    simulate.add_argument("--out", default="results.csv",
+                          help="results: .csv or .npz, - for CSV on standard output (default: results.csv)")
+    simulate.add_argument("--allow-outside-paths", action="store_true",
+                          help="let the signals file name CSV tables outside its own folder (refused by default)")
     simulate.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")

@@ -1,5 +1,5 @@
 """Run a System: instantiate, initialize with outputs propagated through the connections, step on an integer
-grid t_n = start_time + n*step, record, and free every instance whatever happens."""
+grid t_n = start_time + n*step (exact, see cosim.time_grid), record, and free every instance whatever happens."""
 from __future__ import annotations
 
 import math
@@ -16,6 +16,7 @@ from .observers import Recorder
 from .rollback import DiscardRetry
 from .slave import ConfigurationError, FmuSlave, SimulationError
 from .system import System
+from .time_grid import TimeGrid
 
 
 @dataclass(frozen=True)
@@ -104,11 +105,13 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                 signals.apply(t, coupling)
             algorithm.step(coupling, n, t, step)
 
-        t0, h, every, sample = config.start_time, config.step, config.record_every, recorder.sample
+        grid, h, every, sample = TimeGrid(config.start_time, config.step), config.step, config.record_every, \
+            recorder.sample
         plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
+        t_next = grid(0)
         with _progress_bar(config, n_steps) as bar:
             for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
-                t = t0 + n * h
+                t, t_next = t_next, grid(n + 1)
                 if plain:
                     plain(coupling, n, t, h)
                 elif retry:
@@ -116,22 +119,30 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                 else:
                     take(n, t, h)
                 if (n + 1) % every == 0:
-                    sample(t0 + (n + 1) * h)
+                    sample(t_next)
                 if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
                     bar.update(PROGRESS_CHUNK + 1)
                 for observer in observers:
                     if (n + 1) % observer.every == 0:
-                        observer.function(n + 1, t + h)
+                        observer.function(n + 1, t_next)
         result = recorder.result().view(SimulationResult)
         result.events = retry.events if retry else []
         return result
     except ConfigurationError:
         raise
     except SimulationError as error:
-        raise PartialResultError(str(error), recorder.result() if recorder else np.empty(0)) from error
+        raise PartialResultError(str(error), _rows_so_far(recorder)) from error
     finally:
         for slave in slaves:
             slave.free()
+
+
+def _rows_so_far(recorder) -> np.ndarray:
+    """The recorded rows for an error report; never raises, so the original cause stays the message."""
+    try:
+        return recorder.result() if recorder else np.empty(0)
+    except Exception:  # noqa: BLE001 - the error being reported matters more
+        return np.empty(0)
 
 
 def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave]):
@@ -152,11 +163,36 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave])
         slave.enter_initialization(t0)
         slave.set_start_values(component.start_values)
     signals.apply(t0, coupling)
-    for i in coupling.init_order:
-        coupling.pull(i)
-        slaves[i].exit_initialization()
-        coupling.mark_stepped(i)
+    for group in coupling.init_groups:
+        if len(group) > 1 or any(w.source == w.target == group[0] for w in coupling.wires):
+            _solve_initial_loop(coupling, group)
+        for i in group:
+            coupling.pull(i)
+            slaves[i].exit_initialization()
+            coupling.mark_stepped(i)
     return coupling, signals, names
+
+
+LOOP_RTOL, LOOP_ATOL, LOOP_SWEEPS = 1e-12, 1e-14, 100  # fixed-point iteration of initial loops
+
+
+def _solve_initial_loop(coupling: Coupling, group: list[int]) -> None:
+    """Fixed-point iteration in initialization mode over a strongly connected group of components: set their
+    inputs, get their outputs, until no value changes by more than LOOP_RTOL relative or LOOP_ATOL absolute,
+    at most LOOP_SWEEPS sweeps; SimulationError names the connections of the loop and the last change."""
+    previous = coupling.published_values(group)
+    change = float("nan")
+    for _ in range(LOOP_SWEEPS):
+        for i in group:
+            coupling.pull(i)
+        values = coupling.published_values(group)
+        changes = [abs(a - b) for a, b in zip(values, previous)]
+        if all(d <= max(LOOP_ATOL, LOOP_RTOL * abs(a)) for d, a in zip(changes, values)):
+            return
+        change, previous = max(changes), values
+    raise SimulationError(f"initialization of the loop {coupling.loop_variables(group)} did not converge in "
+                          f"{LOOP_SWEEPS} sweeps (relative {LOOP_RTOL:g}, absolute {LOOP_ATOL:g}): the last sweep "
+                          f"changed a value by {change!r}")
 
 
 PROGRESS_CHUNK = 1023  # update the bar every 1024 steps

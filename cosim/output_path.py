@@ -5,8 +5,8 @@ import os
 from pathlib import Path
 
 RESULT_SUFFIXES = (".csv", ".npz")
-# the atomic writers put the data in '.NAME.XXXXXXXX.part' beside NAME first (tempfile.mkstemp, 8 random letters)
-TEMPORARY_EXTRA = len(".") + len(".abcdefgh.part")
+# cosim.output_files writes NAME through '.NAME.phd-cosim.<pid>.<8 hex>.part' beside it; pids have up to 7 digits
+TEMPORARY_EXTRA = len(".") + len(".phd-cosim.") + 7 + len(".abcdef12.part")
 
 
 class OutputPathError(ValueError):
@@ -21,13 +21,18 @@ def check_output_file(path, option: str = "--out", suffixes=RESULT_SUFFIXES, all
         return
     path = Path(text)
     where = f"{option} {text}"
+    if path.exists() and not path.is_dir() and not path.is_file():
+        return  # a device or FIFO (/dev/null, a pipe): written through, its name says nothing about the format
+    suffix = path.suffix.lower()  # the format follows the name given, even through a symbolic link
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))  # the link's target is what gets written
     if not text or text.endswith(os.sep):
         raise OutputPathError(f"{where}: is a folder name; give a file name ending in {' or '.join(suffixes)}")
     if path.is_dir():
         raise OutputPathError(f"{where}: is a folder; give a file name ending in {' or '.join(suffixes)}")
-    if path.suffix.lower() not in suffixes:
+    if suffix not in suffixes:
         allowed = " or ".join(suffixes) + (" (or - for stdout)" if allow_stdout else "")
-        found = repr(path.suffix) if path.suffix else "no extension"
+        found = repr(suffix) if suffix else "no extension"
         raise OutputPathError(f"{where}: {found} is not a known result format; use {allowed}")
     _check_folder(path.parent, where)
     limit = _name_max(path.parent)

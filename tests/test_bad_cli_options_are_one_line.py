@@ -72,7 +72,7 @@ def test_bad_step_is_refused_by_name(loop, tmp_path, capsys, step, named):
 def test_output_path_is_checked_before_the_run(loop, tmp_path, capsys):
     refused(capsys, ["simulate", loop, "--step", "1e-3", "--out", tmp_path], "is a folder")
     refused(capsys, ["simulate", loop, "--step", "1e-3", "--out", tmp_path / "no" / "r.csv"], "does not exist")
-    long_name = "r" * 241 + ".csv"  # 245 bytes: fits NAME_MAX (255) alone, not with its '.NAME.XXXXXXXX.part' twin
+    long_name = "r" * 221 + ".csv"  # 225 bytes: fits NAME_MAX (255) alone, not with its '.NAME.phd-cosim.PID.X.part' twin
     refused(capsys, ["simulate", loop, "--step", "1e-3", "--out", tmp_path / long_name], "temporary twin")
     (tmp_path / "a_file").write_text("")
     refused(capsys, ["simulate", loop, "--step", "1e-3", "--out", tmp_path / "a_file" / "r.csv"], "is not a folder")
