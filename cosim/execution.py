@@ -2,6 +2,7 @@
 grid t_n = start_time + n*step (exact, see cosim.time_grid), record, and free every instance whatever happens."""
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -35,8 +36,15 @@ class SimulationConfig:
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time. Checks every field."""
+        for name in ("start_time", "stop_time", "step"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{name} = {value!r} is not allowed; it must be a finite number")
         if not (self.step > 0.0):
             raise ValueError(f"step = {self.step!r} is not allowed; it must be > 0")
+        if not self.stop_time > self.start_time:
+            raise ValueError(f"stop_time = {self.stop_time!r} s is not allowed; it must be after start_time = "
+                             f"{self.start_time!r} s")
         if self.algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm = {self.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
@@ -45,8 +53,13 @@ class SimulationConfig:
             raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
                              "from 0 to 20")
         ratio = (self.stop_time - self.start_time) / self.step
+        if not math.isfinite(ratio):
+            raise ValueError(f"step = {self.step!r} s is too small for stop_time - start_time = "
+                             f"{self.stop_time - self.start_time!r} s")
+        # absolute tolerance in steps (a relative one let stop 1e9, step 0.3 end at 999999999.9), but not below
+        # the resolution of the float division itself (1e6 s / 1e-5 s is 99999999999.99998)
         n = round(ratio)
-        if n < 1 or abs(n - ratio) > 1e-9 * max(1.0, ratio):
+        if n < 1 or abs(n - ratio) > max(1e-9, 4 * math.ulp(ratio)):
             raise ValueError(f"step = {self.step!r} s does not divide stop_time - start_time = "
                              f"{self.stop_time - self.start_time!r} s into a whole number of steps")
         return n
@@ -118,10 +131,18 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
     except ConfigurationError:
         raise
     except SimulationError as error:
-        raise PartialResultError(str(error), recorder.result() if recorder else np.empty(0)) from error
+        raise PartialResultError(str(error), _rows_so_far(recorder)) from error
     finally:
         for slave in slaves:
             slave.free()
+
+
+def _rows_so_far(recorder) -> np.ndarray:
+    """The recorded rows for an error report; never raises, so the original cause stays the message."""
+    try:
+        return recorder.result() if recorder else np.empty(0)
+    except Exception:  # noqa: BLE001 - the error being reported matters more
+        return np.empty(0)
 
 
 def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave]):
@@ -142,11 +163,36 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave])
         slave.enter_initialization(t0)
         slave.set_start_values(component.start_values)
     signals.apply(t0, coupling)
-    for i in coupling.init_order:
-        coupling.pull(i)
-        slaves[i].exit_initialization()
-        coupling.mark_stepped(i)
+    for group in coupling.init_groups:
+        if len(group) > 1 or any(w.source == w.target == group[0] for w in coupling.wires):
+            _solve_initial_loop(coupling, group)
+        for i in group:
+            coupling.pull(i)
+            slaves[i].exit_initialization()
+            coupling.mark_stepped(i)
     return coupling, signals, names
+
+
+LOOP_RTOL, LOOP_ATOL, LOOP_SWEEPS = 1e-12, 1e-14, 100  # fixed-point iteration of initial loops
+
+
+def _solve_initial_loop(coupling: Coupling, group: list[int]) -> None:
+    """Fixed-point iteration in initialization mode over a strongly connected group of components: set their
+    inputs, get their outputs, until no value changes by more than LOOP_RTOL relative or LOOP_ATOL absolute,
+    at most LOOP_SWEEPS sweeps; SimulationError names the connections of the loop and the last change."""
+    previous = coupling.published_values(group)
+    change = float("nan")
+    for _ in range(LOOP_SWEEPS):
+        for i in group:
+            coupling.pull(i)
+        values = coupling.published_values(group)
+        changes = [abs(a - b) for a, b in zip(values, previous)]
+        if all(d <= max(LOOP_ATOL, LOOP_RTOL * abs(a)) for d, a in zip(changes, values)):
+            return
+        change, previous = max(changes), values
+    raise SimulationError(f"initialization of the loop {coupling.loop_variables(group)} did not converge in "
+                          f"{LOOP_SWEEPS} sweeps (relative {LOOP_RTOL:g}, absolute {LOOP_ATOL:g}): the last sweep "
+                          f"changed a value by {change!r}")
 
 
 PROGRESS_CHUNK = 1023  # update the bar every 1024 steps

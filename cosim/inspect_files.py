@@ -76,7 +76,7 @@ def system_info(path, fmu_dir) -> dict:
     from .signals import signal_to_dict
     from .sources import open_source
 
-    system, experiment, kind = open_source(path, fmu_dir)
+    system, experiment, kind, _ = open_source(path, fmu_dir)
     components = []
     for c in system.components:
         md = read_model_description(str(c.fmu))

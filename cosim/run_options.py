@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import fnmatch
-from dataclasses import replace
 from pathlib import Path
 from typing import Sequence
 
@@ -13,19 +12,6 @@ from .signals import Table
 from .system import System
 
 INTERPOLATIONS = ("auto", "hold", "linear")
-
-
-def _number(text: str, item: str):
-    """'3' -> 3, '2.5' -> 2.5, 'true'/'false' -> bool; ValueError names the item otherwise."""
-    stripped = text.strip()
-    if stripped.lstrip("+-").isdigit():
-        return int(stripped)
-    if stripped.lower() in ("true", "false"):
-        return stripped.lower() == "true"
-    try:
-        return float(stripped)
-    except ValueError:
-        raise ValueError(f"--set {item!r}: {text!r} is not a number (or true/false)") from None
 
 
 def qualify(system: System, name: str, option: str) -> tuple[str, str]:
@@ -36,29 +22,30 @@ def qualify(system: System, name: str, option: str) -> tuple[str, str]:
         return component, variable
     if len(components) == 1:
         return components[0], name
+    if dot and component and variable and option == "--set":
+        return component, variable  # cosim.set_option names the unknown component, with a close candidate
     if dot and component and variable:
-        raise ValueError(f"{option}: no component named {component!r}; the system has {sorted(components)}")
+        from .start_values import did_you_mean
+
+        raise ValueError(f"{option}: no component named {component!r}; the system has {sorted(components)}"
+                         + did_you_mean(component, components))
     raise ValueError(f"{option} {name!r}: expected component.variable with a component from {components}")
 
 
-def with_start_values(system: System, sets: Sequence[str], pairs: Sequence[str] = ()) -> System:
-    """Apply `--set NAME=VALUE` items and fmpy's `--start-values NAME VALUE ...` pairs."""
+def qualified_sets(system: System, sets: Sequence[str], pairs: Sequence[str] = ()) -> list[str]:
+    """`--set NAME=VALUE` items and fmpy's `--start-values NAME VALUE ...` pairs as `component.variable=value`
+    items (cosim.set_option parses and checks those); a single FMU's component may be left out."""
     if len(pairs) % 2:
         raise ValueError(f"--start-values {' '.join(pairs)}: expected pairs NAME VALUE")
-    items = [(item.partition("=")[0], item.partition("=")[2], item) for item in sets]
-    for item in sets:
-        if "=" not in item or not item.partition("=")[0]:
+    items = []
+    for item in list(sets) + [f"{pairs[i]}={pairs[i + 1]}" for i in range(0, len(pairs), 2)]:
+        name, equals, text = item.partition("=")
+        if not (equals and name.strip()):
             raise ValueError(f"--set {item!r}: expected component.variable=number (for a single FMU the "
                              "component may be left out)")
-    items += [(pairs[i], pairs[i + 1], f"{pairs[i]} {pairs[i + 1]}") for i in range(0, len(pairs), 2)]
-    values: dict[str, dict] = {}
-    for name, text, item in items:
         component, variable = qualify(system, name.strip(), "--set")
-        if not text.strip():
-            raise ValueError(f"--set {item!r}: no value")
-        values.setdefault(component, {})[variable] = _number(text, item)
-    return replace(system, components=tuple(replace(c, start_values={**c.start_values, **values.get(c.name, {})})
-                                            for c in system.components))
+        items.append(f"{component}.{variable}={text}")
+    return items
 
 
 def input_table_signals(system: System, path, interpolation: str = "auto") -> dict:

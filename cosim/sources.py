@@ -45,22 +45,35 @@ def single_fmu(path) -> tuple[System, Experiment]:
     return System(components=(Component(name, Path(path), {}),)), Experiment(start, stop, step)
 
 
-def ssp_system(path, fmu_dir, signals_path=None) -> tuple[System, Experiment]:
-    """The SSP's System with the signals file (given, or X.signals.yaml beside X.ssp when present) applied; its
-    optional `experiment` key holds what SSP 1.0 cannot say (the step)."""
-    from .signals_file import read_signals_file, signals_file_for
+def ssp_system(path, fmu_dir, signals_path=None, allow_outside_paths: bool = False):
+    """(System, Experiment, signals file or None) of the SSP with the signals file (given, or X.signals.yaml beside
+    X.ssp when present) applied; its optional `experiment` key holds what SSP 1.0 cannot say (the step)."""
+    from .signals_file import default_signals_file, read_signals_file
     from .ssp import read_ssp
     from .ssp.reader import default_experiment
 
+    refuse_an_fmu(path)
     system = read_ssp(path, fmu_dir)
     start, stop = default_experiment(path)
     experiment = Experiment(start_time=start, stop_time=stop)
-    signals_path = Path(signals_path) if signals_path else signals_file_for(path)
-    if signals_path.is_file():
-        signals, record = read_signals_file(signals_path)
+    signals_path = Path(signals_path) if signals_path else default_signals_file(path, allow_outside_paths)
+    if signals_path is not None:
+        signals, record = read_signals_file(signals_path, allow_outside_paths)
         system = replace(system, signals=signals, record=record or system.record)
         experiment = _merge(experiment, signals_file_experiment(signals_path))
-    return system, experiment
+    return system, experiment, signals_path
+
+
+def refuse_an_fmu(path) -> None:
+    """An .ssp that is an FMU (a zip with a modelDescription.xml, no SSD) is refused, saying so."""
+    import zipfile
+
+    if not zipfile.is_zipfile(path):
+        return
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+    if "modelDescription.xml" in names and "SystemStructure.ssd" not in names:
+        raise ValueError(f"{path} is an FMU, not an SSP; name it .fmu to simulate it alone")
 
 
 def signals_file_experiment(path) -> Experiment:
@@ -82,28 +95,24 @@ def _merge(base: Experiment, override: Experiment) -> Experiment:
                          for k in base.__dataclass_fields__})
 
 
-def open_source(path, fmu_dir, signals_path=None) -> tuple[System, Experiment, str]:
-    """(System, Experiment, kind) for an .fmu, .ssp or system .yaml file."""
+def open_source(path, fmu_dir, signals_path=None, allow_outside_paths: bool = False):
+    """(System, Experiment, kind, signals file or None) for an .fmu, .ssp or system .yaml file; a signals file
+    given adds its signals and replaces the recorded names."""
+    from .signals_file import read_signals_file
+
     kind = kind_of(path)
-    if kind == "fmu":
-        system, experiment = single_fmu(path)
-        if signals_path:
-            from .signals_file import read_signals_file
-
-            signals, record = read_signals_file(signals_path)
+    if kind == "ssp":
+        system, experiment, signals_path = ssp_system(path, fmu_dir, signals_path, allow_outside_paths)
+        return system, experiment, kind, signals_path
+    system, experiment = single_fmu(path) if kind == "fmu" else read_system_file(path)
+    if signals_path:
+        signals, record = read_signals_file(signals_path, allow_outside_paths)
+        if kind == "fmu":
             name = system.components[0].name
-            system = replace(system, signals=_qualified(signals, name), record=tuple(_qualify(r, name)
-                                                                                   for r in record))
-    elif kind == "ssp":
-        system, experiment = ssp_system(path, fmu_dir, signals_path)
-    else:
-        system, experiment = read_system_file(path)
-        if signals_path:
-            from .signals_file import read_signals_file
-
-            signals, record = read_signals_file(signals_path)
-            system = replace(system, signals={**system.signals, **signals}, record=record or system.record)
-    return system, experiment, kind
+            signals, record = _qualified(signals, name), tuple(_qualify(r, name) for r in record)
+        system = replace(system, signals={**system.signals, **signals}, record=record or system.record)
+        experiment = _merge(experiment, signals_file_experiment(signals_path))
+    return system, experiment, kind, signals_path
 
 
 def _qualify(name: str, component: str) -> str:

@@ -19,10 +19,10 @@ def test_the_three_fmu_system_equals_its_ssp_and_the_python_api(project):
     system_file = project / "examples" / "disturbed_loop.yaml"
     run = cli("simulate", system_file, "--out", project / "file.npz", "--quiet")
     assert run.returncode == 0, run.stderr
-    run = cli("ssp", system_file, "--out", project / "out" / "disturbed.ssp")
+    run = cli("ssp", system_file, "--out", project / "disturbed.ssp")
     assert run.returncode == 0, run.stderr
-    assert (project / "out" / "disturbed.signals.yaml").is_file()
-    run = cli("simulate", project / "out" / "disturbed.ssp", "--out", project / "ssp.npz", "--quiet")
+    assert (project / "disturbed.signals.yaml").is_file()
+    run = cli("simulate", project / "disturbed.ssp", "--out", project / "ssp.npz", "--quiet")
     assert run.returncode == 0, run.stderr
     from_file, meta = read_npz(project / "file.npz")
     from_ssp, _ = read_npz(project / "ssp.npz")

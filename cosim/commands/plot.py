@@ -48,7 +48,7 @@ def csv_units(result, csv_path, sources) -> dict:
     fmus = {}
     with tempfile.TemporaryDirectory() as fmu_dir:
         for source in sources:
-            system, _, _ = open_source(source, fmu_dir)
+            system, _, _, _ = open_source(source, fmu_dir)
             fmus.update({c.name: c.fmu for c in system.components})
         components = {n.partition(".")[0] for n in result.dtype.names if "." in n}
         for component in sorted(components - set(fmus)):

@@ -12,14 +12,17 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def register(sub) -> None:
+    from ..cli_options import finite, integer
+
     p = sub.add_parser("simulate", help="run a single FMU, an SSP or a system file (.yaml) on this master",
                        description="Run X.fmu (one component named after its model identifier), X.ssp (with "
                        "X.signals.yaml beside it, if any) or a system file, and write the results.")
     p.add_argument("system", help="an .fmu, an .ssp or a system file (.yaml)")
-    p.add_argument("--start-time", type=float, help="start time [s] (default: the file's default experiment, or 0)")
-    p.add_argument("--stop-time", type=float, help="stop time [s] (default: the file's default experiment)")
-    p.add_argument("--step", type=float, help="macro (communication) step [s]; must divide the run (default: the "
-                   "file's default experiment; an FMU without stepSize: the run in 500 steps)")
+    p.add_argument("--start-time", type=finite(), help="start time [s] (default: the file's default experiment, or 0)")
+    p.add_argument("--stop-time", type=finite(), help="stop time [s] (default: the file's default experiment)")
+    p.add_argument("--step", type=finite(positive=True),
+                   help="macro (communication) step [s]; must divide the run (default: the file's default "
+                   "experiment; an FMU without stepSize: the run in 500 steps)")
     p.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"], help="coupling (default: the file's, or "
                    "gauss-seidel)")
     p.add_argument("--set", action="append", default=[], metavar="[COMP.]VAR=VALUE",
@@ -34,13 +37,15 @@ def register(sub) -> None:
                    "ones (fmpy's rule; default)")
     p.add_argument("--record", "--output-variables", dest="record", nargs="+", default=[], metavar="VAR",
                    help="variables to record, glob patterns allowed ('plant.*'); default: every Real output")
-    p.add_argument("--output-interval", type=float, metavar="S",
+    p.add_argument("--output-interval", type=finite(positive=True), metavar="S",
                    help="record every S seconds, a whole multiple of the step (default: every step)")
     p.add_argument("--out", "--output-file", dest="out", default="results.csv",
-                   help="results: .csv or .npz (default: results.csv)")
+                   help="results: .csv or .npz, - for CSV on standard output (default: results.csv)")
     p.add_argument("--plot", action="store_true", help="also plot the results to OUT with the suffix .png")
     p.add_argument("--show", action="store_true", help="with --plot, open a window when a display exists")
-    p.add_argument("--discard-retries", type=int, default=0, metavar="D",
+    p.add_argument("--allow-outside-paths", action="store_true",
+                   help="let the signals file name CSV tables outside its own folder (refused by default)")
+    p.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                    help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     p.set_defaults(run=run)
@@ -57,6 +62,14 @@ def run(args: argparse.Namespace) -> int:
     from ..slave import SimulationError
     from ..ssp import SspError
 
+    from ..output_path import check_output_file
+
+    try:
+        check_output_file(args.out, allow_stdout=True)
+        if args.plot and args.out == "-":
+            raise ValueError("--plot needs a results file (--out), not standard output")
+    except ValueError as error:
+        return _fail(str(error), EXIT_BAD_INPUT)
     with tempfile.TemporaryDirectory() as fmu_dir:
         try:
             system, config, metadata = prepare(args, fmu_dir)
@@ -74,10 +87,13 @@ def run(args: argparse.Namespace) -> int:
         write_result(result, args.out, {**metadata, "events": result.events})
         figure = _plot(args, result, metadata["units"]) if args.plot else None
     if not args.quiet:
+        summary = sys.stderr if args.out == "-" else sys.stdout  # `--out -`: stdout holds the CSV alone
         print(f"{len(result)} rows, t = {float(result['time'][0])!r} .. {float(result['time'][-1])!r} s, "
-              f"{len(result.dtype.names) - 1} variables -> {args.out}" + (f", {figure}" if figure else ""))
+              f"{len(result.dtype.names) - 1} variables -> {args.out}" + (f", {figure}" if figure else ""),
+              file=summary)
         if result.events:
-            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)")
+            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)",
+                  file=summary)
     return EXIT_OK
 
 
@@ -85,13 +101,18 @@ def prepare(args: argparse.Namespace, fmu_dir):
     """(System, SimulationConfig, metadata) from the arguments, every option checked before any step."""
     from ..execution import SimulationConfig
     from ..metadata import run_metadata
-    from ..run_options import expand_record, input_table_signals, with_start_values
+    from ..run_options import expand_record, input_table_signals, qualified_sets
     from ..sources import open_source
     from ..time_grid import whole_multiple
     from ..units import units_of
 
-    system, experiment, kind = open_source(args.system, fmu_dir, args.signals)
-    system = with_start_values(system, args.set, args.start_values)
+    from ..dry_run import dry_initialize
+    from ..set_option import apply_sets
+    from ..start_values import check_system
+
+    system, experiment, kind, signals_source = open_source(args.system, fmu_dir, args.signals,
+                                                           args.allow_outside_paths)
+    system = apply_sets(system, qualified_sets(system, args.set, args.start_values))
     if args.input:
         system = replace(system, signals={**system.signals, **input_table_signals(system, args.input,
                                                                                   args.interpolation)})
@@ -117,6 +138,8 @@ def prepare(args: argparse.Namespace, fmu_dir):
     n = config.steps()
     if n % every:
         raise ValueError(f"--output-interval {interval!r} s does not divide the run of {n} steps of {step!r} s")
+    system = check_system(system, signals_source)  # start values, signals and recorded names against the FMUs
+    dry_initialize(system, config.start_time)       # and the FMUs' own checks of their start values
     metadata = run_metadata(system, config)
     fmus = {c.name: c.fmu for c in system.components}
     names = list(record) or _default_record(system)

@@ -19,6 +19,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..signals_file import signals_file_for, write_signals_file
     from ..ssp import write_ssp
+    from ..output_path import check_output_file
     from ..run_options import check_names
     from ..system_file import read_system_file
 
