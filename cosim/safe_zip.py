@@ -178,13 +178,21 @@ def extract_member(archive: zipfile.ZipFile, name: str, target: Path, where: str
     return target
 
 
-def check_archive_file(path, limits: ArchiveLimits | None = None) -> None:
-    """check_archive on the zip file at `path`."""
+def check_archive_file(path, limits: ArchiveLimits | None = None, where: str | None = None,
+                       inflate: bool = False) -> None:
+    """check_archive on the zip file at `path` (named `where` in messages, default its path); with `inflate`,
+    also inflate every member once (nothing kept) so that a lying header or a bad CRC is found now."""
+    where = where or str(path)
     try:
         with zipfile.ZipFile(path) as archive:
-            check_archive(archive, str(path), limits)
+            check_archive(archive, where, limits)
+            for info in archive.infolist() if inflate else ():
+                try:
+                    _stream(archive, info, lambda chunk: None, where)
+                except (zipfile.BadZipFile, OSError, EOFError, NotImplementedError) as error:
+                    raise ArchiveError(f"{where}: member {info.filename!r} cannot be read: {error}") from None
     except (OSError, zipfile.BadZipFile) as error:
-        raise ArchiveError(f"{path}: cannot be read as a zip archive: {error}") from None
+        raise ArchiveError(f"{where}: cannot be read as a zip archive: {error}") from None
 
 
 def extract_archive(path, folder=None, limits: ArchiveLimits | None = None) -> str:

@@ -93,7 +93,8 @@ def _extract_fmu(archive: zipfile.ZipFile, member: str, folder: Path, where: str
     extract_member(archive, member, fmu, where)
     if not zipfile.is_zipfile(fmu):
         raise SspError(f"{where}: {member} is not an FMU (not a zip archive)")
-    check_archive_file(fmu)  # an FMU is an archive of its own: a bomb inside the SSP is refused here
+    # An FMU is an archive of its own: a bomb, a lying header or a bad CRC inside the SSP is refused here, by name.
+    check_archive_file(fmu, where=f"{where}: {member}", inflate=True)
     return fmu
 
 
