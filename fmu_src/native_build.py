@@ -24,6 +24,8 @@ from pathlib import Path
 from typing import Sequence
 from xml.etree import ElementTree
 
+from cosim.output_files import atomic_path
+
 COMMON = Path(__file__).resolve().parent / "native" / "common"
 CFLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-std=c11", "-Wall", "-Wextra", "-fvisibility=hidden")
 PLATFORMS = {  # FMI platform folder -> (compiler, suffix, extra flags)
@@ -116,15 +118,14 @@ def build_native_fmu(python_fmu: Path, model_dir: Path, model_identifier: str,
                                    f"{model_identifier}.fmu")
         libraries = {platform: compile_binary(sources, binaries, platform) for platform in compilers()}
         target = out / f"{model_identifier}.fmu"
-        partial = out / f".{model_identifier}.fmu.partial"
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+        # a temporary per process, renamed into place: concurrent or killed builds never leave a mixed FMU
+        with atomic_path(target) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
             fmu.writestr("modelDescription.xml",
                          b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(root))
             for name in names:
                 fmu.write(sources / name, f"sources/{name}")
             for platform, library in libraries.items():
                 fmu.write(library, f"binaries/{platform}/{library.name}")
-        os.replace(partial, target)
     return target
 
 

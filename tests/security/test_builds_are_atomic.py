@@ -49,3 +49,15 @@ def test_a_build_killed_half_way_leaves_no_truncated_fmu(tmp_path):
     assert build.returncode == 0, err
     assert {p.name for p in out.iterdir()} == NAMES
     assert_valid_fmus(out)
+
+
+@pytest.mark.slow
+def test_concurrent_native_builds_into_one_folder_leave_valid_fmus(tmp_path):
+    out = tmp_path / "fmu"
+    for _ in range(2):
+        builds = [cli_process("build", "--native", "--out", out) for _ in range(6)]
+        for build in builds:
+            _, err = build.communicate(timeout=600)
+            assert build.returncode == 0, err
+        assert {p.name for p in out.iterdir()} == {"PHDController_native.fmu", "ArmPlant_native.fmu"}
+        assert_valid_fmus(out)
