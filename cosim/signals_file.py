@@ -17,6 +17,8 @@ import yaml
 
 from .output_files import output_file
 from .signals import signal_from_dict, signal_to_dict
+from .signals_schema import SignalsFileError, check_signals_data
+from .yaml_files import load_yaml_file
 
 
 def signals_file_for(ssp_path) -> Path:
@@ -54,13 +56,9 @@ def read_signals_file(path, allow_outside_paths: bool = False) -> tuple[dict, tu
     """(signals, record) from the file; a table's CSV path is relative to the file's folder and must stay in it
     (or below) unless allow_outside_paths (the user's explicit choice)."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as error:
-        raise ValueError(f"{path}: not valid YAML: {error}") from None
-    if not isinstance(data, dict) or not set(data) <= {"signals", "record"}:
-        found = sorted(data) if isinstance(data, dict) else type(data).__name__
-        raise ValueError(f"{path}: expected the keys 'signals' and 'record', found {found}")
+    data = load_yaml_file(path, SignalsFileError)
+    check_signals_data(data, str(path))  # types, ranges and keys of every signal, before anything runs
+    data = data or {}
     signals = {}
     for target, spec in (data.get("signals") or {}).items():
         if not isinstance(spec, dict):
