@@ -14,6 +14,13 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _build(args: argparse.Namespace) -> int:
+    from cosim.output_path import check_output_folder
+
+    try:
+        check_output_folder(args.out)
+    except ValueError as error:
+        print(f"phd-cosim build: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.native:
         from fmu_src.native_build import NativeBuildError, build_controller_native
         from plants.build import build_plant_native

@@ -23,6 +23,8 @@ class OneLineParser(argparse.ArgumentParser):
 
 def _number(text: str) -> float:
     try:
+        if "_" in text:  # Python reads 1_0 as 10; nobody means that on a command line
+            raise ValueError(text)
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
@@ -46,6 +48,8 @@ def integer(minimum: int | None = None, maximum: int | None = None) -> Callable[
     """A whole number within [minimum, maximum]."""
     def check(text: str) -> int:
         try:
+            if "_" in text:
+                raise ValueError(text)
             value = int(text.strip())
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not allowed; it must be a whole number") \

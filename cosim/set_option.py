@@ -24,6 +24,8 @@ def parse_sets(items: Sequence[str]) -> dict[str, dict]:
             number = BOOLEANS[text.lower()]
         else:
             try:
+                if "_" in text:  # Python reads 1_0 as 10; nobody means that on a command line
+                    raise ValueError(text)
                 number = int(text) if text.lstrip("+-").isdigit() else float(text)
             except ValueError:
                 raise ValueError(f"--set {item!r}: {text!r} is not a number (or true/false)") from None

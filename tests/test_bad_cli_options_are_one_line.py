@@ -6,6 +6,8 @@ import math
 import zipfile
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from bad_input import refused
 from cosim.cli import main
@@ -34,6 +36,8 @@ SIMULATE_CASES = [  # (extra arguments, texts the message must contain)
     (["--set", "ctrl.law=4"], ["ctrl.law = 4 is outside its declared range 1 .. 3"]),
     (["--set", "ctrl.k=nan"], ["ctrl.k = nan", "finite number"]),
     (["--set", "ctrl.k=abc"], ["'abc' is not a number"]),
+    (["--set", "ctrl.k=1_0"], ["'1_0' is not a number"]),
+    (["--step", "1_0"], ["argument --step: '1_0' is not a number"]),
     (["--set", "ctrl.law=true"], ["ctrl.law = True", "whole number"]),
     (["--set", "ctl.k=1"], ["no component named 'ctl'", "did you mean 'ctrl'"]),
     (["--set", "plant.J"], ["expected component.variable=number"]),
@@ -138,3 +142,25 @@ def test_a_valid_set_still_runs(loop, tmp_path, capsys):
     assert main(["simulate", str(loop), "--step", "1e-3", "--quiet", "--set", "ctrl.law=2", "--set", "ctrl.b=1.0",
                  "--set", "plant.J=0.5", "--out", str(tmp_path / "r.csv")]) == 0
     assert (tmp_path / "r.csv").is_file()
+
+
+def test_output_folders_are_checked_before_any_work(tmp_path, capsys):
+    (tmp_path / "a_file").write_text("")
+    for command in ("build", "paper", "run"):
+        scenario = ["t1_t3_steps"] if command == "run" else []
+        refused(capsys, [command, *scenario, "--out", tmp_path / "a_file"], "--out", "a_file", "not a folder")
+        refused(capsys, [command, *scenario, "--out", tmp_path / "a_file" / "sub"], "is not a folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+@settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(target=st.sampled_from(["ctrl.law", "ctrl.k", "ctrl.beta", "ctrl.tau", "plant.J", "plant.seed", "plant.q0",
+                               "plant.tau_cmd", "ctrl.K", "x.y", "ctrl", ""]),
+       text=st.one_of(st.text(max_size=6), st.sampled_from(["2.5", "1e400", "-0", "nan", "4294967298", "true", "3",
+                                                            "0.5", "-1", "1_0", " 2 "])))
+def test_any_set_item_runs_or_is_refused_in_one_line(loop, tmp_path, capsys, target, text):
+    code = main(["simulate", str(loop), "--step", "1e-3", "--quiet", "--set", f"{target}={text}", "--out",
+                 str(tmp_path / "r.csv")])
+    err = capsys.readouterr().err
+    assert code in (0, 2), err
+    assert err.count("\n") == (0 if code == 0 else 1) and "Traceback" not in err, err

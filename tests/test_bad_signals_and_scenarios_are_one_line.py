@@ -162,6 +162,11 @@ SCENARIO_CASES = [  # (file text, texts the message names)
     ("kind: hysteresis\nname: h\namplitude: 1.0\nomega: 1.0\nsamples_per_period: 8\nsettings: [{name: a, k: 1.0, "
      "betta: 0.5}]\n", ["settings[0].betta: the controller FMU has no variable 'betta'", "did you mean 'beta'"]),
     ("kind: step\nname: [x\n", ["line 3, column 1: not valid YAML"]),
+    (STEP + "cases: [{name: a, pd: {k: 1.0, b: 1.0}, phd: {k: 10.0, beta: 1.0}}]\n",
+     ["cases[0].phd: ctrl: parameter beta = 1.0 is outside the allowed range 0 <= beta < 1"]),
+    (STEP + "cases: [{name: a, pd: {k: 1.0, b: 1.0}, phd: {k: 10.0, beta: 0.5, delta: 0}}]\n",
+     ["cases[0].phd: ctrl: parameter delta = 0.0 is not allowed with law = 1"]),
+    (STEP + CASE + "plant: {J: 0.5}\n", ["plant.J: the scenario sets J itself (from inertias)"]),
 ]
 
 
