@@ -78,10 +78,9 @@ def _with_sets(system, items: Sequence[str]):
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
-    import tempfile
-
     from cosim.scenarios.standard_loop import standard_closed_loop
     from cosim.ssp import write_ssp
+    from cosim.temporary_folders import temporary_folder
     from fmu_src.build import build_controller
     from plants.build import build_plant
 
@@ -95,7 +94,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    with tempfile.TemporaryDirectory() as build:
+    with temporary_folder("export") as build:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
         try:
             system = _with_sets(system, args.set)
@@ -108,12 +107,12 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    import tempfile
     from dataclasses import replace
     from pathlib import Path
 
     from cosim.execution import PartialResultError, SimulationConfig, simulate
     from cosim.metadata import run_metadata
+    from cosim.temporary_folders import temporary_folder
     from cosim.results import write_result
     from cosim.signals_file import default_signals_file, read_signals_file
     from cosim.slave import SimulationError
@@ -133,7 +132,7 @@ def _simulate(args: argparse.Namespace) -> int:
         _refuse_an_fmu(args.system)
     except ValueError as error:
         return fail(str(error), EXIT_BAD_INPUT)
-    with tempfile.TemporaryDirectory() as fmu_dir:
+    with temporary_folder("ssp") as fmu_dir:
         try:
             system = _with_sets(read_ssp(args.system, fmu_dir), args.set)
             start, stop = default_experiment(args.system)

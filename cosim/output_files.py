@@ -27,7 +27,8 @@ STDOUT = "-"
 _PART = re.compile(r"^\..+\.phd-cosim\.(\d+)\.[0-9a-f]{8}\.part$")
 
 
-def _process_alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
+    """Whether a process with this id runs (someone else's counts)."""
     if pid == os.getpid():
         return True
     try:
@@ -50,7 +51,7 @@ def remove_stale_parts(folder) -> list[Path]:
         return removed
     for entry in entries:
         match = _PART.match(entry.name)
-        if match and entry.is_file(follow_symlinks=False) and not _process_alive(int(match[1])):
+        if match and entry.is_file(follow_symlinks=False) and not process_alive(int(match[1])):
             try:
                 os.unlink(entry.path)
                 removed.append(Path(entry.path))

@@ -19,11 +19,12 @@ import os
 import posixpath
 import re
 import stat
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import unquote
+
+from .temporary_folders import new_temporary_folder
 
 CHUNK = 1 << 20  # bytes read at a time while inflating
 RATIO_FLOOR = 10 ** 6  # members smaller than this [bytes] are not ratio-checked (tiny XML compresses well)
@@ -199,7 +200,7 @@ def extract_archive(path, folder=None, limits: ArchiveLimits | None = None) -> s
     """Every member of the zip file `path` under `folder` (default: a new temporary folder), after check_archive;
     returns the folder. Nothing is written outside it."""
     where = str(path)
-    folder = Path(folder or tempfile.mkdtemp(prefix="phd-cosim-fmu-"))
+    folder = Path(folder or new_temporary_folder("fmu"))
     root = folder.resolve()
     with zipfile.ZipFile(path) as archive:
         check_archive(archive, where, limits)

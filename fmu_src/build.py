@@ -4,7 +4,6 @@ from __future__ import annotations
 import os
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -27,10 +26,11 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
     from pythonfmu import FmuBuilder  # build-time only
 
     from cosim.output_files import atomic_path
+    from cosim.temporary_folders import temporary_folder
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="phd_cosim_build_") as staging:
+    with temporary_folder("build") as staging:
         files = [Path(f) for f in project_files]
         for source, module in (private or {}).items():
             files.append(Path(shutil.copy(source, Path(staging) / f"{module}.py")))

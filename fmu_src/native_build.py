@@ -17,7 +17,6 @@ import os
 import re
 import shutil
 import subprocess
-import tempfile
 import uuid
 import zipfile
 from pathlib import Path
@@ -25,6 +24,7 @@ from typing import Sequence
 from xml.etree import ElementTree
 
 from cosim.output_files import atomic_path
+from cosim.temporary_folders import temporary_folder
 
 COMMON = Path(__file__).resolve().parent / "native" / "common"
 CFLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-std=c11", "-Wall", "-Wextra", "-fvisibility=hidden")
@@ -99,7 +99,7 @@ def build_native_fmu(python_fmu: Path, model_dir: Path, model_identifier: str,
         python_xml = archive.read("modelDescription.xml")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="phd_cosim_native_") as staging:
+    with temporary_folder("native") as staging:
         sources = Path(staging) / "sources"
         sources.mkdir()
         for source in sorted([*COMMON.iterdir(), *model_dir.iterdir()]):
@@ -133,6 +133,6 @@ def build_controller_native(out_dir: str | os.PathLike = "build/fmu") -> Path:
     """Write out_dir/PHDController_native.fmu (the Python FMU is built in a temporary folder for its XML)."""
     from fmu_src.build import build_controller
 
-    with tempfile.TemporaryDirectory(prefix="phd_cosim_python_") as folder:
+    with temporary_folder("python") as folder:
         return build_native_fmu(build_controller(folder), Path(__file__).resolve().parent / "native" /
                                 "PHDController", "PHDController_native", out_dir)

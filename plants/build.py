@@ -17,9 +17,8 @@ def build_plant(out_dir: str | os.PathLike = "build/fmu") -> Path:
 
 def build_plant_native(out_dir: str | os.PathLike = "build/fmu") -> Path:
     """Write `out_dir/ArmPlant_native.fmu`, the C twin of ArmPlant.fmu (see fmu_src/native_build.py)."""
-    import tempfile
-
+    from cosim.temporary_folders import temporary_folder
     from fmu_src.native_build import build_native_fmu
 
-    with tempfile.TemporaryDirectory(prefix="phd_cosim_python_") as folder:
+    with temporary_folder("python") as folder:
         return build_native_fmu(build_plant(folder), ARM_PLANT / "native", "ArmPlant_native", out_dir)

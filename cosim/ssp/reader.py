@@ -7,6 +7,7 @@ reach members of the archive. The XML parser loads no DTD and resolves no extern
 from __future__ import annotations
 
 import re
+import shutil
 import tempfile
 import zipfile
 from pathlib import Path
@@ -97,18 +98,22 @@ def read_ssp(path, fmu_dir) -> System:
         archive = zipfile.ZipFile(path)
     except (OSError, zipfile.BadZipFile) as error:
         raise SspError(f"{where}: cannot be read as an SSP (zip) archive: {error}") from None
+    fmu_dir.mkdir(parents=True, exist_ok=True)
+    folder = Path(tempfile.mkdtemp(prefix="ssp-", dir=fmu_dir))  # a new folder per read: no earlier file shares it
     with archive:
         try:
-            return _read_system(archive, fmu_dir, where)
+            return _read_system(archive, folder, where)
         except ArchiveError as error:
+            shutil.rmtree(folder, ignore_errors=True)
             raise SspError(str(error)) from None
+        except BaseException:
+            shutil.rmtree(folder, ignore_errors=True)  # a refused SSP leaves nothing extracted behind
+            raise
 
 
 def _read_system(archive: zipfile.ZipFile, fmu_dir: Path, where: str) -> System:
     check_archive(archive, where)
     members = archive.namelist()
-    fmu_dir.mkdir(parents=True, exist_ok=True)
-    fmu_dir = Path(tempfile.mkdtemp(prefix="ssp-", dir=fmu_dir))  # a new folder per read: no earlier file shares it
     root = _parse(archive, "SystemStructure.ssd", "SystemStructureDescription.xsd", where)
     system = root.find("ssd:System", NS)
     ssd = f"{where}: SystemStructure.ssd"
