@@ -19,6 +19,13 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _build(args: argparse.Namespace) -> int:
+    from cosim.output_path import check_output_folder
+
+    try:
+        check_output_folder(args.out)
+    except ValueError as error:
+        print(f"phd-cosim build: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.native:
         from fmu_src.native_build import NativeBuildError, build_controller_native
         from plants.build import build_plant_native
@@ -83,10 +90,9 @@ def _with_sets(system, items: Sequence[str]):
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
-    import tempfile
-
     from cosim.scenarios.standard_loop import standard_closed_loop
     from cosim.ssp import write_ssp
+    from cosim.temporary_folders import temporary_folder
     from fmu_src.build import build_controller
     from plants.build import build_plant
 
@@ -100,7 +106,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    with tempfile.TemporaryDirectory() as build:
+    with temporary_folder("export") as build:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
         try:
             system = _with_sets(system, args.set)

@@ -4,7 +4,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tempfile
+
+from ..temporary_folders import temporary_folder
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
@@ -25,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         kind = kind_of(args.file)
-        with tempfile.TemporaryDirectory() as fmu_dir:
+        with temporary_folder("info") as fmu_dir:
             info = fmu_info(args.file) if kind == "fmu" else system_info(args.file, fmu_dir)
     except ValueError as error:  # SspError, SystemFileError and ConfigurationError are ValueErrors
         print(f"phd-cosim info: {' '.join(str(error).split())}", file=sys.stderr)

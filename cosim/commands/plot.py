@@ -40,13 +40,12 @@ def read_result(path) -> tuple:
 
 def csv_units(result, csv_path, sources) -> dict:
     """Units of a CSV's columns from the FMUs its header names: --units-from files, else COMPONENT.fmu."""
-    import tempfile
-
     from ..sources import open_source
+    from ..temporary_folders import temporary_folder
     from ..units import units_of
 
     fmus = {}
-    with tempfile.TemporaryDirectory() as fmu_dir:
+    with temporary_folder("plot") as fmu_dir:
         for source in sources:
             system, _, _, _ = open_source(source, fmu_dir)
             fmus.update({c.name: c.fmu for c in system.components})

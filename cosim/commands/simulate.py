@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 from dataclasses import replace
 from pathlib import Path
+
+from ..temporary_folders import temporary_folder
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -70,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError("--plot needs a results file (--out), not standard output")
     except ValueError as error:
         return _fail(str(error), EXIT_BAD_INPUT)
-    with tempfile.TemporaryDirectory() as fmu_dir:
+    with temporary_folder("ssp") as fmu_dir:
         try:
             system, config, metadata = prepare(args, fmu_dir)
         except (SspError, ValueError, OSError) as error:
