@@ -233,6 +233,9 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="out/run", help="output folder (default: out/run)")
     run.set_defaults(run=_run)
 
+    from .check_cli import add_parser as add_check
+    add_check(sub)
+
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")
     match.add_argument("--k-pd", type=float, required=True, help="PD stiffness [N.m/rad]")
     match.add_argument("--b-pd", type=float, required=True, help="PD damping [N.m.s/rad]")

@@ -7,12 +7,20 @@ import yaml
 
 from .validation import ScenarioError, check_scenario
 
+
+def check_additions(data: dict, source: str) -> None:
+    """`expect:` blocks and `kind: system` keys, checked by cosim.checks."""
+    from ..checks.scenario_checks import check_checks
+
+    check_checks(data, source)
+
 DATA = Path(__file__).resolve().parent / "data"
 REQUIRED = {
     "step": ("name", "inertias", "target", "simulation", "cases", "nominal_inertia"),
     "stability": ("name", "inertia", "target", "simulation", "settle", "controllers", "bandwidth_hz", "delay_s"),
     "frequency": ("name", "controller", "inertia", "position_input", "torque_input"),
     "hysteresis": ("name", "amplitude", "omega", "samples_per_period", "settings"),
+    "system": ("name", "ssp", "simulation", "response"),  # an SSP with a step response to check (cosim.checks)
 }
 
 
@@ -40,5 +48,6 @@ def load_scenario(path) -> dict:
     if missing:
         raise ScenarioError(f"{path}: a {kind} scenario needs the keys {missing}")
     check_scenario(data, str(path))
+    check_additions(data, str(path))
     data["source"] = str(path)
     return data

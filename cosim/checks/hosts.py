@@ -1,0 +1,103 @@
+"""One System run in one co-simulation host: this project's master, ecos (PyPI `ecospy`, reading the System
+exported as SSP 1.0) or OSP libcosim (PyPI `libcosimpy`, the same FMUs, start values and connections through its
+API). Values are read through the hosts' APIs after every step, not through their CSV writers (ecos's keeps 6
+decimals). ecos and libcosim take Jacobi steps; libcosim initializes on its first step, so its record starts at
+t = step. Signals (steps at a time, chirps, tables) cannot be expressed in SSP: a System with signals runs only in
+the master here.
+"""
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+HOSTS = ("master", "ecos", "libcosim")
+
+
+class HostError(RuntimeError):
+    """A host could not run the system (not installed, refused it, or failed)."""
+
+
+def run_in_host(host: str, system, stop_time: float, step: float, variables, algorithm: str = "gauss-seidel"):
+    """(time [s], {variable: values}) of `variables` ('component.variable') on the grid n*step."""
+    n_steps = round(stop_time / step)
+    if host == "master":
+        from ..execution import SimulationConfig, simulate
+
+        r = simulate(system, SimulationConfig(stop_time=stop_time, step=step, algorithm=algorithm, progress=False))
+        return np.asarray(r["time"]), {v: np.asarray(r[v]) for v in variables}
+    if system.signals:
+        raise HostError(f"host {host}: the system has signals on {sorted(system.signals)}, which SSP cannot carry")
+    if host == "ecos":
+        return _ecos(system, stop_time, step, n_steps, variables)
+    if host == "libcosim":
+        return _libcosim(system, step, n_steps, variables)
+    raise HostError(f"host {host!r} is not known; choose one of {list(HOSTS)}")
+
+
+def _ecos(system, stop_time: float, step: float, n_steps: int, variables):
+    try:
+        from ecospy import EcosSimulation
+    except ImportError as error:
+        raise HostError(f"host ecos needs the package ecospy (pip install ecospy): {error}") from None
+    from ..ssp import write_ssp
+
+    with tempfile.TemporaryDirectory(prefix="phd_cosim_ecos_") as folder:
+        ssp = write_ssp(system, Path(folder) / "system.ssp", name="check", stop_time=stop_time)
+        sim = EcosSimulation(ssp_path=str(ssp), step_size=step)
+        names = [v.replace(".", "::") for v in variables]
+        try:
+            if sim.init(parameter_set="initialValues") is False:
+                raise HostError("host ecos: initialization failed")
+            rows = [[sim.get_real(n) for n in names]]
+            for _ in range(n_steps):  # one step at a time: step_until can stop one step short
+                sim.step(1)
+                rows.append([sim.get_real(n) for n in names])
+            sim.terminate()
+        finally:
+            sim.free()
+    values = np.array(rows)
+    return np.arange(n_steps + 1) * step, {v: values[:, i] for i, v in enumerate(variables)}
+
+
+def _libcosim(system, step: float, n_steps: int, variables):
+    try:
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
+        from libcosimpy.CosimSlave import CosimLocalSlave
+    except ImportError as error:
+        raise HostError(f"host libcosim needs the package libcosimpy (pip install libcosimpy): {error}") from None
+    from fmpy import read_model_description
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_step_size(round(step * 1e9))
+    index, refs, types = {}, {}, {}
+    for c in system.components:
+        index[c.name] = execution.add_local_slave(CosimLocalSlave(str(c.fmu), c.name))
+        for v in read_model_description(str(c.fmu)).modelVariables:
+            refs[c.name, v.name], types[c.name, v.name] = v.valueReference, v.type
+    for connection in system.connections:
+        (sc, sv), (tc, tv) = connection.source.split(".", 1), connection.target.split(".", 1)
+        if (connection.gain, connection.offset) != (1.0, 0.0):
+            raise HostError(f"host libcosim: connection {connection.source} -> {connection.target} has a gain or "
+                            "offset, which this driver does not pass on")
+        execution.connect_real_variables(index[sc], refs[sc, sv], index[tc], refs[tc, tv])
+    setters = {"Real": execution.real_initial_value, "Integer": execution.integer_initial_value,
+               "Boolean": execution.boolean_initial_value}
+    for c in system.components:
+        for name, value in c.start_values.items():
+            kind = "Integer" if types[c.name, name] == "Enumeration" else types[c.name, name]
+            cast = {"Real": float, "Integer": int, "Boolean": bool}[kind]
+            setters[kind](index[c.name], refs[c.name, name], cast(value))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    rows = []
+    for _ in range(n_steps):
+        if not execution.step(1):
+            raise HostError(f"host libcosim: step {len(rows) + 1} failed")
+        rows.append([observer.last_real_values(index[c], [refs[c, v]])[0]
+                     for c, v in (name.split(".", 1) for name in variables)])
+    values = np.array(rows)
+    return np.arange(1, n_steps + 1) * step, {v: values[:, i] for i, v in enumerate(variables)}

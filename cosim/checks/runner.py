@@ -1,0 +1,148 @@
+"""`phd-cosim check` without its printing: find the scenario files, read their expectations (refusing bad files
+before anything runs), plan the runs the selected expectations need, run them on the worker processes, and
+evaluate."""
+from __future__ import annotations
+
+import fnmatch
+import multiprocessing
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .catalog import HOST_KINDS, runs_of
+from .evaluate import Verdict, evaluate
+from .execute import Job, run_job
+from .hosts import HOSTS
+from .spec import Expectation, read_expectations, selects
+
+
+@dataclass
+class CheckedScenario:
+    path: Path
+    scenario: dict
+    expectations: list
+    seconds: float = 0.0
+    result: dict | None = None          # the master runner's result (figure data)
+
+
+@dataclass
+class CheckReport:
+    scenarios: list
+    verdicts: list = field(default_factory=list)
+    seconds: float = 0.0
+    notes: list = field(default_factory=list)
+
+
+def scenario_files(paths) -> list[Path]:
+    """The .yaml/.yml files named or found (recursively) in the folders named, sorted within each folder;
+    a path that does not exist raises FileNotFoundError."""
+    files = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            files += sorted(f for f in p.rglob("*") if f.suffix in (".yaml", ".yml") and f.is_file())
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise FileNotFoundError(f"{p}: no such file or folder")
+    return list(dict.fromkeys(files))
+
+
+def matcher(pattern: str | None):
+    """-k: a case-insensitive substring of the expectation's id, or a glob (with * ? [) of the whole id."""
+    if not pattern:
+        return lambda text: True
+    lowered = pattern.lower()
+    if any(c in pattern for c in "*?["):
+        return lambda text: fnmatch.fnmatchcase(text.lower(), lowered)
+    return lambda text: lowered in text.lower()
+
+
+def _ids(e: Expectation, scenario: dict) -> list[str]:
+    runs = [r for r in runs_of(scenario) if selects(e, r.fields)]
+    if e.is_group:
+        from .evaluate import _group_label
+
+        return [f"{e.scenario} :: {_group_label(e, runs)} :: {e.name}"]
+    return [f"{e.scenario} :: {r.name} :: {e.name}" for r in runs]
+
+
+def load_checks(paths, pattern: str | None = None) -> list[CheckedScenario]:
+    """Every scenario file with expectations (selected by -k); ScenarioError for the first bad file."""
+    from ..scenarios.loader import load_scenario
+
+    match = matcher(pattern)
+    out = []
+    for path in scenario_files(paths):
+        scenario = load_scenario(path)
+        expectations = [e for e in read_expectations(scenario, str(path)) if any(map(match, _ids(e, scenario)))]
+        if expectations:
+            out.append(CheckedScenario(path, scenario, expectations))
+    return out
+
+
+def plan(checked: CheckedScenario, hosts: tuple) -> list[Job]:
+    """The jobs one scenario's expectations need."""
+    scenario, es, path = checked.scenario, checked.expectations, str(checked.path)
+    kind = scenario["kind"]
+    runs = runs_of(scenario)
+
+    def needed(rules=None) -> tuple:
+        return tuple(r.name for r in runs if any(selects(e, r.fields) for e in es if rules is None or e.rule in rules))
+
+    jobs = [Job(path)]
+    converged = needed({"converged"})
+    if converged:
+        jobs += [Job(path, "halved", "master", (n,)) for n in converged] if kind == "step" else \
+            [Job(path, "halved", "master", None if kind != "system" else converged)]
+    others = [h for h in hosts if h != "master"]
+    if kind in HOST_KINDS and others:
+        jobs += [Job(path, "base", host, (n,)) for host in others for n in needed()]
+        if needed({"hosts_agree"}):
+            jobs += [Job(path, "base", "reference", (n,)) for n in needed({"hosts_agree"})]
+    return jobs
+
+
+def _timed(job: Job, fmus: dict):
+    start = time.perf_counter()
+    records, result = run_job(job, fmus)
+    return records, result, time.perf_counter() - start
+
+
+def run_checks(checked: list[CheckedScenario], fmus: dict, hosts: tuple = ("master",), workers: int = 2,
+               pattern: str | None = None) -> CheckReport:
+    """Run every job (longest first) and evaluate every expectation."""
+    for host in hosts:
+        if host not in HOSTS:
+            raise ValueError(f"host {host!r} is not known; choose from {list(HOSTS)} or all")
+    report = CheckReport(checked)
+    start = time.perf_counter()
+    jobs = [(i, job) for i, c in enumerate(checked) for job in plan(c, hosts)]
+    for c in checked:
+        if c.scenario["kind"] not in HOST_KINDS and any(h != "master" for h in hosts):
+            report.notes.append(f"{c.path}: a {c.scenario['kind']} scenario runs in the master only "
+                                f"(other hosts run {list(HOST_KINDS)} scenarios)")
+    jobs.sort(key=lambda ij: ij[1].runs is not None)  # whole scenarios first: they take longest
+    records: dict = {}
+    if workers <= 1:
+        outcomes = [_timed(job, fmus) for _, job in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(_timed, job, fmus) for _, job in jobs]
+            outcomes = [f.result() for f in futures]
+    for (i, job), (recs, result, seconds) in zip(jobs, outcomes):
+        c = checked[i]
+        c.seconds += seconds
+        if result is not None and job.variant == "base" and job.host == "master":
+            c.result = result
+        records.setdefault((str(c.path), job.variant, job.host), []).extend(recs)
+    match = matcher(pattern)
+    for c in checked:
+        verdicts = evaluate(c.expectations, records, tuple(hosts))
+        report.verdicts += [v for v in verdicts if match(f"{v.scenario} :: {v.run} :: {v.name}")]
+    report.seconds = time.perf_counter() - start
+    return report
+
+
+def counts(verdicts: list[Verdict]) -> dict:
+    return {status: sum(v.status == status for v in verdicts) for status in ("PASS", "FAIL", "SKIP")}
