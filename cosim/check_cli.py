@@ -23,7 +23,8 @@ def add_parser(sub) -> None:
     check.add_argument("--json", metavar="FILE", help="write the verdicts as JSON")
     check.add_argument("--out", metavar="DIR", help="also write each scenario's figures into DIR")
     check.add_argument("--fmu-dir", metavar="DIR",
-                       help="use DIR/PHDController.fmu and DIR/ArmPlant.fmu instead of building them")
+                       help="use DIR/PHDController.fmu, DIR/ArmPlant.fmu (and DIR/SignalSource.fmu) instead of "
+                            "building them")
     check.add_argument("--workers", type=int, default=2, help="processes to run in (2)")
     check.set_defaults(run=run_check)
 
@@ -34,15 +35,18 @@ def _fail(message: str, code: int) -> int:
 
 
 def _fmus(fmu_dir: str | None, build_dir: str) -> dict:
+    from fmu_src.build import build_signal_source
+
     if fmu_dir:
         fmus = {"controller": str(Path(fmu_dir) / "PHDController.fmu"), "plant": str(Path(fmu_dir) / "ArmPlant.fmu")}
         for path in fmus.values():
             if not Path(path).is_file():
                 raise FileNotFoundError(f"--fmu-dir {fmu_dir}: {Path(path).name} is not there")
-        return fmus
+        source = Path(fmu_dir) / "SignalSource.fmu"
+        return {**fmus, "signal_source": str(source if source.is_file() else build_signal_source(build_dir))}
     from .paper import build_fmus
 
-    return build_fmus(Path(build_dir))
+    return {**build_fmus(Path(build_dir)), "signal_source": str(build_signal_source(build_dir))}
 
 
 def _write(path: str, text) -> None:

@@ -11,11 +11,12 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _build(args: argparse.Namespace) -> int:
-    from fmu_src.build import build_controller
+    from fmu_src.build import build_controller, build_signal_source
     from plants.build import build_plant
 
     print(build_controller(args.out))
     print(build_plant(args.out))
+    print(build_signal_source(args.out))
     return EXIT_OK
 
 
@@ -96,6 +97,10 @@ def _export_ssp(args: argparse.Namespace) -> int:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
         try:
             system = _with_sets(system, sets)
+            if args.signals:  # each signal becomes a SignalSource.fmu instance inside the SSP
+                from cosim.signal_components import signals_file_as_sources
+
+                system = signals_file_as_sources(system, args.signals, build)
             print(write_ssp(system, args.out, name="phd_closed_loop", stop_time=args.stop_time))
         except ValueError as error:
             print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
@@ -206,6 +211,8 @@ def make_parser() -> argparse.ArgumentParser:
     export.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE",
                         help="start value of a parameter or input, e.g. plant.J=1.0 (repeatable)")
     export.add_argument("--stop-time", type=float, default=2.0, help="DefaultExperiment stop time [s] (2)")
+    export.add_argument("--signals", metavar="FILE",
+                        help="signals file: each signal goes into the SSP as a SignalSource.fmu instance")
     export.set_defaults(run=_export_ssp)
 
     simulate = sub.add_parser("simulate", help="run any SSP (ours or another tool's) on this master")

@@ -44,3 +44,10 @@ def build_controller(out_dir: str | os.PathLike = "build/fmu") -> Path:
     """Write `out_dir/PHDController.fmu` and return its path."""
     return build_fmu(HERE / "phd_controller.py", [HERE / "phd_law.py"], out_dir,
                      private={PLUMBING: "PHDController_fmi2_plumbing"})
+
+
+def build_signal_source(out_dir: str | os.PathLike = "build/fmu") -> Path:
+    """Write `out_dir/SignalSource.fmu` (cosim/signals.py's signals on output y) and return its path."""
+    return build_fmu(HERE / "signal_source.py", [], out_dir,
+                     private={PLUMBING: "SignalSource_fmi2_plumbing",
+                              HERE.parent / "cosim" / "signals.py": "SignalSource_signals"})

@@ -65,7 +65,7 @@ def run_job(job: Job, fmus: dict) -> tuple[list[RunRecord], dict | None]:
         scenario = halved(scenario)
     wanted = [r for r in runs_of(scenario) if job.runs is None or r.name in job.runs]
     if scenario["kind"] == "system":
-        return [_system_record(scenario, wanted[0], job.host)], None
+        return [_system_record(scenario, fmus, wanted[0], job.host)], None
     if job.runs is not None and scenario["kind"] == "step":
         return [_step_record(scenario, fmus, run, job.host) for run in wanted], None
     from ..scenarios.run import RUNNERS
@@ -170,7 +170,7 @@ def system_of(scenario: dict, fmu_dir: str):
     return replace(system, components=components, record=record, signals=signals)
 
 
-def _system_record(scenario: dict, run: Run, host: str) -> RunRecord:
+def _system_record(scenario: dict, fmus: dict, run: Run, host: str) -> RunRecord:
     from ..scenarios.step import response_metrics
 
     response, sim = scenario["response"], scenario["simulation"]
@@ -178,7 +178,7 @@ def _system_record(scenario: dict, run: Run, host: str) -> RunRecord:
         system = system_of(scenario, fmu_dir)
         variables = system.record
         time, values = run_in_host("master" if host == "reference" else host, system, sim["stop_time"],
-                                   sim["step"], variables, _algorithm(scenario, host))
+                                   sim["step"], variables, _algorithm(scenario, host), fmus.get("signal_source"))
     q = values[response["variable"]]
     tau = values[response["torque"]] if response.get("torque") else np.full_like(q, math.nan)
     metrics = response_metrics(time, q, tau, response["target"])

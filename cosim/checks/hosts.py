@@ -2,8 +2,8 @@
 exported as SSP 1.0) or OSP libcosim (PyPI `libcosimpy`, the same FMUs, start values and connections through its
 API). Values are read through the hosts' APIs after every step, not through their CSV writers (ecos's keeps 6
 decimals). ecos and libcosim take Jacobi steps; libcosim initializes on its first step, so its record starts at
-t = step. Signals (steps at a time, chirps, tables) cannot be expressed in SSP: a System with signals runs only in
-the master here.
+t = step. Signals cannot be expressed in SSP: for ecos and libcosim each one becomes a SignalSource.fmu instance
+(cosim.signal_components).
 """
 from __future__ import annotations
 
@@ -19,8 +19,10 @@ class HostError(RuntimeError):
     """A host could not run the system (not installed, refused it, or failed)."""
 
 
-def run_in_host(host: str, system, stop_time: float, step: float, variables, algorithm: str = "gauss-seidel"):
-    """(time [s], {variable: values}) of `variables` ('component.variable') on the grid n*step."""
+def run_in_host(host: str, system, stop_time: float, step: float, variables, algorithm: str = "gauss-seidel",
+                signal_source=None):
+    """(time [s], {variable: values}) of `variables` ('component.variable') on the grid n*step; signal_source:
+    SignalSource.fmu, which carries the system's signals into ecos and libcosim."""
     n_steps = round(stop_time / step)
     if host == "master":
         from ..execution import SimulationConfig, simulate
@@ -28,7 +30,11 @@ def run_in_host(host: str, system, stop_time: float, step: float, variables, alg
         r = simulate(system, SimulationConfig(stop_time=stop_time, step=step, algorithm=algorithm, progress=False))
         return np.asarray(r["time"]), {v: np.asarray(r[v]) for v in variables}
     if system.signals:
-        raise HostError(f"host {host}: the system has signals on {sorted(system.signals)}, which SSP cannot carry")
+        if signal_source is None:
+            raise HostError(f"host {host}: the signals on {sorted(system.signals)} need SignalSource.fmu")
+        from ..signal_components import with_signal_sources
+
+        system = with_signal_sources(system, signal_source)
     if host == "ecos":
         return _ecos(system, stop_time, step, n_steps, variables)
     if host == "libcosim":

@@ -1,0 +1,138 @@
+"""SignalSource: one signal of cosim.signals (constant, step, ramp, sine, chirp) as an FMI 2.0 co-simulation slave,
+so that an experiment's signals travel with an SSP into any FMI host. The signal kind and its fields are
+parameters; the output `y` is the signal.
+
+Time semantics, those of the master's own signals: after initialization y = f(t0); after the n-th doStep
+y = f(t0 + n*h), with t0 the time of the first doStep and h its step size, counted from the steps rather than from
+the host's t (hosts accumulate time in floating point), so that every host sees the same values. A host that
+transfers outputs before stepping (Jacobi) then feeds f(t_n) to the step from t_n, as the master does.
+
+The equations are cosim/signals.py, bundled into the FMU as SignalSource_signals (standard library only).
+"""
+from dataclasses import dataclass
+
+from pythonfmu import DefaultExperiment, Fmi2Slave
+
+from SignalSource_fmi2_plumbing import CheckedParameters, Declared, complete_model_description, fmi2_entry_points, \
+    register_declared
+from SignalSource_signals import Chirp, Constant, Ramp, Sine, Step
+
+KINDS = {1: "constant", 2: "step", 3: "ramp", 4: "sine", 5: "chirp"}
+SWEEPS = {1: "linear", 2: "exponential"}
+
+
+@dataclass(frozen=True)
+class SignalParams:
+    kind: int = 1
+    value: float = 0.0
+    time: float = 0.0
+    before: float = 0.0
+    after: float = 1.0
+    slope: float = 0.0
+    start_time: float = 0.0
+    offset: float = 0.0
+    duration: float = 0.0
+    amplitude: float = 0.0
+    omega: float = 0.0
+    phase: float = 0.0
+    omega0: float = 0.0
+    omega1: float = 0.0
+    sweep: int = 1
+
+    def check(self) -> "SignalParams":
+        if self.kind not in KINDS:
+            raise ValueError(f"kind = {self.kind!r} is not allowed; it must be one of {KINDS}")
+        if self.sweep not in SWEEPS:
+            raise ValueError(f"sweep = {self.sweep!r} is not allowed; it must be one of {SWEEPS}")
+        for name, value in self.__dict__.items():
+            if value != value or value in (float("inf"), float("-inf")):
+                raise ValueError(f"{name} = {value!r} is not allowed; parameters must be finite")
+        self.signal()
+        return self
+
+    def signal(self):
+        """The cosim.signals object these parameters describe (ValueError when they describe none)."""
+        kind = KINDS[self.kind]
+        if kind == "constant":
+            return Constant(self.value)
+        if kind == "step":
+            return Step(self.time, self.after, self.before)
+        if kind == "ramp":
+            return Ramp(self.slope, self.start_time, self.offset, self.duration if self.duration > 0 else
+                        float("inf"))
+        if kind == "sine":
+            return Sine(self.amplitude, self.omega, self.phase, self.offset, self.start_time)
+        return Chirp(self.amplitude, self.omega0, self.omega1, self.duration, self.start_time, SWEEPS[self.sweep])
+
+
+VARIABLES = (
+    Declared("y", "output", "The signal f(t)"),
+    Declared("kind", "parameter", "1 constant, 2 step, 3 ramp, 4 sine, 5 chirp", kind="Integer", min=1, max=5,
+             fixed=True),
+    Declared("value", "parameter", "constant: the value", fixed=True),
+    Declared("time", "parameter", "step: switching time", "s", fixed=True),
+    Declared("before", "parameter", "step: value before `time`", fixed=True),
+    Declared("after", "parameter", "step: value from `time` on", fixed=True),
+    Declared("slope", "parameter", "ramp: slope [unit of y per s]", fixed=True),
+    Declared("start_time", "parameter", "ramp, sine, chirp: start", "s", fixed=True),
+    Declared("offset", "parameter", "ramp, sine: offset", fixed=True),
+    Declared("duration", "parameter", "ramp: rise time (0 = forever); chirp: sweep time (> 0)", "s", min=0.0,
+             fixed=True),
+    Declared("amplitude", "parameter", "sine, chirp: amplitude", fixed=True),
+    Declared("omega", "parameter", "sine: angular frequency", "rad/s", fixed=True),
+    Declared("phase", "parameter", "sine: phase", "rad", fixed=True),
+    Declared("omega0", "parameter", "chirp: start angular frequency", "rad/s", fixed=True),
+    Declared("omega1", "parameter", "chirp: end angular frequency", "rad/s", fixed=True),
+    Declared("sweep", "parameter", "chirp: 1 linear, 2 exponential", kind="Integer", min=1, max=2, fixed=True),
+)
+
+
+@fmi2_entry_points
+class SignalSource(Fmi2Slave):
+    author = "phd-cosim developers"
+    description = "A signal of time (constant, step, ramp, sine, linear or exponential chirp) on output y"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=0.001)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.y = 0.0
+        self._params = CheckedParameters(self, SignalParams())
+        self._signal = None
+        self._t0 = 0.0
+        self._h = None
+        self._steps = 0
+        register_declared(self, VARIABLES, self._params.mark_changed)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t0 = float(start_time)
+
+    def exit_initialization_mode(self):
+        self._signal = self._params.current().signal()
+        self.y = float(self._signal(self._t0))
+
+    def do_step(self, current_time, step_size):
+        if self._h is None:
+            self._t0, self._h = float(current_time), float(step_size)
+        self._steps += 1
+        self.y = float(self._signal(self._t0 + self._steps * self._h))
+        return True
+
+    def _get_fmu_state(self):
+        state = {name: getattr(self, name) for name in ("y",) + self._params.names}
+        state.update(_t0=self._t0, _h=self._h, _steps=self._steps)
+        return state
+
+    def _set_fmu_state(self, state):
+        for name, value in state.items():
+            setattr(self, name, value)
+        self._params.mark_changed()
+        self._signal = self._params.current().signal()
+
+    def to_xml(self, model_options=None):
+        root = super().to_xml(model_options or {})
+        root = complete_model_description(root, VARIABLES, output_dependencies={"y": ()},
+                                          initial_dependencies={"y": tuple(r.name for r in VARIABLES[1:])})
+        for variable in root.find("ModelVariables"):  # y takes the unit of whatever input it drives: none here
+            if variable.get("name") in ("y", "value", "before", "after", "slope", "offset", "amplitude"):
+                del variable.find("Real").attrib["unit"]
+        return root
