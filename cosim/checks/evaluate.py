@@ -153,13 +153,20 @@ class _Evaluator:
                 ok = ratio is not None and p.get("min", -math.inf) <= ratio <= p.get("max", math.inf)
                 out.append(self.verdict(e, label, host, ratio, bound, ok,
                                         f"spreads {p['of'][0]} {_g(spreads[0])}, {p['of'][1]} {_g(spreads[1])}"))
-            elif e.rule == "monotonic":
-                ordered = sorted(records, key=lambda r: r.fields[p["along"]])
-                steps = np.diff([r.metrics[e.metric] for r in ordered])
-                worst = float(steps.min() if p["direction"] == "increasing" else -steps.max()) if len(steps) else 0.0
-                along = ", ".join(f"{_g(r.metrics[e.metric])}" for r in ordered)
-                out.append(self.verdict(e, label, host, worst, f"every step {p['direction'][:-3]}es (> 0)",
-                                        len(steps) > 0 and worst > 0, f"along {p['along']}: {along}"))
+            elif e.rule == "monotonic":  # one sequence per combination of the other fields (e.g. per case)
+                sequences: dict = {}
+                for r in records:
+                    others = tuple((k, v) for k, v in sorted(r.fields.items()) if k != p["along"])
+                    sequences.setdefault(others, []).append(r)
+                for others, members in sequences.items():
+                    ordered = sorted(members, key=lambda r: r.fields[p["along"]])
+                    steps = np.diff([r.metrics[e.metric] for r in ordered])
+                    worst = float(steps.min() if p["direction"] == "increasing" else -steps.max()) \
+                        if len(steps) else 0.0
+                    along = ", ".join(f"{_g(r.metrics[e.metric])}" for r in ordered)
+                    name = ", ".join(f"{k}={v}" for k, v in others) or label
+                    out.append(self.verdict(e, name, host, worst, f"every step {p['direction'][:-3]}es (> 0)",
+                                            len(steps) > 0 and worst > 0, f"along {p['along']}: {along}"))
         return out
 
 
