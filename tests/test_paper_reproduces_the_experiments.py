@@ -1,31 +1,137 @@
-"""CI scenario checks: `phd-cosim paper` runs every scenario through the master and the FMUs, and its results keep
-the paper's claims true (thresholds from the issue; predictions from eqs. (6), (11), (19), (24))."""
+"""CI scenario checks: the paper's claims are `expect:` entries of the bundled scenario files, and
+`phd-cosim check cosim/scenarios/data` holds the runs of the master and the FMUs to them (predictions from eqs.
+(6), (11), (24) and eq. (3)'s loop area); `phd-cosim paper` keeps its outputs. A deliberately wrong expectation
+shows that a failing check fails."""
 import json
-import math
 import subprocess
 import sys
-from collections import defaultdict
+from pathlib import Path
 
 import pytest
+import yaml
+from lxml import etree
 
-from cosim.analysis import phd_overshoot_pct
+from cosim.scenarios.loader import DATA
+
+pytestmark = pytest.mark.slow
+
+# every claim the paper's experiments make, by the scenario and expectation name that states it, and how many
+# verdicts it gives (one per run, or per group)
+CLAIMS = {
+    ("T.1-T.3", "PHD overshoot is eq. (6)"): 9,
+    ("T.1-T.3", "PHD overshoot is step-converged"): 9,
+    ("T.1-T.3", "PHD overshoot is inertia invariant"): 3,
+    ("T.1-T.3", "matched PHD and PD agree at the nominal inertia"): 3,
+    ("T.1-T.3", "PD overshoot spreads with the inertia"): 1,
+    ("T.1-T.3", "PD overshoot is eq. (11)"): 6,
+    ("T.1-T.3", "PD overshoot grows with the inertia"): 3,
+    ("T.4", "PHD overshoot spreads less than PD's"): 1,
+    ("T.4", "both controllers settle on the hardware-like plant"): 4,
+    ("T.4 stability", "PHD tolerates less delay than PD"): 1,
+    ("T.4 stability", "PHD needs a faster torque loop than PD"): 1,
+    ("F.1", "the ideal law with position input is eq. (24)"): 1,
+    ("F.1", "torque input identification is coherent"): 1,
+    ("Hysteresis loops", "the reference loop area is eq. (3)'s 2 k beta a^2 plus 4 nu a"): 1,
+    ("Hysteresis loops", "larger nu dissipates more"): 1,
+    ("Hysteresis loops", "larger delta dissipates less"): 1,
+    ("Hysteresis loops", "larger beta dissipates more"): 1,
+}
 
 
-@pytest.fixture(scope="session")
+def check(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "cosim.cli", "check", *map(str, args)], capture_output=True,
+                          text=True, timeout=900, cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def checked(tmp_path_factory):
+    """One `check` of the bundled scenarios, with every report."""
+    out = tmp_path_factory.mktemp("check")
+    run = check(DATA, "--junit", out / "report.xml", "--markdown", out / "summary.md", "--json", out / "v.json")
+    return run, out, json.loads((out / "v.json").read_text())
+
+
+def test_check_of_the_bundled_scenarios_passes_and_prints_its_table(checked):
+    run, _, report = checked
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr
+    header = run.stdout.splitlines()[0].split()
+    assert header == ["scenario", "run", "host", "expectation", "value", "bound", "result"]
+    assert report["counts"] == {"PASS": sum(CLAIMS.values()), "FAIL": 0, "SKIP": 0}
+    assert f"{sum(CLAIMS.values())} passed, 0 failed" in run.stdout
+
+
+def test_every_claim_of_the_paper_is_an_expectation_of_the_bundled_files(checked):
+    found = {}
+    for v in checked[2]["verdicts"]:
+        found[v["scenario"], v["name"]] = found.get((v["scenario"], v["name"]), 0) + 1
+    assert found == CLAIMS
+
+
+def test_phd_overshoot_halving_the_step_moves_it_less_than_0_05_points(checked):
+    changes = [v for v in checked[2]["verdicts"] if v["rule"] == "converged"]
+    assert len(changes) == 9 and all(0.0 <= v["value"] < 0.05 for v in changes), changes
+
+
+def test_predictions_are_the_papers_closed_forms(checked):
+    """The bounds the check used are eq. (6) for every PHD run (any inertia) and eq. (11) for PD."""
+    from cosim.analysis import match_pd, pd_damping_ratio, pd_overshoot_pct
+
+    cases = {"T.1": 89.44, "T.2": 178.89, "T.3": 268.33}
+    for v in checked[2]["verdicts"]:
+        if v["rule"] != "near" or v["scenario"] != "T.1-T.3":
+            continue
+        case, controller, inertia = v["run"].split("/")
+        m = match_pd(1000.0, cases[case], 50.0)
+        expected = m.overshoot_pct if controller == "PHD" else \
+            pd_overshoot_pct(pd_damping_ratio(1000.0, cases[case], float(inertia)))
+        assert float(v["bound"].split(" +- ")[0]) == pytest.approx(expected, rel=1e-5), v
+
+
+def test_reports_for_ci_are_written(checked):
+    _, out, _ = checked
+    root = etree.parse(str(out / "report.xml")).getroot()
+    assert root.tag == "testsuites" and root.get("tests") == str(sum(CLAIMS.values())) and root.get("failures") == "0"
+    assert len(root.findall("testsuite")) == 5 and len(root.findall("testsuite/testcase")) == sum(CLAIMS.values())
+    summary = (out / "summary.md").read_text()
+    assert summary.startswith("## phd-cosim check") and "| T.4 stability | PHD |" in summary
+
+
+def test_a_deliberately_wrong_expectation_fails_the_check(tmp_path):
+    scenario = yaml.safe_load((DATA / "hysteresis_loops.yaml").read_text())
+    scenario["expect"] = [{"name": "deliberately wrong: the reference loop dissipates nothing",
+                           "where": {"setting": "(a) reference"}, "metric": "dissipated_energy_J", "max": 1.0}]
+    path = tmp_path / "wrong.yaml"
+    path.write_text(yaml.safe_dump(scenario))
+    run = check(path, "--junit", tmp_path / "r.xml", "--workers", "1")
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "FAIL" in run.stdout and "0 passed, 1 failed" in run.stdout
+    (failure,) = etree.parse(str(tmp_path / "r.xml")).getroot().findall("testsuite/testcase/failure")
+    assert "dissipated_energy_J = 10.04" in failure.get("message") and "[-inf, 1]" in failure.get("message")
+
+
+@pytest.mark.parametrize("text,code,message", [
+    ("name: x\nkind: hysteresis\namplitude: 1.0\nomega: 1.0\nsamples_per_period: 100\n"
+     "settings: [{name: a, k: 1.0, beta: 0.5, delta: 0.1, nu: 0.1}]\nexpect: [{metric: energy, max: 1}]\n", 2,
+     "expect[0].metric: 'energy' is not a metric of a hysteresis scenario"),
+    ("name: x\nkind: hysteresis\namplitude: 1.0\nomega: 1.0\nsamples_per_period: 100\n"
+     "settings: [{name: a, k: 1.0, beta: 0.5, delta: 0.1, nu: 0.1}]\n", 2, "no expectations found"),
+])
+def test_bad_or_empty_files_exit_2_in_one_line(tmp_path, text, code, message):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    run = check(path, "--workers", "1")
+    assert run.returncode == code and message in run.stderr and len(run.stderr.strip().splitlines()) == 1, \
+        run.stderr
+    assert run.stdout == ""
+
+
+@pytest.fixture(scope="module")
 def paper(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
     run = subprocess.run([sys.executable, "-m", "cosim.cli", "paper", "--out", str(out)], capture_output=True,
                          text=True, timeout=600)
     assert run.returncode == 0, run.stderr
     return out, json.loads((out / "results.json").read_text())
-
-
-def overshoots(results, case):
-    by = defaultdict(dict)
-    for row in results["step"]:
-        if row["case"] == case:
-            by[row["controller"]][row["inertia"]] = row["overshoot_pct"]
-    return by
 
 
 def test_results_json_keeps_its_contract(paper):
@@ -42,55 +148,11 @@ def test_results_json_keeps_its_contract(paper):
     assert "| T.1 | PHD | 15 | 52.66 |" in (out / "report.md").read_text()
 
 
-@pytest.mark.parametrize("case", ["T.1", "T.2", "T.3"])
-def test_phd_overshoot_is_inertia_invariant_and_predicted_by_eq6(paper, case):
-    _, results = paper
-    phd = overshoots(results, case)["PHD"]
-    beta = next(g["beta"] for g in results["gains"] if g["case"] == case)
-    assert max(phd.values()) - min(phd.values()) <= 1.5, phd
-    assert all(abs(v - phd_overshoot_pct(beta)) <= 2.0 for v in phd.values()), (phd, phd_overshoot_pct(beta))
-
-
-@pytest.mark.parametrize("case", ["T.1", "T.2", "T.3"])
-def test_matched_phd_and_pd_agree_at_the_nominal_inertia(paper, case):
-    by = overshoots(paper[1], case)
-    assert abs(by["PHD"][50.0] - by["PD"][50.0]) <= 1.0, by
-
-
-def test_pd_overshoot_spreads_with_the_inertia(paper):
-    pd = overshoots(paper[1], "T.1")["PD"]
-    assert max(pd.values()) - min(pd.values()) >= 40.0, pd
-
-
-def test_t4_phd_overshoot_ratio_is_closer_to_one_than_pd(paper):
-    by = overshoots(paper[1], "T.4")
-    ratio = {c: by[c][max(by[c])] / by[c][min(by[c])] for c in ("PHD", "PD")}
-    assert abs(ratio["PHD"] - 1.0) < abs(ratio["PD"] - 1.0), ratio
-
-
-def test_f1_ideal_law_with_position_input_is_eq24(paper):
-    _, results = paper
-    k, beta, m = 52.79, 0.76, 0.187
-    for point in results["frequency"]["position_input_ideal"]:
-        w = point["omega"]
-        model = complex(-m * w * w + k, 2 * k * beta / math.pi)
-        assert abs(complex(point["re"], point["im"]) - model) / abs(model) < 1e-3, point
-
-
-def test_torque_input_identification_is_coherent(paper):
-    coherence = [p["coherence"] for p in paper[1]["frequency"]["torque_input"]]
-    assert sorted(coherence)[len(coherence) // 2] > 0.95
-
-
-def test_loop_areas_follow_the_paper(paper):
-    """Sec. IV-A: increasing nu, decreasing delta and increasing beta dissipate more energy."""
-    energy = {h["name"][:3]: h["dissipated_energy_J"] for h in paper[1]["hysteresis"]}
-    assert energy["(b)"] > energy["(a)"] and energy["(c)"] < energy["(a)"] and energy["(d)"] > energy["(a)"]
-    # the reference is close to eq. (3)'s closed form 2 k beta a^2 plus the Coulomb part 4 nu a
-    assert energy["(a)"] == pytest.approx(2 * 10.0 * 0.5 + 4 * 0.05, rel=0.05)
-
-
-def test_phd_is_the_more_lag_sensitive_controller(paper):
-    s = paper[1]["stability"]
-    assert s["PHD"]["largest_delay_s"]["boundary"] < s["PD"]["largest_delay_s"]["boundary"]
-    assert s["PHD"]["lowest_bandwidth_hz"]["boundary"] > s["PD"]["lowest_bandwidth_hz"]["boundary"]
+def test_readme_quotes_the_overshoots_of_the_current_code(paper):
+    """README's table of T.1-T.3 overshoots is the one this code produces (rounded to 2 decimals)."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    rows = {(r["case"], r["controller"]): r for r in paper[1]["step"] if r["case"] != "T.4"}
+    for (case, controller) in rows:
+        values = [r["overshoot_pct"] for r in paper[1]["step"] if (r["case"], r["controller"]) == (case, controller)]
+        text = " / ".join("0" if abs(v) < 0.005 else f"{v:.2f}" for v in values)
+        assert text in readme, (case, controller, text)

@@ -21,3 +21,8 @@ torque_input:            # chirp disturbance torque on the closed loop, q_des = 
   ideal_plant: {sea_wn: 0.0, sea_delay: 0.0}
   hardware_plant: {enc_res: 4.7936899621426287e-05, noise_std: 2.0e-05, seed: 2}
   hardware_controller: {wc: 120.0}
+expect:
+  - {name: the ideal law with position input is eq. (24), where: {input: position_input_ideal},
+     metric: max_relative_error, max: 1.0e-3}
+  - {name: torque input identification is coherent, where: {input: torque_input}, metric: median_coherence,
+     min: 0.95}

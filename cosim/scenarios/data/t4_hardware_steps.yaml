@@ -15,3 +15,6 @@ cases:
     pd: {k: 30.0, b: 1.83}
     phd: {k: 81.81, beta: 0.88, delta: 0.05, nu: 0.05}
     printed: {k: 81.81, beta: 0.88}
+expect:
+  - {name: both controllers settle on the hardware-like plant, stable: true}
+  - {name: PHD overshoot spreads less than PD's, metric: overshoot_pct, spread_ratio: {of: [PHD, PD], max: 0.5}}

@@ -16,3 +16,7 @@ controllers:
   PD: {law: 2, k: 30.0, b: 1.83}
 bandwidth_hz: {low: 1.0, high: 60.0, iterations: 8}   # searched with sea_delay at its default
 delay_s: {low: 0.0, high: 0.06, iterations: 8}        # searched with sea_wn at its default
+expect:                                               # Sec. VI: PHD is the more lag-sensitive controller
+  - {name: PHD tolerates less delay than PD, where: {controller: PHD}, metric: largest_delay_s, max: {run: PD}}
+  - {name: PHD needs a faster torque loop than PD, where: {controller: PHD}, metric: lowest_bandwidth_hz,
+     min: {run: PD}}
