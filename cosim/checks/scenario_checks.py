@@ -3,6 +3,7 @@ and the keys of `kind: system` (an SSP whose step response is measured)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from ..scenarios.validation import ScenarioError
 from .spec import _suggest, read_expectations
@@ -20,6 +21,9 @@ def _system(data: dict, source: str) -> None:
             fail(key, f"is not a key of a system scenario{_suggest(key, SYSTEM_KEYS)}; allowed: {list(SYSTEM_KEYS)}")
     if not isinstance(data["ssp"], str) or not data["ssp"]:
         fail("ssp", f"must be the path of an .ssp file (relative to this file), found {data['ssp']!r}")
+    ssp = Path(data["ssp"]) if Path(data["ssp"]).is_absolute() else Path(source).parent / data["ssp"]
+    if not ssp.is_file():
+        fail("ssp", f"{data['ssp']!r}: no such file ({ssp})")
     response = data["response"]
     if not isinstance(response, dict):
         fail("response", f"must be a mapping with variable and target, found {response!r}")
