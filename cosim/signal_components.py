@@ -45,6 +45,9 @@ def with_signal_sources(system: System, signal_source_fmu) -> System:
         taken.add(name)
         components.append(Component(name, signal_source_fmu, signal_parameters(target, signal)))
         connections.append(Connection(f"{name}.y", target))
+        # the connection now sets the input: a start value for it would be ignored (and SSP readers refuse it)
+        components = [replace(c, start_values={k: v for k, v in c.start_values.items() if k != variable})
+                      if c.name == component else c for c in components]
     return replace(system, components=tuple(components), connections=tuple(connections), signals={})
 
 

@@ -4,12 +4,16 @@ parameters; the output `y` is the signal.
 
 Time semantics, those of the master's own signals: after initialization y = f(t0); after the n-th doStep
 y = f(t0 + n*h), with t0 the time of the first doStep and h its step size, counted from the steps rather than from
-the host's t (hosts accumulate time in floating point), so that every host sees the same values. A host that
+the host's t (hosts accumulate time in floating point), so that every host sees the same values. Like the master's
+grid, t0 + n*h is computed exactly from the decimals t0 and h were written as and rounded once (0.3, not
+0.30000000000000004). A host that
 transfers outputs before stepping (Jacobi) then feeds f(t_n) to the step from t_n, as the master does.
 
 The equations are cosim/signals.py, bundled into the FMU as SignalSource_signals (standard library only).
 """
 from dataclasses import dataclass
+from fractions import Fraction
+from math import lcm
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
@@ -65,6 +69,14 @@ class SignalParams:
         return Chirp(self.amplitude, self.omega0, self.omega1, self.duration, self.start_time, SWEEPS[self.sweep])
 
 
+def grid_time(t0: float, h: float, n: int) -> float:
+    """t0 + n*h [s], exact in the decimals t0 and h were written as (their shortest repr), rounded once."""
+    s, step = Fraction(repr(t0)), Fraction(repr(h))
+    denominator = lcm(s.denominator, step.denominator)
+    return (s.numerator * (denominator // s.denominator) + n * step.numerator * (denominator // step.denominator)) \
+        / denominator
+
+
 VARIABLES = (
     Declared("y", "output", "The signal f(t)"),
     Declared("kind", "parameter", "1 constant, 2 step, 3 ramp, 4 sine, 5 chirp", kind="Integer", min=1, max=5,
@@ -114,7 +126,7 @@ class SignalSource(Fmi2Slave):
         if self._h is None:
             self._t0, self._h = float(current_time), float(step_size)
         self._steps += 1
-        self.y = float(self._signal(self._t0 + self._steps * self._h))
+        self.y = float(self._signal(grid_time(self._t0, self._h, self._steps)))
         return True
 
     def _get_fmu_state(self):

@@ -37,7 +37,7 @@ def exported(tmp_path_factory):
 
 
 def own_signals(controller_fmu, plant_fmu, algorithm):
-    system = standard_closed_loop(controller_fmu.path, plant_fmu.path, {"q_des": 1.0}, {"J": 0.187},
+    system = standard_closed_loop(controller_fmu.path, plant_fmu.path, {}, {"J": 0.187},
                                   record=("plant.q",),
                                   signals={"ctrl.q_des": Step(0.5, 1.0),
                                            "plant.tau_dist": Chirp(0.5, 4.0, 40.0, 1.5, sweep="exponential")})
@@ -80,11 +80,11 @@ def test_the_signal_source_fmu_validates(signal_source):
                                     Sine(2.0, 7.0, 0.3, 0.1, 0.05), Chirp(1.0, 2.0, 30.0, 0.8),
                                     Chirp(1.0, 2.0, 30.0, 0.8, 0.1, "exponential")])
 def test_the_signal_source_fmu_outputs_the_signal_on_the_grid(signal, signal_source):
-    """After initialization f(0), after the n-th step f(n h): the values cosim.signals gives, bit for bit."""
+    """After initialization f(0), after the n-th step f(n h) with n h exact: cosim.signals' values, bit for bit."""
     system = System(components=(Component("s", signal_source, signal_parameters("x.u", signal)),),
                     record=("s.y",))
     r = simulate(system, SimulationConfig(stop_time=1.0, step=0.01))
-    assert np.array_equal(r["s.y"], [signal(n * 0.01) for n in range(101)])
+    assert np.array_equal(r["s.y"], [signal(n / 100) for n in range(101)])  # t_n = n/100 exactly, rounded once
     assert len(set(r["s.y"])) > 1  # the signal changed on the way
 
 
