@@ -64,10 +64,8 @@ def _write(path: str, text) -> None:
 
 def run_check(args: argparse.Namespace) -> int:
     from .checks.reporters import json_report, junit_xml, markdown, summary_line, table
-    from .checks.runner import load_checks, run_checks
-    from .execution import PartialResultError
+    from .checks.runner import CheckRunError, load_checks, run_checks
     from .scenarios.validation import ScenarioError
-    from .slave import SimulationError
 
     if args.workers < 1:
         return _fail(f"--workers {args.workers}: must be an integer >= 1", EXIT_BAD_INPUT)
@@ -89,10 +87,10 @@ def run_check(args: argparse.Namespace) -> int:
         try:
             fmus = _fmus(args.fmu_dir, build)
             report = run_checks(checked, fmus, hosts, workers=args.workers, pattern=args.pattern)
+        except CheckRunError as error:
+            return _fail(str(error), EXIT_BAD_INPUT if error.bad_input else EXIT_FAILED)
         except FileNotFoundError as error:
             return _fail(str(error), EXIT_BAD_INPUT)
-        except (PartialResultError, SimulationError) as error:
-            return _fail(f"a run failed: {' '.join(str(error).split())}", EXIT_FAILED)
     verdicts = report.verdicts
     print(table(verdicts))
     for note in report.notes:

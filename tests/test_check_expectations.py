@@ -142,6 +142,41 @@ def test_a_scenario_file_with_a_bad_expectation_is_refused_by_the_loader(tmp_pat
         load_scenario(path)
 
 
+# The commonly used JUnit schema (Jenkins' junit-10.xsd, as GitHub, GitLab and Jenkins readers take it), written
+# out here with the counts typed: what a strict reader accepts.
+JUNIT_XSD = b"""<xs:schema xmlns:xs="http://www.w3.org/2001/XMLSchema">
+ <xs:element name="failure"><xs:complexType mixed="true">
+  <xs:attribute name="type" type="xs:string"/><xs:attribute name="message" type="xs:string"/></xs:complexType>
+ </xs:element>
+ <xs:element name="error"><xs:complexType mixed="true">
+  <xs:attribute name="type" type="xs:string"/><xs:attribute name="message" type="xs:string"/></xs:complexType>
+ </xs:element>
+ <xs:element name="skipped"><xs:complexType mixed="true">
+  <xs:attribute name="message" type="xs:string"/></xs:complexType></xs:element>
+ <xs:element name="testcase"><xs:complexType><xs:sequence>
+   <xs:element ref="skipped" minOccurs="0"/><xs:element ref="error" minOccurs="0" maxOccurs="unbounded"/>
+   <xs:element ref="failure" minOccurs="0" maxOccurs="unbounded"/></xs:sequence>
+  <xs:attribute name="name" type="xs:string" use="required"/><xs:attribute name="assertions" type="xs:string"/>
+  <xs:attribute name="time" type="xs:decimal"/><xs:attribute name="classname" type="xs:string"/>
+  <xs:attribute name="status" type="xs:string"/></xs:complexType></xs:element>
+ <xs:element name="testsuite"><xs:complexType><xs:sequence>
+   <xs:element ref="testcase" minOccurs="0" maxOccurs="unbounded"/></xs:sequence>
+  <xs:attribute name="name" type="xs:string" use="required"/>
+  <xs:attribute name="tests" type="xs:nonNegativeInteger" use="required"/>
+  <xs:attribute name="failures" type="xs:nonNegativeInteger"/><xs:attribute name="errors" type="xs:nonNegativeInteger"/>
+  <xs:attribute name="skipped" type="xs:nonNegativeInteger"/><xs:attribute name="disabled" type="xs:nonNegativeInteger"/>
+  <xs:attribute name="time" type="xs:decimal"/><xs:attribute name="timestamp" type="xs:dateTime"/>
+  <xs:attribute name="hostname" type="xs:string"/><xs:attribute name="id" type="xs:string"/>
+  <xs:attribute name="package" type="xs:string"/></xs:complexType></xs:element>
+ <xs:element name="testsuites"><xs:complexType><xs:sequence>
+   <xs:element ref="testsuite" minOccurs="0" maxOccurs="unbounded"/></xs:sequence>
+  <xs:attribute name="name" type="xs:string"/><xs:attribute name="time" type="xs:decimal"/>
+  <xs:attribute name="tests" type="xs:nonNegativeInteger"/><xs:attribute name="failures" type="xs:nonNegativeInteger"/>
+  <xs:attribute name="disabled" type="xs:nonNegativeInteger"/><xs:attribute name="errors" type="xs:nonNegativeInteger"/>
+  <xs:attribute name="skipped" type="xs:nonNegativeInteger"/></xs:complexType></xs:element>
+</xs:schema>"""
+
+
 def test_junit_report_is_well_formed_with_the_counts_of_its_verdicts():
     entries = [{"metric": "overshoot_pct", "where": {"controller": "PHD"}, "max": 30.2, "name": "phd below"},
                {"metric": "overshoot_pct", "where": {"controller": "PD"}, "min": 10.0, "name": "pd above"},
@@ -162,6 +197,7 @@ def test_junit_report_is_well_formed_with_the_counts_of_its_verdicts():
     assert failure.getparent().get("classname") == "S.A/PHD/2" and failure.getparent().get("name") == "phd below"
     assert "30.5" in failure.get("message") and "[-inf, 30.2]" in failure.get("message")
     assert len(suite.findall("testcase/skipped")) == 2
+    assert etree.XMLSchema(etree.fromstring(JUNIT_XSD)).validate(root)  # nothing outside the common schema
     text = markdown(vs, 1.5)
     assert "5 passed" not in text and "3 passed, 1 failed, 2 skipped of 6" in text
     assert text.index("FAIL") < text.index("PASS")  # failures first

@@ -27,7 +27,7 @@ def t1(tmp_path_factory):
     scenario["simulation"] = {"step": 0.001, "stop_time": 3.0, "algorithm": "gauss-seidel"}
     scenario["expect"] = [{"name": "overshoot is eq. (6) or (11)", "metric": "overshoot_pct", "near": "predicted",
                            "tol": 2.0},
-                          {"name": "hosts agree", "metric": "overshoot_pct", "hosts_agree": 1e-9}]
+                          {"name": "hosts agree", "hosts_agree": 1e-9}]
     path = folder / "t1.yaml"
     path.write_text(yaml.safe_dump(scenario))
     run = subprocess.run([sys.executable, "-m", "cosim.cli", "check", str(path), "--host", "all", "--json",

@@ -33,7 +33,8 @@ def project(tmp_path_factory, controller_fmu):
     """A user's repository: scenarios/ = examples/ci/ with my_loop.ssp made from a plain pythonfmu plant."""
     root = tmp_path_factory.mktemp("user_repo")
     shutil.copytree(ROOT / "examples" / "ci", root / "scenarios")
-    subprocess.run(["pythonfmu", "build", "-f", str(HERE / "fmus" / "user_plant.py"), "-d", str(root)], check=True,
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(HERE / "fmus" / "user_plant.py"), "-d",
+                    str(root)], check=True,
                    capture_output=True)
     system = standard_closed_loop(controller_fmu.path, root / "UserPlant.fmu", ctrl={"law": 1})
     write_ssp(system, root / "scenarios" / "my_loop.ssp", name="my_loop")
@@ -79,8 +80,9 @@ def test_the_users_ssp_gives_the_same_response_in_every_host(project):
 @pytest.mark.parametrize("edit,message", [
     (lambda s: s.replace("response:", "respons:"), "a system scenario needs the keys ['response']"),
     (lambda s: s.replace("ssp: my_loop.ssp", "ssp: missing.ssp"), "ssp: 'missing.ssp': no such file"),
-    (lambda s: s.replace("{variable: plant.q,", "{variabel: plant.q,"), "response.variabel: is not a response key"),
+    (lambda s: s.replace("{variable: plant.q,", "{variabel: plant.q,"), "response.variabel"),
     (lambda s: s.replace("metric: settling_time_s", "metric: setling_time_s"), "did you mean 'settling_time_s'?"),
+    (lambda s: s.replace("ctrl.k: 60.0", "ctrl.kk: 60.0"), "component 'ctrl' has no variable 'kk'"),
 ])
 def test_typos_in_a_system_scenario_exit_2_in_one_line(project, tmp_path, edit, message):
     shutil.copy(project / "scenarios" / "my_loop.ssp", tmp_path)

@@ -100,3 +100,13 @@ def test_export_with_a_bad_signals_file_is_refused_in_one_line(tmp_path):
     assert run.returncode == 2 and "no component named 'arm'" in run.stderr and str(tmp_path / "s.yaml") in \
         run.stderr and len(run.stderr.strip().splitlines()) == 1, run.stderr
     assert not (tmp_path / "x.ssp").exists()
+
+
+def test_build_writes_the_signal_source_beside_the_other_two(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "cosim.cli", "build", "--out", str(tmp_path)], capture_output=True,
+                         text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert sorted(p.name for p in tmp_path.glob("*.fmu")) == ["ArmPlant.fmu", "PHDController.fmu",
+                                                               "SignalSource.fmu"]
+    assert run.stdout.split() == [str(tmp_path / n) for n in ("PHDController.fmu", "ArmPlant.fmu",
+                                                              "SignalSource.fmu")]

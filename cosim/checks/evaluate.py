@@ -51,7 +51,8 @@ class _Evaluator:
         elif ok:
             status, message = PASS, ""
         else:
-            message = f"{e.metric or 'settles'} = {_g(value)}, allowed {bound}" + (f" ({why})" if why else "")
+            what = {"stable": "settles", "hosts_agree": "max |q - q_master_jacobi|"}.get(e.rule, e.metric)
+            message = f"{what} = {_g(value)}, allowed {bound}" + (f" ({why})" if why else "")
             status = FAIL
         return Verdict(e.scenario, e.source, run, host, e.name, e.rule, e.metric,
                        None if value is None else float(value), bound, status, message)

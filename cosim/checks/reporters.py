@@ -45,7 +45,8 @@ def summary_line(verdicts: list[Verdict], seconds: float) -> str:
 
 def junit_xml(verdicts: list[Verdict], seconds_by_scenario: dict | None = None) -> bytes:
     """One testsuite per scenario file, one testcase per verdict (classname: scenario and run, name: the
-    expectation and its host)."""
+    expectation and its host); only the elements and attributes of the common JUnit schema (Jenkins'
+    junit-10.xsd), so strict readers take it."""
     seconds_by_scenario = seconds_by_scenario or {}
     suites: dict[str, list[Verdict]] = defaultdict(list)
     for v in verdicts:
@@ -59,11 +60,10 @@ def junit_xml(verdicts: list[Verdict], seconds_by_scenario: dict | None = None) 
         seconds = float(seconds_by_scenario.get(source, 0.0))
         suite = SubElement(root, "testsuite", name=members[0].scenario, tests=str(len(members)),
                            failures=str(failures), errors="0", skipped=str(skipped), time=f"{seconds:.3f}",
-                           timestamp=stamp, hostname=socket.gethostname(), file=source)
+                           timestamp=stamp, hostname=socket.gethostname())
         for v in members:
             case = SubElement(suite, "testcase", classname=f"{v.scenario}.{v.run}",
-                              name=v.name if v.host == "master" else f"{v.name} [{v.host}]", time="0.000",
-                              file=source)
+                              name=v.name if v.host == "master" else f"{v.name} [{v.host}]", time="0.000")
             if v.status == "FAIL":
                 failure = SubElement(case, "failure", message=v.message, type="ExpectationFailed")
                 failure.text = f"{v.id}\nvalue: {_value(v)}\nallowed: {v.bound}\n{v.message}"

@@ -103,9 +103,33 @@ def plan(checked: CheckedScenario, hosts: tuple) -> list[Job]:
     return jobs
 
 
+class CheckRunError(RuntimeError):
+    """A job could not be run: `bad_input` for a bad scenario, SSP, FMU or value, else a failed run; the message
+    names the scenario file."""
+
+    def __init__(self, message: str, bad_input: bool):
+        super().__init__(message, bad_input)
+        self.message, self.bad_input = message, bad_input
+
+    def __str__(self) -> str:
+        return self.message
+
+
 def _timed(job: Job, fmus: dict):
+    from ..slave import ConfigurationError, SimulationError
+    from ..ssp import SspError
+    from .hosts import HostError
+
     start = time.perf_counter()
-    records, result = run_job(job, fmus)
+    try:
+        records, result = run_job(job, fmus)
+    except (ConfigurationError, SspError) as error:
+        raise CheckRunError(f"{job.path}: {' '.join(str(error).split())}", True) from None
+    except (SimulationError, HostError) as error:
+        where = "" if job.host == "master" else f" in {job.host}"
+        raise CheckRunError(f"{job.path}: a run failed{where}: {' '.join(str(error).split())}", False) from None
+    except (ValueError, OSError) as error:
+        raise CheckRunError(f"{job.path}: {' '.join(str(error).split())}", True) from None
     return records, result, time.perf_counter() - start
 
 

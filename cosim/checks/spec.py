@@ -11,7 +11,8 @@ that case's runs) states one or more rules about one metric on the runs `where:`
       min: 0.0                       # bounds, inclusive: a number or {run: NAME} (that run's same metric)
       max: 60.0
       converged: 0.05                # halving the step changes the metric by less than this
-      hosts_agree: 1.0e-9            # the run in every host given to `check --host` agrees with the master
+      hosts_agree: 1.0e-9            # the response in every other host of `check --host` agrees with the
+                                     # master's on Jacobi steps (max |q_host - q_master|; needs no metric)
       stable: true                   # step/system runs: the response settles (or, with false, does not)
       spread: {max: 1.5}             # group: max - min of the metric over the selected runs
       spread_ratio: {of: [PHD, PD], max: 0.5}   # group: spread of the first controller's runs / the second's
@@ -180,7 +181,7 @@ class _Reader:
         if not rules:
             self.fail(key, "states no rule: give min/max, near, converged, hosts_agree, stable, spread, "
                            "spread_ratio or monotonic")
-        if metric is None and any(rule != "stable" for rule, _ in rules):
+        if metric is None and any(rule not in ("stable", "hosts_agree") for rule, _ in rules):
             self.fail(f"{key}.metric", f"is missing; the metrics of a {self.kind} scenario are {sorted(metrics)}")
         label = entry.get("name")
         if label is not None and not isinstance(label, str):
@@ -209,8 +210,10 @@ def _describe(rule: str, metric: str | None, params: dict) -> str:
     if rule == "near":
         tolerance = f"tol {params['tol']:g}" if "tol" in params else f"rtol {params['rtol']:g}"
         return f"{metric} near {text(params['near'])} ({tolerance})"
-    if rule in ("converged", "hosts_agree"):
-        return f"{metric} {rule.replace('_', ' ')} within {params['tol']:g}"
+    if rule == "hosts_agree":
+        return f"response agrees across hosts within {params['tol']:g}"
+    if rule == "converged":
+        return f"{metric} converged within {params['tol']:g}"
     if rule == "stable":
         return "settles" if params["stable"] else "does not settle"
     if rule == "spread_ratio":

@@ -16,4 +16,4 @@ expect:
   - {name: settles, stable: true}
   - {name: final error below 5 mrad, metric: final_error, max: 0.005}
   - {name: overshoot does not depend on the step, metric: overshoot_pct, converged: 0.1}
-  - {name: every host gives the same response, metric: overshoot_pct, hosts_agree: 1.0e-9}
+  - {name: every host gives the same response, hosts_agree: 1.0e-9}
