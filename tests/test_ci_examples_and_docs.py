@@ -83,6 +83,7 @@ def test_the_users_ssp_gives_the_same_response_in_every_host(project):
     (lambda s: s.replace("{variable: plant.q,", "{variabel: plant.q,"), "response.variabel"),
     (lambda s: s.replace("metric: settling_time_s", "metric: setling_time_s"), "did you mean 'settling_time_s'?"),
     (lambda s: s.replace("ctrl.k: 60.0", "ctrl.kk: 60.0"), "component 'ctrl' has no variable 'kk'"),
+    (lambda s: s.replace("ssp: my_loop.ssp", "ssp: ../my_loop.ssp"), "leads outside the scenario's folder"),
 ])
 def test_typos_in_a_system_scenario_exit_2_in_one_line(project, tmp_path, edit, message):
     shutil.copy(project / "scenarios" / "my_loop.ssp", tmp_path)

@@ -21,7 +21,11 @@ def _system(data: dict, source: str) -> None:
             fail(key, f"is not a key of a system scenario{_suggest(key, SYSTEM_KEYS)}; allowed: {list(SYSTEM_KEYS)}")
     if not isinstance(data["ssp"], str) or not data["ssp"]:
         fail("ssp", f"must be the path of an .ssp file (relative to this file), found {data['ssp']!r}")
-    ssp = Path(data["ssp"]) if Path(data["ssp"]).is_absolute() else Path(source).parent / data["ssp"]
+    folder = Path(source).resolve().parent
+    ssp = folder / data["ssp"]
+    if not ssp.resolve().is_relative_to(folder):  # a scenario from elsewhere reads nothing outside its folder
+        fail("ssp", f"{data['ssp']!r} leads outside the scenario's folder {folder}; only SSP files in that folder "
+                    "or below are read")
     if not ssp.is_file():
         fail("ssp", f"{data['ssp']!r}: no such file ({ssp})")
     response = data["response"]
