@@ -11,7 +11,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import cli_process
 
-NAMES = {"PHDController.fmu", "ArmPlant.fmu"}
+NAMES = {"PHDController.fmu", "ArmPlant.fmu", "SignalSource.fmu"}  # build writes all three
 
 
 def assert_valid_fmus(folder):
