@@ -17,8 +17,43 @@ YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-
                               |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X)
 
 
+MAX_NODES = 1_000_000  # values a document may expand to once its aliases are followed
+
+
+class AliasBombError(yaml.YAMLError):
+    """Aliases (*name) expand the document to more values than MAX_NODES, or refer to themselves."""
+
+
+def _expanded_size(root) -> int:
+    """How many nodes `root` stands for with every alias followed (shared nodes counted each time they are used),
+    computed without expanding anything: a few bytes of `&a [*b, *b, ...]` can stand for billions."""
+    sizes: dict[int, int] = {}
+    stack = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        if id(node) in sizes and not done:
+            if sizes[id(node)] < 0:
+                raise AliasBombError("an alias refers to the collection that contains it")
+            continue
+        children = ([c for pair in node.value for c in pair] if isinstance(node, yaml.MappingNode) else
+                    node.value if isinstance(node, yaml.SequenceNode) else [])
+        if done:
+            sizes[id(node)] = min(1 + sum(sizes[id(c)] for c in children), MAX_NODES + 1)
+            continue
+        sizes[id(node)] = -1  # in progress
+        stack.append((node, True))
+        stack.extend((c, False) for c in children)
+    return sizes[id(root)]
+
+
 class Yaml12Loader(yaml.SafeLoader):
-    """SafeLoader that also reads YAML 1.2 floats such as 5e-1 and 1E3 as numbers."""
+    """SafeLoader that also reads YAML 1.2 floats such as 5e-1 and 1E3 as numbers, and refuses a document whose
+    aliases expand it to more than MAX_NODES values (a "billion laughs" file) before building any of it."""
+
+    def construct_document(self, node):
+        if _expanded_size(node) > MAX_NODES:
+            raise AliasBombError(f"its aliases (*name) expand it to more than {MAX_NODES} values")
+        return super().construct_document(node)
 
 
 Yaml12Loader.add_implicit_resolver("tag:yaml.org,2002:float", YAML12_FLOAT, list("-+0123456789."))
@@ -47,6 +82,8 @@ def load_yaml_file(path, error: type[Exception] = ValueError):
         raise error(f"{path}: {where}not valid YAML: {one_line(problem.problem or problem)}") from None
     except yaml.YAMLError as problem:
         raise error(f"{path}: not valid YAML: {one_line(problem)}") from None
+    except RecursionError:
+        raise error(f"{path}: not valid YAML here: nested too deeply") from None
 
 
 def did_you_mean(name, candidates) -> str:
