@@ -9,6 +9,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .algorithms import ALGORITHMS
+from .compiled_loop import LOOPS, choose as choose_loop
 from .coupling import Coupling
 from .manipulators import InputSignals
 from .observers import Recorder
@@ -23,7 +24,9 @@ class SimulationConfig:
     """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step;
     progress: show a progress bar on runs longer than a second when stderr is a terminal; discard_retries: when
     an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
-    (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step)."""
+    (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
+    loop: 'auto' (the compiled loop of cosim.compiled_loop where it can run the system, else the Python loop),
+    'python', or 'compiled' (as auto, but numba must be installed); all three give identical results."""
 
     stop_time: float
     step: float
@@ -32,6 +35,7 @@ class SimulationConfig:
     record_every: int = 1
     progress: bool = True
     discard_retries: int = 0
+    loop: str = "auto"
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time. Checks every field."""
@@ -41,6 +45,8 @@ class SimulationConfig:
             raise ValueError(f"algorithm = {self.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
             raise ValueError(f"record_every = {self.record_every!r} is not allowed; it must be an integer >= 1")
+        if self.loop not in LOOPS:
+            raise ValueError(f"loop = {self.loop!r} is not known; choose one of {', '.join(LOOPS)}")
         if not (isinstance(self.discard_retries, int) and 0 <= self.discard_retries <= 20):
             raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
                              "from 0 to 20")
@@ -96,8 +102,11 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
             recorder.sample
         plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
         t_next = grid(0)
+        compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, every, retry)
         with _progress_bar(config, n_steps) as bar:
-            for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
+            if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
+                compiled.run(grid, n_steps, h, bar, observers, PROGRESS_CHUNK)
+            for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from the step count
                 t, t_next = t_next, grid(n + 1)
                 if plain:
                     plain(coupling, n, t, h)

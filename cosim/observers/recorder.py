@@ -26,6 +26,10 @@ class Recorder:
         data.append(t)
         data.extend(row)
 
+    def extend_rows(self, rows: np.ndarray) -> None:
+        """Append complete rows (time, then the columns) recorded elsewhere (the compiled loop)."""
+        self._data.frombytes(np.ascontiguousarray(rows, dtype=np.float64).tobytes())
+
     def result(self) -> np.ndarray:
         """The rows recorded so far as a structured array (float64 fields: time, then the columns)."""
         dtype = np.dtype([("time", np.float64)] + [(name, np.float64) for name in self.columns])

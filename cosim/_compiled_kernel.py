@@ -1,0 +1,168 @@
+"""numba kernel of cosim.compiled_loop: one chunk of macro steps, mirroring cosim.coupling.Coupling (outputs_of,
+pull, gather, send), cosim.algorithms (Gauss-Seidel, Jacobi), cosim.manipulators.InputSignals.apply and
+cosim.observers.Recorder.sample call for call. Imported only when the compiled loop runs (it needs numba)."""
+from __future__ import annotations
+
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
+
+OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED = range(6)
+
+
+@intrinsic
+def _call_real_access(typingctx, function, component, vrs, n, values):
+    """fmi2GetReal / fmi2SetReal(component, vrs, n, values) through the function's address (all 64-bit args)."""
+    signature = types.int32(types.int64, types.int64, types.int64, types.int64, types.int64)
+
+    def codegen(context, builder, sig, args):
+        i64 = ir.IntType(64)
+        pointer = builder.inttoptr(args[0], ir.FunctionType(ir.IntType(32), [i64] * 4).as_pointer())
+        return builder.call(pointer, args[1:])
+
+    return signature, codegen
+
+
+@intrinsic
+def _call_do_step(typingctx, function, component, t, h, no_set_prior):
+    """fmi2DoStep(component, t, h, noSetFMUStatePriorToCurrentPoint) through the function's address."""
+    signature = types.int32(types.int64, types.int64, types.float64, types.float64, types.int32)
+
+    def codegen(context, builder, sig, args):
+        i64, f64, i32 = ir.IntType(64), ir.DoubleType(), ir.IntType(32)
+        pointer = builder.inttoptr(args[0], ir.FunctionType(i32, [i64, f64, f64, i32]).as_pointer())
+        return builder.call(pointer, args[1:])
+
+    return signature, codegen
+
+
+@njit(cache=True)
+def _fail(err, code, n, i, status, index):
+    err[0], err[1], err[2], err[3], err[4] = code, n, i, status, index
+    return False
+
+
+@njit(cache=True)
+def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+    """Coupling.outputs_of: read component i's published values unless they are fresh; refuse a NaN."""
+    if fresh[i]:
+        return True
+    count = out_len[i]
+    if count:
+        s = out_start[i]
+        status = _call_real_access(get_fn[i], comps[i], out_vr[s:].ctypes.data, count, out_vals[s:].ctypes.data)
+        if status > 1:
+            return _fail(err, GET_FAILED, n, i, status, 0)
+        for k in range(count):
+            if out_vals[s + k] != out_vals[s + k]:
+                return _fail(err, NAN_OUTPUT, n, i, 0, k)
+    fresh[i] = 1
+    return True
+
+
+@njit(cache=True)
+def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn, set_fn, step_fn,
+              out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals,
+              w_start, w_len, w_j, w_src, w_slot, w_gain, w_off,
+              sig_slave, sig_start, sig_len, sig_vr, sig_vals, rec_comp, rec_slot, every, rows, slave_time, err):
+    """Macro steps n0 .. n1-1 (times[k] = t of step n0 + k, times[-1] the end); returns the rows recorded.
+    On a failure err holds (code, step, component, status, index) and the rows so far are returned."""
+    n_slaves = comps.shape[0]
+    done = 0
+    due = multiples.copy()
+    for n in range(n0, n1):
+        k = n - n0
+        t = times[k]
+        # signals (InputSignals.apply): set the driven inputs to their values at t
+        for g in range(sig_slave.shape[0]):
+            i = sig_slave[g]
+            s = sig_start[g]
+            status = _call_real_access(set_fn[i], comps[i], sig_vr[s:].ctypes.data, sig_len[g],
+                                       sig_vals[k, s:].ctypes.data)
+            if status > 1:
+                _fail(err, SIGNAL_SET_FAILED, n, i, status, 0)
+                return done
+            fresh[i] = 0
+        n_due = 0
+        for i in range(n_slaves):
+            due[i] = 1 if n % multiples[i] == 0 else 0
+            n_due += due[i]
+        if jacobi:
+            for i in range(n_slaves):  # gather: every connected output is read before any input is set
+                if due[i]:
+                    for w in range(w_start[i], w_start[i] + w_len[i]):
+                        src = w_src[w]
+                        if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+                            return done
+                        in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
+            for i in range(n_slaves):  # send
+                if due[i]:
+                    if w_len[i]:
+                        status = _call_real_access(set_fn[i], comps[i], in_vr[in_start[i]:].ctypes.data, in_len[i],
+                                                   in_vals[in_start[i]:].ctypes.data)
+                        if status > 1:
+                            _fail(err, SET_FAILED, n, i, status, 0)
+                            return done
+                    fresh[i] = 0
+            for i in range(n_slaves):
+                if due[i]:
+                    slave_time[i] = t
+                    step = multiples[i] * h
+                    status = _call_do_step(step_fn[i], comps[i], t, step, 1)
+                    if status > 1:
+                        _fail(err, STEP_FAILED, n, i, status, 0)
+                        return done
+                    slave_time[i] = t + step
+                    fresh[i] = 0
+        else:
+            everyone = n_due == order.shape[0]
+            for p in range(order.shape[0]):
+                i = order[p]
+                if not due[i]:
+                    continue
+                if not _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr,
+                             in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
+                    return done
+                slave_time[i] = t
+                step = multiples[i] * h
+                status = _call_do_step(step_fn[i], comps[i], t, step, 1)
+                if status > 1:
+                    _fail(err, STEP_FAILED, n, i, status, 0)
+                    return done
+                slave_time[i] = t + step
+                fresh[i] = 0
+            if everyone:
+                for p in range(settle.shape[0]):
+                    if not _pull(settle[p], n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh,
+                                 in_vr, in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain,
+                                 w_off, err):
+                        return done
+        if (n + 1) % every == 0:  # Recorder.sample(t_next)
+            for c in range(rec_comp.shape[0]):
+                i = rec_comp[c]
+                if not _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+                    return done
+            rows[done, 0] = times[k + 1]
+            for c in range(rec_comp.shape[0]):
+                rows[done, c + 1] = out_vals[out_start[rec_comp[c]] + rec_slot[c]]
+            done += 1
+    return done
+
+
+@njit(cache=True)
+def _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len,
+          in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
+    """Coupling.pull: set component i's connected inputs to gain * source output + offset."""
+    if w_len[i] == 0:
+        return True
+    for w in range(w_start[i], w_start[i] + w_len[i]):
+        src = w_src[w]
+        if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+            return False
+        in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
+    status = _call_real_access(set_fn[i], comps[i], in_vr[in_start[i]:].ctypes.data, in_len[i],
+                               in_vals[in_start[i]:].ctypes.data)
+    if status > 1:
+        return _fail(err, SET_FAILED, n, i, status, 0)
+    fresh[i] = 0
+    return True

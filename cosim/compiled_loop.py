@@ -1,0 +1,202 @@
+"""The master's macro-step loop compiled with numba: the same FMI calls as the Python loop, in the same order, with
+the same lazy reads of published outputs, made straight through the FMUs' fmi2GetReal / fmi2SetReal / fmi2DoStep
+function pointers, for native and pythonfmu FMUs alike. Results equal the Python loop's bit for bit.
+
+Why numba and not a C loop compiled at run time: numba comes from the package registry as a wheel (no compiler
+needed on the user's machine), calls a function pointer in ~10 ns, and caches the compiled loop on disk; a C loop
+would need gcc on every machine that runs a simulation.
+
+The run is cut into chunks (at most PROGRESS_CHUNK + 1 steps, ending where an observer is due): signals are
+evaluated for a chunk's grid points in Python before it (scalar calls, so the values are the ones the Python loop
+would compute), the progress bar, observers and interrupts get control between chunks. What the compiled loop
+does not do (Integer/Boolean connections or recorded variables, discard retries, other algorithms) is left to the
+Python loop: `plan()` says why in `CompiledLoop.reason`.
+"""
+from __future__ import annotations
+
+import ctypes
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .slave import SimulationError
+
+OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED = range(6)
+
+
+def numba_available() -> bool:
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+_KERNEL = None
+
+
+def _kernel():
+    """The compiled chunk runner (built on first use, cached on disk by numba)."""
+    global _KERNEL
+    if _KERNEL is None:
+        from . import _compiled_kernel
+
+        _KERNEL = _compiled_kernel.run_chunk
+    return _KERNEL
+
+
+def unsupported(coupling, algorithm, retry) -> str:
+    """'' when the compiled loop can run this system, else why not (one sentence)."""
+    from .algorithms import GaussSeidel, Jacobi
+
+    if retry is not None:
+        return "discard retries need the Python loop"
+    if type(algorithm) not in (GaussSeidel, Jacobi) or getattr(algorithm, "order", None) is not None:
+        return f"algorithm {type(algorithm).__name__} has no compiled form"
+    if any(coupling.discrete):
+        return "Integer/Boolean connections need the Python loop"
+    if any(i is None for i, _ in coupling.record_slots):
+        return "recorded Integer/Boolean variables need the Python loop"
+    if not numba_available():
+        return "numba is not installed"
+    return ""
+
+
+LOOPS = ("auto", "python", "compiled")
+
+
+def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry) -> "CompiledLoop | None":
+    """The compiled loop for this run, or None for the Python loop: mode 'python' always, 'auto' and 'compiled'
+    when `unsupported` finds nothing ('compiled' without numba is refused: it was asked for explicitly)."""
+    if mode == "python":
+        return None
+    reason = unsupported(coupling, algorithm, retry)
+    if reason == "numba is not installed" and mode == "compiled":
+        raise ValueError("loop = 'compiled' needs numba: pip install numba (or use loop = 'auto' or 'python')")
+    return None if reason else CompiledLoop(coupling, algorithm, signals, recorder, every)
+
+
+def _address(function) -> int:
+    return ctypes.cast(function, ctypes.c_void_p).value
+
+
+class CompiledLoop:
+    """The arrays one run's compiled loop works on, built once from the Coupling, the signals and the recorder."""
+
+    def __init__(self, coupling, algorithm, signals, recorder, every: int):
+        from .algorithms import Jacobi
+
+        self.coupling, self.signals, self.recorder, self.every = coupling, signals, recorder, every
+        slaves = coupling.slaves
+        n = len(slaves)
+        self.jacobi = isinstance(algorithm, Jacobi)
+        self.comps = np.array([getattr(s.component, "value", s.component) or 0 for s in slaves], dtype=np.int64)
+        self.get_fn = np.array([_address(s.raw_get_real) for s in slaves], dtype=np.int64)
+        self.set_fn = np.array([_address(s.raw_set_real) for s in slaves], dtype=np.int64)
+        self.step_fn = np.array([_address(s._raw_do_step) for s in slaves], dtype=np.int64)
+        self.out_vr, self.out_start, self.out_len = _flatten([list(a.vrs) for a in coupling.outputs], np.uint32)
+        self.out_vals = np.zeros(max(1, len(self.out_vr)))
+        self.in_vr, self.in_start, self.in_len = _flatten([list(a.vrs) for a in coupling.inputs], np.uint32)
+        self.in_vals = np.zeros(max(1, len(self.in_vr)))
+        wires = coupling.wiring
+        self.w_start, self.w_len = _offsets([len(w) for w in wires])
+        flat = [wire for w in wires for wire in w]
+        self.w_j = np.array([w[0] for w in flat], dtype=np.int64)
+        self.w_src = np.array([w[1] for w in flat], dtype=np.int64)
+        self.w_slot = np.array([w[2] for w in flat], dtype=np.int64)
+        self.w_gain = np.array([float(w[3]) for w in flat], dtype=np.float64)
+        self.w_off = np.array([float(w[4]) for w in flat], dtype=np.float64)
+        self.order = np.array(coupling.step_order, dtype=np.int64)
+        self.settle = np.array(coupling.settle, dtype=np.int64)
+        self.multiples = np.array(coupling.multiples, dtype=np.int64)
+        groups = signals._groups if signals else []
+        self.sig_slave = np.array([i for i, _, _ in groups], dtype=np.int64)
+        self.sig_vr, self.sig_start, self.sig_len = _flatten([list(a.vrs) for _, a, _ in groups], np.uint32)
+        self.sig_functions = [f for _, _, functions in groups for f in functions]
+        self.sig_buffer = np.zeros(max(1, len(self.sig_vr)))
+        self.rec_comp = np.array([i for i, _ in coupling.record_slots], dtype=np.int64)
+        self.rec_slot = np.array([slot for _, slot in coupling.record_slots], dtype=np.int64)
+        self.fresh = np.zeros(n, dtype=np.int8)
+        self.slave_time = np.zeros(n)
+        self.err = np.zeros(5, dtype=np.int64)
+
+    def _load_state(self) -> None:
+        """Copy the Python loop's view (fresh published values, slave times) into the arrays."""
+        c = self.coupling
+        for i, slave in enumerate(c.slaves):
+            self.fresh[i] = bool(c._fresh[i])
+            if c._fresh[i]:
+                s = self.out_start[i]
+                self.out_vals[s:s + self.out_len[i]] = c._values[i]
+            self.slave_time[i] = slave.time
+
+    def _store_state(self) -> None:
+        c = self.coupling
+        for i, slave in enumerate(c.slaves):
+            c._fresh[i] = bool(self.fresh[i])
+            if self.fresh[i]:
+                s = self.out_start[i]
+                c._values[i] = self.out_vals[s:s + self.out_len[i]].tolist()
+            slave.time = float(self.slave_time[i])
+
+    def run(self, grid, n_steps: int, h: float, bar, observers: Sequence, progress_chunk: int,
+            interrupted: Callable[[], None] = lambda: None) -> None:
+        """Take the macro steps 0 .. n_steps-1; rows go to the recorder, the bar and observers run between
+        chunks. Failures raise the SimulationError the Python loop would raise, after the rows so far are kept."""
+        kernel = _kernel()
+        self._load_state()
+        limit = progress_chunk + 1
+        n0 = 0
+        while n0 < n_steps:
+            n1 = min(n_steps, (n0 // limit + 1) * limit)
+            for observer in observers:  # end the chunk after the first step an observer is due at
+                n1 = min(n1, (n0 // observer.every + 1) * observer.every)
+            times = np.array([grid(n) for n in range(n0, n1 + 1)], dtype=np.float64)
+            sig_vals = self._signal_values(times[:-1])
+            rows = np.empty(((n1 - n0) // self.every + 1, 1 + len(self.rec_comp)))
+            done = kernel(n0, n1, times, h, self.jacobi, self.order, self.settle, self.multiples, self.comps,
+                          self.get_fn, self.set_fn, self.step_fn, self.out_vr, self.out_start, self.out_len,
+                          self.out_vals, self.fresh, self.in_vr, self.in_start, self.in_len, self.in_vals,
+                          self.w_start, self.w_len, self.w_j, self.w_src, self.w_slot, self.w_gain, self.w_off,
+                          self.sig_slave, self.sig_start, self.sig_len, self.sig_vr, sig_vals, self.rec_comp,
+                          self.rec_slot, self.every, rows, self.slave_time, self.err)
+            self.recorder.extend_rows(rows[:done])
+            self._store_state()
+            if self.err[0] != OK_CODE:
+                self._raise()
+            if n1 % limit == 0:
+                bar.update(limit)
+            for observer in observers:
+                if n1 % observer.every == 0:
+                    observer.function(n1, times[-1])
+            interrupted()
+            n0 = n1
+
+    def _signal_values(self, times: np.ndarray) -> np.ndarray:
+        """Each signal at each grid point, as the Python loop evaluates it (one scalar call per point)."""
+        if not self.sig_functions:
+            return np.zeros((len(times), 1))
+        return np.array([[f(t) for f in self.sig_functions] for t in times.tolist()], dtype=np.float64)
+
+    def _raise(self) -> None:
+        code, _n, i, status, index = (int(v) for v in self.err)
+        slave = self.coupling.slaves[i]
+        if code == GET_FAILED:
+            slave.fail("fmi2GetReal", status)
+        if code in (SET_FAILED, SIGNAL_SET_FAILED):
+            slave.fail("fmi2SetReal", status)
+        if code == STEP_FAILED:
+            slave.fail("fmi2DoStep", status)
+        name = self.coupling.outputs[i].names[index]
+        raise SimulationError(f"{slave.name}.{name} is NaN at t = {slave.time!r} s")
+
+
+def _offsets(lengths: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]) if lengths else np.zeros(0)
+    return starts.astype(np.int64), np.array(lengths, dtype=np.int64)
+
+
+def _flatten(lists: list[list], dtype) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    starts, lengths = _offsets([len(x) for x in lists])
+    flat = np.array([v for x in lists for v in x], dtype=dtype)
+    return (flat if flat.size else np.zeros(1, dtype=dtype)), starts, lengths

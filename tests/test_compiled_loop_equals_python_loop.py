@@ -1,0 +1,120 @@
+"""The compiled coupling loop (cosim.compiled_loop) gives the Python loop's results bit for bit: both algorithms,
+pythonfmu and native FMUs, multi-rate components, signals, connections with gain and offset, direct feedthrough,
+record_every, observers between chunks; the same error, with the same rows kept, when an output turns NaN; and
+what it cannot do (discard retries) runs in the Python loop."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim.compiled_loop import CompiledLoop, choose
+from cosim.execution import Observer, PartialResultError, SimulationConfig, simulate
+from cosim.signals import Chirp, Sine, Step
+from cosim.system import Component, Connection, System
+
+LINKS = (Connection("plant.q_meas", "ctrl.q"), Connection("plant.qd_meas", "ctrl.qd"),
+         Connection("ctrl.tau", "plant.tau_cmd"))
+CTRL = {"k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05, "wc": 120.0, "tau_max": 5.0}
+PLANT = {"mgl": 0.8, "enc_res": 1e-4, "noise_std": 2e-5, "seed": 4}
+
+
+def loop_system(ctrl_fmu, plant_fmu, ctrl_multiple=1, extra=()) -> System:
+    return System(components=(Component("ctrl", ctrl_fmu.path, CTRL, step_multiple=ctrl_multiple),
+                              Component("plant", plant_fmu.path, PLANT), *extra),
+                  connections=LINKS, record=("plant.q", "plant.qd_meas", "ctrl.tau"),
+                  signals={"ctrl.q_des": Chirp(0.5, 1.0, 40.0, 1.5, start_time=0.1),
+                           "plant.tau_dist": Sine(0.2, 7.0, offset=-0.05)})
+
+
+def both_loops(system: System, **config) -> tuple[np.ndarray, np.ndarray]:
+    runs = [simulate(system, SimulationConfig(progress=False, loop=loop, **config)) for loop in ("python", "compiled")]
+    assert runs[0].dtype == runs[1].dtype and len(runs[0]) > 10
+    return runs[0], runs[1]
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("kind", ["python", "native"])
+@pytest.mark.parametrize("ctrl_multiple,every", [(1, 1), (2, 3)], ids=["single_rate", "multi_rate_every_3"])
+def test_closed_loop_results_are_identical(request, algorithm, kind, ctrl_multiple, every):
+    suffix = "_native_fmu" if kind == "native" else "_fmu"
+    ctrl, plant = request.getfixturevalue("controller" + suffix), request.getfixturevalue("plant" + suffix)
+    python, compiled = both_loops(loop_system(ctrl, plant, ctrl_multiple), stop_time=1.8, step=1e-3,
+                                  algorithm=algorithm, record_every=every)
+    assert np.ptp(python["plant.q"]) > 0.1  # the loop did something
+    assert python.tobytes() == compiled.tobytes()
+
+
+def test_feedthrough_gain_offset_and_settling_are_identical(controller_native_fmu, plant_native_fmu, gain_fmu):
+    """A direct-feedthrough gain between controller and plant (pythonfmu, third-party style), with gain/offset."""
+    system = System(components=(Component("ctrl", controller_native_fmu.path, CTRL),
+                                Component("amp", gain_fmu.path, {"k": 1.5}),
+                                Component("plant", plant_native_fmu.path, PLANT)),
+                    connections=(Connection("plant.q_meas", "ctrl.q"), Connection("plant.qd_meas", "ctrl.qd"),
+                                 Connection("ctrl.tau", "amp.u", gain=0.5, offset=0.01),
+                                 Connection("amp.y", "plant.tau_cmd", gain=1.0, offset=-0.02)),
+                    record=("plant.q", "amp.y"), signals={"ctrl.q_des": Step(0.05, 1.0)})
+    for algorithm in ("gauss-seidel", "jacobi"):
+        python, compiled = both_loops(system, stop_time=1.0, step=1e-3, algorithm=algorithm)
+        assert python.tobytes() == compiled.tobytes(), algorithm
+
+
+def test_observers_see_the_same_calls(controller_native_fmu, plant_native_fmu):
+    system = loop_system(controller_native_fmu, plant_native_fmu)
+    calls = {}
+    for loop in ("python", "compiled"):
+        seen = []
+        simulate(system, SimulationConfig(stop_time=3.0, step=1e-3, progress=False, loop=loop),
+                 observers=[Observer(700, lambda n, t: seen.append((n, t))), Observer(1024, lambda n, t: seen.append(
+                     ("b", n, t)))])
+        calls[loop] = seen
+    assert calls["compiled"] == calls["python"] and len(calls["python"]) == 4 + 2
+
+
+def test_nan_output_gives_the_same_error_and_rows(controller_native_fmu, plant_native_fmu):
+    """A signal drives the plant's disturbance to a huge torque: the arm's state overflows to NaN."""
+    system = System(components=(Component("ctrl", controller_native_fmu.path, CTRL),
+                                Component("plant", plant_native_fmu.path, {"sea_wn": 0.0, "J": 1e-300})),
+                    connections=LINKS, record=("plant.q",), signals={"plant.tau_dist": Step(0.2, 1e300)})
+    errors = {}
+    for loop in ("python", "compiled"):
+        with pytest.raises(PartialResultError) as caught:
+            simulate(system, SimulationConfig(stop_time=1.0, step=1e-3, progress=False, loop=loop))
+        errors[loop] = caught.value
+    assert str(errors["python"]) == "plant.q_meas is NaN at t = 0.201 s"
+    assert str(errors["compiled"]) == str(errors["python"])
+    assert len(errors["python"].result) == 201
+    assert errors["compiled"].result.tobytes() == errors["python"].result.tobytes()
+
+
+def test_what_the_compiled_loop_cannot_do_runs_in_python(controller_native_fmu, plant_native_fmu):
+    from cosim.algorithms import GaussSeidel
+    from cosim.coupling import Coupling  # noqa: F401 - the planner reads a Coupling's fields
+
+    system = loop_system(controller_native_fmu, plant_native_fmu)
+    result = simulate(system, SimulationConfig(stop_time=0.5, step=1e-3, progress=False, discard_retries=2,
+                                               loop="compiled"))
+    assert result.tobytes() == simulate(system, SimulationConfig(stop_time=0.5, step=1e-3, progress=False,
+                                                                 loop="python")).tobytes()
+
+    class Fake:
+        discrete, record_slots = [[]], [(0, 0)]
+
+    assert choose("compiled", Fake(), GaussSeidel(order=[0]), None, None, 1, None) is None
+    assert choose("python", Fake(), GaussSeidel(), None, None, 1, None) is None
+    with pytest.raises(ValueError, match="loop = 'fast' is not known"):
+        SimulationConfig(stop_time=1.0, step=0.1, loop="fast").steps()
+    assert CompiledLoop  # the class the auto mode builds
+
+
+def test_auto_uses_the_compiled_loop(controller_native_fmu, plant_native_fmu, monkeypatch):
+    """Guards against a vacuous comparison: 'compiled' and 'auto' really run the kernel."""
+    import cosim.compiled_loop as compiled_loop
+
+    calls = []
+    real = compiled_loop.CompiledLoop.run
+    monkeypatch.setattr(compiled_loop.CompiledLoop, "run", lambda self, *a, **k: (calls.append(1), real(self, *a,
+                                                                                                          **k)))
+    system = loop_system(controller_native_fmu, plant_native_fmu)
+    simulate(system, SimulationConfig(stop_time=0.1, step=1e-3, progress=False))
+    simulate(system, SimulationConfig(stop_time=0.1, step=1e-3, progress=False, loop="python"))
+    assert calls == [1]
