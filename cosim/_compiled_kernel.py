@@ -36,13 +36,13 @@ def _call_do_step(typingctx, function, component, t, h, no_set_prior):
     return signature, codegen
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _fail(err, code, n, i, status, index):
     err[0], err[1], err[2], err[3], err[4] = code, n, i, status, index
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
     """Coupling.outputs_of: read component i's published values unless they are fresh; refuse a NaN."""
     if fresh[i]:
@@ -60,7 +60,7 @@ def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn, set_fn, step_fn,
               out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals,
               w_start, w_len, w_j, w_src, w_slot, w_gain, w_off,
@@ -149,7 +149,7 @@ def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn,
     return done
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len,
           in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
     """Coupling.pull: set component i's connected inputs to gain * source output + offset."""

@@ -45,10 +45,18 @@ def _kernel():
     return _KERNEL
 
 
-def unsupported(coupling, algorithm, retry) -> str:
-    """'' when the compiled loop can run this system, else why not (one sentence)."""
+def unsupported(coupling, algorithm, retry, allow_pythonfmu: bool = False) -> str:
+    """'' when the compiled loop can run this system, else why not (one sentence).
+
+    pythonfmu FMUs stay in the Python loop: pythonfmu 0.7.0's binary releases its interpreter state twice at
+    process exit (a C++ static destructor, then its ELF destructor decrements the freed shared_ptr count:
+    valgrind shows the invalid read with either loop), and after a compiled run that stale write lands on live
+    malloc metadata far more often (6 of 12 runs aborted with "corrupted double-linked list", 1 of 12 with the
+    GIL released, 0 of 12 after the Python loop). allow_pythonfmu=True (benchmarks only) runs them anyway."""
     from .algorithms import GaussSeidel, Jacobi
 
+    if not allow_pythonfmu and any(getattr(s, "pythonfmu", False) for s in coupling.slaves):
+        return "pythonfmu FMUs run in the Python loop (pythonfmu 0.7.0 corrupts the heap at exit otherwise)"
     if retry is not None:
         return "discard retries need the Python loop"
     if type(algorithm) not in (GaussSeidel, Jacobi) or getattr(algorithm, "order", None) is not None:

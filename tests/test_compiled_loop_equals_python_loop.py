@@ -1,7 +1,7 @@
 """The compiled coupling loop (cosim.compiled_loop) gives the Python loop's results bit for bit: both algorithms,
-pythonfmu and native FMUs, multi-rate components, signals, connections with gain and offset, direct feedthrough,
-record_every, observers between chunks; the same error, with the same rows kept, when an output turns NaN; and
-what it cannot do (discard retries) runs in the Python loop."""
+native FMUs, multi-rate components, signals, connections with gain and offset through a third C FMU,
+record_every, observers between chunks; the same error, with the same rows kept, when an output turns NaN or an
+FMU fails a step; and what it does not do (pythonfmu FMUs, discard retries) runs in the Python loop."""
 from __future__ import annotations
 
 import numpy as np
@@ -33,26 +33,28 @@ def both_loops(system: System, **config) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-@pytest.mark.parametrize("kind", ["python", "native"])
 @pytest.mark.parametrize("ctrl_multiple,every", [(1, 1), (2, 3)], ids=["single_rate", "multi_rate_every_3"])
-def test_closed_loop_results_are_identical(request, algorithm, kind, ctrl_multiple, every):
-    suffix = "_native_fmu" if kind == "native" else "_fmu"
-    ctrl, plant = request.getfixturevalue("controller" + suffix), request.getfixturevalue("plant" + suffix)
-    python, compiled = both_loops(loop_system(ctrl, plant, ctrl_multiple), stop_time=1.8, step=1e-3,
-                                  algorithm=algorithm, record_every=every)
+def test_closed_loop_results_are_identical(controller_native_fmu, plant_native_fmu, algorithm, ctrl_multiple,
+                                           every):
+    python, compiled = both_loops(loop_system(controller_native_fmu, plant_native_fmu, ctrl_multiple),
+                                  stop_time=1.8, step=1e-3, algorithm=algorithm, record_every=every)
     assert np.ptp(python["plant.q"]) > 0.1  # the loop did something
     assert python.tobytes() == compiled.tobytes()
 
 
-def test_feedthrough_gain_offset_and_settling_are_identical(controller_native_fmu, plant_native_fmu, gain_fmu):
-    """A direct-feedthrough gain between controller and plant (pythonfmu, third-party style), with gain/offset."""
-    system = System(components=(Component("ctrl", controller_native_fmu.path, CTRL),
-                                Component("amp", gain_fmu.path, {"k": 1.5}),
-                                Component("plant", plant_native_fmu.path, PLANT)),
-                    connections=(Connection("plant.q_meas", "ctrl.q"), Connection("plant.qd_meas", "ctrl.qd"),
-                                 Connection("ctrl.tau", "amp.u", gain=0.5, offset=0.01),
-                                 Connection("amp.y", "plant.tau_cmd", gain=1.0, offset=-0.02)),
-                    record=("plant.q", "amp.y"), signals={"ctrl.q_des": Step(0.05, 1.0)})
+def amplified_system(ctrl_fmu, plant_fmu, status_fmu, fail_at: int = 10**6) -> System:
+    """StatusFmu (C, y = u) between controller and plant, on connections with gain and offset."""
+    return System(components=(Component("ctrl", ctrl_fmu.path, CTRL),
+                              Component("amp", status_fmu.path, {"fail_at": fail_at}),
+                              Component("plant", plant_fmu.path, PLANT)),
+                  connections=(Connection("plant.q_meas", "ctrl.q"), Connection("plant.qd_meas", "ctrl.qd"),
+                               Connection("ctrl.tau", "amp.u", gain=0.5, offset=0.01),
+                               Connection("amp.y", "plant.tau_cmd", gain=1.0, offset=-0.02)),
+                  record=("plant.q", "amp.y"), signals={"ctrl.q_des": Step(0.05, 1.0)})
+
+
+def test_three_components_with_gain_and_offset_are_identical(controller_native_fmu, plant_native_fmu, status_fmu):
+    system = amplified_system(controller_native_fmu, plant_native_fmu, status_fmu)
     for algorithm in ("gauss-seidel", "jacobi"):
         python, compiled = both_loops(system, stop_time=1.0, step=1e-3, algorithm=algorithm)
         assert python.tobytes() == compiled.tobytes(), algorithm
@@ -86,6 +88,18 @@ def test_nan_output_gives_the_same_error_and_rows(controller_native_fmu, plant_n
     assert errors["compiled"].result.tobytes() == errors["python"].result.tobytes()
 
 
+def test_a_failed_step_gives_the_same_error_and_rows(controller_native_fmu, plant_native_fmu, status_fmu):
+    system = amplified_system(controller_native_fmu, plant_native_fmu, status_fmu, fail_at=300)
+    errors = {}
+    for loop in ("python", "compiled"):
+        with pytest.raises(PartialResultError) as caught:
+            simulate(system, SimulationConfig(stop_time=1.0, step=1e-3, progress=False, loop=loop))
+        errors[loop] = caught.value
+    assert str(errors["python"]).startswith("amp: fmi2DoStep returned Error at t = ")
+    assert str(errors["compiled"]) == str(errors["python"])
+    assert errors["compiled"].result.tobytes() == errors["python"].result.tobytes()
+
+
 def test_what_the_compiled_loop_cannot_do_runs_in_python(controller_native_fmu, plant_native_fmu):
     from cosim.algorithms import GaussSeidel
     from cosim.coupling import Coupling  # noqa: F401 - the planner reads a Coupling's fields
@@ -97,7 +111,7 @@ def test_what_the_compiled_loop_cannot_do_runs_in_python(controller_native_fmu, 
                                                                  loop="python")).tobytes()
 
     class Fake:
-        discrete, record_slots = [[]], [(0, 0)]
+        discrete, record_slots, slaves = [[]], [(0, 0)], []
 
     assert choose("compiled", Fake(), GaussSeidel(order=[0]), None, None, 1, None) is None
     assert choose("python", Fake(), GaussSeidel(), None, None, 1, None) is None
@@ -118,3 +132,14 @@ def test_auto_uses_the_compiled_loop(controller_native_fmu, plant_native_fmu, mo
     simulate(system, SimulationConfig(stop_time=0.1, step=1e-3, progress=False))
     simulate(system, SimulationConfig(stop_time=0.1, step=1e-3, progress=False, loop="python"))
     assert calls == [1]
+
+
+def test_pythonfmu_fmus_run_in_the_python_loop(controller_fmu, plant_native_fmu, monkeypatch):
+    """pythonfmu 0.7.0's exit-time double release turns into heap corruption after compiled runs (see
+    cosim.compiled_loop.unsupported): a system with a pythonfmu FMU never reaches the kernel."""
+    import cosim.compiled_loop as compiled_loop
+
+    monkeypatch.setattr(compiled_loop.CompiledLoop, "run", lambda *a, **k: pytest.fail("compiled loop used"))
+    result = simulate(loop_system(controller_fmu, plant_native_fmu),
+                      SimulationConfig(stop_time=0.2, step=1e-3, progress=False, loop="compiled"))
+    assert len(result) == 201
