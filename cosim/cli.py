@@ -37,11 +37,12 @@ def _build(args: argparse.Namespace) -> int:
             print(f"phd-cosim build --native: {error}", file=sys.stderr)
             return EXIT_FAILED
         return EXIT_OK
-    from fmu_src.build import build_controller
+    from fmu_src.build import build_controller, build_signal_source
     from plants.build import build_plant
 
     print(build_controller(args.out))
     print(build_plant(args.out))
+    print(build_signal_source(args.out))
     return EXIT_OK
 
 
@@ -110,6 +111,10 @@ def _export_ssp(args: argparse.Namespace) -> int:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
         try:
             system = _with_sets(system, args.set)
+            if args.signals:  # each signal becomes a SignalSource.fmu instance inside the SSP
+                from cosim.signal_components import signals_file_as_sources
+
+                system = signals_file_as_sources(system, args.signals, build)
             dry_initialize(system)  # the FMUs' own checks: no SSP that cannot run is written
             print(write_ssp(system, args.out, name="phd_closed_loop", stop_time=args.stop_time))
         except ValueError as error:
@@ -184,6 +189,8 @@ def make_parser() -> argparse.ArgumentParser:
                         help="start value of a parameter or input, e.g. plant.J=1.0 (repeatable)")
     export.add_argument("--stop-time", type=finite(positive=True), default=2.0,
                         help="DefaultExperiment stop time [s] (2)")
+    export.add_argument("--signals", metavar="FILE",
+                        help="signals file: each signal goes into the SSP as a SignalSource.fmu instance")
     export.set_defaults(run=_export_ssp)
 
     simulate_command.register(sub)
@@ -204,6 +211,9 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="out/run", help="output folder (default: out/run)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(run=_run)
+
+    from .check_cli import add_parser as add_check
+    add_check(sub)
 
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")
     match.add_argument("--k-pd", type=finite(positive=True), required=True, help="PD stiffness [N.m/rad]")
