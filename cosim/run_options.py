@@ -104,7 +104,8 @@ def _float(path, line: int, column: int, cell: str) -> float:
 
 def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
     """Recorded names from names or glob patterns (`plant.*`, `*.tau`), over every numeric variable of every
-    component, in the FMUs' order; a pattern that matches nothing is refused. Empty patterns: empty (default)."""
+    component, in the FMUs' order; a pattern that matches nothing is refused (a plain name is kept as it is, for
+    the FMU checks to name). Empty patterns: empty (default)."""
     from .slave import open_fmu
 
     if not patterns:
@@ -118,6 +119,9 @@ def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
     for pattern in patterns:
         qualified = pattern if len(system.components) > 1 or pattern.startswith(system.components[0].name + ".") \
             else f"{system.components[0].name}.{pattern}"
+        if not any(ch in qualified for ch in "*?["):  # a plain name: checked with the FMUs (cosim.start_values)
+            chosen += [qualified] if qualified not in chosen else []
+            continue
         matches = [name for name in available if fnmatch.fnmatchcase(name, qualified)]
         if not matches:
             raise ValueError(f"--record {pattern!r} matches no variable; e.g. {', '.join(available[:6])}")

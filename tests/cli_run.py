@@ -56,3 +56,31 @@ def make_project(root: Path, controller_fmu: Path, plant_fmu: Path) -> Path:
     subprocess.run([sys.executable, str(EXAMPLES / "build_disturbance.py"), str(fmus)], check=True,
                    capture_output=True)
     return root
+
+
+FMPY_RUN = '''
+import json, sys
+import numpy as np
+from fmpy import simulate_fmu
+args = json.loads(sys.argv[1])
+signals = np.load(args.pop("input"), allow_pickle=False) if args.get("input") else None
+args.pop("input", None)
+result = simulate_fmu(args.pop("fmu"), input=signals, **args)
+np.save(sys.argv[2], np.asarray(result), allow_pickle=False)
+'''
+
+
+def fmpy_simulate(fmu, folder: Path, input=None, **kwargs):
+    """`fmpy.simulate_fmu(fmu, input=..., **kwargs)` in its own process (as a user's fmpy run is: no FMU of the
+    test process shares its interpreter), returned as the structured array it produced."""
+    import json
+
+    import numpy as np
+
+    args = {"fmu": str(fmu), **kwargs}
+    if input is not None:
+        np.save(folder / "fmpy_input.npy", input, allow_pickle=False)
+        args["input"] = str(folder / "fmpy_input.npy")
+    out = folder / "fmpy_result.npy"
+    subprocess.run([sys.executable, "-c", FMPY_RUN, json.dumps(args), str(out)], check=True, capture_output=True)
+    return np.load(out, allow_pickle=False)

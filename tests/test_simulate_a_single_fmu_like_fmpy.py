@@ -12,9 +12,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
-
-from cli_run import build_plain_integrator, cli
+from cli_run import build_plain_integrator, cli, fmpy_simulate
 from cosim.results import read_csv, read_npz
 
 H = "0.0009765625"  # 2**-10 s: every t_n and every h_n is exact in floating point
@@ -45,7 +43,7 @@ def test_controller_with_input_table_equals_fmpy_bit_for_bit(controller_fmu, tmp
               "--input", write_inputs(tmp_path), "--step", H, "--stop-time", "0.25", "--out", out, "--quiet")
     assert run.returncode == 0, run.stderr
     ours, meta = read_npz(out)
-    theirs = simulate_fmu(str(controller_fmu.path), start_values={"law": 2, "k": 30.0, "b": 1.83},
+    theirs = fmpy_simulate(controller_fmu.path, tmp_path, start_values={"law": 2, "k": 30.0, "b": 1.83},
                           input=fmpy_inputs(), output=["tau"], output_interval=float(H), stop_time=0.25)
     assert len(ours) == len(theirs) == 257
     assert ours["time"].tolist() == theirs["time"].tolist()
@@ -60,7 +58,7 @@ def test_at_a_jump_fmpy_adds_a_communication_point_and_this_master_keeps_its_gri
                write_inputs(tmp_path, JUMP), "--step", H, "--stop-time", "0.25", "--out", out, "--quiet"
                ).returncode == 0
     ours = read_csv(out)
-    theirs = simulate_fmu(str(controller_fmu.path), start_values={"law": 2, "k": 30.0, "b": 1.83},
+    theirs = fmpy_simulate(controller_fmu.path, tmp_path, start_values={"law": 2, "k": 30.0, "b": 1.83},
                           input=fmpy_inputs(JUMP), output=["tau"], output_interval=float(H), stop_time=0.25)
     extra = sorted(set(theirs["time"].tolist()) - set(ours["time"].tolist()))
     assert extra == [0.1] and len(theirs) == len(ours) + 1
@@ -74,7 +72,7 @@ def test_on_a_decimal_step_only_the_last_bits_of_time_differ(controller_fmu, tmp
               "--input", write_inputs(tmp_path), "--step", "0.001", "--stop-time", "0.25", "--out", out, "--quiet")
     assert run.returncode == 0, run.stderr
     ours = read_csv(out)
-    theirs = simulate_fmu(str(controller_fmu.path), start_values={"law": 2, "k": 30.0, "b": 1.83},
+    theirs = fmpy_simulate(controller_fmu.path, tmp_path, start_values={"law": 2, "k": 30.0, "b": 1.83},
                           input=fmpy_inputs(), output=["tau"], output_interval=0.001, stop_time=0.25)
     assert ours["time"].tolist() == [float(Fraction(n, 1000)) for n in range(251)]
     assert ours["time"].tolist() != theirs["time"].tolist()  # fmpy's n*0.001 is off by an ulp at some n
@@ -91,7 +89,7 @@ def test_a_plain_pythonfmu_fmu_equals_fmpy_bit_for_bit(plain_fmu, tmp_path):
     assert run.returncode == 0, run.stderr
     ours = read_csv(out)
     signal = np.array([(0.0, 1.0), (0.5, 3.0), (1.0, -1.0)], dtype=[("time", np.float64), ("u", np.float64)])
-    theirs = simulate_fmu(str(plain_fmu), start_values={"gain": 2.0}, input=signal, output_interval=float(H),
+    theirs = fmpy_simulate(plain_fmu, tmp_path, start_values={"gain": 2.0}, input=signal, output_interval=float(H),
                           stop_time=1.0)
     assert ours["PlainIntegrator.x"].tolist() == theirs["x"].tolist()
     assert ours["time"].tolist() == theirs["time"].tolist() and len(ours) == 1025
