@@ -1,7 +1,6 @@
-"""One System run in one co-simulation host: this project's master, ecos (PyPI `ecospy`, reading the System
-exported as SSP 1.0) or OSP libcosim (PyPI `libcosimpy`, the same FMUs, start values and connections through its
-API). Values are read through the hosts' APIs after every step, not through their CSV writers (ecos's keeps 6
-decimals). ecos and libcosim take Jacobi steps; libcosim initializes on its first step, so its record starts at
+"""One System run in one co-simulation host: this project's master, or the System exported as SSP 1.0 and read by
+ecos (PyPI `ecospy`) or OSP libcosim (PyPI `libcosimpy`). Values are read through the hosts' APIs after every step,
+not through their CSV writers (ecos's keeps 6 decimals). ecos and libcosim take Jacobi steps; libcosim initializes on its first step, so its record starts at
 t = step. Signals cannot be expressed in SSP: for ecos and libcosim each one becomes a SignalSource.fmu instance
 (cosim.signal_components).
 """
@@ -38,7 +37,7 @@ def run_in_host(host: str, system, stop_time: float, step: float, variables, alg
     if host == "ecos":
         return _ecos(system, stop_time, step, n_steps, variables)
     if host == "libcosim":
-        return _libcosim(system, step, n_steps, variables)
+        return _libcosim(system, stop_time, step, n_steps, variables)
     raise HostError(f"host {host!r} is not known; choose one of {list(HOSTS)}")
 
 
@@ -67,43 +66,32 @@ def _ecos(system, stop_time: float, step: float, n_steps: int, variables):
     return np.arange(n_steps + 1) * step, {v: values[:, i] for i, v in enumerate(variables)}
 
 
-def _libcosim(system, step: float, n_steps: int, variables):
+def _libcosim(system, stop_time: float, step: float, n_steps: int, variables):
     try:
         from libcosimpy.CosimExecution import CosimExecution
         from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
         from libcosimpy.CosimObserver import CosimObserver
-        from libcosimpy.CosimSlave import CosimLocalSlave
     except ImportError as error:
         raise HostError(f"host libcosim needs the package libcosimpy (pip install libcosimpy): {error}") from None
-    from fmpy import read_model_description
+    from ..ssp import write_ssp
 
     log_output_level(CosimLogLevel.WARNING)
-    execution = CosimExecution.from_step_size(round(step * 1e9))
-    index, refs, types = {}, {}, {}
-    for c in system.components:
-        index[c.name] = execution.add_local_slave(CosimLocalSlave(str(c.fmu), c.name))
-        for v in read_model_description(str(c.fmu)).modelVariables:
-            refs[c.name, v.name], types[c.name, v.name] = v.valueReference, v.type
-    for connection in system.connections:
-        (sc, sv), (tc, tv) = connection.source.split(".", 1), connection.target.split(".", 1)
-        if (connection.gain, connection.offset) != (1.0, 0.0):
-            raise HostError(f"host libcosim: connection {connection.source} -> {connection.target} has a gain or "
-                            "offset, which this driver does not pass on")
-        execution.connect_real_variables(index[sc], refs[sc, sv], index[tc], refs[tc, tv])
-    setters = {"Real": execution.real_initial_value, "Integer": execution.integer_initial_value,
-               "Boolean": execution.boolean_initial_value}
-    for c in system.components:
-        for name, value in c.start_values.items():
-            kind = "Integer" if types[c.name, name] == "Enumeration" else types[c.name, name]
-            cast = {"Real": float, "Integer": int, "Boolean": bool}[kind]
-            setters[kind](index[c.name], refs[c.name, name], cast(value))
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    rows = []
-    for _ in range(n_steps):
-        if not execution.step(1):
-            raise HostError(f"host libcosim: step {len(rows) + 1} failed")
-        rows.append([observer.last_real_values(index[c], [refs[c, v]])[0]
-                     for c, v in (name.split(".", 1) for name in variables)])
+    with tempfile.TemporaryDirectory(prefix="phd_cosim_libcosim_") as folder:
+        ssp = write_ssp(system, Path(folder) / "system.ssp", name="check", stop_time=stop_time)
+        execution = CosimExecution.from_ssp_file(str(ssp), step_size=round(step * 1e9))  # time in ns
+        observer = CosimObserver.create_last_value()
+        execution.add_observer(observer)
+        wanted = []
+        for name in variables:
+            component, variable = name.split(".", 1)
+            index = execution.slave_index_from_instance_name(component)
+            refs = {(v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
+                    for v in execution.slave_variables(index)}
+            wanted.append((index, refs[variable]))
+        rows = []
+        for _ in range(n_steps):
+            if not execution.step(1):
+                raise HostError(f"host libcosim: step {len(rows) + 1} failed")
+            rows.append([observer.last_real_values(index, [ref])[0] for index, ref in wanted])
     values = np.array(rows)
     return np.arange(1, n_steps + 1) * step, {v: values[:, i] for i, v in enumerate(variables)}
