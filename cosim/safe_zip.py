@@ -20,6 +20,7 @@ import posixpath
 import re
 import stat
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import unquote
@@ -27,6 +28,8 @@ from urllib.parse import unquote
 from .temporary_folders import new_temporary_folder
 
 CHUNK = 1 << 20  # bytes read at a time while inflating
+# what inflating a damaged member raises: bad CRC or header, truncated data, corrupt deflate data, encryption
+_DAMAGED = (zipfile.BadZipFile, EOFError, NotImplementedError, RuntimeError, zlib.error)
 RATIO_FLOOR = 10 ** 6  # members smaller than this [bytes] are not ratio-checked (tiny XML compresses well)
 
 
@@ -160,7 +163,7 @@ def read_member(archive: zipfile.ZipFile, name: str, where: str) -> bytes:
     parts: list[bytes] = []
     try:
         _stream(archive, info, parts.append, where)
-    except (zipfile.BadZipFile, OSError, EOFError, NotImplementedError) as error:
+    except (*_DAMAGED, OSError) as error:
         raise ArchiveError(f"{where}: member {name!r} cannot be read: {error}") from None
     return b"".join(parts)
 
@@ -171,7 +174,7 @@ def extract_member(archive: zipfile.ZipFile, name: str, target: Path, where: str
     try:
         with open(target, "xb") as f:
             _stream(archive, info, f.write, where)
-    except (zipfile.BadZipFile, EOFError, NotImplementedError, ArchiveError) as error:
+    except (*_DAMAGED, ArchiveError) as error:
         target.unlink(missing_ok=True)
         if isinstance(error, ArchiveError):
             raise
@@ -190,7 +193,7 @@ def check_archive_file(path, limits: ArchiveLimits | None = None, where: str | N
             for info in archive.infolist() if inflate else ():
                 try:
                     _stream(archive, info, lambda chunk: None, where)
-                except (zipfile.BadZipFile, OSError, EOFError, NotImplementedError) as error:
+                except (*_DAMAGED, OSError) as error:
                     raise ArchiveError(f"{where}: member {info.filename!r} cannot be read: {error}") from None
     except (OSError, zipfile.BadZipFile) as error:
         raise ArchiveError(f"{where}: cannot be read as a zip archive: {error}") from None

@@ -51,3 +51,34 @@ def test_a_valid_fmu_is_extracted_only_into_its_own_folder(loop_members, tmp_pat
     md, folder = open_fmu("ok", fmu)
     assert md.modelName == "PHDController" and sentinel.unchanged()
     assert (tmp_path / "ok.fmu").exists() and sorted(p.name for p in tmp_path.iterdir()) == ["ok.fmu", "sentinel"]
+
+
+def _damaged_fmu(loop_members, tmp_path, how: str) -> bytes:
+    """The controller FMU, deflated, with the data of its largest member corrupted or marked encrypted."""
+    path = write_zip(tmp_path / "fmu.zip", fmu_members(loop_members), zipfile.ZIP_DEFLATED)
+    data = bytearray(path.read_bytes())
+    with zipfile.ZipFile(path) as archive:
+        info = max(archive.infolist(), key=lambda i: i.compress_size)
+    start = info.header_offset + 30 + len(info.filename.encode()) + len(info.extra)
+    if how == "corrupt":
+        for k in range(start + 100, start + 140):
+            data[k] ^= 0x5A
+    else:  # general-purpose flag bit 0 in the local and the central header: encrypted
+        data[info.header_offset + 6] |= 1
+        central = data.index(b"PK\x01\x02")
+        while data[central + 46:central + 46 + len(info.filename)] != info.filename.encode():
+            central = data.index(b"PK\x01\x02", central + 4)
+        data[central + 8] |= 1
+    return bytes(data)
+
+
+@pytest.mark.parametrize("how", ["corrupt", "encrypted"])
+def test_an_fmu_with_damaged_or_encrypted_data_in_an_ssp_is_refused_in_one_line(loop_members, tmp_path, capsys,
+                                                                                how):
+    from conftest import assert_refused, run_cli
+
+    ssp = write_zip(tmp_path / "damaged.ssp", {**loop_members,
+                                               "resources/PHDController.fmu": _damaged_fmu(loop_members, tmp_path,
+                                                                                           how)})
+    code, err = run_cli(capsys, "simulate", ssp, "--step", "0.01", "--quiet", "--out", tmp_path / "r.csv")
+    assert_refused(code, err, str(ssp), "resources/PHDController.fmu", "cannot be read")
