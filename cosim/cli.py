@@ -8,6 +8,7 @@ import sys
 from typing import Sequence
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+INTERRUPTIBLE = ("simulate", "run", "paper")  # SIGINT/SIGTERM stop these at a step boundary: exit 130 / 143
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -109,6 +110,7 @@ def _simulate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from cosim.execution import PartialResultError, SimulationConfig, simulate
+    from cosim.interrupts import Interrupted, remove_on_hard_stop
     from cosim.metadata import run_metadata
     from cosim.results import write_result
     from cosim.signals_file import default_signals_file, read_signals_file
@@ -121,6 +123,7 @@ def _simulate(args: argparse.Namespace) -> int:
         return code
 
     with tempfile.TemporaryDirectory() as fmu_dir:
+        remove_on_hard_stop(fmu_dir)
         try:
             system = _with_sets(read_ssp(args.system, fmu_dir), _parse_sets(args.set))
             start, stop = default_experiment(args.system)
@@ -134,13 +137,18 @@ def _simulate(args: argparse.Namespace) -> int:
                 system = replace(system, signals=signals, record=record or system.record)
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
                                       algorithm=args.algorithm, progress=not args.quiet,
-                                      discard_retries=args.discard_retries)
+                                      discard_retries=args.discard_retries, timeout=args.timeout)
             config.steps()
             metadata = run_metadata(system, config)
         except (SspError, ValueError, OSError) as error:
             return fail(str(error), EXIT_BAD_INPUT)
         try:
             result = simulate(system, config)
+        except Interrupted as stop:
+            if stop.result is not None and len(stop.result):
+                write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
+                print(f"{len(stop.result)} rows recorded before the interrupt written to {args.out}", file=sys.stderr)
+            raise
         except PartialResultError as error:
             if len(error.result):
                 write_result(error.result, args.out, {**metadata, "error": str(error)})
@@ -225,6 +233,8 @@ def make_parser() -> argparse.ArgumentParser:
                           help="let the signals file name CSV tables outside its own folder (refused by default)")
     simulate.add_argument("--discard-retries", type=int, default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
+    simulate.add_argument("--timeout", type=float, metavar="S",
+                          help="wall-clock limit of the run [s], checked between macro steps (default: none)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     simulate.set_defaults(run=_simulate)
 
@@ -253,6 +263,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     PHD_COSIM_TRACEBACK=1 to see it)."""
     args = make_parser().parse_args(argv)
     try:
+        if args.command in INTERRUPTIBLE:
+            from cosim.interrupts import run_interruptible
+
+            return run_interruptible(args.run, args, f"phd-cosim {args.command}")
         return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)

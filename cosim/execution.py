@@ -2,14 +2,17 @@
 grid t_n = start_time + n*step (exact, see cosim.time_grid), record, and free every instance whatever happens."""
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
+from . import slave as slave_module
 from .algorithms import ALGORITHMS
 from .coupling import Coupling
+from .interrupts import Interrupted, run_flag
 from .manipulators import InputSignals
 from .observers import Recorder
 from .rollback import DiscardRetry
@@ -23,7 +26,9 @@ class SimulationConfig:
     """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step;
     progress: show a progress bar on runs longer than a second when stderr is a terminal; discard_retries: when
     an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
-    (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step)."""
+    (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
+    timeout: wall-clock limit of the run [s] (None: none), checked between macro steps (RunTimeout names the
+    component that was stepping when it passed)."""
 
     stop_time: float
     step: float
@@ -32,6 +37,7 @@ class SimulationConfig:
     record_every: int = 1
     progress: bool = True
     discard_retries: int = 0
+    timeout: float | None = None
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time. Checks every field."""
@@ -44,6 +50,8 @@ class SimulationConfig:
         if not (isinstance(self.discard_retries, int) and 0 <= self.discard_retries <= 20):
             raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
                              "from 0 to 20")
+        if self.timeout is not None and not (isinstance(self.timeout, (int, float)) and 0 < self.timeout < math.inf):
+            raise ValueError(f"timeout = {self.timeout!r} s is not allowed; it must be a number > 0")
         ratio = (self.stop_time - self.start_time) / self.step
         n = round(ratio)
         if n < 1 or abs(n - ratio) > 1e-9 * max(1.0, ratio):
@@ -76,52 +84,76 @@ class PartialResultError(SimulationError):
 
 
 def simulate(system: System, config: SimulationConfig, observers: Sequence[Observer] = ()) -> SimulationResult:
-    """Run `system` and return its recorded variables as a structured array with a `time` column [s]."""
+    """Run `system` and return its recorded variables as a structured array with a `time` column [s].
+
+    SIGINT/SIGTERM (cosim.interrupts) and config.timeout stop the run between macro steps: Interrupted or
+    RunTimeout carries the rows recorded so far."""
     n_steps = config.steps()
     algorithm = ALGORITHMS[config.algorithm]()
     slaves: list[FmuSlave] = []
     recorder = None
-    try:
-        coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves)
-        recorder = Recorder(coupling, names)
-        recorder.sample(config.start_time)
-        retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
+    with run_flag(config.timeout, _stepping) as stop:
+        try:
+            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves)
+            recorder = Recorder(coupling, names)
+            recorder.sample(config.start_time)
+            retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
 
-        def take(n: int, t: float, step: float) -> None:
-            if signals:
-                signals.apply(t, coupling)
-            algorithm.step(coupling, n, t, step)
+            def take(n: int, t: float, step: float) -> None:
+                if signals:
+                    signals.apply(t, coupling)
+                algorithm.step(coupling, n, t, step)
 
-        grid, h, every, sample = TimeGrid(config.start_time, config.step), config.step, config.record_every, \
-            recorder.sample
-        plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
-        t_next = grid(0)
-        with _progress_bar(config, n_steps) as bar:
-            for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
-                t, t_next = t_next, grid(n + 1)
-                if plain:
-                    plain(coupling, n, t, h)
-                elif retry:
-                    retry.step(take, n, t, h)
-                else:
-                    take(n, t, h)
-                if (n + 1) % every == 0:
-                    sample(t_next)
-                if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
-                    bar.update(PROGRESS_CHUNK + 1)
-                for observer in observers:
-                    if (n + 1) % observer.every == 0:
-                        observer.function(n + 1, t_next)
-        result = recorder.result().view(SimulationResult)
-        result.events = retry.events if retry else []
-        return result
-    except ConfigurationError:
-        raise
-    except SimulationError as error:
-        raise PartialResultError(str(error), _rows_so_far(recorder)) from error
-    finally:
-        for slave in slaves:
-            slave.free()
+            grid, h, every, sample = TimeGrid(config.start_time, config.step), config.step, config.record_every, \
+                recorder.sample
+            plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
+            t_next = grid(0)
+            with _progress_bar(config, n_steps) as bar:
+                for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
+                    t, t_next = t_next, grid(n + 1)
+                    if stop.stop:  # a signal or the timeout, seen between macro steps only
+                        _stopped(stop, recorder, t)
+                    if plain:
+                        plain(coupling, n, t, h)
+                    elif retry:
+                        retry.step(take, n, t, h)
+                    else:
+                        take(n, t, h)
+                    if (n + 1) % every == 0:
+                        sample(t_next)
+                    if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
+                        bar.update(PROGRESS_CHUNK + 1)
+                    for observer in observers:
+                        if (n + 1) % observer.every == 0:
+                            observer.function(n + 1, t_next)
+            result = recorder.result().view(SimulationResult)
+            result.events = retry.events if retry else []
+            return result
+        except (ConfigurationError, PartialResultError):
+            raise
+        except SimulationError as error:
+            raise PartialResultError(str(error), _rows_so_far(recorder)) from error
+        finally:
+            slave_module.STEPPING[0] = None
+            for slave in slaves:
+                slave.free()
+
+
+class RunTimeout(PartialResultError):
+    """The run passed SimulationConfig.timeout; `result` holds the rows recorded so far."""
+
+
+def _stopped(stop, recorder: Recorder, t: float) -> None:
+    """Raise Interrupted (a signal) or RunTimeout (the wall-clock limit) at the step boundary t [s]."""
+    if stop.signum is not None:
+        raise Interrupted(stop.signum, _rows_so_far(recorder), t)
+    raise RunTimeout(f"{stop.reason}; stopped at t = {t!r} s", _rows_so_far(recorder))
+
+
+def _stepping() -> str:
+    slave = slave_module.STEPPING[0]
+    return f"component {slave.name!r} was stepping (fmi2DoStep at t = {slave.time!r} s)" if slave else \
+        "no component was stepping"
 
 
 def _rows_so_far(recorder) -> np.ndarray:

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import os
+import signal
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from .figures import figures_for
+from .interrupts import Interrupted, ignore_interrupts_in_worker, received
 from .results import atomic_path
 from .scenarios.loader import bundled_scenarios
 from .scenarios.run import run_scenario
@@ -30,9 +33,28 @@ def run_all(paths, fmus: dict, workers: int) -> list[dict]:
                                                      paths[i].name))
     if workers <= 1:
         return [run_scenario(p, fmus) for p in paths]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=ignore_interrupts_in_worker) as pool:
         futures = {i: pool.submit(run_scenario, paths[i], fmus) for i in order}
+        while not wait(futures.values(), timeout=0.1, return_when=FIRST_EXCEPTION).not_done == set():
+            if received() is not None:
+                _stop_workers(pool)
+                raise Interrupted(received())
+            if any(f.done() and f.exception() is not None for f in futures.values()):
+                break
         return [futures[i].result() for i in range(len(paths))]
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and ask each worker (SIGTERM) to stop its run at the next step boundary; the
+    workers then leave normally, removing their temporary folders."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    for child in multiprocessing.active_children():
+        try:
+            os.kill(child.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    pool.shutdown(wait=True)
 
 
 def json_results(results: list[dict]) -> dict:

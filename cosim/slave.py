@@ -21,6 +21,8 @@ from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2C
                        fmi2ValueReference)
 from fmpy.logging import addLoggerProxy
 
+from .interrupts import on_hard_stop
+
 from .safe_zip import ArchiveError, check_archive_file, extract_archive
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
@@ -65,13 +67,17 @@ class ConfigurationError(SimulationError, ValueError):
     """The system description does not fit its FMUs (unknown variable, wrong causality, bad connection)."""
 
 
+STEPPING: list = [None]  # the slave in (or last in) fmi2DoStep, for the message of a run's timeout
 _EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (and one loaded binary) per FMU file
 
 
 @atexit.register
 def _remove_extracted() -> None:
-    for folder in _EXTRACTED.values():
+    for folder in list(_EXTRACTED.values()):
         shutil.rmtree(folder, ignore_errors=True)
+
+
+on_hard_stop(_remove_extracted)
 
 
 def open_fmu(name: str, fmu_path) -> tuple:
@@ -196,6 +202,7 @@ class FmuSlave:
     def do_step(self, t: float, h: float) -> None:
         """Step from t by h [s]; `time` is t while the call runs (errors name it) and t + h after it."""
         self.time = t
+        STEPPING[0] = self
         status = self._raw_do_step(self.component, t, h, 1)
         if status > 1:
             self.fail("fmi2DoStep", status)

@@ -21,6 +21,12 @@ RK4_PHASE_PER_SUBSTEP = 0.05
 """Largest |lambda|*h of an RK4 substep [rad]: global error ~ 1e-8 relative per radian of the fastest mode."""
 
 
+MAX_SUBSTEPS = 10_000
+"""Most RK4 substeps per integrated piece of a communication step; parameters that need more (a stiff actuator
+loop, a huge gravity torque on a small inertia) are refused at that doStep, naming the value, instead of running
+for minutes. With |lambda|*h <= 0.05 this allows |lambda| up to 5e5 rad/s at a 1 ms step."""
+
+
 class PlantParameterError(ValueError):
     """A plant parameter is outside its allowed range; the message names variable, value and range."""
 
@@ -71,6 +77,25 @@ class PlantParams:
             rates.append(self.sea_wn * (zeta + math.sqrt(zeta * zeta - 1.0) if zeta > 1.0 else 1.0))
         return max(rates)
 
+    def stiffest(self) -> str:
+        """The parameter(s) behind fastest_rate(), with their values, for messages."""
+        rates = [(math.sqrt(abs(self.mgl) / self.J), f"mgl = {self.mgl!r} N.m with J = {self.J!r} kg.m2"),
+                 (self.b_visc / self.J, f"b_visc = {self.b_visc!r} N.m.s/rad with J = {self.J!r} kg.m2")]
+        if self.sea_wn > 0.0:
+            rates.append((self.fastest_rate() if self.fastest_rate() > max(r for r, _ in rates) else 0.0,
+                          f"sea_wn = {self.sea_wn!r} rad/s (sea_zeta = {self.sea_zeta!r})"))
+        return max(rates, key=lambda pair: pair[0])[1]
+
+    def substeps(self, duration: float) -> int:
+        """RK4 substeps for `duration` [s]; PlantParameterError when more than MAX_SUBSTEPS are needed."""
+        pieces = duration / self.max_substep
+        if pieces > MAX_SUBSTEPS:
+            raise PlantParameterError(
+                f"{self.stiffest()} makes the plant's fastest mode {self.fastest_rate():.3g} rad/s, which needs "
+                f"{math.ceil(pieces):.3g} RK4 substeps in a {duration!r} s step; at most {MAX_SUBSTEPS} are allowed: "
+                "lower that value or the communication step")
+        return max(1, math.ceil(pieces - 1e-9))
+
     @cached_property
     def max_substep(self) -> float:
         """Longest RK4 substep [s] (computed once per parameter set)."""
@@ -119,7 +144,7 @@ def integrate(p: PlantParams, x: State, u_d: float, tau_dist: float, duration: f
     """x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than p.max_substep."""
     if duration <= 0.0:
         return x
-    n = max(1, math.ceil(duration / p.max_substep - 1e-9))
+    n = p.substeps(duration)
     h = duration / n
     for _ in range(n):
         x = rk4_step(p, x, u_d, tau_dist, h)
