@@ -1,6 +1,11 @@
 """The `phd-cosim` command: a thin layer over the library (one function per subcommand)."""
 from __future__ import annotations
 
+if __name__ == "__main__":  # `python -m cosim.cli`: hold SIGINT/SIGTERM as flags from the first line on
+    from cosim.interrupts import hold_signals
+
+    hold_signals()
+
 import argparse
 import json
 import math
@@ -318,10 +323,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as stop:  # a usage error (one line, see OneLineParser) or --help
         return stop.code if isinstance(stop.code, int) else EXIT_OK
     try:
-        if args.command in INTERRUPTIBLE:
-            from cosim.interrupts import run_interruptible
+        from cosim.interrupts import release_signals, run_interruptible
 
+        if args.command in INTERRUPTIBLE:
             return run_interruptible(args.run, args, f"phd-cosim {args.command}")
+        if release_signals():  # a signal arrived before the command began
+            return 130
         return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)

@@ -70,6 +70,19 @@ def _handler(signum, _frame) -> None:
         flag.request(signum)
 
 
+def hold_signals() -> None:
+    """Record SIGINT and SIGTERM as flags from now on (a program's first line; stop_on_signals takes over)."""
+    for s in EXIT_CODES:
+        signal.signal(s, _handler)
+
+
+def release_signals() -> int | None:
+    """Give SIGINT and SIGTERM back their default behaviour; returns the exit code of a signal already held."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    return EXIT_CODES[_RECEIVED[0]] if _RECEIVED else None
+
+
 def on_hard_stop(function: Callable[[], None]) -> None:
     """Call `function` (remove a temporary folder, ...) if the process is stopped at once by a second SIGINT."""
     _CLEANUP.append(function)
@@ -225,5 +238,5 @@ def run_interruptible(command: Callable, args, prefix: str) -> int:
         return code
 
 
-__all__ = ["EXIT_CODES", "HARD_STOP_WINDOW", "Interrupted", "StopFlag", "forget", "ignore_interrupts_in_worker",
+__all__ = ["EXIT_CODES", "HARD_STOP_WINDOW", "Interrupted", "StopFlag", "forget", "hold_signals", "ignore_interrupts_in_worker", "release_signals",
            "on_hard_stop", "received", "remove_on_hard_stop", "run_flag", "run_interruptible", "stop_on_signals"]

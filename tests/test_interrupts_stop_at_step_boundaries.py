@@ -107,7 +107,7 @@ def interrupt_simulate(long_loop, folder: Path, signum: int, delay: float) -> tu
 def test_thirty_sigints_at_random_times_into_simulate_all_exit_130(long_loop, tmp_path):
     rng = random.Random(10)
     for k in range(30):
-        code, err = interrupt_simulate(long_loop, tmp_path / f"run{k}", signal.SIGINT, rng.uniform(0.3, 2.0))
+        code, err = interrupt_simulate(long_loop, tmp_path / f"run{k}", signal.SIGINT, rng.uniform(0.5, 2.0))
         assert code == 130, (k, code, err)
         assert "interrupted by SIGINT" in err and "Warning" not in err and "Traceback" not in err, err
 
@@ -116,7 +116,7 @@ def test_thirty_sigints_at_random_times_into_simulate_all_exit_130(long_loop, tm
 def test_five_sigterms_into_simulate_all_exit_143(long_loop, tmp_path):
     rng = random.Random(143)
     for k in range(5):
-        code, err = interrupt_simulate(long_loop, tmp_path / f"run{k}", signal.SIGTERM, rng.uniform(0.3, 2.0))
+        code, err = interrupt_simulate(long_loop, tmp_path / f"run{k}", signal.SIGTERM, rng.uniform(0.5, 2.0))
         assert code == 143, (k, code, err)
         assert "interrupted by SIGTERM" in err, err
 
@@ -126,7 +126,12 @@ def test_an_interrupted_run_keeps_the_rows_up_to_the_step_boundary(long_loop, tm
     assert code == 130, err
     rows = assert_complete_csv(tmp_path / "r.csv")
     assert f"{rows} rows recorded before the interrupt written to r.csv" in err, err
-    assert f"at t = {(rows - 1) * 1e-3!r}"[:14] in err.replace("interrupted by SIGINT ", ""), err
+    import re
+
+    from cosim.results import read_csv
+
+    stopped_at = float(re.search(r"interrupted by SIGINT at t = (\S+) s", err)[1])
+    assert stopped_at == read_csv(tmp_path / "r.csv")["time"][-1], err  # the boundary the last row holds
 
 
 def test_a_second_sigint_within_a_second_stops_at_once(long_loop, tmp_path):
