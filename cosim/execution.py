@@ -11,6 +11,7 @@ import numpy as np
 
 from . import slave as slave_module
 from .algorithms import ALGORITHMS
+from .compiled_loop import LOOPS, choose as choose_loop
 from .coupling import Coupling
 from .interrupts import Interrupted, run_flag
 from .manipulators import InputSignals
@@ -28,7 +29,9 @@ class SimulationConfig:
     an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
     (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
     timeout: wall-clock limit of the run [s] (None: none), checked between macro steps (RunTimeout names the
-    component that was stepping when it passed)."""
+    component that was stepping when it passed);
+    loop: 'auto' (the compiled loop of cosim.compiled_loop where it can run the system, else the Python loop),
+    'python', or 'compiled' (as auto, but numba must be installed); all three give identical results."""
 
     stop_time: float
     step: float
@@ -38,6 +41,7 @@ class SimulationConfig:
     progress: bool = True
     discard_retries: int = 0
     timeout: float | None = None
+    loop: str = "auto"
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time. Checks every field."""
@@ -54,6 +58,8 @@ class SimulationConfig:
             raise ValueError(f"algorithm = {self.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
             raise ValueError(f"record_every = {self.record_every!r} is not allowed; it must be an integer >= 1")
+        if self.loop not in LOOPS:
+            raise ValueError(f"loop = {self.loop!r} is not known; choose one of {', '.join(LOOPS)}")
         if not (isinstance(self.discard_retries, int) and 0 <= self.discard_retries <= 20):
             raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
                              "from 0 to 20")
@@ -120,8 +126,12 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                 recorder.sample
             plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
             t_next = grid(0)
+            compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, every, retry)
             with _progress_bar(config, n_steps) as bar:
-                for n in range(n_steps):  # manipulators, algorithm, observers; time from the integer step count
+                if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
+                    compiled.run(grid, n_steps, h, bar, observers, PROGRESS_CHUNK,
+                                 interrupted=lambda: stop.stop and _stopped(stop, recorder, slaves[0].time))
+                for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
                     t, t_next = t_next, grid(n + 1)
                     if stop.stop:  # a signal or the timeout, seen between macro steps only
                         _stopped(stop, recorder, t)

@@ -104,9 +104,13 @@ def forget(function: Callable[[], None]) -> None:
         _CLEANUP.remove(function)
 
 
+_HARD_STOPPING = threading.Event()  # set once a hard stop began: the main thread must not finish first
+
+
 def _hard_stop(code: int) -> None:
     import multiprocessing
 
+    _HARD_STOPPING.set()
     for function in list(_CLEANUP):
         try:
             function()
@@ -156,6 +160,8 @@ def stop_on_signals(hard_stop: bool = True) -> Iterator[None]:
     try:
         yield
     finally:
+        if _HARD_STOPPING.is_set():  # the watcher is removing files under our feet and will exit the process
+            time.sleep(60)
         for s, handler in previous.items():
             signal.signal(s, handler)
         if pipe:
