@@ -53,11 +53,11 @@ class _Checker:
 
 ANY = None  # a mapping of FMU start values: its keys are checked against the FMU (scenarios/start_values.py)
 SIMULATION = {"step": None, "stop_time": None, "algorithm": None}
-COMMON = {"name": None, "kind": None, "description": None}
+COMMON = {"name": None, "kind": None, "description": None, "expect": ANY}  # expect: checked by cosim.checks
 KEYS = {
     "step": {**COMMON, "nominal_inertia": None, "inertias": None, "target": None, "simulation": SIMULATION,
              "plant": ANY, "controller": ANY,
-             "cases": [{"name": None, "pd": ANY, "phd": ANY, "printed": {"k": None, "beta": None}}]},
+             "cases": [{"name": None, "pd": ANY, "phd": ANY, "printed": {"k": None, "beta": None}, "expect": ANY}]},
     "stability": {**COMMON, "inertia": None, "target": None, "simulation": SIMULATION,
                   "settle": {"band": None, "window": None}, "plant": ANY, "controller": ANY, "controllers": ANY,
                   "bandwidth_hz": {"low": None, "high": None, "iterations": None},
@@ -69,6 +69,8 @@ KEYS = {
                                    "nperseg": None, "band": {"from": None, "to": None}, "ideal_plant": ANY,
                                    "hardware_plant": ANY, "hardware_controller": ANY}},
     "hysteresis": {**COMMON, "amplitude": None, "omega": None, "samples_per_period": None, "settings": ANY},
+    "system": {**COMMON, "ssp": None, "set": ANY, "signals": ANY, "simulation": SIMULATION,  # cosim.checks
+               "response": {"variable": None, "target": None, "torque": None}},
 }
 MAX_STEPS = 10_000_000     # macro steps of one run: its recorded rows must fit in memory
 MAX_COUNT = 1000           # frequencies, inertias, cases, settings
