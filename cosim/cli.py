@@ -1,6 +1,11 @@
 """The `phd-cosim` command: a thin layer over the library (one function per subcommand)."""
 from __future__ import annotations
 
+if __name__ == "__main__":  # `python -m cosim.cli`: hold SIGINT/SIGTERM as flags from the first line on
+    from cosim.interrupts import hold_signals
+
+    hold_signals()
+
 import argparse
 import json
 import math
@@ -11,6 +16,7 @@ from typing import Sequence
 from cosim.cli_options import OneLineParser, finite, integer, join_negative_numbers, options_with_values
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+INTERRUPTIBLE = ("simulate", "run", "paper")  # SIGINT/SIGTERM stop these at a step boundary: exit 130 / 143
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -123,6 +129,7 @@ def _simulate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from cosim.execution import PartialResultError, SimulationConfig, simulate
+    from cosim.interrupts import Interrupted, remove_on_hard_stop
     from cosim.metadata import run_metadata
     from cosim.temporary_folders import temporary_folder
     from cosim.results import write_result
@@ -145,6 +152,7 @@ def _simulate(args: argparse.Namespace) -> int:
     except ValueError as error:
         return fail(str(error), EXIT_BAD_INPUT)
     with temporary_folder("ssp") as fmu_dir:
+        remove_on_hard_stop(fmu_dir)
         try:
             system = _with_sets(read_ssp(args.system, fmu_dir), args.set)
             start, stop = default_experiment(args.system)
@@ -160,7 +168,7 @@ def _simulate(args: argparse.Namespace) -> int:
                 signals_source = str(signals_path)
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
                                       algorithm=args.algorithm, progress=not args.quiet,
-                                      discard_retries=args.discard_retries)
+                                      discard_retries=args.discard_retries, timeout=args.timeout)
             config.steps()
             system = check_system(system, signals_source)
             dry_initialize(system, config.start_time)
@@ -169,6 +177,11 @@ def _simulate(args: argparse.Namespace) -> int:
             return fail(str(error), EXIT_BAD_INPUT)
         try:
             result = simulate(system, config)
+        except Interrupted as stop:
+            if stop.result is not None and len(stop.result):
+                write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
+                print(f"{len(stop.result)} rows recorded before the interrupt written to {args.out}", file=sys.stderr)
+            raise
         except PartialResultError as error:
             if len(error.result):
                 write_result(error.result, args.out, {**metadata, "error": str(error)})
@@ -285,6 +298,8 @@ def make_parser() -> argparse.ArgumentParser:
                           help="let the signals file name CSV tables outside its own folder (refused by default)")
     simulate.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
+    simulate.add_argument("--timeout", type=float, metavar="S",
+                          help="wall-clock limit of the run [s], checked between macro steps (default: none)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     simulate.set_defaults(run=_simulate)
 
@@ -324,6 +339,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as stop:  # a usage error (one line, see OneLineParser) or --help
         return stop.code if isinstance(stop.code, int) else EXIT_OK
     try:
+        from cosim.interrupts import release_signals, run_interruptible
+
+        if args.command in INTERRUPTIBLE:
+            return run_interruptible(args.run, args, f"phd-cosim {args.command}")
+        if release_signals():  # a signal arrived before the command began
+            return 130
         return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)
