@@ -1,6 +1,11 @@
 """The `phd-cosim` command: a thin layer over the library (one function per subcommand)."""
 from __future__ import annotations
 
+if __name__ == "__main__":  # `python -m cosim.cli`: hold SIGINT/SIGTERM as flags from the first line on
+    from cosim.interrupts import hold_signals
+
+    hold_signals()
+
 import argparse
 import json
 import math
@@ -16,6 +21,7 @@ from cosim.commands import ssp as ssp_command
 from cosim.commands.version import version_text
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+INTERRUPTIBLE = ("simulate", "run", "paper")  # SIGINT/SIGTERM stop these at a step boundary: exit 130 / 143
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -236,6 +242,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as stop:  # a usage error (one line, see OneLineParser) or --help
         return stop.code if isinstance(stop.code, int) else EXIT_OK
     try:
+        from cosim.interrupts import release_signals, run_interruptible
+
+        if args.command in INTERRUPTIBLE:
+            return run_interruptible(args.run, args, f"phd-cosim {args.command}")
+        if release_signals():  # a signal arrived before the command began
+            return 130
         return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)

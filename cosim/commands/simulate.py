@@ -48,6 +48,8 @@ def register(sub) -> None:
                    help="let the signals file name CSV tables outside its own folder (refused by default)")
     p.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                    help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
+    p.add_argument("--timeout", type=float, metavar="S",
+                   help="wall-clock limit of the run [s], checked between macro steps (default: none)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     p.set_defaults(run=run)
 
@@ -71,13 +73,21 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError("--plot needs a results file (--out), not standard output")
     except ValueError as error:
         return _fail(str(error), EXIT_BAD_INPUT)
+    from ..interrupts import Interrupted, remove_on_hard_stop
+
     with temporary_folder("ssp") as fmu_dir:
+        remove_on_hard_stop(fmu_dir)
         try:
             system, config, metadata = prepare(args, fmu_dir)
         except (SspError, ValueError, OSError) as error:
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         try:
             result = simulate(system, config)
+        except Interrupted as stop:
+            if stop.result is not None and len(stop.result):
+                write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
+                print(f"{len(stop.result)} rows recorded before the interrupt written to {args.out}", file=sys.stderr)
+            raise
         except PartialResultError as error:
             if len(error.result):
                 write_result(error.result, args.out, {**metadata, "error": str(error)})
@@ -135,7 +145,8 @@ def prepare(args: argparse.Namespace, fmu_dir):
                              f"the step {step!r} s")
     config = SimulationConfig(stop_time=stop, step=step, start_time=start,
                               algorithm=_first(args.algorithm, experiment.algorithm, "gauss-seidel"),
-                              record_every=every, progress=not args.quiet, discard_retries=args.discard_retries)
+                              record_every=every, progress=not args.quiet, discard_retries=args.discard_retries,
+                              timeout=args.timeout)
     n = config.steps()
     if n % every:
         raise ValueError(f"--output-interval {interval!r} s does not divide the run of {n} steps of {step!r} s")
