@@ -190,12 +190,21 @@ def _simulate(args: argparse.Namespace) -> int:
         except (SimulationError, ValueError) as error:
             return fail(str(error), EXIT_BAD_INPUT)
         write_result(result, args.out, {**metadata, "events": result.events})
+    ended = [e for e in result.events if e.get("event") == "terminated"]
+    if ended:  # the model's normal end: a note, or a failure with --strict
+        e = ended[0]
+        print(f"phd-cosim simulate: {'error' if args.strict else 'note'}: {e['component']} asked to terminate the "
+              f"simulation at t = {e['time']!r} s" + (f" ({e['message']})" if e["message"] else "") +
+              f"; {len(result)} rows written to {args.out}", file=sys.stderr)
+        if args.strict:
+            return EXIT_FAILED
     if not args.quiet:
         summary = sys.stderr if args.out == "-" else sys.stdout  # `--out -`: stdout holds the CSV alone
         print(f"{len(result)} rows, t = {result['time'][0]:g} .. {result['time'][-1]:g} s, "
               f"{len(result.dtype.names) - 1} variables -> {args.out}", file=summary)
-        if result.events:
-            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)",
+        retried = [e for e in result.events if e.get("event") == "retried"]
+        if retried:
+            print(f"{len(retried)} discarded steps were retaken in substeps (listed in the .npz metadata)",
                   file=summary)
     return EXIT_OK
 
@@ -298,6 +307,8 @@ def make_parser() -> argparse.ArgumentParser:
                           help="let the signals file name CSV tables outside its own folder (refused by default)")
     simulate.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
+    simulate.add_argument("--strict", action="store_true",
+                          help="exit 1 when an FMU asks to terminate the simulation early (default: a note, exit 0)")
     simulate.add_argument("--timeout", type=float, metavar="S",
                           help="wall-clock limit of the run [s], checked between macro steps (default: none)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")

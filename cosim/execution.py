@@ -17,7 +17,7 @@ from .interrupts import Interrupted, run_flag
 from .manipulators import InputSignals
 from .observers import Recorder
 from .rollback import DiscardRetry
-from .slave import ConfigurationError, FmuSlave, SimulationError
+from .slave import ConfigurationError, FmuSlave, SimulationError, TerminateRequest
 from .system import System
 from .time_grid import TimeGrid
 
@@ -116,6 +116,8 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
             recorder = Recorder(coupling, names)
             recorder.sample(config.start_time)
             retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
+            for slave in slaves:  # noSetFMUStatePriorToCurrentPoint: true only when no rollback can follow
+                slave.no_prior_state = 0 if retry else 1
 
             def take(n: int, t: float, step: float) -> None:
                 if signals:
@@ -150,6 +152,10 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                             observer.function(n + 1, t_next)
             result = recorder.result().view(SimulationResult)
             result.events = retry.events if retry else []
+            return result
+        except TerminateRequest as request:  # the model's normal end: the rows so far are the result
+            result = recorder.result().view(SimulationResult)
+            result.events = (retry.events if retry else []) + [request.event()]
             return result
         except (ConfigurationError, PartialResultError):
             raise

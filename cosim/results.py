@@ -10,12 +10,15 @@ import numpy as np
 from .output_files import STDOUT, atomic_path, output_file
 
 
+CSV_CHUNK_ROWS = 4096
+
+
 def write_csv(result: np.ndarray, path) -> Path:
     """First column `time`, then one column per `component.variable`; shortest round-trip float text."""
     with output_file(path, "w") as f:
         f.write(",".join(result.dtype.names) + "\n")
-        for row in result.tolist():
-            f.write(",".join(map(repr, row)) + "\n")
+        for start in range(0, len(result), CSV_CHUNK_ROWS):  # Python floats for one chunk at a time, not all rows
+            f.write("".join(",".join(map(repr, row)) + "\n" for row in result[start:start + CSV_CHUNK_ROWS].tolist()))
     return Path(path)
 
 

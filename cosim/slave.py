@@ -63,6 +63,19 @@ class DiscardError(SimulationError):
     """An FMU returned fmi2Discard: it could not complete the call (a step it may manage in smaller pieces)."""
 
 
+class TerminateRequest(SimulationError):
+    """An FMU returned fmi2Discard and fmi2Terminated: it asks to end the simulation (its model's normal end)."""
+
+    def __init__(self, component: str, t: float, end_time: float, message: str = ""):
+        super().__init__(f"{component} asked to terminate the simulation at t = {end_time!r} s (fmi2Terminated "
+                         f"after the step from t = {t!r} s)" + (f": {message}" if message else ""))
+        self.component, self.time, self.end_time, self.message = component, t, end_time, message
+
+    def event(self) -> dict:
+        return {"event": "terminated", "component": self.component, "time": self.end_time, "step_start": self.time,
+                "message": self.message}
+
+
 class ConfigurationError(SimulationError, ValueError):
     """The system description does not fit its FMUs (unknown variable, wrong causality, bad connection)."""
 
@@ -144,6 +157,8 @@ class FmuSlave:
         self.initialized = False  # left initialization mode: fmi2Terminate is allowed
         self.broken = False       # a call returned Error or Fatal: nothing but (perhaps) fmi2FreeInstance
         self.failure = 0          # the worst status a call returned (3 Error, 4 Fatal)
+        self.terminated = False   # the FMU asked to end the simulation (Discard with fmi2Terminated)
+        self.no_prior_state = 1   # fmi2DoStep's noSetFMUStatePriorToCurrentPoint: 0 while a rollback may follow
         self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
         self.time = 0.0
 
@@ -168,6 +183,9 @@ class FmuSlave:
         self.broken = self.broken or status >= 3
         self.failure = max(self.failure, status)
         said = "; ".join(" ".join(text.split()) for level, text in self.log if level >= 1)
+        if status == 2 and what == "fmi2DoStep" and self.asks_to_terminate():
+            self.terminated = True
+            raise TerminateRequest(self.name, self.time, self.last_successful_time(self.time), said)
         label = STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
         error = DiscardError if status == 2 else SimulationError
         raise error(f"{self.name}: {what} returned {label} at t = {self.time!r} s" + (f": {said}" if said else ""))
@@ -203,10 +221,24 @@ class FmuSlave:
         """Step from t by h [s]; `time` is t while the call runs (errors name it) and t + h after it."""
         self.time = t
         STEPPING[0] = self
-        status = self._raw_do_step(self.component, t, h, 1)
+        status = self._raw_do_step(self.component, t, h, self.no_prior_state)
         if status > 1:
             self.fail("fmi2DoStep", status)
         self.time = t + h
+
+    def asks_to_terminate(self) -> bool:
+        """After a Discard: fmi2GetBooleanStatus(fmi2Terminated), false when the FMU cannot say."""
+        try:
+            return bool(self.fmu.getBooleanStatus(3))  # fmi2Terminated
+        except Exception:  # noqa: BLE001 - FMICallException or a missing function: it did not ask
+            return False
+
+    def last_successful_time(self, default: float) -> float:
+        """fmi2GetRealStatus(fmi2LastSuccessfulTime) [s], or `default` when the FMU cannot say."""
+        try:
+            return float(self.fmu.getRealStatus(2))  # fmi2LastSuccessfulTime
+        except Exception:  # noqa: BLE001
+            return default
 
     @property
     def can_save_state(self) -> bool:
@@ -330,4 +362,4 @@ class DiscreteAccess:
 
 
 __all__ = ["ConfigurationError", "DiscardError", "DiscreteAccess", "FmuSlave", "RealAccess", "SimulationError",
-           "logging_callbacks", "open_fmu"]
+           "TerminateRequest", "logging_callbacks", "open_fmu"]

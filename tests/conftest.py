@@ -70,3 +70,17 @@ def status_fmu(fmu_dir) -> Fmu:
         fmu.write(source / "modelDescription.xml", "modelDescription.xml")
         fmu.write(library, "binaries/linux64/StatusFmu.so")
     return Fmu(path)
+
+
+@pytest.fixture(scope="session")
+def stair_fmu(fmu_dir) -> Fmu:
+    """StairFmu, compiled here from tests/fmus/stair_fmu (C): counts steps, asks to terminate at stop_time, discards
+    long steps without asking to terminate, saves and restores its state."""
+    source = HERE / "fmus" / "stair_fmu"
+    library = fmu_dir / "StairFmu.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(library), str(source / "stair_fmu.c")], check=True)
+    path = fmu_dir / "StairFmu.fmu"
+    with zipfile.ZipFile(path, "w") as fmu:
+        fmu.write(source / "modelDescription.xml", "modelDescription.xml")
+        fmu.write(library, "binaries/linux64/StairFmu.so")
+    return Fmu(path)

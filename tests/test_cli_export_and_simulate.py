@@ -75,11 +75,14 @@ def test_unreadable_ssp_exits_2(tmp_path):
     assert run.returncode == 2 and "cannot be read as an SSP" in run.stderr and run.stderr.count("\n") == 1
 
 
-def test_failing_fmu_exits_1_and_keeps_the_rows(exported, tmp_path):
-    out = tmp_path / "r.csv"
-    run = cli("simulate", exported, "--step", "0.001", "--set", "ctrl.k=1e200", "--set", "plant.J=1e-100",
-              "--out", out)
-    assert run.returncode == 1, run.stderr
-    assert "plant: fmi2DoStep returned Discard at t = 0.001 s" in run.stderr and "tau_cmd" in run.stderr
-    r = read_csv(out)
-    assert list(r["time"]) == [0.0, 0.001]
+def test_an_fmu_asking_to_terminate_ends_with_a_note_or_exit_1_with_strict(exported, tmp_path):
+    """The plant refuses the overflowing torque (Discard + fmi2Terminated): exit 0 with a note naming the FMU's
+    message, the rows so far written; --strict makes it exit 1."""
+    for strict in (False, True):
+        out = tmp_path / f"r{int(strict)}.csv"
+        run = cli("simulate", exported, "--step", "0.001", "--set", "ctrl.k=1e200", "--set", "plant.J=1e-100",
+                  "--out", out, *(["--strict"] if strict else []))
+        assert run.returncode == (1 if strict else 0), run.stderr
+        assert "plant asked to terminate the simulation at t = " in run.stderr and "tau_cmd" in run.stderr
+        r = read_csv(out)
+        assert list(r["time"]) == [0.0, 0.001]

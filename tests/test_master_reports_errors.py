@@ -32,18 +32,18 @@ def test_input_connected_twice_is_refused(controller_fmu, plant_fmu):
         simulate(two(controller_fmu, plant_fmu, ("plant.q", "ctrl.q"), ("plant.q_meas", "ctrl.q")), CONFIG)
 
 
-def test_failing_fmu_stops_the_run_with_time_and_keeps_the_rows(controller_fmu, plant_fmu):
-    """A diverging loop: the controller's torque overflows and the plant refuses the infinite input (Discard)."""
+def test_a_refused_input_ends_the_run_as_the_fmu_asks_with_time_and_rows(controller_fmu, plant_fmu):
+    """A diverging loop: the controller's torque overflows and the plant refuses the infinite input (Discard,
+    which pythonfmu always marks fmi2Terminated: the FMU asks to end the run). The rows so far are the result and
+    the event carries the FMU's own message."""
     system = closed_loop(controller_fmu, plant_fmu, dict(q_des=1.0, law=2, k=1e200), dict(J=1e-100, sea_wn=0.0,
                                                                                           sea_delay=0.0))
-    with pytest.raises(PartialResultError) as caught:
-        simulate(system, SimulationConfig(stop_time=1.0, step=1e-3))
-    message = str(caught.value)
-    assert message.startswith("plant: fmi2DoStep returned Discard at t = 0.001 s"), message
-    assert "input tau_cmd = -inf is not finite" in message, message  # the FMU's own log names the variable
-    rows = caught.value.result
-    failed_at = 0.001
-    assert len(rows) >= 2 and rows["time"][-1] == pytest.approx(failed_at) and np.isfinite(rows["time"]).all()
+    rows = simulate(system, SimulationConfig(stop_time=1.0, step=1e-3))
+    (event,) = rows.events
+    assert event["event"] == "terminated" and event["component"] == "plant", event
+    assert event["step_start"] == pytest.approx(0.001)
+    assert "input tau_cmd = -inf is not finite" in event["message"], event  # the FMU's own log names the variable
+    assert len(rows) == 2 and rows["time"][-1] == pytest.approx(0.001) and np.isfinite(rows["time"]).all()
     # the same process runs the next simulation
     ok = simulate(closed_loop(controller_fmu, plant_fmu, dict(q_des=1.0), {}), CONFIG)
     assert len(ok) == 51
@@ -57,10 +57,9 @@ def faulty_system(faulty_fmu, signal_source_fmu, mode):
 
 
 @pytest.mark.parametrize("mode,message", [
-    (1, "bad: fmi2DoStep returned Discard at t = 0.003 s"),
     (2, "bad: fmi2DoStep returned Fatal at t = 0.003 s"),
     (3, "bad.y is NaN at t = 0.004 s"),
-], ids=["discard", "raises", "nan output"])
+], ids=["raises", "nan output"])
 def test_faults_stop_the_run_free_every_instance_and_keep_the_rows(faulty_fmu, signal_source_fmu, monkeypatch,
                                                                   mode, message):
     freed = []
