@@ -1,13 +1,16 @@
 """A long run: 10^6 macro steps (1000 s at 1 ms) of the closed loop, recording every 10th step. Prints the
 resident memory and the cost per step every 10^5 steps, then the growth and the last/first cost ratio.
 
-    python benchmarks/bench_long_run.py [--steps 1000000]
+    python benchmarks/bench_long_run.py [--steps 1000000] [--runs 2000] [--csv-rows 1000000] [--only long|runs|csv]
 
-Goals: memory grows by less than 20 MB, the cost per step stays flat.
+Also: 2000 short runs of the standard loop in one process (resident memory growth; goal under 10 MB) and the peak
+memory of writing a 10^6-row CSV (goal under 2x the table). Goals of the long run: memory grows by less than
+20 MB, the cost per step stays flat.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 
@@ -31,10 +34,64 @@ def resident_mb() -> float:
     return float("nan")
 
 
+def many_runs(runs: int) -> None:
+    """`runs` short runs (0.1 s, 100 steps) of the standard loop in one process: resident memory after each
+    tenth of them, and the growth per run (goal: under 10 MB for 2000 runs)."""
+    import gc
+
+    with tempfile.TemporaryDirectory() as build:
+        system = standard_closed_loop(build_controller(build), build_plant(build), CTRL, PLANT)
+        config = SimulationConfig(stop_time=0.1, step=H, progress=False)
+        for _ in range(20):  # warm-up: caches, first imports, extracted FMUs
+            simulate(system, config)
+        gc.collect()
+        base = resident_mb()
+        for k in range(1, runs + 1):
+            simulate(system, config)
+            if k % max(1, runs // 10) == 0:
+                gc.collect()
+                print(f"{k:>6d} runs  {resident_mb():7.1f} MB", flush=True)
+    growth = resident_mb() - base
+    print(f"{runs} runs: resident memory {growth:+.1f} MB ({growth * 1024 / runs:.1f} kB per run; goal: under 10 MB "
+          "for 2000 runs)")
+
+
+def csv_peak(rows: int) -> None:
+    """Peak Python memory (tracemalloc) while writing a `rows`-row table of the standard loop's 7 columns as CSV,
+    against the table's own size (goal: under 2x)."""
+    import tracemalloc
+
+    from cosim.results import write_csv
+
+    names = ["time"] + [f"c{k}" for k in range(6)]
+    table = np.zeros(rows, dtype=[(n, np.float64) for n in names])
+    table["time"] = np.arange(rows) * H
+    for k, n in enumerate(names[1:]):
+        table[n] = np.sin(np.arange(rows) * (k + 1) * 1e-3)
+    with tempfile.TemporaryDirectory() as folder:
+        tracemalloc.start()
+        write_csv(table, f"{folder}/r.csv")
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        size = os.path.getsize(f"{folder}/r.csv")
+    print(f"CSV of {rows} rows: file {size / 2 ** 20:.1f} MB, table {table.nbytes / 2 ** 20:.1f} MB, peak while "
+          f"writing {peak / 2 ** 20:.1f} MB = {peak / table.nbytes:.2f} x the table (goal < 2)")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1_000_000)
-    steps = parser.parse_args().steps
+    parser.add_argument("--runs", type=int, default=2000, help="short runs in one process for the memory check")
+    parser.add_argument("--csv-rows", type=int, default=1_000_000, help="rows of the CSV peak-memory check")
+    parser.add_argument("--only", choices=["long", "runs", "csv"], help="run one of the three checks")
+    options = parser.parse_args()
+    if options.only in (None, "runs"):
+        many_runs(options.runs)
+    if options.only in (None, "csv"):
+        csv_peak(options.csv_rows)
+    if options.only not in (None, "long"):
+        return
+    steps = options.steps
     chunk = max(1, steps // 10)
     samples = []  # (steps done, seconds, MB)
 
