@@ -13,6 +13,7 @@ from bad_input import refused
 from cosim.cli import main
 from cosim.report import report_markdown
 from cosim.scenarios.loader import ScenarioError, bundled_scenarios, load_scenario
+from cosim.scenarios.start_values import check_scenario_start_values
 from cosim.signals_file import read_signals_file
 from cosim.signals_schema import SignalsFileError
 
@@ -180,7 +181,10 @@ def test_bad_scenario_file_is_one_line_exit_2(tmp_path, capsys, text, named):
 
 @SETTINGS
 @given(index=st.integers(0, len(bundled_scenarios()) - 1), data=st.data(), value=junk)
-def test_scenarios_with_a_wrong_value_anywhere_are_refused_in_one_line(tmp_path, index, data, value):
+def test_scenarios_with_a_wrong_value_anywhere_are_refused_in_one_line(controller_fmu, plant_fmu, tmp_path, index,
+                                                                       data, value):
+    """Loading and the start-value checks (model description, dry initialization) raise nothing but ScenarioError."""
+    fmus = {"controller": controller_fmu.path, "plant": plant_fmu.path}
     source = bundled_scenarios()[index]
     document = yaml.safe_load(source.read_text())
     path = data.draw(st.sampled_from([p for p in _paths(document) if p and p != ("kind",)]))
@@ -188,7 +192,7 @@ def test_scenarios_with_a_wrong_value_anywhere_are_refused_in_one_line(tmp_path,
     target = tmp_path / "scenario.yaml"
     target.write_text(yaml.safe_dump(broken))
     try:
-        load_scenario(target)
+        check_scenario_start_values(load_scenario(target), fmus)
     except ScenarioError as error:
         assert "\n" not in str(error) and str(target) in str(error), str(error)
 

@@ -117,7 +117,8 @@ def check_scenario(data: dict, source: str) -> None:
         c.number(sim, "step", "simulation.", positive=True)
         c.number(sim, "stop_time", "simulation.", positive=True)
         _check_steps(c, sim["stop_time"], sim["step"], "simulation")
-        if sim.get("algorithm", "gauss-seidel") not in ALGORITHMS:
+        algorithm = sim.get("algorithm", "gauss-seidel")
+        if not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
             c.fail("simulation.algorithm", f"must be one of {sorted(ALGORITHMS)}, found {sim.get('algorithm')!r}")
     for key in ("plant", "controller"):
         if key in data and kind != "frequency":
