@@ -134,7 +134,7 @@ class _Reader:
                                            f"allowed: {list(ENTRY_KEYS)}")
         metrics = METRICS[self.kind]
         metric = entry.get("metric")
-        if metric is not None and metric not in metrics:
+        if metric is not None and (not isinstance(metric, str) or metric not in metrics):
             self.fail(f"{key}.metric", f"{metric!r} is not a metric of a {self.kind} scenario"
                                        f"{_suggest(metric, metrics)}; the metrics are {sorted(metrics)}")
         where = {**implied_where, **self.where(entry.get("where"), f"{key}.where")}
