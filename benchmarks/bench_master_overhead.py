@@ -1,95 +1,111 @@
-"""Cost per macro step of the master against a hand-written raw-ctypes loop, ecos and libcosim, measured side by
-side in one run on the same two FMUs: the closed loop controller + plant (ideal actuator), 1 ms step. Only the
-stepping is timed (instantiation and initialization are not): the master from its 1000th step to its last.
+"""Cost per macro step of the closed loop controller + plant (ideal actuator, 1 ms step), side by side in one run:
 
-    python benchmarks/bench_master_overhead.py [--seconds 20] [--rounds 3]
+    (a) Python loop + pythonfmu FMUs      (b) compiled loop + pythonfmu FMUs
+    (c) Python loop + native FMUs         (d) compiled loop + native FMUs
+    (e) ecos and (f) libcosim on each FMU kind
+    (g) the floor: a numba loop making the same FMI calls as (d) per step, with nothing recorded
 
-Prints microseconds per step and the ratios the issue sets goals for (master / raw <= 1.3; ecos / master and
-libcosim / master >= 8).
+Each line runs once per round, the rounds interleave the lines, and the table gives the median and the range
+(min-max) over the rounds, in microseconds per macro step. Only the stepping is timed (not instantiation or
+initialization). --load also measures every line with one core kept busy by a process the benchmark starts (and
+stops by its PID), and prints both tables.
+
+    python benchmarks/bench_master_overhead.py [--rounds 5] [--load]
+
+(b) runs pythonfmu FMUs in the compiled loop, which the master does not do by itself (pythonfmu 0.7.0 corrupts
+the heap at process exit after such runs, see cosim.compiled_loop.unsupported): this script therefore ends with
+os._exit after printing.
 """
 from __future__ import annotations
 
 import argparse
-import ctypes
+import os
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
+import cosim.compiled_loop as compiled_loop
 from cosim.execution import Observer, SimulationConfig, simulate
-from cosim.scenarios.standard_loop import RECORD, standard_closed_loop  # plant.q, plant.qd, plant.tau_act, ctrl.tau
+from cosim.scenarios.standard_loop import standard_closed_loop
 from fmu_src.build import build_controller
-from plants.build import build_plant
+from fmu_src.native_build import build_controller_native
+from plants.build import build_plant, build_plant_native
 
 H = 1e-3
 CTRL = {"q_des": 1.0, "law": 1, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05}
 PLANT = {"J": 0.187, "sea_wn": 0.0, "sea_delay": 0.0}
+STEPS = {"pythonfmu": 10_000, "native": 100_000}  # per run: enough for >= 0.1 s of stepping on either kind
 
 
-def run_master(ctrl_fmu, plant_fmu, steps):
-    """Seconds per step between the 1000th and the last step, and q."""
+def run_master(ctrl_fmu, plant_fmu, steps, loop):
+    """Seconds per step from the 1000th step to the last, and q."""
+    compiled_loop.ALLOW_PYTHONFMU = loop == "compiled"
     system = standard_closed_loop(ctrl_fmu, plant_fmu, CTRL, PLANT)
     marks = []
-    result = simulate(system, SimulationConfig(stop_time=steps * H, step=H, progress=False),
+    result = simulate(system, SimulationConfig(stop_time=steps * H, step=H, progress=False, loop=loop),
                       observers=[Observer(1000, lambda n, t: marks.append((n, time.perf_counter())))])
+    compiled_loop.ALLOW_PYTHONFMU = False
     (n0, t0), (n1, t1) = marks[0], marks[-1]
     return (t1 - t0) / (n1 - n0), result["plant.q"]
 
 
-def run_raw(ctrl_fmu, plant_fmu, steps):
-    """The FMI calls the master makes per Gauss-Seidel step and record, straight through ctypes: set the
-    controller's inputs, step it, get its torque, set the plant's command, step it, get the plant's feedback and
-    recorded outputs in one call (they are reused as the next step's feedback)."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
+def _floor_kernel():
+    from numba import njit
 
-    slaves, vr = [], {}
-    for name, path, values in (("ctrl", ctrl_fmu, CTRL), ("plant", plant_fmu, PLANT)):
-        md = read_model_description(str(path))
-        s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        s.instantiate()
-        vr[name] = {v.name: v.valueReference for v in md.modelVariables}
-        s.setupExperiment(startTime=0.0)
-        s.enterInitializationMode()
-        for k, v in values.items():
-            (s.setInteger if k == "law" else s.setReal)([vr[name][k]], [v])
-        slaves.append(s)
-    ctrl, plant = slaves
-    lib_c, lib_p = ctrl.dll, plant.dll
-    c, p = ctrl.component, plant.component
-    plant_names = ["q_meas", "qd_meas"] + [n.split(".")[1] for n in RECORD if n.startswith("plant.")]
-    plant_vr = (ctypes.c_uint * len(plant_names))(*[vr["plant"][n] for n in plant_names])
-    plant_out = (ctypes.c_double * len(plant_names))()
-    feedback_in = (ctypes.c_uint * 2)(vr["ctrl"]["q"], vr["ctrl"]["qd"])
-    tau_vr, cmd_vr, tau = (ctypes.c_uint * 1)(vr["ctrl"]["tau"]), (ctypes.c_uint * 1)(vr["plant"]["tau_cmd"]), \
-        (ctypes.c_double * 1)()
-    n_plant = len(plant_names)
-    table = np.empty((steps + 1, 1 + len(RECORD)))
-    plant.exitInitializationMode()
-    lib_p.fmi2GetReal(p, plant_vr, n_plant, plant_out)
-    lib_c.fmi2SetReal(c, feedback_in, 2, plant_out)
-    ctrl.exitInitializationMode()
-    lib_c.fmi2GetReal(c, tau_vr, 1, tau)
-    table[0] = [0.0, *plant_out[2:], tau[0]]
-    start = time.perf_counter()
-    for n in range(steps):
-        t = n * H
-        lib_c.fmi2SetReal(c, feedback_in, 2, plant_out)
-        if lib_c.fmi2DoStep(c, ctypes.c_double(t), ctypes.c_double(H), 1):
-            raise RuntimeError("controller step failed")
-        lib_c.fmi2GetReal(c, tau_vr, 1, tau)
-        lib_p.fmi2SetReal(p, cmd_vr, 1, tau)
-        if lib_p.fmi2DoStep(p, ctypes.c_double(t), ctypes.c_double(H), 1):
-            raise RuntimeError("plant step failed")
-        lib_p.fmi2GetReal(p, plant_vr, n_plant, plant_out)
-        table[n + 1] = [t + H, *plant_out[2:], tau[0]]
-    seconds = time.perf_counter() - start
-    for s in slaves:
-        s.terminate()
-        s.freeInstance()
-    return seconds / steps, table[:, 1]
+    from cosim._compiled_kernel import _call_do_step, _call_real_access
+
+    @njit(nogil=True)
+    def loop(steps, h, c, p, fc, fp, vr_fb, vr_tau, vr_cmd, vr_plant, fb, tau):
+        for n in range(steps):  # Gauss-Seidel: controller on the plant's readings, then the plant
+            t = n * h
+            _call_real_access(fc[1], c, vr_fb.ctypes.data, 2, fb.ctypes.data)
+            _call_do_step(fc[2], c, t, h, 1)
+            _call_real_access(fc[0], c, vr_tau.ctypes.data, 1, tau.ctypes.data)
+            _call_real_access(fp[1], p, vr_cmd.ctypes.data, 1, tau.ctypes.data)
+            _call_do_step(fp[2], p, t, h, 1)
+            _call_real_access(fp[0], p, vr_plant.ctypes.data, 2, fb.ctypes.data)
+        return fb[0]
+
+    return loop
+
+
+def run_floor(ctrl_fmu, plant_fmu, steps):
+    """The same six FMI calls per step as the master's Gauss-Seidel step, from numba, nothing recorded."""
+    import ctypes
+
+    from cosim.slave import FmuSlave
+
+    ctrl, plant = FmuSlave("ctrl", ctrl_fmu), FmuSlave("plant", plant_fmu)
+    try:
+        for slave, values in ((ctrl, CTRL), (plant, PLANT)):
+            slave.enter_initialization(0.0)
+            slave.set_start_values(values)
+        plant.exit_initialization()
+        ctrl.exit_initialization()
+
+        def address(f):
+            return ctypes.cast(f, ctypes.c_void_p).value
+
+        fns = [np.array([address(s.raw_get_real), address(s.raw_set_real), address(s._raw_do_step)],
+                        dtype=np.int64) for s in (ctrl, plant)]
+        vr = {s.name: {v.name: v.valueReference for v in s.md.modelVariables} for s in (ctrl, plant)}
+        u32 = np.uint32
+        args = (H, int(ctrl.component), int(plant.component), fns[0], fns[1],
+                np.array([vr["ctrl"]["q"], vr["ctrl"]["qd"]], dtype=u32), np.array([vr["ctrl"]["tau"]], dtype=u32),
+                np.array([vr["plant"]["tau_cmd"]], dtype=u32),
+                np.array([vr["plant"]["q_meas"], vr["plant"]["qd_meas"]], dtype=u32), np.zeros(2), np.zeros(1))
+        kernel = _floor_kernel()
+        kernel(1, *args)  # compile outside the timing
+        start = time.perf_counter()
+        kernel(steps, *args)
+        return (time.perf_counter() - start) / steps, None
+    finally:
+        ctrl.free()
+        plant.free()
 
 
 def run_ecos(ctrl_fmu, plant_fmu, steps):
@@ -107,10 +123,10 @@ def run_ecos(ctrl_fmu, plant_fmu, steps):
     start = time.perf_counter()
     sim.step(steps)
     seconds = time.perf_counter() - start
-    q = sim.get_real("plant::q")
     sim.terminate()
     sim.free()
-    return seconds / steps, q
+    structure.free()
+    return seconds / steps, None
 
 
 def run_libcosim(ctrl_fmu, plant_fmu, steps):
@@ -138,31 +154,76 @@ def run_libcosim(ctrl_fmu, plant_fmu, steps):
     return (time.perf_counter() - start) / (steps - 1), None
 
 
+LINES = {  # key: (label, runner)
+    "a": ("(a) Python loop", lambda c, p, n: run_master(c, p, n, "python")),
+    "b": ("(b) compiled loop", lambda c, p, n: run_master(c, p, n, "compiled")),
+    "e": ("(e) ecos", run_ecos),
+    "f": ("(f) libcosim", run_libcosim),
+    "g": ("(g) floor: numba FMI calls", run_floor),
+}
+ROWS = [("a", "pythonfmu"), ("b", "pythonfmu"), ("a", "native"), ("b", "native"), ("e", "pythonfmu"),
+        ("e", "native"), ("f", "pythonfmu"), ("f", "native"), ("g", "pythonfmu"), ("g", "native")]
+
+
+def measure(fmus: dict, rounds: int) -> dict:
+    """{(line, kind): [us per step per round]}; the lines interleave within each round."""
+    costs: dict = {}
+    trajectories: dict = {}
+    for _ in range(rounds):
+        for line, kind in ROWS:
+            per_step, q = LINES[line][1](*fmus[kind], STEPS[kind])
+            costs.setdefault((line, kind), []).append(per_step * 1e6)
+            if q is not None:
+                trajectories[(line, kind)] = q
+    q = list(trajectories.values())
+    assert all(np.array_equal(q[0][:len(x)], x[:len(q[0])]) for x in q), "the loops disagree"
+    return costs
+
+
+def table(costs: dict, state: str) -> str:
+    def cell(line, kind):
+        values = costs[(line, kind)]
+        return f"{statistics.median(values):9.2f} ({min(values):.2f}-{max(values):.2f})"
+
+    lines = [f"### {state}: us per macro step, median (range) over {len(costs[('a', 'native')])} rounds", "",
+             "| line | pythonfmu FMUs | native FMUs |", "|---|---|---|"]
+    labels = {"a": "(a)/(c) Python loop", "b": "(b)/(d) compiled loop", "e": "(e) ecos", "f": "(f) libcosim",
+              "g": "(g) floor: numba, same FMI calls, nothing recorded"}
+    for line in "abefg":
+        lines.append(f"| {labels[line]} | {cell(line, 'pythonfmu')} | {cell(line, 'native')} |")
+
+    def med(line, kind):
+        return statistics.median(costs[(line, kind)])
+
+    lines += ["", "ratios of medians (goals in brackets):",
+              f"- (d) / (g) native = {med('b', 'native') / med('g', 'native'):.2f}   [<= 1.5]",
+              f"- (b) / (g) pythonfmu = {med('b', 'pythonfmu') / med('g', 'pythonfmu'):.2f}   [<= 1.1]",
+              f"- ecos / (d) on native = {med('e', 'native') / med('b', 'native'):.1f}   [>= 3]",
+              f"- libcosim / (d) on native = {med('f', 'native') / med('b', 'native'):.1f}   [>= 3]",
+              f"- ecos / (b) on pythonfmu = {med('e', 'pythonfmu') / med('b', 'pythonfmu'):.2f}   [>= 1]",
+              f"- (a) / (d) = {med('a', 'pythonfmu') / med('b', 'native'):.0f}   [>= 100]"]
+    return "\n".join(lines)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=20.0, help="simulated time per run [s] (20)")
-    parser.add_argument("--rounds", type=int, default=3,
-                        help="raw loop and master run alternately this often; the fastest run of each counts (3)")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds per table (5)")
+    parser.add_argument("--load", action="store_true",
+                        help="also measure with one core kept busy by a load process, and print both tables")
     args = parser.parse_args()
-    steps = round(args.seconds / H)
     with tempfile.TemporaryDirectory() as build:
-        ctrl_fmu, plant_fmu = build_controller(build), build_plant(build)
-        costs, q = {}, {}
-        for _ in range(args.rounds):  # alternating, so that machine noise hits both alike
-            for name, run in (("raw ctypes loop", run_raw), ("phd-cosim master", run_master)):
-                per_step, q[name] = run(ctrl_fmu, plant_fmu, steps)
-                costs[name] = min(costs.get(name, per_step), per_step)
-        for name, run in (("ecos", run_ecos), ("libcosim", run_libcosim)):
-            costs[name], q[name] = run(ctrl_fmu, plant_fmu, steps)
-    for name, cost in costs.items():
-        print(f"{name:18s} {cost * 1e6:8.1f} us/step")
-    same = np.array_equal(q["raw ctypes loop"], q["phd-cosim master"])
-    print(f"master and raw loop give {'identical' if same else 'DIFFERENT'} trajectories; final q: master "
-          f"{q['phd-cosim master'][-1]:.12f}, ecos (Jacobi) {q['ecos']:.12f} rad")
-    master = costs["phd-cosim master"]
-    print(f"master / raw ctypes loop = {master / costs['raw ctypes loop']:.3f}   (goal <= 1.3)")
-    print(f"ecos / master            = {costs['ecos'] / master:.2f}    (goal >= 8)")
-    print(f"libcosim / master        = {costs['libcosim'] / master:.2f}    (goal >= 8)")
+        fmus = {"pythonfmu": (build_controller(build), build_plant(build)),
+                "native": (build_controller_native(build), build_plant_native(build))}
+        print(table(measure(fmus, args.rounds), "no added load"), flush=True)
+        if args.load:
+            load = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+            try:
+                print("\n" + table(measure(fmus, args.rounds), "one core kept busy by a load process"), flush=True)
+            finally:
+                load.kill()
+                load.wait()
+    sys.stdout.flush()
+    os._exit(0)  # see the module docstring: pythonfmu's exit-time double release after (b)
 
 
 if __name__ == "__main__":

@@ -36,13 +36,13 @@ def _call_do_step(typingctx, function, component, t, h, no_set_prior):
     return signature, codegen
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _fail(err, code, n, i, status, index):
     err[0], err[1], err[2], err[3], err[4] = code, n, i, status, index
     return False
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
     """Coupling.outputs_of: read component i's published values unless they are fresh; refuse a NaN."""
     if fresh[i]:
@@ -50,7 +50,7 @@ def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh
     count = out_len[i]
     if count:
         s = out_start[i]
-        status = _call_real_access(get_fn[i], comps[i], out_vr[s:].ctypes.data, count, out_vals[s:].ctypes.data)
+        status = _call_real_access(get_fn[i], comps[i], out_vr.ctypes.data + 4 * s, count, out_vals.ctypes.data + 8 * s)
         if status > 1:
             return _fail(err, GET_FAILED, n, i, status, 0)
         for k in range(count):
@@ -77,8 +77,8 @@ def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn,
         for g in range(sig_slave.shape[0]):
             i = sig_slave[g]
             s = sig_start[g]
-            status = _call_real_access(set_fn[i], comps[i], sig_vr[s:].ctypes.data, sig_len[g],
-                                       sig_vals[k, s:].ctypes.data)
+            status = _call_real_access(set_fn[i], comps[i], sig_vr.ctypes.data + 4 * s, sig_len[g],
+                                       sig_vals.ctypes.data + 8 * (k * sig_vals.shape[1] + s))
             if status > 1:
                 _fail(err, SIGNAL_SET_FAILED, n, i, status, 0)
                 return done
@@ -98,8 +98,8 @@ def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn,
             for i in range(n_slaves):  # send
                 if due[i]:
                     if w_len[i]:
-                        status = _call_real_access(set_fn[i], comps[i], in_vr[in_start[i]:].ctypes.data, in_len[i],
-                                                   in_vals[in_start[i]:].ctypes.data)
+                        status = _call_real_access(set_fn[i], comps[i], in_vr.ctypes.data + 4 * in_start[i], in_len[i],
+                                                   in_vals.ctypes.data + 8 * in_start[i])
                         if status > 1:
                             _fail(err, SET_FAILED, n, i, status, 0)
                             return done
@@ -149,7 +149,7 @@ def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn,
     return done
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len,
           in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
     """Coupling.pull: set component i's connected inputs to gain * source output + offset."""
@@ -160,8 +160,8 @@ def _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fre
         if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
             return False
         in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
-    status = _call_real_access(set_fn[i], comps[i], in_vr[in_start[i]:].ctypes.data, in_len[i],
-                               in_vals[in_start[i]:].ctypes.data)
+    status = _call_real_access(set_fn[i], comps[i], in_vr.ctypes.data + 4 * in_start[i], in_len[i],
+                               in_vals.ctypes.data + 8 * in_start[i])
     if status > 1:
         return _fail(err, SET_FAILED, n, i, status, 0)
     fresh[i] = 0

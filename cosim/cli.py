@@ -204,7 +204,7 @@ def _paper(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"phd-cosim paper: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    data = write_paper(args.out, workers=args.workers)
+    data = write_paper(args.out, workers=args.workers, fmus=args.fmus)
     print(f"{len(data['step'])} step runs, stability margins, impedance and loops in {data['runtime_s']:.1f} s "
           f"-> {args.out}/report.md, results.json and the figures")
     return EXIT_OK
@@ -285,6 +285,9 @@ def make_parser() -> argparse.ArgumentParser:
     paper.add_argument("--out", default="out/paper", help="output folder (default: out/paper)")
     paper.add_argument("--workers", type=integer(1, 64), default=2,
                        help="processes to run the scenarios in (2)")
+    paper.add_argument("--fmus", choices=("python", "native"), default="python",
+                       help="run on the pythonfmu FMUs (default, the product) or on their C twins (same numbers, "
+                            "faster)")
     paper.set_defaults(run=_paper)
 
     run = sub.add_parser("run", help="run one scenario file (or a bundled one by name) and write its results")

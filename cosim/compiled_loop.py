@@ -71,6 +71,8 @@ def unsupported(coupling, algorithm, retry, allow_pythonfmu: bool = False) -> st
 
 
 LOOPS = ("auto", "python", "compiled")
+ALLOW_PYTHONFMU = False
+"""Benchmarks only: let the compiled loop run pythonfmu FMUs too (see `unsupported` for why it does not)."""
 
 
 def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry) -> "CompiledLoop | None":
@@ -78,7 +80,7 @@ def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry)
     when `unsupported` finds nothing ('compiled' without numba is refused: it was asked for explicitly)."""
     if mode == "python":
         return None
-    reason = unsupported(coupling, algorithm, retry)
+    reason = unsupported(coupling, algorithm, retry, ALLOW_PYTHONFMU)
     if reason == "numba is not installed" and mode == "compiled":
         raise ValueError("loop = 'compiled' needs numba: pip install numba (or use loop = 'auto' or 'python')")
     return None if reason else CompiledLoop(coupling, algorithm, signals, recorder, every)
@@ -159,7 +161,7 @@ class CompiledLoop:
             n1 = min(n_steps, (n0 // limit + 1) * limit)
             for observer in observers:  # end the chunk after the first step an observer is due at
                 n1 = min(n1, (n0 // observer.every + 1) * observer.every)
-            times = np.array([grid(n) for n in range(n0, n1 + 1)], dtype=np.float64)
+            times = grid_times(grid, n0, n1)
             sig_vals = self._signal_values(times[:-1])
             rows = np.empty(((n1 - n0) // self.every + 1, 1 + len(self.rec_comp)))
             done = kernel(n0, n1, times, h, self.jacobi, self.order, self.settle, self.multiples, self.comps,
@@ -197,6 +199,20 @@ class CompiledLoop:
             slave.fail("fmi2DoStep", status)
         name = self.coupling.outputs[i].names[index]
         raise SimulationError(f"{slave.name}.{name} is NaN at t = {slave.time!r} s")
+
+
+EXACT = 2 ** 53  # integers below this convert to float64 exactly
+
+
+def grid_times(grid, n0: int, n1: int) -> np.ndarray:
+    """grid(n) for n = n0 .. n1 as float64. TimeGrid computes (start_ticks + n*step_ticks) / denominator with
+    Python's correctly rounded int / int; when both integers are below 2**53 they convert to float64 exactly and
+    numpy's correctly rounded division gives the same floats, 40x faster than calling grid(n)."""
+    last = abs(grid.start_ticks) + max(abs(n0), abs(n1)) * abs(grid.step_ticks)
+    if last >= EXACT or grid.denominator >= EXACT:
+        return np.array([grid(n) for n in range(n0, n1 + 1)], dtype=np.float64)
+    ticks = grid.start_ticks + np.arange(n0, n1 + 1, dtype=np.int64) * grid.step_ticks
+    return ticks.astype(np.float64) / float(grid.denominator)
 
 
 def _offsets(lengths: list[int]) -> tuple[np.ndarray, np.ndarray]:

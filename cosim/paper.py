@@ -16,7 +16,17 @@ from .scenarios.run import run_scenario
 ARRAYS = ("traces", "loops")  # figure data, not written to results.json
 
 
-def build_fmus(folder: Path) -> dict:
+FMU_KINDS = ("python", "native")
+
+
+def build_fmus(folder: Path, kind: str = "python") -> dict:
+    """The controller and plant FMUs the scenarios run on: 'python' (pythonfmu, the product) or 'native' (their C
+    twins, which give identical numbers; the master then runs its compiled loop)."""
+    if kind == "native":
+        from fmu_src.native_build import build_controller_native
+        from plants.build import build_plant_native
+
+        return {"controller": str(build_controller_native(folder)), "plant": str(build_plant_native(folder))}
     from fmu_src.build import build_controller
     from plants.build import build_plant
 
@@ -48,13 +58,15 @@ def json_results(results: list[dict]) -> dict:
     return merged
 
 
-def write_paper(out_dir, workers: int = 2, scenarios=None) -> dict:
-    """Run the scenarios (default: all of the paper's), write everything under out_dir; returns results.json."""
+def write_paper(out_dir, workers: int = 2, scenarios=None, fmus: str = "python") -> dict:
+    """Run the scenarios (default: all of the paper's) on the `fmus` kind of FMUs (see build_fmus), write
+    everything under out_dir; returns results.json."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    fmus = build_fmus(out / "fmu")
-    results = run_all(scenarios or bundled_scenarios(), fmus, workers)
+    if fmus not in FMU_KINDS:
+        raise ValueError(f"fmus = {fmus!r} is not known; choose one of {', '.join(FMU_KINDS)}")
+    results = run_all(scenarios or bundled_scenarios(), build_fmus(out / "fmu", fmus), workers)
     figures = [path.name for r in results for path in figures_for(r, out)]
     data = json_results(results)
     data["runtime_s"] = time.perf_counter() - start

@@ -143,3 +143,13 @@ def test_pythonfmu_fmus_run_in_the_python_loop(controller_fmu, plant_native_fmu,
     result = simulate(loop_system(controller_fmu, plant_native_fmu),
                       SimulationConfig(stop_time=0.2, step=1e-3, progress=False, loop="compiled"))
     assert len(result) == 201
+
+
+@pytest.mark.parametrize("start,step", [(0.0, 1e-3), (0.3, 0.1), (-2.5, 1 / 3), (1e6, 7e-5), (0.0, 2.0 ** -20)])
+def test_vectorized_grid_times_equal_the_time_grid(start, step):
+    from cosim.compiled_loop import grid_times
+    from cosim.time_grid import TimeGrid
+
+    grid = TimeGrid(start, step)
+    expected = np.array([grid(n) for n in range(12_340, 25_001)])
+    assert grid_times(grid, 12_340, 25_000).tobytes() == expected.tobytes()

@@ -94,3 +94,16 @@ def test_phd_is_the_more_lag_sensitive_controller(paper):
     s = paper[1]["stability"]
     assert s["PHD"]["largest_delay_s"]["boundary"] < s["PD"]["largest_delay_s"]["boundary"]
     assert s["PHD"]["lowest_bandwidth_hz"]["boundary"] > s["PD"]["lowest_bandwidth_hz"]["boundary"]
+
+
+@pytest.mark.slow
+def test_native_fmus_give_identical_numbers(paper, tmp_path):
+    """`paper --fmus native` (the C twins, compiled loop) writes the same results.json, every number equal."""
+    run = subprocess.run([sys.executable, "-m", "cosim.cli", "paper", "--fmus", "native", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    native = json.loads((tmp_path / "results.json").read_text())
+    python = dict(paper[1])
+    assert native.pop("runtime_s") > 0 and python.pop("runtime_s") > 0
+    assert native == python
+    assert len(native["step"]) == 22
