@@ -128,6 +128,7 @@ class CompiledLoop:
         self.rec_slot = np.array([slot for _, slot in coupling.record_slots], dtype=np.int64)
         self.fresh = np.zeros(n, dtype=np.int8)
         self.slave_time = np.zeros(n)
+        self.due = np.zeros(n, dtype=np.int64)  # which components step at the current macro step
         self.err = np.zeros(5, dtype=np.int64)
 
     def _load_state(self) -> None:
@@ -169,7 +170,7 @@ class CompiledLoop:
                           self.out_vals, self.fresh, self.in_vr, self.in_start, self.in_len, self.in_vals,
                           self.w_start, self.w_len, self.w_j, self.w_src, self.w_slot, self.w_gain, self.w_off,
                           self.sig_slave, self.sig_start, self.sig_len, self.sig_vr, sig_vals, self.rec_comp,
-                          self.rec_slot, self.every, rows, self.slave_time, self.err)
+                          self.rec_slot, self.every, rows, self.slave_time, self.due, self.err)
             self.recorder.extend_rows(rows[:done])
             self._store_state()
             if self.err[0] != OK_CODE:
