@@ -11,6 +11,7 @@ import json
 import math
 import os
 import sys
+from contextlib import contextmanager
 from typing import Sequence
 
 from cosim.cli_options import OneLineParser, finite, integer, join_negative_numbers, options_with_values
@@ -329,6 +330,30 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(BaseException):
+    """SIGTERM during a command that has no step boundaries to stop at (build, export-ssp, ...)."""
+
+
+def _raise_terminated(_signum, _frame):
+    raise _Terminated
+
+
+@contextmanager
+def _sigterm_unwinds():
+    """SIGTERM raises _Terminated inside the block (main thread only), then the previous handler is back."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
     PHD_COSIM_TRACEBACK=1 to see it)."""
@@ -343,12 +368,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         if args.command in INTERRUPTIBLE:
             return run_interruptible(args.run, args, f"phd-cosim {args.command}")
-        if release_signals():  # a signal arrived before the command began
-            return 130
-        return args.run(args)
+        held = release_signals()
+        if held:  # a signal arrived before the command began
+            return held
+        with _sigterm_unwinds():  # like Ctrl-C: temporary folders and .part files are removed on the way out
+            return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except _Terminated:
+        print(f"phd-cosim {args.command}: interrupted by SIGTERM", file=sys.stderr)
+        return 143
     except Exception as error:  # noqa: BLE001 - the last line of defence of a command-line tool
         if os.environ.get("PHD_COSIM_TRACEBACK"):
             raise

@@ -4,6 +4,7 @@ cleanup. A process killed outright (SIGKILL) cannot remove its own, so the first
 those of this tool whose process is gone (and that belong to this user); a running process's are never touched."""
 from __future__ import annotations
 
+import atexit
 import os
 import re
 import shutil
@@ -16,6 +17,16 @@ from .output_files import process_alive
 
 _PATTERN = re.compile(r"^phd-cosim-[a-z]+\.(\d+)\.[A-Za-z0-9_]+$")
 _swept = False
+_LIVE: set[str] = set()  # this process's folders not yet removed
+
+
+@atexit.register
+def remove_all() -> None:
+    """Remove every folder this process made and still has: the last guard when a signal's exception (SIGTERM,
+    Ctrl-C) struck between making a folder and the block that removes it, or in the middle of removing it."""
+    for folder in list(_LIVE):
+        shutil.rmtree(folder, ignore_errors=True)
+        _LIVE.discard(folder)
 
 
 def remove_stale_folders(parent=None) -> list[Path]:
@@ -44,7 +55,9 @@ def new_temporary_folder(what: str) -> str:
     if not _swept:
         _swept = True
         remove_stale_folders()
-    return tempfile.mkdtemp(prefix=f"phd-cosim-{what}.{os.getpid()}.")
+    folder = tempfile.mkdtemp(prefix=f"phd-cosim-{what}.{os.getpid()}.")
+    _LIVE.add(folder)
+    return folder
 
 
 @contextmanager
@@ -55,6 +68,7 @@ def temporary_folder(what: str) -> Iterator[str]:
         yield folder
     finally:
         shutil.rmtree(folder, ignore_errors=True)
+        _LIVE.discard(folder)
 
 
-__all__ = ["new_temporary_folder", "remove_stale_folders", "temporary_folder"]
+__all__ = ["new_temporary_folder", "remove_all", "remove_stale_folders", "temporary_folder"]
