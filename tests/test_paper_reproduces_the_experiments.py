@@ -156,3 +156,16 @@ def test_readme_quotes_the_overshoots_of_the_current_code(paper):
         values = [r["overshoot_pct"] for r in paper[1]["step"] if (r["case"], r["controller"]) == (case, controller)]
         text = " / ".join("0" if abs(v) < 0.005 else f"{v:.2f}" for v in values)
         assert text in readme, (case, controller, text)
+
+
+@pytest.mark.slow
+def test_native_fmus_give_identical_numbers(paper, tmp_path):
+    """`paper --fmus native` (the C twins, compiled loop) writes the same results.json, every number equal."""
+    run = subprocess.run([sys.executable, "-m", "cosim.cli", "paper", "--fmus", "native", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    native = json.loads((tmp_path / "results.json").read_text())
+    python = dict(paper[1])
+    assert native.pop("runtime_s") > 0 and python.pop("runtime_s") > 0
+    assert native == python
+    assert len(native["step"]) == 22
