@@ -181,8 +181,8 @@ def test_run_and_paper_show_a_progress_bar_unless_quiet(monkeypatch):
     import cosim.paper
 
     seen = []
-    monkeypatch.setattr(cosim.paper, "write_paper", lambda out, workers=2, scenarios=None, progress=False:
-                        seen.append(progress) or {"step": [], "runtime_s": 0.0})
+    monkeypatch.setattr(cosim.paper, "write_paper", lambda out, **options:
+                        seen.append(options.get("progress", False)) or {"step": [], "runtime_s": 0.0})
     assert cosim.cli.main(["paper", "--out", "unused"]) == 0
     assert cosim.cli.main(["paper", "--out", "unused", "--quiet"]) == 0
     assert cosim.cli.main(["run", "t1_t3_steps", "--out", "unused", "--quiet"]) == 0
