@@ -339,8 +339,10 @@ def _raise_terminated(_signum, _frame):
 
 
 @contextmanager
-def _sigterm_unwinds():
-    """SIGTERM raises _Terminated inside the block (main thread only), then the previous handler is back."""
+def _sigterm_unwinds(exiting: bool):
+    """SIGTERM raises _Terminated inside the block (main thread only). After it, the previous handler is back; or,
+    when the process `exiting` after the command, SIGTERM is ignored so that the exit's own cleanup (atexit:
+    extracted FMUs) is not cut short."""
     import signal
     import threading
 
@@ -351,13 +353,14 @@ def _sigterm_unwinds():
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN if exiting else previous)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
     PHD_COSIM_TRACEBACK=1 to see it)."""
     parser = make_parser()
+    as_program = argv is None  # `phd-cosim ...` / `python -m cosim.cli`: the process ends with the command
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = parser.parse_args(join_negative_numbers(argv, options_with_values(parser)))
@@ -371,7 +374,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         held = release_signals()
         if held:  # a signal arrived before the command began
             return held
-        with _sigterm_unwinds():  # like Ctrl-C: temporary folders and .part files are removed on the way out
+        with _sigterm_unwinds(exiting=as_program):  # like Ctrl-C: temporary folders and .part files are removed on the way out
             return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)

@@ -96,17 +96,16 @@ def atomic_path(path) -> Iterator[Path]:
     temporary = part_name(target)
     fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the kernel applies the umask
     try:
-        if keep_mode is not None:
-            os.fchmod(fd, keep_mode)
-        os.close(fd)
-        fd = -1
+        try:
+            if keep_mode is not None:
+                os.fchmod(fd, keep_mode)
+        finally:
+            os.close(fd)  # closed exactly once, even when a signal's exception strikes here
         yield temporary
         with open(temporary, "rb") as written:  # on disk before it takes the name
             os.fsync(written.fileno())
         os.replace(temporary, target)
     finally:
-        if fd >= 0:
-            os.close(fd)
         if os.path.lexists(temporary):
             os.remove(temporary)
 
