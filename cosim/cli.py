@@ -174,6 +174,10 @@ def _run(args: argparse.Namespace) -> int:
     path = Path(args.scenario)
     if not path.is_file() and (DATA / f"{args.scenario}.yaml").is_file():
         path = DATA / f"{args.scenario}.yaml"  # a bundled scenario by name, e.g. t1_t3_steps
+    from cosim.sweep.command import is_sweep_file, run_sweep_file
+
+    if is_sweep_file(path):
+        return run_sweep_file(str(path), args.out, command="run")
     from cosim.execution import PartialResultError
     from cosim.slave import SimulationError
 
@@ -232,6 +236,10 @@ def make_parser() -> argparse.ArgumentParser:
                      "t1_t3_steps, t4_hardware_steps, t4_stability, f1_frequency, hysteresis_loops")
     run.add_argument("--out", default="out/run", help="output folder (default: out/run)")
     run.set_defaults(run=_run)
+
+    from cosim.sweep.command import add_parser as add_sweep_parser
+
+    add_sweep_parser(sub)
 
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")
     match.add_argument("--k-pd", type=float, required=True, help="PD stiffness [N.m/rad]")

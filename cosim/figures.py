@@ -136,25 +136,6 @@ def bode(result: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
-def stability(result: dict, path: Path) -> Path:
-    """The actuator-lag margins of PHD and PD."""
-    plt = _plt()
-    fig, (bandwidth, delay) = plt.subplots(1, 2, figsize=(9, 3.6))
-    names = list(result["stability"])
-    bw = [result["stability"][n]["lowest_bandwidth_hz"]["boundary"] or np.nan for n in names]
-    dl = [1e3 * (result["stability"][n]["largest_delay_s"]["boundary"] or np.nan) for n in names]
-    bandwidth.bar(names, bw, color=[COLORS.get(n, "gray") for n in names])
-    bandwidth.set_ylabel("lowest SEA bandwidth that settles [Hz]")
-    delay.bar(names, dl, color=[COLORS.get(n, "gray") for n in names])
-    delay.set_ylabel("largest delay that settles [ms]")
-    for ax, values, unit in ((bandwidth, bw, "Hz"), (delay, dl, "ms")):
-        for i, v in enumerate(values):
-            ax.text(i, v, f"{v:.3g} {unit}", ha="center", va="bottom", fontsize=9)
-        ax.grid(alpha=0.3, axis="y")
-    fig.suptitle(f"{result['scenario']}: how much actuator lag each controller tolerates")
-    return _save(fig, path)
-
-
 def figures_for(result: dict, out: Path) -> list[Path]:
     """Every figure a scenario result has, written into `out`."""
     out.mkdir(parents=True, exist_ok=True)
@@ -167,7 +148,11 @@ def figures_for(result: dict, out: Path) -> list[Path]:
         return [step_grid(result, out / f"fig5_{_slug(name)}_steps.png")]
     if kind == "frequency":
         return [bode(result, out / f"fig7_{_slug(name)}_impedance.png")]
-    return [stability(result, out / f"{_slug(name)}.png")]
+    if kind == "sweep":
+        from .sweep.figures import design_map
+
+        return [design_map(m, out / f"map_{_slug(m['scenario'])}.png") for m in result["maps"] if m["figure"]]
+    return []  # stability: its margins are in report.md; the design maps draw the regions
 
 
 def _slug(name: str) -> str:

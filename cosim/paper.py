@@ -13,7 +13,7 @@ from .results import atomic_path
 from .scenarios.loader import bundled_scenarios
 from .scenarios.run import run_scenario
 
-ARRAYS = ("traces", "loops")  # figure data, not written to results.json
+ARRAYS = ("traces", "loops", "maps")  # figure data, not written to results.json
 
 
 def build_fmus(folder: Path) -> dict:
@@ -44,6 +44,7 @@ def json_results(results: list[dict]) -> dict:
             merged[key].extend(data.pop(key, []))
         for key in ("kind", "scenario", "source"):
             data.pop(key, None)
+        merged.setdefault("sweeps", {}).update(data.pop("sweeps", {}))
         merged.update(data)
     return merged
 

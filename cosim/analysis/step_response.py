@@ -44,6 +44,14 @@ def step_metrics(t: np.ndarray, q: np.ndarray, target: float, start: float = 0.0
     return StepMetrics(float(overshoot), float(t[peak]), frequency, settling)
 
 
+def settles(t: np.ndarray, q: np.ndarray, target: float, band: float, window: float) -> bool:
+    """The stability criterion of the hardware-like loop: over the last `window` seconds [s] of the record, q
+    stays finite and within band * |target| of the target (a loop that still rings or diverges fails it)."""
+    t, q = np.asarray(t, float), np.asarray(q, float)
+    error = np.abs(q[t >= t[-1] - window] - target)
+    return bool(np.all(np.isfinite(error)) and error.max() <= band * abs(target))
+
+
 def _crossings(t: np.ndarray, e: np.ndarray) -> list[float]:
     """Times where e changes sign, linearly interpolated between samples."""
     sign = np.sign(e)

@@ -13,6 +13,7 @@ REQUIRED = {
     "stability": ("name", "inertia", "target", "simulation", "settle", "controllers", "bandwidth_hz", "delay_s"),
     "frequency": ("name", "controller", "inertia", "position_input", "torque_input"),
     "hysteresis": ("name", "amplitude", "omega", "samples_per_period", "settings"),
+    "sweep": ("name", "system", "simulation", "parameters", "metrics"),  # checked by cosim.sweep.spec
 }
 
 
@@ -39,6 +40,11 @@ def load_scenario(path) -> dict:
     missing = [key for key in REQUIRED[kind] if key not in data]
     if missing:
         raise ScenarioError(f"{path}: a {kind} scenario needs the keys {missing}")
-    check_scenario(data, str(path))
+    if kind == "sweep":
+        from ..sweep.spec import check_sweep
+
+        check_sweep(data, str(path))
+    else:
+        check_scenario(data, str(path))
     data["source"] = str(path)
     return data

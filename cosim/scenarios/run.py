@@ -6,13 +6,15 @@ from .hysteresis import run_hysteresis
 from .loader import load_scenario
 from .stability import run_stability
 from .step import run_step
+from ..sweep.scenario import run_sweep_scenario
 
-RUNNERS = {"step": run_step, "stability": run_stability, "frequency": run_frequency, "hysteresis": run_hysteresis}
+RUNNERS = {"step": run_step, "stability": run_stability, "frequency": run_frequency, "hysteresis": run_hysteresis,
+           "sweep": run_sweep_scenario}
 
 
 def run_scenario(path, fmus: dict) -> dict:
     """The scenario's results; fmus: {'controller': PHDController.fmu, 'plant': ArmPlant.fmu}. Arrays for the
-    figures are under 'traces' / 'loops'; everything else is JSON data."""
+    figures are under 'traces' / 'loops' / 'maps'; everything else is JSON data."""
     scenario = load_scenario(path)
     result = RUNNERS[scenario["kind"]](scenario, fmus)
     result["source"] = scenario["source"]

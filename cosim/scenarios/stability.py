@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from ..analysis.step_response import settles as step_settles
 from ..execution import PartialResultError
 from .step import step_response
 
@@ -18,9 +17,8 @@ def settles(fmus: dict, scenario: dict, params: dict, plant: dict) -> bool:
         r = step_response(fmus, scenario, params, scenario["inertia"], plant)
     except PartialResultError:  # diverged until an FMU refused a non-finite value
         return False
-    tail = r["time"] >= r["time"][-1] - scenario["settle"]["window"]
-    error = np.abs(r["plant.q"][tail] - scenario["target"])
-    return bool(np.all(np.isfinite(error)) and error.max() <= scenario["settle"]["band"] * abs(scenario["target"]))
+    return step_settles(r["time"], r["plant.q"], scenario["target"], scenario["settle"]["band"],
+                        scenario["settle"]["window"])
 
 
 def bisect(ok, low: float, high: float, iterations: int, stable_above: bool) -> dict:

@@ -1,0 +1,92 @@
+"""`phd-cosim sweep FILE [--out DIR] [--scheduler ADDR] [--workers N] [--resume]` (and `phd-cosim run` on a sweep
+file): check everything, run the sweep on dask, print where the table is. Exit codes: 0 done (failed runs are
+rows of the table), 2 bad input, 130 interrupted, 143 terminated; --resume continues an interrupted sweep."""
+from __future__ import annotations
+
+import argparse
+import re
+import signal
+import sys
+from pathlib import Path
+
+import yaml
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/]+(:\d+)?/?$")
+
+
+def add_parser(sub) -> None:
+    sweep = sub.add_parser("sweep", help="run a kind: sweep scenario on dask (local cores or a cluster)")
+    sweep.add_argument("scenario", help="a kind: sweep .yaml, or the name of a bundled one (t4_map_bandwidth_delay)")
+    sweep.add_argument("--out", default=None, help="output folder (default: out/sweep/<file name>)")
+    sweep.add_argument("--scheduler", help="address of a running dask scheduler, e.g. tcp://10.0.0.5:8786 "
+                                           "(default: $DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    sweep.add_argument("--workers", type=int, help="worker processes of the local cluster (default: the cores); "
+                                                   "with --scheduler: wait for this many workers")
+    sweep.add_argument("--serial", action="store_true", help="run in this process, without dask")
+    sweep.add_argument("--resume", action="store_true", help="skip the runs already in the output folder")
+    sweep.add_argument("--dashboard", action="store_true", help="serve the local cluster's dashboard on :8787")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+    sweep.set_defaults(run=sweep_command)
+
+
+def is_sweep_file(path) -> bool:
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        return False
+    return isinstance(data, dict) and data.get("kind") == "sweep"
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    return run_sweep_file(args.scenario, args.out, scheduler=args.scheduler, workers=args.workers,
+                          resume=args.resume, serial=args.serial, dashboard=args.dashboard, quiet=args.quiet)
+
+
+def _terminated(signum, frame):
+    raise SystemExit(143)
+
+
+def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None, workers: int | None = None,
+                   resume: bool = False, serial: bool = False, dashboard: bool = False, quiet: bool = False,
+                   command: str = "sweep") -> int:
+    from ..scenarios.loader import DATA, ScenarioError, load_scenario
+    from .store import SweepOutputError
+
+    def fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
+        print(f"phd-cosim {command}: {' '.join(str(message).split())}", file=sys.stderr)
+        return code
+
+    path = Path(scenario)
+    if not path.is_file() and (DATA / f"{scenario}.yaml").is_file():
+        path = DATA / f"{scenario}.yaml"
+    if workers is not None and workers < 1:
+        return fail(f"--workers {workers}: must be an integer >= 1")
+    if scheduler is not None and not ADDRESS.match(scheduler):
+        return fail(f"--scheduler {scheduler!r}: expected an address like tcp://HOST:PORT")
+    try:
+        spec = load_scenario(path)
+    except ScenarioError as error:
+        return fail(error)
+    if spec["kind"] != "sweep":
+        return fail(f"{path}: kind = {spec['kind']!r}; `sweep` runs kind: sweep files (use `phd-cosim run`)")
+    folder = Path(out) if out else Path("out") / "sweep" / path.stem
+    if folder.exists() and not folder.is_dir():
+        return fail(f"--out {folder}: exists and is not a folder")
+    from .engine import run_sweep
+
+    previous = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        summary = run_sweep(spec, folder, scheduler=scheduler, workers=workers, resume=resume, serial=serial,
+                            progress=not quiet, dashboard=dashboard)
+    except (SweepOutputError, ValueError) as error:
+        return fail(error)
+    except OSError as error:  # the scheduler cannot be reached
+        return fail(f"cannot reach the dask scheduler {scheduler or ''}: {error}")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if not quiet:
+        print(f"{summary['runs']} runs ({summary['ran']} run now, {summary['skipped']} already done, "
+              f"{summary['failed']} failed) on {summary['workers']} workers, {summary['batch_size']} runs per task, "
+              f"in {summary['seconds']:.1f} s -> {folder}/results.csv, results.npz")
+    return EXIT_OK

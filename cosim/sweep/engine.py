@@ -1,0 +1,153 @@
+"""Run a sweep: serially in this process, or on dask.distributed (a LocalCluster on 127.0.0.1 with one
+single-threaded worker process per core by default, or an existing cluster by address). Batches are submitted in
+a bounded window and their rows streamed to the output folder as they finish."""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .batching import batch_size, batches, estimated_run_seconds
+from .plan import SweepPlan, make_plan
+from .runner import run_batch
+from .store import ResultStore
+
+RETRIES = 3  # a task whose worker died (or that raised) is rerun up to this many times elsewhere
+
+
+def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:
+    """What identifies the sweep's results: the spec (without its path) and the FMUs' hashes."""
+    content = json.dumps({k: v for k, v in spec.items() if k != "source"}, sort_keys=True, default=str)
+    digest = hashlib.sha256((content + "".join(sorted(files))).encode()).hexdigest()[:32]
+    metrics = list(plan.metrics) + list(plan.expressions)
+    return {"name": plan.name, "source": spec["source"], "spec_hash": digest, "runs": runs,
+            "parameters": list(plan.parameter_names), "metrics": metrics,
+            "columns": ["index", *plan.parameter_names, *metrics, "status", "error", "wall_time_s"]}
+
+
+def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None = None, resume: bool = False,
+              serial: bool = False, progress: bool = True, dashboard: bool = False, fmus: dict | None = None) -> dict:
+    """Every run of a checked sweep spec into `out` (results.csv, results.npz, sweep.json, parts/); returns
+    {'runs', 'failed', 'ran', 'skipped', 'seconds', 'batch_size', 'workers', 'out'}. fmus: the standard loop's
+    {'controller', 'plant'} FMUs if built already."""
+    out = Path(out)
+    started = time.perf_counter()
+    plan, files, columns = make_plan(spec, out / "fmu", fmus)
+    runs = len(next(iter(columns.values())))
+    store = ResultStore(out, manifest_of(spec, plan, files, runs), resume)
+    todo = ~store.done() if resume else np.ones(runs, dtype=bool)
+    steps = round(plan.stop_time / plan.step)
+    run_seconds = estimated_run_seconds(steps, len(plan.system.components))
+    ran = int(todo.sum())
+    with _bar(ran, progress) as bar:
+        try:
+            if serial:
+                size = batch_size(ran, 1, run_seconds, spec.get("batch_size"))
+                for first, stop in batches(todo, size):
+                    batch = run_batch(plan, files, first, _slice(columns, first, stop))
+                    store.add(batch)
+                    bar.update(stop - first)
+                used = 1
+            else:
+                with _client(scheduler, workers, dashboard) as client:
+                    used = max(1, len(client.scheduler_info()["workers"]))
+                    size = batch_size(ran, used, run_seconds, spec.get("batch_size"))
+                    _run_on_dask(client, plan, files, columns, todo, size, spec.get("retries", RETRIES), store,
+                                 bar)
+        finally:
+            store.flush()  # whatever finished is kept for --resume
+    summary = store.finish()
+    return {**summary, "ran": ran, "skipped": runs - ran, "seconds": time.perf_counter() - started,
+            "batch_size": size, "workers": used, "out": str(out)}
+
+
+def _slice(columns: dict, first: int, stop: int) -> dict:
+    return {name: column[first:stop] for name, column in columns.items()}
+
+
+def _run_on_dask(client, plan, files, columns, todo, size, retries, store, bar) -> None:
+    """Submit batches in a window of a few per worker, stream finished ones into the store; a batch that fails
+    as a whole (a worker died on every retry) is split into single runs, and a single run that still fails
+    becomes a row with its error."""
+    from distributed import as_completed
+
+    plan_future = client.scatter(plan, broadcast=True)
+    payload = {key: Path(path).read_bytes() for key, path in files.items()}
+    files_future = client.scatter(payload, broadcast=True)  # workers on other machines get the FMUs' bytes
+    window = max(4, 3 * len(client.scheduler_info()["workers"]))
+    pending = iter(batches(todo, size))
+    ranges = {}
+
+    def submit(first: int, stop: int, tries: int):
+        future = client.submit(run_batch, plan_future, files_future, first, _slice(columns, first, stop),
+                               retries=tries, pure=False, key=f"sweep-runs-{first}-{stop}-{time.time_ns()}")
+        ranges[future.key] = (first, stop)
+        return future
+
+    running = as_completed([submit(*r, retries) for r in _take(pending, window)], with_results=False)
+    for future in running:
+        first, stop = ranges.pop(future.key)
+        if future.status == "finished":
+            store.add(future.result())
+            bar.update(stop - first)
+        elif stop - first > 1:
+            for i in range(first, stop):
+                running.add(submit(i, i + 1, 0))
+        else:
+            store.add(_failed_row(plan, columns, first, future.exception()))
+            bar.update(1)
+        future.release()
+        for r in _take(pending, 1):
+            running.add(submit(*r, retries))
+
+
+def _take(iterator, count: int) -> list:
+    taken = []
+    for item in iterator:
+        taken.append(item)
+        if len(taken) == count:
+            break
+    return taken
+
+
+def _failed_row(plan: SweepPlan, columns: dict, index: int, error) -> dict:
+    """The row of a run whose task could not complete (its worker process died on it)."""
+    row = {"index": np.array([index], dtype=np.int64)}
+    row.update({name: column[index:index + 1] for name, column in columns.items()})
+    for name in list(plan.metrics) + list(plan.expressions):
+        row[name] = np.array([np.nan])
+    text = " ".join(f"{type(error).__name__}: {error}".split())
+    row.update(status=np.array(["failed"], dtype=object), error=np.array([text], dtype=object),
+               wall_time_s=np.array([np.nan]))
+    return row
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None, dashboard: bool):
+    """A dask Client: to `scheduler` (or DASK_SCHEDULER_ADDRESS), else to a LocalCluster on 127.0.0.1 with
+    `workers` (default: the cores) single-threaded worker processes and no dashboard unless asked."""
+    from distributed import Client, LocalCluster
+
+    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    if address:
+        with Client(address, timeout="20s") as client:
+            if workers:
+                client.wait_for_workers(workers, timeout=60)
+            yield client
+        return
+    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                      host="127.0.0.1", dashboard_address=":8787" if dashboard else None) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+def _bar(total: int, progress: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", leave=False, disable=not (progress and sys.stderr.isatty()))

@@ -1,0 +1,100 @@
+"""What every worker needs to run any run of a sweep, as picklable data: the base system with its FMUs named by
+content hash (workers on other machines get the bytes, not a path), the simulation settings and the metrics."""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from ..system import System
+from .expressions import parse_expression, variables
+from .metrics import recorded_for
+from .parameters import parameter_columns
+from .spec import OBSERVE_DEFAULTS, STANDARD_LOOP
+
+STEP_INPUT = "ctrl.q_des"
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """system: components' `fmu` are content hashes (keys of the FMU files); start values in `presets[name]` are
+    applied to component `ctrl` when parameter `controller` selects them. Times in seconds."""
+
+    name: str
+    system: System
+    stop_time: float
+    step: float
+    algorithm: str
+    step_input: str
+    target: float
+    step_time: float
+    metrics: tuple
+    expressions: dict
+    observe: dict
+    settle: dict
+    presets: dict = field(default_factory=dict)
+    parameter_names: tuple = ()
+
+
+def fmu_key(path) -> str:
+    """Content hash of an FMU file: the name workers cache it under."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()[:32]
+
+
+def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None) -> System:
+    """The standard loop (the FMUs `fmus` {'controller', 'plant'}, else built into fmu_dir) or the SSP named by
+    `system` (relative to the sweep file), with the signals file beside the SSP if there is one."""
+    if spec["system"] == STANDARD_LOOP:
+        from ..paper import build_fmus
+        from ..scenarios.standard_loop import standard_closed_loop
+
+        fmus = fmus or build_fmus(fmu_dir)
+        return standard_closed_loop(fmus["controller"], fmus["plant"])
+    from ..signals_file import read_signals_file, signals_file_for
+    from ..ssp import read_ssp
+
+    path = Path(spec["source"]).parent / spec["system"]
+    system = read_ssp(path, fmu_dir)
+    if signals_file_for(path).is_file():
+        signals, record = read_signals_file(signals_file_for(path))
+        system = replace(system, signals=signals, record=record or system.record)
+    return system
+
+
+def make_plan(spec: dict, fmu_dir, fmus: dict | None = None) -> tuple[SweepPlan, dict[str, str], dict]:
+    """(plan, {fmu key: local path}, parameter columns) of a checked sweep spec."""
+    system = base_system(spec, Path(fmu_dir), fmus)
+    fixed = spec.get("start_values", {})
+    known = {c.name for c in system.components}
+    for name in fixed:
+        if name not in known:
+            raise ValueError(f"{spec['source']}: start_values.{name}: no component {name!r}; the system has "
+                             f"{sorted(known)}")
+    files = {fmu_key(c.fmu): str(c.fmu) for c in system.components}
+    components = tuple(replace(c, fmu=Path(fmu_key(c.fmu)), start_values={**c.start_values, **fixed.get(c.name, {})})
+                       for c in system.components)
+    observe = {**OBSERVE_DEFAULTS, **spec.get("observe", {})}
+    expressions = {name: text for name, text in spec.get("expressions", {}).items()}
+    record = recorded_for(spec["metrics"], observe)
+    for text in expressions.values():
+        record |= variables(parse_expression(text))
+    step = spec.get("step", {})
+    sim = spec["simulation"]
+    columns = parameter_columns(spec["parameters"])
+    for name in columns:
+        component = name.partition(".")[0]
+        if name not in ("controller", "step.target", "step.time") and component not in known:
+            raise ValueError(f"{spec['source']}: parameters: {name}: no component {component!r}; the system has "
+                             f"{sorted(known)}")
+    plan = SweepPlan(name=spec["name"], system=replace(system, components=components, record=tuple(sorted(record))),
+                     stop_time=float(sim["stop_time"]), step=float(sim["step"]),
+                     algorithm=sim.get("algorithm", "gauss-seidel"), step_input=step.get("input", STEP_INPUT),
+                     target=float(step.get("target", 1.0)), step_time=float(step.get("time", 0.0)),
+                     metrics=tuple(spec["metrics"]), expressions=expressions, observe=observe,
+                     settle={"band": 0.05, "window": 1.0, **spec.get("settle", {})},
+                     presets=dict(spec.get("controllers", {})), parameter_names=tuple(columns))
+    return plan, files, columns

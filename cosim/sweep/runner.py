@@ -1,0 +1,104 @@
+"""The worker side of a sweep: runs of one batch, one simulation after another in this process, each turned
+into one row (parameters, metrics, status, error text, wall time); a failing run records its error."""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..execution import PartialResultError, SimulationConfig, simulate
+from ..signals import Step
+from .expressions import evaluate, parse_expression
+from .metrics import compute_metrics
+from .plan import SweepPlan
+
+_FILES: dict[str, str] = {}  # fmu key -> local file, once per worker process
+
+
+def local_fmu(key: str, source) -> str:
+    """A local path of the FMU `key`: `source` is its path (same machine) or its bytes (written once per process
+    into a cache folder, named by the hash, so the master extracts it once per process too)."""
+    if key in _FILES:
+        return _FILES[key]
+    if isinstance(source, (str, os.PathLike)):
+        _FILES[key] = str(source)
+        return _FILES[key]
+    folder = Path(tempfile.gettempdir()) / f"phd-cosim-sweep-{os.getuid() if hasattr(os, 'getuid') else 0}"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"{key}.fmu"
+    if not path.is_file() or path.stat().st_size != len(source):
+        temporary = folder / f".{key}.{os.getpid()}.tmp"
+        temporary.write_bytes(source)
+        os.replace(temporary, path)
+    _FILES[key] = str(path)
+    return _FILES[key]
+
+
+def run_values(plan: SweepPlan, values: dict) -> tuple[dict, float, float]:
+    """({component: start values}, target, step time) of one run with parameter `values`."""
+    starts = {c.name: dict(c.start_values) for c in plan.system.components}
+    target, step_time = plan.target, plan.step_time
+    if "controller" in values:
+        starts.setdefault("ctrl", {}).update(plan.presets[str(values["controller"])])
+    for name, value in values.items():
+        if name == "step.target":
+            target = float(value)
+        elif name == "step.time":
+            step_time = float(value)
+        elif name != "controller":
+            component, _, variable = name.partition(".")
+            starts.setdefault(component, {})[variable] = value
+    return starts, target, step_time
+
+
+def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
+    """One run's metrics and status: {metric: float, 'status': 'ok' | 'failed', 'error': text}."""
+    starts, target, step_time = run_values(plan, values)
+    component, _, variable = plan.step_input.partition(".")
+    signals = dict(plan.system.signals)
+    if step_time == 0.0:
+        starts.setdefault(component, {})[variable] = target  # a step at t = 0 is the input's start value
+    else:
+        signals[plan.step_input] = Step(step_time, after=target)
+    components = tuple(replace(c, fmu=Path(local_fmu(str(c.fmu), files[str(c.fmu)])), start_values=starts[c.name])
+                       for c in plan.system.components)
+    system = replace(plan.system, components=components, signals=signals)
+    names = list(plan.metrics) + list(plan.expressions)
+    try:
+        record = simulate(system, SimulationConfig(stop_time=plan.stop_time, step=plan.step,
+                                                   algorithm=plan.algorithm, progress=False))
+        row = compute_metrics(record, plan.metrics, plan.observe, target, step_time, plan.settle)
+        for name, text in plan.expressions.items():
+            row[name] = evaluate(parse_expression(text), record)
+        return {**row, "status": "ok", "error": ""}
+    except Exception as error:  # noqa: BLE001 - a failing run is a row, the sweep goes on
+        row = {name: math.nan for name in names}
+        if isinstance(error, PartialResultError) and "stable" in row:
+            row["stable"] = 0.0  # diverged until an FMU refused a non-finite value: not stable
+        return {**row, "status": "failed", "error": " ".join(f"{type(error).__name__}: {error}".split())}
+
+
+def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict) -> dict:
+    """Runs first, first + 1, ... with columns {parameter: values of these runs}; returns the batch as columns:
+    {'index': ..., parameters..., metrics..., 'status', 'error', 'wall_time_s'}."""
+    count = len(next(iter(columns.values()))) if columns else 1
+    rows = []
+    for i in range(count):
+        values = {name: _plain(column[i]) for name, column in columns.items()}
+        start = time.perf_counter()
+        row = run_one(plan, files, values)
+        rows.append({**row, "wall_time_s": time.perf_counter() - start})
+    batch = {"index": np.arange(first, first + count, dtype=np.int64)}
+    batch.update({name: np.asarray(column) for name, column in columns.items()})
+    for key in rows[0]:
+        batch[key] = np.array([r[key] for r in rows], dtype=object if key in ("status", "error") else float)
+    return batch
+
+
+def _plain(value):
+    return str(value) if isinstance(value, np.str_) else float(value)

@@ -1,0 +1,143 @@
+"""The output folder of a sweep: rows streamed into part files as batches finish (so the client holds at most
+one part's rows), the runs already done for --resume, and the final table in parameter order (CSV and npz),
+written column by column through memory maps, never all rows in memory.
+
+Layout: sweep.json (what was swept: a hash of the spec, the run count, the columns), parts/part-NNNNNN.npz (rows
+in finishing order, each with its run index), results.csv and results.npz (one row per run, run order)."""
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..results import atomic_path
+
+TEXT_COLUMNS = ("status", "error")
+FLUSH_ROWS = 2000  # rows buffered in the client before they go to a part file
+
+
+class SweepOutputError(ValueError):
+    """The output folder holds another sweep's results (refused, so --resume never mixes two sweeps)."""
+
+
+class ResultStore:
+    def __init__(self, out, manifest: dict, resume: bool):
+        self.out = Path(out)
+        self.parts = self.out / "parts"
+        self.manifest = manifest
+        self.buffer: list[dict] = []
+        self.buffered = 0
+        self.out.mkdir(parents=True, exist_ok=True)
+        path = self.out / "sweep.json"
+        if path.is_file():
+            old = json.loads(path.read_text())
+            if resume and old.get("spec_hash") != manifest["spec_hash"]:
+                raise SweepOutputError(f"{self.out}: --resume: the folder holds the results of another sweep (its "
+                                       f"sweep.json has another spec hash); use a new --out")
+            if not resume:
+                shutil.rmtree(self.parts, ignore_errors=True)  # a fresh sweep replaces the old results
+        elif resume and self.parts.is_dir():
+            raise SweepOutputError(f"{self.out}: --resume: no sweep.json in the folder")
+        self.parts.mkdir(exist_ok=True)
+        with atomic_path(path) as temporary:
+            temporary.write_text(json.dumps(manifest, indent=1))
+
+    def done(self) -> np.ndarray:
+        """done[i]: run i is in a part file already."""
+        done = np.zeros(self.manifest["runs"], dtype=bool)
+        for part in self._part_files():
+            with np.load(part) as data:
+                done[data["index"]] = True
+        return done
+
+    def add(self, batch: dict) -> None:
+        """Buffer a finished batch (columns); write a part file once FLUSH_ROWS rows are waiting."""
+        self.buffer.append(batch)
+        self.buffered += len(batch["index"])
+        if self.buffered >= FLUSH_ROWS:
+            self.flush()
+
+    def flush(self) -> None:
+        if not self.buffer:
+            return
+        columns = {name: np.concatenate([b[name] for b in self.buffer]) for name in self.buffer[0]}
+        for name in TEXT_COLUMNS:
+            columns[name] = columns[name].astype(str)
+        number = len(self._part_files())
+        while (self.parts / f"part-{number:06d}.npz").exists():
+            number += 1
+        with atomic_path(self.parts / f"part-{number:06d}.npz") as temporary:
+            with open(temporary, "wb") as f:
+                np.savez(f, **columns)
+        self.buffer, self.buffered = [], 0
+
+    def _part_files(self) -> list[Path]:
+        return sorted(self.parts.glob("part-*.npz"))
+
+    def finish(self) -> dict:
+        """Write results.csv and results.npz in run order; returns {'runs', 'failed', 'columns'}."""
+        self.flush()
+        names, n = self.manifest["columns"], self.manifest["runs"]
+        parts = self._part_files()
+        widths = {name: 1 for name in TEXT_COLUMNS}
+        dtypes: dict[str, np.dtype] = {}
+        seen = np.zeros(n, dtype=bool)
+        for part in parts:  # pass 1: coverage and the widths of the text columns
+            with np.load(part) as data:
+                seen[data["index"]] = True
+                for name in names:
+                    column = data[name]
+                    if column.dtype.kind == "U":
+                        widths[name] = max(widths.get(name, 1), column.dtype.itemsize // 4)
+                    else:
+                        dtypes.setdefault(name, column.dtype)
+        if not seen.all():
+            raise RuntimeError(f"{self.out}: {int((~seen).sum())} runs have no row (first: run "
+                               f"{int(np.argmin(seen))})")
+        work = self.out / ".final"
+        shutil.rmtree(work, ignore_errors=True)
+        work.mkdir()
+        maps = {name: np.lib.format.open_memmap(work / f"{name}.npy", mode="w+", shape=(n,),
+                                                dtype=dtypes.get(name, np.dtype(f"<U{widths.get(name, 1)}")))
+                for name in names}
+        for part in parts:  # pass 2: every row to its run's place
+            with np.load(part) as data:
+                index = data["index"]
+                for name in names:
+                    maps[name][index] = data[name]
+        failed = int(np.count_nonzero(maps["status"] != "ok"))
+        for array in maps.values():
+            array.flush()
+        self._write_csv(maps, names)
+        with atomic_path(self.out / "results.npz") as temporary:
+            with zipfile.ZipFile(temporary, "w", zipfile.ZIP_STORED, allowZip64=True) as archive:
+                for name in names:
+                    archive.write(work / f"{name}.npy", f"{name}.npy")
+        del maps
+        shutil.rmtree(work, ignore_errors=True)
+        return {"runs": n, "failed": failed, "columns": names}
+
+    def _write_csv(self, maps: dict, names: list, block: int = 4096) -> None:
+        n = self.manifest["runs"]
+        with atomic_path(self.out / "results.csv") as temporary:
+            with open(temporary, "w", newline="") as f:
+                writer = csv.writer(f)
+                writer.writerow(names)
+                for start in range(0, n, block):
+                    columns = [maps[name][start:start + block].tolist() for name in names]
+                    writer.writerows(zip(*[[_text(v) for v in column] for column in columns]))
+
+
+def _text(value) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def read_results(out) -> dict[str, np.ndarray]:
+    """The final table of a sweep folder as {column: array}, in run order."""
+    with np.load(Path(out) / "results.npz") as data:
+        return {name: data[name] for name in data.files}
+
