@@ -37,14 +37,14 @@ def load_scenario(path) -> dict:
     kind = data.get("kind")
     if kind not in REQUIRED:
         raise ScenarioError(f"{path}: kind = {kind!r} is not known; it must be one of {sorted(REQUIRED)}")
-    missing = [key for key in REQUIRED[kind] if key not in data]
-    if missing:
-        raise ScenarioError(f"{path}: a {kind} scenario needs the keys {missing}")
-    if kind == "sweep":
+    if kind == "sweep":  # its own checks: unknown keys first (did-you-mean), then the required ones
         from ..sweep.spec import check_sweep
 
         check_sweep(data, str(path))
-    else:
+    missing = [key for key in REQUIRED[kind] if key not in data]
+    if missing:
+        raise ScenarioError(f"{path}: a {kind} scenario needs the keys {missing}")
+    if kind != "sweep":
         check_scenario(data, str(path))
     data["source"] = str(path)
     return data

@@ -7,7 +7,9 @@ import contextlib
 import hashlib
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -38,7 +40,7 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
     {'controller', 'plant'} FMUs if built already."""
     out = Path(out)
     started = time.perf_counter()
-    plan, files, columns = make_plan(spec, out / "fmu", fmus)
+    plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)
     runs = len(next(iter(columns.values())))
     store = ResultStore(out, manifest_of(spec, plan, files, runs), resume)
     todo = ~store.done() if resume else np.ones(runs, dtype=bool)
@@ -48,12 +50,8 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
     with _bar(ran, progress) as bar:
         try:
             if serial:
-                size = batch_size(ran, 1, run_seconds, spec.get("batch_size"))
-                for first, stop in batches(todo, size):
-                    batch = run_batch(plan, files, first, _slice(columns, first, stop))
-                    store.add(batch)
-                    bar.update(stop - first)
-                used = 1
+                size, used = batch_size(ran, 1, run_seconds, spec.get("batch_size")), 1
+                _run_serially(plan, files, columns, todo, size, store, bar)
             else:
                 with _client(scheduler, workers, dashboard) as client:
                     used = max(1, len(client.scheduler_info()["workers"]))
@@ -65,6 +63,28 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
     summary = store.finish()
     return {**summary, "ran": ran, "skipped": runs - ran, "seconds": time.perf_counter() - started,
             "batch_size": size, "workers": used, "out": str(out)}
+
+
+def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
+    """Batches in this process. SIGINT / SIGTERM end the sweep after the run in progress (a signal landing inside
+    a pythonfmu FMU would otherwise turn into that run's fmi2Fatal): KeyboardInterrupt / SystemExit(143)."""
+    received: list[int] = []
+    handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        for number in (signal.SIGINT, signal.SIGTERM):
+            handlers[number] = signal.signal(number, lambda signum, frame: received.append(signum))
+    try:
+        for first, stop in batches(todo, size):
+            batch = run_batch(plan, files, first, _slice(columns, first, stop), should_stop=lambda: bool(received))
+            store.add(batch)
+            bar.update(len(batch["index"]))
+            if received:
+                break
+    finally:
+        for number, handler in handlers.items():
+            signal.signal(number, handler)
+    if received:
+        raise KeyboardInterrupt if received[0] == signal.SIGINT else SystemExit(143)
 
 
 def _slice(columns: dict, first: int, stop: int) -> dict:

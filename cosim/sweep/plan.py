@@ -10,7 +10,7 @@ from ..system import System
 from .expressions import parse_expression, variables
 from .metrics import recorded_for
 from .parameters import parameter_columns
-from .spec import OBSERVE_DEFAULTS, STANDARD_LOOP
+from .spec import OBSERVE_DEFAULTS, STANDARD_LOOP, settle_of
 
 STEP_INPUT = "ctrl.q_des"
 
@@ -45,13 +45,17 @@ def fmu_key(path) -> str:
     return digest.hexdigest()[:32]
 
 
-def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None) -> System:
-    """The standard loop (the FMUs `fmus` {'controller', 'plant'}, else built into fmu_dir) or the SSP named by
-    `system` (relative to the sweep file), with the signals file beside the SSP if there is one."""
+def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None, reuse: bool = False) -> System:
+    """The standard loop (the FMUs `fmus` {'controller', 'plant'}, else the ones in fmu_dir if `reuse` and they
+    are there, else built into fmu_dir) or the SSP named by `system` (relative to the sweep file), with the
+    signals file beside the SSP if there is one."""
     if spec["system"] == STANDARD_LOOP:
         from ..paper import build_fmus
         from ..scenarios.standard_loop import standard_closed_loop
 
+        built = {"controller": fmu_dir / "PHDController.fmu", "plant": fmu_dir / "ArmPlant.fmu"}
+        if not fmus and reuse and all(p.is_file() for p in built.values()):
+            fmus = built  # --resume: the FMUs the first runs used (a rebuild differs in its zip timestamps)
         fmus = fmus or build_fmus(fmu_dir)
         return standard_closed_loop(fmus["controller"], fmus["plant"])
     from ..signals_file import read_signals_file, signals_file_for
@@ -65,9 +69,9 @@ def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None) -> System:
     return system
 
 
-def make_plan(spec: dict, fmu_dir, fmus: dict | None = None) -> tuple[SweepPlan, dict[str, str], dict]:
+def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False) -> tuple[SweepPlan, dict, dict]:
     """(plan, {fmu key: local path}, parameter columns) of a checked sweep spec."""
-    system = base_system(spec, Path(fmu_dir), fmus)
+    system = base_system(spec, Path(fmu_dir), fmus, reuse)
     fixed = spec.get("start_values", {})
     known = {c.name for c in system.components}
     for name in fixed:
@@ -95,6 +99,6 @@ def make_plan(spec: dict, fmu_dir, fmus: dict | None = None) -> tuple[SweepPlan,
                      algorithm=sim.get("algorithm", "gauss-seidel"), step_input=step.get("input", STEP_INPUT),
                      target=float(step.get("target", 1.0)), step_time=float(step.get("time", 0.0)),
                      metrics=tuple(spec["metrics"]), expressions=expressions, observe=observe,
-                     settle={"band": 0.05, "window": 1.0, **spec.get("settle", {})},
+                     settle=settle_of(spec),
                      presets=dict(spec.get("controllers", {})), parameter_names=tuple(columns))
     return plan, files, columns

@@ -77,24 +77,30 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
             row[name] = evaluate(parse_expression(text), record)
         return {**row, "status": "ok", "error": ""}
     except Exception as error:  # noqa: BLE001 - a failing run is a row, the sweep goes on
+        if "KeyboardInterrupt" in str(error):  # Ctrl-C landed in a pythonfmu FMU: not the run's failure
+            raise KeyboardInterrupt from None
         row = {name: math.nan for name in names}
         if isinstance(error, PartialResultError) and "stable" in row:
             row["stable"] = 0.0  # diverged until an FMU refused a non-finite value: not stable
         return {**row, "status": "failed", "error": " ".join(f"{type(error).__name__}: {error}".split())}
 
 
-def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict) -> dict:
+def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_stop=None) -> dict:
     """Runs first, first + 1, ... with columns {parameter: values of these runs}; returns the batch as columns:
-    {'index': ..., parameters..., metrics..., 'status', 'error', 'wall_time_s'}."""
+    {'index': ..., parameters..., metrics..., 'status', 'error', 'wall_time_s'}. should_stop() is asked after
+    every run: when true the batch ends early with the runs done so far."""
     count = len(next(iter(columns.values()))) if columns else 1
     rows = []
     for i in range(count):
+        if rows and should_stop and should_stop():
+            break
         values = {name: _plain(column[i]) for name, column in columns.items()}
         start = time.perf_counter()
         row = run_one(plan, files, values)
         rows.append({**row, "wall_time_s": time.perf_counter() - start})
+    count = len(rows)
     batch = {"index": np.arange(first, first + count, dtype=np.int64)}
-    batch.update({name: np.asarray(column) for name, column in columns.items()})
+    batch.update({name: np.asarray(column[:count]) for name, column in columns.items()})
     for key in rows[0]:
         batch[key] = np.array([r[key] for r in rows], dtype=object if key in ("status", "error") else float)
     return batch

@@ -63,6 +63,13 @@ class _Check:
             self.fail(key, f"{name!r} is not of the form component.variable")
 
 
+def settle_of(data: dict) -> dict:
+    """The `stable` criterion: band [fraction of the step] and window [s]; by default 5 % over the last second,
+    or over the last fifth of runs shorter than 5 s."""
+    window = min(1.0, 0.2 * data["simulation"]["stop_time"])
+    return {"band": 0.05, "window": window, **(data.get("settle") or {})}
+
+
 def check_sweep(data: dict, source: str) -> None:
     """Raise SweepSpecError (one line: file, key, value, what is allowed) on anything wrong in a sweep file."""
     c = _Check(source)
@@ -97,8 +104,9 @@ def check_sweep(data: dict, source: str) -> None:
     settle = c.mapping(data, "settle")
     c.keys(settle, {"band", "window"}, "settle.")
     c.number(settle.get("band", 0.05), "settle.band", positive=True)
-    if c.number(settle.get("window", 1.0), "settle.window", positive=True) > stop:
-        c.fail("settle.window", f"must not exceed simulation.stop_time = {stop!r}, found {settle['window']!r}")
+    window = c.number(settle_of(data)["window"], "settle.window", positive=True)
+    if window > stop:
+        c.fail("settle.window", f"must not exceed simulation.stop_time = {stop!r}, found {window!r}")
     observe = c.mapping(data, "observe")
     c.keys(observe, set(OBSERVE_DEFAULTS), "observe.")
     for key, name in observe.items():

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import shutil
+import time
 import zipfile
 from pathlib import Path
 
@@ -17,7 +18,8 @@ import numpy as np
 from ..results import atomic_path
 
 TEXT_COLUMNS = ("status", "error")
-FLUSH_ROWS = 2000  # rows buffered in the client before they go to a part file
+FLUSH_ROWS = 2000  # rows buffered in the client before they go to a part file ...
+FLUSH_SECONDS = 2.0  # ... or this long after the last part file: a crash loses at most this much work
 
 
 class SweepOutputError(ValueError):
@@ -31,6 +33,7 @@ class ResultStore:
         self.manifest = manifest
         self.buffer: list[dict] = []
         self.buffered = 0
+        self.flushed_at = time.monotonic()
         self.out.mkdir(parents=True, exist_ok=True)
         path = self.out / "sweep.json"
         if path.is_file():
@@ -58,7 +61,7 @@ class ResultStore:
         """Buffer a finished batch (columns); write a part file once FLUSH_ROWS rows are waiting."""
         self.buffer.append(batch)
         self.buffered += len(batch["index"])
-        if self.buffered >= FLUSH_ROWS:
+        if self.buffered >= FLUSH_ROWS or time.monotonic() - self.flushed_at >= FLUSH_SECONDS:
             self.flush()
 
     def flush(self) -> None:
@@ -73,7 +76,7 @@ class ResultStore:
         with atomic_path(self.parts / f"part-{number:06d}.npz") as temporary:
             with open(temporary, "wb") as f:
                 np.savez(f, **columns)
-        self.buffer, self.buffered = [], 0
+        self.buffer, self.buffered, self.flushed_at = [], 0, time.monotonic()
 
     def _part_files(self) -> list[Path]:
         return sorted(self.parts.glob("part-*.npz"))
