@@ -26,8 +26,8 @@ def build_fmus(folder: Path) -> dict:
 def run_all(paths, fmus: dict, workers: int) -> list[dict]:
     """Results in the order of `paths`; the longest scenarios are submitted first."""
     paths = list(paths)
-    order = sorted(range(len(paths)), key=lambda i: ("stability" not in paths[i].name, "frequency" not in
-                                                     paths[i].name))
+    order = sorted(range(len(paths)), key=lambda i: ("map" not in paths[i].name, "stability" not in paths[i].name,
+                                                     "frequency" not in paths[i].name))
     if workers <= 1:
         return [run_scenario(p, fmus) for p in paths]
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:

@@ -66,8 +66,37 @@ def _hysteresis(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def _sweeps(sweeps: dict) -> list[str]:
+    """Each design map: per value of its y axis, the stable range of its x axis for each controller."""
+    lines = []
+    for name, s in sweeps.items():
+        if "axes" not in s:
+            continue
+        x, y, controllers = s["axes"]["x"], s["axes"]["y"], s["controllers"]
+        lines += [f"## Design map: {name}", "",
+                  f"{s['runs']} runs. Stable = the step settles: within {100 * s['settle']['band']:g} % of the "
+                  f"target over the last {s['settle']['window']:g} s of the {s['stop_time_s']:g} s run (a loop still "
+                  f"ringing then counts as not stable, like a diverging one). "
+                  f"Stable range of {x['label']} at each {y['label']}:", "",
+                  f"| {y['label']} | " + " | ".join(controllers) + " |", "|---" * (len(controllers) + 1) + "|"]
+        for i, row in enumerate(next(iter(controllers.values()))["boundary"]):
+            cells = []
+            for c in controllers.values():
+                b = c["boundary"][i]
+                low, high = b[f"lowest_stable_{x['parameter']}"], b[f"highest_stable_{x['parameter']}"]
+                cells.append("none" if low is None else f"{low * x['scale']:.3g} to {high * x['scale']:.3g}")
+            lines.append(f"| {row[y['parameter']] * y['scale']:.3g} | " + " | ".join(cells) + " |")
+        points = [(c, v["operating_point"]) for c, v in controllers.items() if "operating_point" in v]
+        if points:
+            lines += ["", "At the operating point: " + "; ".join(
+                f"{c} {'stable' if p['stable'] == 1.0 else 'not stable'}, overshoot {_f(p.get('overshoot_pct'))} %"
+                for c, p in points) + "."]
+        lines.append("")
+    return lines
+
+
 SECTIONS = (("gains", _gains), ("step", _steps), ("stability", _stability), ("frequency_error", _frequency),
-            ("hysteresis", _hysteresis))
+            ("hysteresis", _hysteresis), ("sweeps", _sweeps))
 
 
 def report_markdown(data: dict, figures: list[str]) -> str:

@@ -37,7 +37,8 @@ def test_results_json_keeps_its_contract(paper):
                                          "torque_input_hardware", "model"}
     assert set(results["frequency"]["torque_input"][0]) == {"omega", "re", "im", "coherence"}
     for name in ("fig1_hysteresis_loops.png", "fig2_phases.png", "fig5_t_1_t_3_steps.png",
-                 "fig6_t_4_inertia_invariance.png", "fig7_f_1_impedance.png", "t_4_stability.png", "report.md"):
+                 "fig6_t_4_inertia_invariance.png", "fig7_f_1_impedance.png", "map_t_4_map_bandwidth_x_delay.png",
+                 "map_t_4_map_inertia_x_delay.png", "report.md"):
         assert (out / name).stat().st_size > 1000, name
     assert "| T.1 | PHD | 15 | 52.66 |" in (out / "report.md").read_text()
 
@@ -94,3 +95,27 @@ def test_phd_is_the_more_lag_sensitive_controller(paper):
     s = paper[1]["stability"]
     assert s["PHD"]["largest_delay_s"]["boundary"] < s["PD"]["largest_delay_s"]["boundary"]
     assert s["PHD"]["lowest_bandwidth_hz"]["boundary"] > s["PD"]["lowest_bandwidth_hz"]["boundary"]
+
+
+def test_design_maps_agree_with_the_bisection_and_the_step_runs(paper):
+    """The maps' grid points on either side of the bisected margins (with the default 1 ms delay) settle or not
+    as the bisection says, and their operating point is T.4's step run on the 0.187 kg.m2 arm (bit for bit where
+    the map sets the same values; the bandwidth map's 30 Hz is 30 * 2 pi, the plant's default may differ in the
+    last bit)."""
+    _, results = paper
+    bandwidth = results["sweeps"]["T.4 map bandwidth x delay"]["controllers"]
+    inertia = results["sweeps"]["T.4 map inertia x delay"]["controllers"]
+    margins = results["stability"]
+    for controller in ("PHD", "PD"):
+        lowest = margins[controller]["lowest_bandwidth_hz"]["boundary"]
+        at_1ms = next(b for b in bandwidth[controller]["boundary"] if b["plant.sea_delay"] == 0.001)
+        found = at_1ms["lowest_stable_plant.sea_wn"] / (2 * math.pi)
+        assert lowest <= found + 1e-9 and found - lowest < 5.0 + 1e-9, (controller, lowest, found)  # 5 Hz grid
+        step = next(r for r in results["step"] if r["case"] == "T.4" and r["controller"] == controller
+                    and r["inertia"] == 0.187)
+        assert inertia[controller]["operating_point"]["overshoot_pct"] == step["overshoot_pct"]
+        assert bandwidth[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"],
+                                                                                          rel=1e-4)
+    phd, pd = (sum(b["lowest_stable_plant.sea_wn"] is not None for b in bandwidth[c]["boundary"])
+               for c in ("PHD", "PD"))
+    assert phd < pd  # PHD loses stability at delays PD still tolerates (Sec. VI)

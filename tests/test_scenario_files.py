@@ -8,7 +8,7 @@ from cosim.scenarios.stability import bisect
 
 def test_bundled_scenarios_load():
     kinds = [load_scenario(p)["kind"] for p in bundled_scenarios()]
-    assert kinds == ["step", "step", "stability", "frequency", "hysteresis"]
+    assert kinds == ["step", "step", "stability", "frequency", "hysteresis", "sweep", "sweep"]
 
 
 @pytest.mark.parametrize("text,message", [

@@ -246,6 +246,15 @@ def test_resume_finishes_an_interrupted_sweep_without_rerunning_done_runs(cluste
     assert_same_table(table, loop40[1])
 
 
+def test_run_takes_a_sweep_file_and_runs_it_on_a_local_cluster(tiny_ssp, tmp_path):
+    path = tiny_sweep(tiny_ssp, {"grid": {"step.target": [0.5, 1.5, 2.5]}}, "run.yaml")
+    run = cli("run", path, "--out", tmp_path / "out", tmp=tmp_path)
+    out, err = run.communicate(timeout=300)
+    assert run.returncode == 0, err
+    assert "on 2 workers" in out or "on 1 workers" in out, out
+    assert read_results(tmp_path / "out")["y_final"].tolist() == [0.5, 1.5, 2.5]
+
+
 def test_resume_refuses_a_folder_of_another_sweep(loop40, tiny_ssp, tmp_path):
     out = tmp_path / "out"
     path = tiny_sweep(tiny_ssp, {"grid": {"step.target": [1.0, 2.0]}}, "two.yaml")

@@ -20,7 +20,8 @@ REQUIRED = {
 def bundled_scenarios() -> list[Path]:
     """The paper's scenario files, in the order `phd-cosim paper` runs them."""
     return [DATA / name for name in ("t1_t3_steps.yaml", "t4_hardware_steps.yaml", "t4_stability.yaml",
-                                     "f1_frequency.yaml", "hysteresis_loops.yaml")]
+                                     "f1_frequency.yaml", "hysteresis_loops.yaml", "t4_map_bandwidth_delay.yaml",
+                                     "t4_map_inertia_delay.yaml")]
 
 
 def load_scenario(path) -> dict:

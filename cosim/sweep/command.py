@@ -85,8 +85,17 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
         return fail(f"cannot reach the dask scheduler {scheduler or ''}: {error}")
     finally:
         signal.signal(signal.SIGTERM, previous)
+    figure = ""
+    if spec.get("figure"):
+        from .figures import design_map
+        from .store import read_results
+
+        from .spec import settle_of
+
+        figure = ", " + design_map({"scenario": spec["name"], "figure": spec["figure"], "settle": settle_of(spec),
+                                    "table": read_results(folder)}, folder / "map.png").name
     if not quiet:
         print(f"{summary['runs']} runs ({summary['ran']} run now, {summary['skipped']} already done, "
               f"{summary['failed']} failed) on {summary['workers']} workers, {summary['batch_size']} runs per task, "
-              f"in {summary['seconds']:.1f} s -> {folder}/results.csv, results.npz")
+              f"in {summary['seconds']:.1f} s -> {folder}/results.csv, results.npz{figure}")
     return EXIT_OK

@@ -68,8 +68,10 @@ def design_map(result: dict, path: Path) -> Path:
         ax.set_ylabel(figure["y"].get("label", figure["y"]["parameter"]))
         ax.set_title(f"{controller or ''}: {int(np.nansum(stable))} of {stable.size} stable", fontsize=9)
     fig.colorbar(mesh, ax=axes[0].tolist(), label=f"{metric} where stable")
-    fig.suptitle(f"{result['scenario']}: {metric} where the step settles (grey x: does not); red: boundary",
-                 fontsize=10)
+    settle = result.get("settle")
+    within = f" to {100 * settle['band']:g} % over the last {settle['window']:g} s of the run" if settle else ""
+    fig.suptitle(f"{result['scenario']}: {metric} where the step settles{within} (grey x: does not); red: boundary",
+                 fontsize=9)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

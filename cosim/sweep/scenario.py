@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .engine import run_sweep
+from .spec import settle_of
 from .store import read_results
 
 TABLE_ROWS_IN_JSON = 1000  # sweeps up to this size carry their whole table in results.json
@@ -22,16 +23,21 @@ def run_sweep_scenario(scenario: dict, fmus: dict, out=None) -> dict:
         table = read_results(folder)
     summary = sweep_summary(scenario, table)
     return {"scenario": scenario["name"], "kind": "sweep", "sweeps": {scenario["name"]: summary},
-            "maps": [{"scenario": scenario["name"], "figure": scenario.get("figure", {}), "table": table}]}
+            "maps": [{"scenario": scenario["name"], "figure": scenario.get("figure", {}), "table": table,
+                      "settle": settle_of(scenario)}]}
 
 
 def sweep_summary(scenario: dict, table: dict) -> dict:
     """Counts, and per controller (if varied) the stability boundary along the figure's x axis for each y, and
     the row at the operating point."""
-    summary: dict = {"runs": int(len(table["index"])), "failed": int(np.sum(table["status"] != "ok"))}
+    summary: dict = {"runs": int(len(table["index"])), "failed": int(np.sum(table["status"] != "ok")),
+                     "settle": settle_of(scenario), "stop_time_s": scenario["simulation"]["stop_time"]}
     figure = scenario.get("figure")
     if figure:
-        groups = np.unique(table["controller"]) if "controller" in table else [None]
+        groups = list(dict.fromkeys(table["controller"])) if "controller" in table else [None]
+        summary["axes"] = {axis: {"parameter": figure[axis]["parameter"], "scale": figure[axis].get("scale", 1.0),
+                                  "label": figure[axis].get("label", figure[axis]["parameter"])}
+                           for axis in ("x", "y")}
         summary["controllers"] = {str(g): _map_summary(table, figure, g) for g in groups}
     if summary["runs"] <= TABLE_ROWS_IN_JSON:
         summary["rows"] = [{name: _json(table[name][i]) for name in table} for i in range(summary["runs"])]

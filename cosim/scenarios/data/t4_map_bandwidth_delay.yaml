@@ -19,8 +19,8 @@ settle: {band: 0.05, window: 1.0}
 parameters:
   grid:
     controller: [PHD, PD]
-    plant.sea_wn: {values: [5, 10, 15, 20, 25, 30, 40, 50, 60], scale: 6.283185307179586}   # Hz -> rad/s
-    plant.sea_delay: [0.0, 0.001, 0.002, 0.004, 0.006, 0.008, 0.01]                        # s
+    plant.sea_wn: {values: [5, 10, 15, 20, 25, 30, 40, 60], scale: 6.283185307179586}   # Hz -> rad/s
+    plant.sea_delay: [0.0, 0.001, 0.002, 0.004, 0.007, 0.01]                             # s
 metrics: [stable, overshoot_pct, settling_time_s, max_abs_torque, energy_J]
 figure:
   x: {parameter: plant.sea_wn, label: "SEA torque-loop bandwidth [Hz]", scale: 0.15915494309189535}

@@ -19,8 +19,8 @@ settle: {band: 0.05, window: 1.0}
 parameters:
   grid:
     controller: [PHD, PD]
-    plant.J: [0.1, 0.187, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0]                        # kg.m2
-    plant.sea_delay: [0.0, 0.001, 0.002, 0.004, 0.006, 0.008, 0.01]           # s
+    plant.J: [0.1, 0.187, 0.35, 0.7, 1.2, 2.0]                             # kg.m2
+    plant.sea_delay: [0.0, 0.001, 0.002, 0.004, 0.007, 0.01]              # s
 metrics: [stable, overshoot_pct, settling_time_s, max_abs_torque, energy_J]
 figure:
   x: {parameter: plant.J, label: "arm inertia [kg.m2]"}
