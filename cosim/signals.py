@@ -130,9 +130,7 @@ class Table:
         """First column time [s]; `column` (default: the second) the values."""
         with Path(path).open(newline="") as f:
             rows = list(csv.reader(f))
-        header, body = rows[0], [r for r in rows[1:] if r]
-        k = header.index(column) if column else 1
-        return cls(tuple(float(r[0]) for r in body), tuple(float(r[k]) for r in body), interpolation)
+        return cls(*_csv_columns(path, rows, column), interpolation)
 
     def __call__(self, t: float) -> float:
         i = bisect_right(self.times, t + EPS * max(1.0, abs(t))) - 1
@@ -142,6 +140,38 @@ class Table:
             return self.values[i]
         t0, t1, v0, v1 = self.times[i], self.times[i + 1], self.values[i], self.values[i + 1]
         return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+
+def _csv_columns(path, rows: list[list[str]], column: str | None) -> tuple[tuple, tuple]:
+    """(times, values) of a CSV table's rows; ValueError naming the file, the line and what is wrong."""
+    if not rows or not any(rows[0]):
+        raise ValueError(f"{path}: is empty; a table needs a header line (time, then value columns) and rows")
+    header = [name.strip() for name in rows[0]]
+    if column is not None and column not in header[1:]:
+        raise ValueError(f"{path}: has no column {column!r}; its columns are {header[1:]}")
+    if len(header) < 2:
+        raise ValueError(f"{path}: line 1: a table needs a time column and at least one value column")
+    k = header.index(column) if column else 1
+    times, values = [], []
+    for line, row in enumerate(rows[1:], start=2):
+        if not row or not "".join(row).strip():
+            continue
+        if len(row) != len(header):
+            raise ValueError(f"{path}: line {line} has {len(row)} fields, the header has {len(header)}")
+        for text in (row[0], row[k]):
+            try:
+                number = float(text)
+            except ValueError:
+                number = math.nan
+            if not math.isfinite(number):
+                raise ValueError(f"{path}: line {line}: {text!r} is not a finite number")
+        times.append(float(row[0]))
+        values.append(float(row[k]))
+        if len(times) > 1 and times[-1] < times[-2]:
+            raise ValueError(f"{path}: line {line}: time {row[0]} is before {times[-2]!r}; times must not decrease")
+    if not times:
+        raise ValueError(f"{path}: has a header but no rows")
+    return tuple(times), tuple(values)
 
 
 @dataclass(frozen=True)
@@ -157,16 +187,34 @@ class FromCallable:
 KINDS = {"constant": Constant, "step": Step, "ramp": Ramp, "sine": Sine, "chirp": Chirp, "table": Table}
 
 
-def signal_from_dict(spec: dict, base_dir: Path | None = None):
+def table_csv_path(text, base_dir: Path | None, allow_outside: bool = False) -> Path:
+    """The CSV file a table's `csv: text` names, relative to base_dir (the folder of the file it was read from).
+    A path that leads outside base_dir (absolute, `..`, a symbolic link out) is refused unless allow_outside, so
+    a file from someone else cannot make the tool read, or echo, a file elsewhere on the machine."""
+    if not isinstance(text, str) or not text:
+        raise ValueError(f"table csv = {text!r}: expected the name of a CSV file")
+    path = Path(text)
+    if base_dir is None:
+        return path
+    path = path if path.is_absolute() else Path(base_dir) / path
+    if not allow_outside and not path.resolve().is_relative_to(Path(base_dir).resolve()):
+        raise ValueError(f"table csv {text!r} is outside the folder {base_dir} of the file that names it; only "
+                         "files in that folder or below are read (--allow-outside-paths allows others)")
+    if not path.is_file():
+        raise ValueError(f"table csv {text!r}: {path} is not a regular file" if path.exists() else
+                         f"table csv {text!r}: {path} does not exist")
+    return path
+
+
+def signal_from_dict(spec: dict, base_dir: Path | None = None, allow_outside: bool = False):
     """Build a signal from plain data, e.g. {'kind': 'step', 'time': 0.0, 'after': 1.0}; a table may name a CSV
-    file ({'kind': 'table', 'csv': 'path.csv', 'column': 'tau'}) relative to base_dir."""
+    file ({'kind': 'table', 'csv': 'path.csv', 'column': 'tau'}) relative to base_dir (see table_csv_path)."""
     spec = dict(spec)
     kind = spec.pop("kind", None)
     if kind not in KINDS:
         raise ValueError(f"signal kind = {kind!r} is not known; choose one of {sorted(KINDS)}")
     if kind == "table" and "csv" in spec:
-        path = Path(spec.pop("csv"))
-        return Table.from_csv(path if path.is_absolute() or base_dir is None else base_dir / path, **spec)
+        return Table.from_csv(table_csv_path(spec.pop("csv"), base_dir, allow_outside), **spec)
     if kind == "table":
         spec["times"], spec["values"] = tuple(spec["times"]), tuple(spec["values"])
     try:

@@ -71,8 +71,12 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
     if spec["kind"] != "sweep":
         return fail(f"{path}: kind = {spec['kind']!r}; `sweep` runs kind: sweep files (use `phd-cosim run`)")
     folder = Path(out) if out else Path("out") / "sweep" / path.stem
-    if folder.exists() and not folder.is_dir():
-        return fail(f"--out {folder}: exists and is not a folder")
+    from ..output_path import check_output_folder
+
+    try:
+        check_output_folder(folder)
+    except ValueError as error:
+        return fail(error)
     from .engine import run_sweep
 
     previous = signal.signal(signal.SIGTERM, _terminated)
