@@ -2,10 +2,11 @@
 worker processes (127.0.0.1), and the scheduling overhead: the share of the workers' time not spent in runs
 (1 - sum of the runs' wall times / (workers x elapsed)), which also counts load imbalance at the end.
 
-    python benchmarks/bench_sweep.py [--runs 96] [--stop-time 1.0]
+    python benchmarks/bench_sweep.py [--runs 96] [--stop-time 1.0] [--fmus native|python]
 
 Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Goal on 2 idle cores: 2 workers >= 1.7x 1 worker,
-overhead under 5 %. The clusters are started before the clock starts; the FMUs are built once.
+overhead under 5 %. The clusters are started before the clock starts (and warmed up by one sweep); the FMUs
+are built once. --fmus native (default): the C twins, what sweeps use when gcc builds them.
 """
 from __future__ import annotations
 
@@ -17,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 
-def spec(runs: int, stop_time: float) -> dict:
+def spec(runs: int, stop_time: float, fmus: str) -> dict:
     inertias = np.geomspace(0.1, 2.0, runs // 2).tolist()
-    return {"name": "bench", "kind": "sweep", "system": "standard_loop", "source": "bench_sweep.py",
+    return {"name": "bench", "kind": "sweep", "system": "standard_loop", "source": "bench_sweep.py", "fmus": fmus,
             "controllers": {"PHD": {"law": 1, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05},
                             "PD": {"law": 2, "k": 30.0, "b": 1.83}},
             "start_values": {"ctrl": {"wc": 120.0}, "plant": {"noise_std": 2e-5, "seed": 1, "enc_res": 4.79e-5}},
@@ -52,16 +53,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=96)
     parser.add_argument("--stop-time", type=float, default=1.0)
+    parser.add_argument("--fmus", choices=["native", "python"], default="native",
+                        help="the C twins (what sweeps use when gcc builds them) or the pythonfmu FMUs")
     args = parser.parse_args()
     from cosim.paper import build_fmus
 
     with tempfile.TemporaryDirectory() as tmp:
         fmus = build_fmus(Path(tmp) / "fmu")
-        data = spec(args.runs, args.stop_time)
+        data = spec(args.runs, args.stop_time, args.fmus)
         rows = {}
         for label, workers in (("serial", None), ("1 worker", 1), ("2 workers", 2)):
             rows[label] = measure(data, fmus, Path(tmp) / label.replace(" ", "_"), workers)
-    print(f"{args.runs} runs of {args.stop_time:g} s (1 ms step), T.4 PHD and PD on the hardware-like loop")
+    print(f"{args.runs} runs of {args.stop_time:g} s (1 ms step), T.4 PHD and PD on the hardware-like loop, "
+          f"{args.fmus} FMUs")
     print("| engine | runs/s | elapsed [s] | mean run [ms] | runs per task | overhead |")
     print("|---|---|---|---|---|---|")
     for label, r in rows.items():

@@ -99,9 +99,8 @@ def test_phd_is_the_more_lag_sensitive_controller(paper):
 
 def test_design_maps_agree_with_the_bisection_and_the_step_runs(paper):
     """The maps' grid points on either side of the bisected margins (with the default 1 ms delay) settle or not
-    as the bisection says, and their operating point is T.4's step run on the 0.187 kg.m2 arm (bit for bit where
-    the map sets the same values; the bandwidth map's 30 Hz is 30 * 2 pi, the plant's default may differ in the
-    last bit)."""
+    as the bisection says, and their operating point is T.4's step run on the 0.187 kg.m2 arm (the maps run the
+    native C twins when gcc is there, the step runs the pythonfmu FMUs)."""
     _, results = paper
     bandwidth = results["sweeps"]["T.4 map bandwidth x delay"]["controllers"]
     inertia = results["sweeps"]["T.4 map inertia x delay"]["controllers"]
@@ -113,9 +112,8 @@ def test_design_maps_agree_with_the_bisection_and_the_step_runs(paper):
         assert lowest <= found + 1e-9 and found - lowest < 5.0 + 1e-9, (controller, lowest, found)  # 5 Hz grid
         step = next(r for r in results["step"] if r["case"] == "T.4" and r["controller"] == controller
                     and r["inertia"] == 0.187)
-        assert inertia[controller]["operating_point"]["overshoot_pct"] == step["overshoot_pct"]
-        assert bandwidth[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"],
-                                                                                          rel=1e-4)
+        for m in (inertia, bandwidth):
+            assert m[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"], rel=1e-6)
     phd, pd = (sum(b["lowest_stable_plant.sea_wn"] is not None for b in bandwidth[c]["boundary"])
                for c in ("PHD", "PD"))
     assert phd < pd  # PHD loses stability at delays PD still tolerates (Sec. VI)

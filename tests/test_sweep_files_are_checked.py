@@ -67,6 +67,7 @@ def edited(change) -> dict:
     (lambda d: d.update(expressions={"stable": "max(plant.q)"}), "expressions.stable", "new identifier"),
     (lambda d: d["controllers"]["PD"].update(b="big"), "controllers.PD.b", "must be a finite number"),
     (lambda d: d.update(batch_size=0), "batch_size", "must be >= 1"),
+    (lambda d: d.update(fmus="c"), "fmus", "must be auto (native C FMUs when gcc builds them), native or python"),
     (lambda d: d.pop("metrics"), "metrics", "needs the keys"),
 ])
 def test_a_bad_sweep_file_is_refused_in_one_line_naming_the_file_and_key(tmp_path, change, key, message):

@@ -23,8 +23,8 @@ from cosim.system import Component, System
 ROOT = Path(__file__).resolve().parent.parent
 DETERMINISTIC = ("wall_time_s",)  # the one column that depends on the machine, not on the parameters
 
-LOOP40 = {  # the hardware-like loop, PHD and PD, 40 runs of 1 s
-    "name": "loop40", "kind": "sweep", "system": "standard_loop",
+LOOP40 = {  # the hardware-like loop of pythonfmu FMUs, PHD and PD, 40 runs of 1 s
+    "name": "loop40", "kind": "sweep", "system": "standard_loop", "fmus": "python",
     "controllers": {"PHD": {"law": 1, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05},
                     "PD": {"law": 2, "k": 30.0, "b": 1.83}},
     "start_values": {"ctrl": {"wc": 120.0}, "plant": {"noise_std": 2e-5, "seed": 3, "enc_res": 4.79e-5}},
@@ -142,6 +142,19 @@ def test_a_cluster_sweep_equals_the_serial_run_bit_for_bit(cluster, loop40, tmp_
     first = (serial["plant.sea_delay"] == serial["plant.sea_delay"][0])
     pd = serial["overshoot_pct"][first & (serial["controller"] == "PD")]
     assert pd[-1] > pd[1] + 20
+
+
+def test_native_fmus_give_the_same_table_on_the_cluster_as_serially(cluster, tmp_path):
+    address, _, tmp = cluster
+    path = sweep_file(tmp_path, {**LOOP40, "fmus": "native"})
+    run_sweep(load_scenario(path), tmp_path / "serial", serial=True, progress=False)
+    run = cli("sweep", path, "--out", tmp_path / "out", "--scheduler", address, tmp=tmp)
+    out, err = run.communicate(timeout=300)
+    assert run.returncode == 0, err
+    assert "of ArmPlant_native.fmu, PHDController_native.fmu on 2 workers" in out, out
+    table = read_results(tmp_path / "out")
+    assert set(table["status"]) == {"ok"}, table["error"]
+    assert_same_table(table, read_results(tmp_path / "serial"))
 
 
 def test_each_worker_process_extracts_each_fmu_once(cluster, loop40, tmp_path):

@@ -100,6 +100,7 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
                                     "table": read_results(folder)}, folder / "map.png").name
     if not quiet:
         print(f"{summary['runs']} runs ({summary['ran']} run now, {summary['skipped']} already done, "
-              f"{summary['failed']} failed) on {summary['workers']} workers, {summary['batch_size']} runs per task, "
+              f"{summary['failed']} failed) of {', '.join(summary['fmus'])} on {summary['workers']} workers, "
+              f"{summary['batch_size']} runs per task, "
               f"in {summary['seconds']:.1f} s -> {folder}/results.csv, results.npz{figure}")
     return EXIT_OK

@@ -29,6 +29,7 @@ def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:
     digest = hashlib.sha256((content + "".join(sorted(files))).encode()).hexdigest()[:32]
     metrics = list(plan.metrics) + list(plan.expressions)
     return {"name": plan.name, "source": spec["source"], "spec_hash": digest, "runs": runs,
+            "fmus": sorted(Path(path).name for path in files.values()),
             "parameters": list(plan.parameter_names), "metrics": metrics,
             "columns": ["index", *plan.parameter_names, *metrics, "status", "error", "wall_time_s"]}
 
@@ -36,8 +37,9 @@ def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:
 def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None = None, resume: bool = False,
               serial: bool = False, progress: bool = True, dashboard: bool = False, fmus: dict | None = None) -> dict:
     """Every run of a checked sweep spec into `out` (results.csv, results.npz, sweep.json, parts/); returns
-    {'runs', 'failed', 'ran', 'skipped', 'seconds', 'batch_size', 'workers', 'out'}. fmus: the standard loop's
-    {'controller', 'plant'} FMUs if built already."""
+    {'runs', 'failed', 'ran', 'skipped', 'seconds', 'batch_size', 'workers', 'out', 'fmus'}. fmus: the standard
+    loop's pythonfmu {'controller', 'plant'} if built already (used when the spec's `fmus` is python, or auto
+    and the native C twins do not build)."""
     out = Path(out)
     started = time.perf_counter()
     plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)
@@ -62,7 +64,7 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
             store.flush()  # whatever finished is kept for --resume
     summary = store.finish()
     return {**summary, "ran": ran, "skipped": runs - ran, "seconds": time.perf_counter() - started,
-            "batch_size": size, "workers": used, "out": str(out)}
+            "batch_size": size, "workers": used, "out": str(out), "fmus": store.manifest["fmus"]}
 
 
 def _run_serially(plan, files, columns, todo, size, store, bar) -> None:

@@ -45,19 +45,45 @@ def fmu_key(path) -> str:
     return digest.hexdigest()[:32]
 
 
+def loop_fmus(choice: str, fmu_dir: Path, python: dict | None = None, reuse: bool = False) -> dict:
+    """The standard loop's {'controller', 'plant'} FMUs: `choice` 'native' (the C twins, built into fmu_dir with
+    gcc), 'python' (the pythonfmu FMUs `python`, else built into fmu_dir) or 'auto' (native when they build).
+    With `reuse` (--resume) the FMUs already in fmu_dir are taken: a rebuild differs in its zip timestamps."""
+    names = {"native": ("PHDController_native.fmu", "ArmPlant_native.fmu"),
+             "python": ("PHDController.fmu", "ArmPlant.fmu")}
+    for kind in ("native", "python") if choice == "auto" else (choice,):
+        found = {"controller": fmu_dir / names[kind][0], "plant": fmu_dir / names[kind][1]}
+        if reuse and all(p.is_file() for p in found.values()):
+            return {k: str(v) for k, v in found.items()}
+    if choice != "python":
+        try:
+            from fmu_src.native_build import NativeBuildError, build_controller_native
+            from plants.build import build_plant_native
+
+            try:
+                return {"controller": str(build_controller_native(fmu_dir)), "plant": str(build_plant_native(fmu_dir))}
+            except (NativeBuildError, OSError) as error:
+                if choice == "native":
+                    raise ValueError(f"fmus: native: the C twins do not build here: {error}") from None
+        except ImportError:
+            if choice == "native":
+                raise ValueError("fmus: native: this installation has no native FMU builder") from None
+    if python:
+        return dict(python)
+    from ..paper import build_fmus
+
+    return build_fmus(fmu_dir)
+
+
 def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None, reuse: bool = False) -> System:
-    """The standard loop (the FMUs `fmus` {'controller', 'plant'}, else the ones in fmu_dir if `reuse` and they
-    are there, else built into fmu_dir) or the SSP named by `system` (relative to the sweep file), with the
-    signals file beside the SSP if there is one."""
+    """The standard loop (FMUs from loop_fmus: spec `fmus`, default auto; `fmus` here are pythonfmu ones already
+    built) or the SSP named by `system` (relative to the sweep file), with the signals file beside the SSP if
+    there is one."""
     if spec["system"] == STANDARD_LOOP:
-        from ..paper import build_fmus
         from ..scenarios.standard_loop import standard_closed_loop
 
-        built = {"controller": fmu_dir / "PHDController.fmu", "plant": fmu_dir / "ArmPlant.fmu"}
-        if not fmus and reuse and all(p.is_file() for p in built.values()):
-            fmus = built  # --resume: the FMUs the first runs used (a rebuild differs in its zip timestamps)
-        fmus = fmus or build_fmus(fmu_dir)
-        return standard_closed_loop(fmus["controller"], fmus["plant"])
+        chosen = loop_fmus(spec.get("fmus", "auto"), fmu_dir, fmus, reuse)
+        return standard_closed_loop(chosen["controller"], chosen["plant"])
     from ..signals_file import read_signals_file, signals_file_for
     from ..ssp import read_ssp
 

@@ -19,9 +19,9 @@ def run_sweep_scenario(scenario: dict, fmus: dict, out=None) -> dict:
     """Run the sweep serially into out (default: a temporary folder); 'maps' holds the table for the figures."""
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(out) if out else Path(scratch)
-        run_sweep(scenario, folder, serial=True, progress=False, fmus=fmus)
+        used = run_sweep(scenario, folder, serial=True, progress=False, fmus=fmus)["fmus"]
         table = read_results(folder)
-    summary = sweep_summary(scenario, table)
+    summary = {**sweep_summary(scenario, table), "fmus": used}
     return {"scenario": scenario["name"], "kind": "sweep", "sweeps": {scenario["name"]: summary},
             "maps": [{"scenario": scenario["name"], "figure": scenario.get("figure", {}), "table": table,
                       "settle": settle_of(scenario)}]}

@@ -13,7 +13,7 @@ from .metrics import METRICS
 
 STANDARD_LOOP = "standard_loop"
 TOP_KEYS = {"kind", "name", "description", "system", "start_values", "controllers", "step", "simulation",
-            "parameters", "metrics", "expressions", "observe", "settle", "batch_size", "retries", "figure"}
+            "parameters", "metrics", "expressions", "observe", "settle", "batch_size", "retries", "figure", "fmus"}
 REQUIRED = ("name", "system", "simulation", "parameters", "metrics")
 OBSERVE_DEFAULTS = {"response": "plant.q", "torque": "ctrl.tau", "actuator_torque": "plant.tau_act",
                     "velocity": "plant.qd"}
@@ -166,6 +166,9 @@ def _check_system(c: _Check, data: dict, source: str) -> None:
     if not isinstance(system, str):
         c.fail("system", f"must be {STANDARD_LOOP!r} or the path of an .ssp file, found {system!r}")
     if system == STANDARD_LOOP:
+        if data.get("fmus", "auto") not in ("auto", "native", "python"):
+            c.fail("fmus", f"must be auto (native C FMUs when gcc builds them), native or python, found "
+                   f"{data['fmus']!r}")
         return
     path = Path(source).parent / system
     if path.suffix.lower() != ".ssp":
@@ -174,6 +177,8 @@ def _check_system(c: _Check, data: dict, source: str) -> None:
         c.fail("system", f"{system!r}: no such file ({path})")
     if data.get("controllers"):
         c.fail("controllers", f"presets need system: {STANDARD_LOOP} (they set the component ctrl)")
+    if "fmus" in data:
+        c.fail("fmus", f"chooses the standard loop's FMUs; an SSP brings its own (system: {system!r})")
 
 
 def _start_values(c: _Check, values, where: str) -> None:
