@@ -56,10 +56,10 @@ def main() -> None:
     parser.add_argument("--fmus", choices=["native", "python"], default="native",
                         help="the C twins (what sweeps use when gcc builds them) or the pythonfmu FMUs")
     args = parser.parse_args()
-    from cosim.paper import build_fmus
+    from cosim.sweep.plan import loop_fmus
 
     with tempfile.TemporaryDirectory() as tmp:
-        fmus = build_fmus(Path(tmp) / "fmu")
+        fmus = loop_fmus(args.fmus, Path(tmp) / "fmu")
         data = spec(args.runs, args.stop_time, args.fmus)
         rows = {}
         for label, workers in (("serial", None), ("1 worker", 1), ("2 workers", 2)):

@@ -112,14 +112,11 @@ def assert_same_table(a: dict, b: dict) -> None:
 
 
 @pytest.fixture(scope="module")
-def loop40(tmp_path_factory, fmu_dir):
+def loop40(tmp_path_factory):
     """The sweep file and its table from a serial run in this process (the reference)."""
-    from cosim.paper import build_fmus
-
     folder = tmp_path_factory.mktemp("loop40")
     path = sweep_file(folder, LOOP40)
-    run_sweep(load_scenario(path), folder / "serial", serial=True, progress=False,
-              fmus=build_fmus(fmu_dir / "loop40"))
+    run_sweep(load_scenario(path), folder / "serial", serial=True, progress=False)
     return path, read_results(folder / "serial")
 
 

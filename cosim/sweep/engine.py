@@ -38,8 +38,7 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
               serial: bool = False, progress: bool = True, dashboard: bool = False, fmus: dict | None = None) -> dict:
     """Every run of a checked sweep spec into `out` (results.csv, results.npz, sweep.json, parts/); returns
     {'runs', 'failed', 'ran', 'skipped', 'seconds', 'batch_size', 'workers', 'out', 'fmus'}. fmus: the standard
-    loop's pythonfmu {'controller', 'plant'} if built already (used when the spec's `fmus` is python, or auto
-    and the native C twins do not build)."""
+    loop's {'controller', 'plant'} FMUs if chosen and built already (see plan.loop_fmus)."""
     out = Path(out)
     started = time.perf_counter()
     plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)

@@ -76,13 +76,13 @@ def loop_fmus(choice: str, fmu_dir: Path, python: dict | None = None, reuse: boo
 
 
 def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None, reuse: bool = False) -> System:
-    """The standard loop (FMUs from loop_fmus: spec `fmus`, default auto; `fmus` here are pythonfmu ones already
-    built) or the SSP named by `system` (relative to the sweep file), with the signals file beside the SSP if
+    """The standard loop (of `fmus` {'controller', 'plant'} if given, else of loop_fmus(spec's `fmus`, default
+    auto)) or the SSP named by `system` (relative to the sweep file), with the signals file beside the SSP if
     there is one."""
     if spec["system"] == STANDARD_LOOP:
         from ..scenarios.standard_loop import standard_closed_loop
 
-        chosen = loop_fmus(spec.get("fmus", "auto"), fmu_dir, fmus, reuse)
+        chosen = fmus or loop_fmus(spec.get("fmus", "auto"), fmu_dir, None, reuse)
         return standard_closed_loop(chosen["controller"], chosen["plant"])
     from ..signals_file import read_signals_file, signals_file_for
     from ..ssp import read_ssp

@@ -9,17 +9,22 @@ from pathlib import Path
 import numpy as np
 
 from .engine import run_sweep
-from .spec import settle_of
+from .plan import loop_fmus
+from .spec import STANDARD_LOOP, settle_of
 from .store import read_results
 
 TABLE_ROWS_IN_JSON = 1000  # sweeps up to this size carry their whole table in results.json
 
 
 def run_sweep_scenario(scenario: dict, fmus: dict, out=None) -> dict:
-    """Run the sweep serially into out (default: a temporary folder); 'maps' holds the table for the figures."""
+    """Run the sweep serially into out (default: a temporary folder); 'maps' holds the table for the figures.
+    fmus: the pythonfmu loop, used unless the scenario's `fmus` (default auto) takes the native C twins."""
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(out) if out else Path(scratch)
-        used = run_sweep(scenario, folder, serial=True, progress=False, fmus=fmus)["fmus"]
+        chosen = None
+        if scenario["system"] == STANDARD_LOOP:
+            chosen = loop_fmus(scenario.get("fmus", "auto"), Path(scratch) / "fmu", python=fmus)
+        used = run_sweep(scenario, folder, serial=True, progress=False, fmus=chosen)["fmus"]
         table = read_results(folder)
     summary = {**sweep_summary(scenario, table), "fmus": used}
     return {"scenario": scenario["name"], "kind": "sweep", "sweeps": {scenario["name"]: summary},
