@@ -112,8 +112,12 @@ def test_design_maps_agree_with_the_bisection_and_the_step_runs(paper):
         assert lowest <= found + 1e-9 and found - lowest < 5.0 + 1e-9, (controller, lowest, found)  # 5 Hz grid
         step = next(r for r in results["step"] if r["case"] == "T.4" and r["controller"] == controller
                     and r["inertia"] == 0.187)
-        for m in (inertia, bandwidth):
-            assert m[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"], rel=1e-6)
+        assert inertia[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"],
+                                                                                        rel=1e-12)
+        # 30 Hz there is 30 * 2 pi, which may differ from the plant's default in the last bit: the 17-bit encoder
+        # then rounds a few readings the other way
+        assert bandwidth[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"],
+                                                                                          rel=1e-4)
     phd, pd = (sum(b["lowest_stable_plant.sea_wn"] is not None for b in bandwidth[c]["boundary"])
                for c in ("PHD", "PD"))
     assert phd < pd  # PHD loses stability at delays PD still tolerates (Sec. VI)
