@@ -23,7 +23,7 @@ parameters:
     plant.sea_delay: {linspace: {from: 0.0, to: 0.01, count: 11}}         # s
 metrics: [stable, overshoot_pct, settling_time_s, max_abs_torque, energy_J]
 figure:
-  x: {parameter: plant.J, label: "arm inertia [kg.m2]"}
+  x: {parameter: plant.J, label: "arm inertia [kg.m2]", log: true}
   y: {parameter: plant.sea_delay, label: "command delay [ms]", scale: 1000.0}
   operating_point: {plant.J: 0.187, plant.sea_delay: 0.001}   # the paper's arm, the plant's 1 ms
   color: overshoot_pct

@@ -7,8 +7,11 @@ from pathlib import Path
 import numpy as np
 
 
-def _edges(centers: np.ndarray) -> np.ndarray:
-    """Cell edges halfway between grid values (the outer ones mirrored), for a non-uniform grid."""
+def _edges(centers: np.ndarray, log: bool = False) -> np.ndarray:
+    """Cell edges halfway between grid values (the outer ones mirrored), for a non-uniform grid; on a log axis
+    halfway in log."""
+    if log:
+        return np.exp(_edges(np.log(centers)))
     if len(centers) == 1:
         return np.array([centers[0] - 0.5, centers[0] + 0.5])
     middle = 0.5 * (centers[1:] + centers[:-1])
@@ -46,9 +49,14 @@ def design_map(result: dict, path: Path) -> Path:
     mesh = None
     for ax, controller in zip(axes[0], controllers):
         xs, ys, stable, color = grids[controller]
-        ax.pcolormesh(_edges(xs), _edges(ys), np.where(stable == 1.0, np.nan, 1.0), cmap="Greys", vmin=0, vmax=2.5)
-        mesh = ax.pcolormesh(_edges(xs), _edges(ys), np.where(stable == 1.0, color, np.nan), cmap="viridis",
-                             vmin=vmin, vmax=vmax)
+        log_x, log_y = figure["x"].get("log", False), figure["y"].get("log", False)
+        ex, ey = _edges(xs, log_x), _edges(ys, log_y)
+        ax.pcolormesh(ex, ey, np.where(stable == 1.0, np.nan, 1.0), cmap="Greys", vmin=0, vmax=2.5)
+        mesh = ax.pcolormesh(ex, ey, np.where(stable == 1.0, color, np.nan), cmap="viridis", vmin=vmin, vmax=vmax)
+        if log_x:
+            ax.set_xscale("log")
+        if log_y:
+            ax.set_yscale("log")
         if len(xs) * len(ys) <= 120:
             for r, yv in enumerate(ys):
                 for c, xv in enumerate(xs):

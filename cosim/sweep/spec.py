@@ -144,7 +144,9 @@ def _check_figure(c: _Check, figure: dict, data: dict) -> None:
     grid = data["parameters"].get("grid", {}) if isinstance(data["parameters"], dict) else {}
     for axis in ("x", "y"):
         spec = c.mapping(figure, axis, "figure.", required=True)
-        c.keys(spec, {"parameter", "label", "scale"}, f"figure.{axis}.")
+        c.keys(spec, {"parameter", "label", "scale", "log"}, f"figure.{axis}.")
+        if not isinstance(spec.get("log", False), bool):
+            c.fail(f"figure.{axis}.log", f"must be true or false, found {spec['log']!r}")
         if spec.get("parameter") not in grid or spec.get("parameter") == "controller":
             c.fail(f"figure.{axis}.parameter", f"must be a numeric grid parameter {sorted(set(grid) - {'controller'})}"
                    f", found {spec.get('parameter')!r}")
