@@ -95,33 +95,55 @@ def _slice(columns: dict, first: int, stop: int) -> dict:
 def _run_on_dask(client, plan, files, columns, todo, size, retries, store, bar) -> None:
     """Submit batches in a window of a few per worker, stream finished ones into the store; a batch that fails
     as a whole (a worker died on every retry) is split into single runs, and a single run that still fails
-    becomes a row with its error."""
+    becomes a row with its error. The plan and the FMUs' bytes are scattered to every worker once (workers on
+    other machines get the FMUs this way), and scattered again if every worker holding them died."""
     from distributed import as_completed
 
-    plan_future = client.scatter(plan, broadcast=True)
     payload = {key: Path(path).read_bytes() for key, path in files.items()}
-    files_future = client.scatter(payload, broadcast=True)  # workers on other machines get the FMUs' bytes
+    shared: dict = {}
+
+    def share() -> None:
+        for name, data in (("plan", plan), ("files", payload)):
+            if name not in shared or shared[name].status != "finished":
+                client.wait_for_workers(1, timeout=120)  # crashed workers are being restarted
+                shared[name] = client.scatter([data], broadcast=True)[0]  # one future (a dict would give many)
+
+    share()
     window = max(4, 3 * len(client.scheduler_info()["workers"]))
     pending = iter(batches(todo, size))
-    ranges = {}
+    ranges, lost = {}, {}
 
     def submit(first: int, stop: int, tries: int):
-        future = client.submit(run_batch, plan_future, files_future, first, _slice(columns, first, stop),
+        future = client.submit(run_batch, shared["plan"], shared["files"], first, _slice(columns, first, stop),
                                retries=tries, pure=False, key=f"sweep-runs-{first}-{stop}-{time.time_ns()}")
-        ranges[future.key] = (first, stop)
+        ranges[future.key] = (first, stop, tries)
         return future
 
     running = as_completed([submit(*r, retries) for r in _take(pending, window)], with_results=False)
     for future in running:
-        first, stop = ranges.pop(future.key)
-        if future.status == "finished":
-            store.add(future.result())
+        first, stop, tries = ranges.pop(future.key)
+        status, result, error = future.status, None, None
+        try:
+            if status == "finished":
+                result = future.result()
+            elif status == "error":
+                error = future.exception()
+        except Exception:  # noqa: BLE001 - cancelled or forgotten meanwhile: its inputs were lost
+            status = "lost"
+        if result is not None:
+            store.add(result)
             bar.update(stop - first)
+        elif status != "error" and lost.get((first, stop), 0) < 3:  # lost with its scattered inputs
+            lost[(first, stop)] = lost.get((first, stop), 0) + 1
+            share()
+            running.add(submit(first, stop, tries))
         elif stop - first > 1:
             for i in range(first, stop):
                 running.add(submit(i, i + 1, 0))
         else:
-            store.add(_failed_row(plan, columns, first, future.exception()))
+            error = error or RuntimeError(f"the workers running it died on every attempt (task {status}): a crash "
+                                          "in an FMU?")
+            store.add(_failed_row(plan, columns, first, error))
             bar.update(1)
         future.release()
         for r in _take(pending, 1):
