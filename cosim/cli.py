@@ -1,6 +1,11 @@
 """The `phd-cosim` command: a thin layer over the library (one function per subcommand)."""
 from __future__ import annotations
 
+if __name__ == "__main__":  # `python -m cosim.cli`: hold SIGINT/SIGTERM as flags from the first line on
+    from cosim.interrupts import hold_signals
+
+    hold_signals()
+
 import argparse
 import json
 import math
@@ -11,6 +16,7 @@ from typing import Sequence
 from cosim.cli_options import OneLineParser, finite, integer, join_negative_numbers, options_with_values
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+INTERRUPTIBLE = ("simulate", "run", "paper")  # SIGINT/SIGTERM stop these at a step boundary: exit 130 / 143
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -32,11 +38,12 @@ def _build(args: argparse.Namespace) -> int:
             print(f"phd-cosim build --native: {error}", file=sys.stderr)
             return EXIT_FAILED
         return EXIT_OK
-    from fmu_src.build import build_controller
+    from fmu_src.build import build_controller, build_signal_source
     from plants.build import build_plant
 
     print(build_controller(args.out))
     print(build_plant(args.out))
+    print(build_signal_source(args.out))
     return EXIT_OK
 
 
@@ -105,6 +112,10 @@ def _export_ssp(args: argparse.Namespace) -> int:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
         try:
             system = _with_sets(system, args.set)
+            if args.signals:  # each signal becomes a SignalSource.fmu instance inside the SSP
+                from cosim.signal_components import signals_file_as_sources
+
+                system = signals_file_as_sources(system, args.signals, build)
             dry_initialize(system)  # the FMUs' own checks: no SSP that cannot run is written
             print(write_ssp(system, args.out, name="phd_closed_loop", stop_time=args.stop_time))
         except ValueError as error:
@@ -118,6 +129,7 @@ def _simulate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from cosim.execution import PartialResultError, SimulationConfig, simulate
+    from cosim.interrupts import Interrupted, remove_on_hard_stop
     from cosim.metadata import run_metadata
     from cosim.temporary_folders import temporary_folder
     from cosim.results import write_result
@@ -140,6 +152,7 @@ def _simulate(args: argparse.Namespace) -> int:
     except ValueError as error:
         return fail(str(error), EXIT_BAD_INPUT)
     with temporary_folder("ssp") as fmu_dir:
+        remove_on_hard_stop(fmu_dir)
         try:
             system = _with_sets(read_ssp(args.system, fmu_dir), args.set)
             start, stop = default_experiment(args.system)
@@ -155,7 +168,7 @@ def _simulate(args: argparse.Namespace) -> int:
                 signals_source = str(signals_path)
             config = SimulationConfig(stop_time=stop_time, step=args.step, start_time=start or 0.0,
                                       algorithm=args.algorithm, progress=not args.quiet,
-                                      discard_retries=args.discard_retries)
+                                      discard_retries=args.discard_retries, timeout=args.timeout)
             config.steps()
             system = check_system(system, signals_source)
             dry_initialize(system, config.start_time)
@@ -164,6 +177,11 @@ def _simulate(args: argparse.Namespace) -> int:
             return fail(str(error), EXIT_BAD_INPUT)
         try:
             result = simulate(system, config)
+        except Interrupted as stop:
+            if stop.result is not None and len(stop.result):
+                write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
+                print(f"{len(stop.result)} rows recorded before the interrupt written to {args.out}", file=sys.stderr)
+            raise
         except PartialResultError as error:
             if len(error.result):
                 write_result(error.result, args.out, {**metadata, "error": str(error)})
@@ -264,6 +282,8 @@ def make_parser() -> argparse.ArgumentParser:
                         help="start value of a parameter or input, e.g. plant.J=1.0 (repeatable)")
     export.add_argument("--stop-time", type=finite(positive=True), default=2.0,
                         help="DefaultExperiment stop time [s] (2)")
+    export.add_argument("--signals", metavar="FILE",
+                        help="signals file: each signal goes into the SSP as a SignalSource.fmu instance")
     export.set_defaults(run=_export_ssp)
 
     simulate = sub.add_parser("simulate", help="run any SSP (ours or another tool's) on this master")
@@ -282,6 +302,8 @@ def make_parser() -> argparse.ArgumentParser:
                           help="let the signals file name CSV tables outside its own folder (refused by default)")
     simulate.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
+    simulate.add_argument("--timeout", type=float, metavar="S",
+                          help="wall-clock limit of the run [s], checked between macro steps (default: none)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     simulate.set_defaults(run=_simulate)
 
@@ -300,6 +322,8 @@ def make_parser() -> argparse.ArgumentParser:
     from cosim.sweep.command import add_parser as add_sweep_parser
 
     add_sweep_parser(sub)
+    from .check_cli import add_parser as add_check
+    add_check(sub)
 
     match = sub.add_parser("match", help="PHD gains matching a PD controller, eqs. (12)-(13)")
     match.add_argument("--k-pd", type=finite(positive=True), required=True, help="PD stiffness [N.m/rad]")
@@ -322,6 +346,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as stop:  # a usage error (one line, see OneLineParser) or --help
         return stop.code if isinstance(stop.code, int) else EXIT_OK
     try:
+        from cosim.interrupts import release_signals, run_interruptible
+
+        if args.command in INTERRUPTIBLE:
+            return run_interruptible(args.run, args, f"phd-cosim {args.command}")
+        if release_signals():  # a signal arrived before the command began
+            return 130
         return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)
