@@ -75,6 +75,8 @@ def load_checks(paths, pattern: str | None = None) -> list[CheckedScenario]:
     out = []
     for path in scenario_files(paths):
         scenario = load_scenario(path)
+        if scenario["kind"] == "sweep":  # design maps: no expect: entries (a sweep file refuses the key)
+            continue
         expectations = [e for e in read_expectations(scenario, str(path)) if any(map(match, _ids(e, scenario)))]
         if expectations:
             out.append(CheckedScenario(path, scenario, expectations))
