@@ -184,3 +184,16 @@ def test_design_maps_agree_with_the_bisection_and_the_step_runs(paper):
     phd, pd = (sum(b["lowest_stable_plant.sea_wn"] is not None for b in bandwidth[c]["boundary"])
                for c in ("PHD", "PD"))
     assert phd < pd  # PHD loses stability at delays PD still tolerates (Sec. VI)
+
+
+@pytest.mark.slow
+def test_native_fmus_give_identical_numbers(paper, tmp_path):
+    """`paper --fmus native` (the C twins, compiled loop) writes the same results.json, every number equal."""
+    run = subprocess.run([sys.executable, "-m", "cosim.cli", "paper", "--fmus", "native", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    native = json.loads((tmp_path / "results.json").read_text())
+    python = dict(paper[1])
+    assert native.pop("runtime_s") > 0 and python.pop("runtime_s") > 0
+    assert native == python
+    assert len(native["step"]) == 22

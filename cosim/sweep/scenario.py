@@ -45,7 +45,8 @@ def sweep_summary(scenario: dict, table: dict) -> dict:
                            for axis in ("x", "y")}
         summary["controllers"] = {str(g): _map_summary(table, figure, g) for g in groups}
     if summary["runs"] <= TABLE_ROWS_IN_JSON:
-        summary["rows"] = [{name: _json(table[name][i]) for name in table} for i in range(summary["runs"])]
+        summary["rows"] = [{name: _json(table[name][i]) for name in table if name != "wall_time_s"}
+                           for i in range(summary["runs"])]  # results.json: no machine-dependent numbers
     return summary
 
 
