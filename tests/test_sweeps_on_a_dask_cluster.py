@@ -305,3 +305,13 @@ def test_a_10k_run_sweep_keeps_the_client_memory_flat(cluster, tiny_ssp, tmp_pat
     assert len(list((tmp_path / "out" / "parts").glob("part-*.npz"))) >= 5  # streamed, not held to the end
     table = read_results(tmp_path / "out")
     assert np.array_equal(table["y_final"], np.linspace(1.0, 2.0, 10000))
+
+
+def test_a_variable_the_fmu_does_not_have_is_refused_before_any_run(tiny_ssp, tmp_path):
+    path = tiny_sweep(tiny_ssp, {"grid": {"s.fial_at": [1.0, 2.0]}}, "typo.yaml")
+    run = cli("sweep", path, "--out", tmp_path / "out", "--serial", tmp=tmp_path)
+    _, err = run.communicate(timeout=120)
+    assert run.returncode == 2, err
+    assert err.strip() == (f"phd-cosim sweep: {path}: parameters: s.fial_at: s has no variable 'fial_at'; "
+                           "did you mean 'fail_at'?"), err
+    assert not (tmp_path / "out" / "parts").exists() or not list((tmp_path / "out" / "parts").iterdir())

@@ -120,6 +120,7 @@ def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False
         if name not in ("controller", "step.target", "step.time") and component not in known:
             raise ValueError(f"{spec['source']}: parameters: {name}: no component {component!r}; the system has "
                              f"{sorted(known)}")
+    _check_variables(spec, system, columns, record)
     plan = SweepPlan(name=spec["name"], system=replace(system, components=components, record=tuple(sorted(record))),
                      stop_time=float(sim["stop_time"]), step=float(sim["step"]),
                      algorithm=sim.get("algorithm", "gauss-seidel"), step_input=step.get("input", STEP_INPUT),
@@ -128,3 +129,29 @@ def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False
                      settle=settle_of(spec),
                      presets=dict(spec.get("controllers", {})), parameter_names=tuple(columns))
     return plan, files, columns
+
+
+def _check_variables(spec: dict, system: System, columns: dict, record: set) -> None:
+    """Every varied, fixed, preset and observed variable exists in its component's FMU: one line naming the file
+    and the key before any run (else every run would fail the same way)."""
+    import difflib
+
+    from fmpy import read_model_description
+
+    names = {c.name: {v.name for v in read_model_description(str(c.fmu), validate=False).modelVariables}
+             for c in system.components}
+    wanted = [(f"parameters: {n}", n) for n in columns if n not in ("controller", "step.target", "step.time")]
+    wanted += [(f"start_values.{c}.{v}", f"{c}.{v}") for c, values in spec.get("start_values", {}).items()
+               for v in values]
+    wanted += [(f"controllers.{p}.{v}", f"ctrl.{v}") for p, values in spec.get("controllers", {}).items()
+               for v in values]
+    wanted += [("observe / expressions / step.input", n) for n in sorted(record)]
+    wanted.append(("step.input", spec.get("step", {}).get("input", STEP_INPUT)))
+    for key, name in wanted:
+        component, _, variable = name.partition(".")
+        if component not in names:
+            raise ValueError(f"{spec['source']}: {key}: no component {component!r}; the system has {sorted(names)}")
+        if variable not in names[component]:
+            near = difflib.get_close_matches(variable, sorted(names[component]), n=1)
+            raise ValueError(f"{spec['source']}: {key}: {component} has no variable {variable!r}"
+                             + (f"; did you mean {near[0]!r}?" if near else ""))
