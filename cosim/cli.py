@@ -191,12 +191,21 @@ def _simulate(args: argparse.Namespace) -> int:
         except (SimulationError, ValueError) as error:
             return fail(str(error), EXIT_BAD_INPUT)
         write_result(result, args.out, {**metadata, "events": result.events})
+    ended = [e for e in result.events if e.get("event") == "terminated"]
+    if ended:  # the model's normal end: a note, or a failure with --strict
+        e = ended[0]
+        print(f"phd-cosim simulate: {'error' if args.strict else 'note'}: {e['component']} asked to terminate the "
+              f"simulation at t = {e['time']!r} s" + (f" ({e['message']})" if e["message"] else "") +
+              f"; {len(result)} rows written to {args.out}", file=sys.stderr)
+        if args.strict:
+            return EXIT_FAILED
     if not args.quiet:
         summary = sys.stderr if args.out == "-" else sys.stdout  # `--out -`: stdout holds the CSV alone
         print(f"{len(result)} rows, t = {result['time'][0]:g} .. {result['time'][-1]:g} s, "
               f"{len(result.dtype.names) - 1} variables -> {args.out}", file=summary)
-        if result.events:
-            print(f"{len(result.events)} discarded steps were retaken in substeps (listed in the .npz metadata)",
+        retried = [e for e in result.events if e.get("event") == "retried"]
+        if retried:
+            print(f"{len(retried)} discarded steps were retaken in substeps (listed in the .npz metadata)",
                   file=summary)
     return EXIT_OK
 
@@ -303,6 +312,8 @@ def make_parser() -> argparse.ArgumentParser:
                           help="let the signals file name CSV tables outside its own folder (refused by default)")
     simulate.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
                           help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
+    simulate.add_argument("--strict", action="store_true",
+                          help="exit 1 when an FMU asks to terminate the simulation early (default: a note, exit 0)")
     simulate.add_argument("--timeout", type=float, metavar="S",
                           help="wall-clock limit of the run [s], checked between macro steps (default: none)")
     simulate.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
@@ -349,8 +360,10 @@ def _raise_terminated(_signum, _frame):
 
 
 @contextmanager
-def _sigterm_unwinds():
-    """SIGTERM raises _Terminated inside the block (main thread only), then the previous handler is back."""
+def _sigterm_unwinds(exiting: bool):
+    """SIGTERM raises _Terminated inside the block (main thread only). After it, the previous handler is back; or,
+    when the process `exiting` after the command, SIGTERM is ignored so that the exit's own cleanup (atexit:
+    extracted FMUs) is not cut short."""
     import signal
     import threading
 
@@ -361,13 +374,14 @@ def _sigterm_unwinds():
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN if exiting else previous)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
     PHD_COSIM_TRACEBACK=1 to see it)."""
     parser = make_parser()
+    as_program = argv is None  # `phd-cosim ...` / `python -m cosim.cli`: the process ends with the command
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = parser.parse_args(join_negative_numbers(argv, options_with_values(parser)))
@@ -381,7 +395,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         held = release_signals()
         if held:  # a signal arrived before the command began
             return held
-        with _sigterm_unwinds():  # like Ctrl-C: temporary folders and .part files are removed on the way out
+        with _sigterm_unwinds(exiting=as_program):  # like Ctrl-C: temporary folders and .part files are removed on the way out
             return args.run(args)
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)
