@@ -94,8 +94,11 @@ def sweep_file(folder: Path, data: dict, name: str = "sweep.yaml") -> Path:
     return path
 
 
-def cli(*args, tmp: Path, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "cosim.cli", *map(str, args)], env=environment(tmp),
+def cli(*args, tmp: Path, flush_seconds: str | None = None, **kwargs) -> subprocess.Popen:
+    env = environment(tmp)
+    if flush_seconds is not None:
+        env["PHD_COSIM_SWEEP_FLUSH_SECONDS"] = flush_seconds
+    return subprocess.Popen([sys.executable, "-m", "cosim.cli", *map(str, args)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
@@ -238,7 +241,8 @@ def test_a_failing_run_records_its_error_and_the_sweep_goes_on(cluster, tiny_ssp
 def test_resume_finishes_an_interrupted_sweep_without_rerunning_done_runs(cluster, loop40, tmp_path):
     address, _, tmp = cluster
     out = tmp_path / "out"
-    run = cli("sweep", loop40[0], "--out", out, "--serial", tmp=tmp)
+    # a part file after every batch, so the signal lands after the first batch and before the last one
+    run = cli("sweep", loop40[0], "--out", out, "--serial", tmp=tmp, flush_seconds="0")
     deadline = time.monotonic() + 120
     while not list((out / "parts").glob("part-*.npz")) and time.monotonic() < deadline and run.poll() is None:
         time.sleep(0.05)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 import time
 import zipfile
@@ -19,7 +20,22 @@ from ..results import atomic_path
 
 TEXT_COLUMNS = ("status", "error")
 FLUSH_ROWS = 2000  # rows buffered in the client before they go to a part file ...
-FLUSH_SECONDS = 2.0  # ... or this long after the last part file: a crash loses at most this much work
+FLUSH_SECONDS = 2.0  # ... or this long after the last part file: a crash loses at most this much work [s]
+FLUSH_SECONDS_VARIABLE = "PHD_COSIM_SWEEP_FLUSH_SECONDS"  # overrides FLUSH_SECONDS (0: a part file per batch)
+
+
+def flush_seconds() -> float:
+    """FLUSH_SECONDS, or the finite value >= 0 [s] in PHD_COSIM_SWEEP_FLUSH_SECONDS."""
+    text = os.environ.get(FLUSH_SECONDS_VARIABLE, "").strip()
+    if not text:
+        return FLUSH_SECONDS
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0.0 <= value < float("inf"):
+        raise ValueError(f"environment variable {FLUSH_SECONDS_VARIABLE}={text!r}: expected a number of seconds >= 0")
+    return value
 
 
 class SweepOutputError(ValueError):
@@ -34,6 +50,7 @@ class ResultStore:
         self.buffer: list[dict] = []
         self.buffered = 0
         self.flushed_at = time.monotonic()
+        self.flush_seconds = flush_seconds()
         self.out.mkdir(parents=True, exist_ok=True)
         path = self.out / "sweep.json"
         if path.is_file():
@@ -61,7 +78,7 @@ class ResultStore:
         """Buffer a finished batch (columns); write a part file once FLUSH_ROWS rows are waiting."""
         self.buffer.append(batch)
         self.buffered += len(batch["index"])
-        if self.buffered >= FLUSH_ROWS or time.monotonic() - self.flushed_at >= FLUSH_SECONDS:
+        if self.buffered >= FLUSH_ROWS or time.monotonic() - self.flushed_at >= self.flush_seconds:
             self.flush()
 
     def flush(self) -> None:
