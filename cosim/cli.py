@@ -158,6 +158,10 @@ def _run(args: argparse.Namespace) -> int:
     path = Path(args.scenario)
     if not path.is_file() and (DATA / f"{args.scenario}.yaml").is_file():
         path = DATA / f"{args.scenario}.yaml"  # a bundled scenario by name, e.g. t1_t3_steps
+    from cosim.sweep.command import is_sweep_file, run_sweep_file
+
+    if is_sweep_file(path):
+        return run_sweep_file(str(path), args.out, command="run")
     try:
         if not path.exists():
             bundled = ", ".join(p.stem for p in bundled_scenarios())
@@ -222,6 +226,9 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(run=_run)
 
+    from cosim.sweep.command import add_parser as add_sweep_parser
+
+    add_sweep_parser(sub)
     from .check_cli import add_parser as add_check
     add_check(sub)
 

@@ -17,7 +17,7 @@ from .results import atomic_path
 from .scenarios.loader import bundled_scenarios
 from .scenarios.run import run_scenario
 
-ARRAYS = ("traces", "loops")  # figure data, not written to results.json
+ARRAYS = ("traces", "loops", "maps")  # figure data, not written to results.json
 
 
 FMU_KINDS = ("python", "native")
@@ -43,8 +43,8 @@ def run_all(paths, fmus: dict, workers: int, progress: bool = False) -> list[dic
     from tqdm import tqdm
 
     paths = list(paths)
-    order = sorted(range(len(paths)), key=lambda i: ("stability" not in paths[i].name, "frequency" not in
-                                                     paths[i].name))
+    order = sorted(range(len(paths)), key=lambda i: ("map" not in paths[i].name, "stability" not in paths[i].name,
+                                                     "frequency" not in paths[i].name))
     on_terminal = progress and sys.stderr.isatty()
     with tqdm(total=len(paths), unit="scenario", leave=False, mininterval=0, disable=not on_terminal) as bar:
         if workers <= 1:
@@ -88,6 +88,7 @@ def json_results(results: list[dict]) -> dict:
             merged[key].extend(data.pop(key, []))
         for key in ("kind", "scenario", "source"):
             data.pop(key, None)
+        merged.setdefault("sweeps", {}).update(data.pop("sweeps", {}))
         merged.update(data)
     return merged
 

@@ -3,6 +3,7 @@
 (6), (11), (24) and eq. (3)'s loop area); `phd-cosim paper` keeps its outputs. A deliberately wrong expectation
 shows that a failing check fails."""
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -143,7 +144,8 @@ def test_results_json_keeps_its_contract(paper):
                                          "torque_input_hardware", "model"}
     assert set(results["frequency"]["torque_input"][0]) == {"omega", "re", "im", "coherence"}
     for name in ("fig1_hysteresis_loops.png", "fig2_phases.png", "fig5_t_1_t_3_steps.png",
-                 "fig6_t_4_inertia_invariance.png", "fig7_f_1_impedance.png", "t_4_stability.png", "report.md"):
+                 "fig6_t_4_inertia_invariance.png", "fig7_f_1_impedance.png", "map_t_4_map_bandwidth_x_delay.png",
+                 "map_t_4_map_inertia_x_delay.png", "report.md"):
         assert (out / name).stat().st_size > 1000, name
     assert "| T.1 | PHD | 15 | 52.66 |" in (out / "report.md").read_text()
 
@@ -156,6 +158,32 @@ def test_readme_quotes_the_overshoots_of_the_current_code(paper):
         values = [r["overshoot_pct"] for r in paper[1]["step"] if (r["case"], r["controller"]) == (case, controller)]
         text = " / ".join("0" if abs(v) < 0.005 else f"{v:.2f}" for v in values)
         assert text in readme, (case, controller, text)
+
+
+def test_design_maps_agree_with_the_bisection_and_the_step_runs(paper):
+    """The maps' grid points on either side of the bisected margins (with the default 1 ms delay) settle or not
+    as the bisection says, and their operating point is T.4's step run on the 0.187 kg.m2 arm (the maps run the
+    native C twins when gcc is there, the step runs the pythonfmu FMUs)."""
+    _, results = paper
+    bandwidth = results["sweeps"]["T.4 map bandwidth x delay"]["controllers"]
+    inertia = results["sweeps"]["T.4 map inertia x delay"]["controllers"]
+    margins = results["stability"]
+    for controller in ("PHD", "PD"):
+        lowest = margins[controller]["lowest_bandwidth_hz"]["boundary"]
+        at_1ms = next(b for b in bandwidth[controller]["boundary"] if b["plant.sea_delay"] == 0.001)
+        found = at_1ms["lowest_stable_plant.sea_wn"] / (2 * math.pi)
+        assert lowest <= found + 1e-9 and found - lowest < 5.0 + 1e-9, (controller, lowest, found)  # 5 Hz grid
+        step = next(r for r in results["step"] if r["case"] == "T.4" and r["controller"] == controller
+                    and r["inertia"] == 0.187)
+        assert inertia[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"],
+                                                                                        rel=1e-12)
+        # 30 Hz there is 30 * 2 pi, which may differ from the plant's default in the last bit: the 17-bit encoder
+        # then rounds a few readings the other way
+        assert bandwidth[controller]["operating_point"]["overshoot_pct"] == pytest.approx(step["overshoot_pct"],
+                                                                                          rel=1e-4)
+    phd, pd = (sum(b["lowest_stable_plant.sea_wn"] is not None for b in bandwidth[c]["boundary"])
+               for c in ("PHD", "PD"))
+    assert phd < pd  # PHD loses stability at delays PD still tolerates (Sec. VI)
 
 
 @pytest.mark.slow

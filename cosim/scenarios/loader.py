@@ -20,13 +20,15 @@ REQUIRED = {
     "frequency": ("name", "controller", "inertia", "position_input", "torque_input"),
     "hysteresis": ("name", "amplitude", "omega", "samples_per_period", "settings"),
     "system": ("name", "ssp", "simulation", "response"),  # an SSP with a step response to check (cosim.checks)
+    "sweep": ("name", "system", "simulation", "parameters", "metrics"),  # checked by cosim.sweep.spec
 }
 
 
 def bundled_scenarios() -> list[Path]:
     """The paper's scenario files, in the order `phd-cosim paper` runs them."""
     return [DATA / name for name in ("t1_t3_steps.yaml", "t4_hardware_steps.yaml", "t4_stability.yaml",
-                                     "f1_frequency.yaml", "hysteresis_loops.yaml")]
+                                     "f1_frequency.yaml", "hysteresis_loops.yaml", "t4_map_bandwidth_delay.yaml",
+                                     "t4_map_inertia_delay.yaml")]
 
 
 def load_scenario(path) -> dict:
@@ -38,10 +40,15 @@ def load_scenario(path) -> dict:
     kind = data.get("kind")
     if kind not in REQUIRED:
         raise ScenarioError(f"{path}: kind = {kind!r} is not known; it must be one of {sorted(REQUIRED)}")
+    if kind == "sweep":  # its own checks: unknown keys first (did-you-mean), then the required ones
+        from ..sweep.spec import check_sweep
+
+        check_sweep(data, str(path))
     missing = [key for key in REQUIRED[kind] if key not in data]
     if missing:
         raise ScenarioError(f"{path}: a {kind} scenario needs the keys {missing}")
-    check_scenario(data, str(path))
-    check_additions(data, str(path))
+    if kind != "sweep":
+        check_scenario(data, str(path))
+        check_additions(data, str(path))
     data["source"] = str(path)
     return data

@@ -7,13 +7,15 @@ from .loader import load_scenario
 from .stability import run_stability
 from .start_values import check_scenario_start_values
 from .step import run_step
+from ..sweep.scenario import run_sweep_scenario
 
-RUNNERS = {"step": run_step, "stability": run_stability, "frequency": run_frequency, "hysteresis": run_hysteresis}
+RUNNERS = {"step": run_step, "stability": run_stability, "frequency": run_frequency, "hysteresis": run_hysteresis,
+           "sweep": run_sweep_scenario}
 
 
 def run_scenario(path, fmus: dict) -> dict:
     """The scenario's results; fmus: {'controller': PHDController.fmu, 'plant': ArmPlant.fmu}. Arrays for the
-    figures are under 'traces' / 'loops'; everything else is JSON data."""
+    figures are under 'traces' / 'loops' / 'maps'; everything else is JSON data."""
     scenario = load_scenario(path)
     check_scenario_start_values(scenario, fmus)
     result = RUNNERS[scenario["kind"]](scenario, fmus)

@@ -1,0 +1,196 @@
+"""Run a sweep: serially in this process, or on dask.distributed (a LocalCluster on 127.0.0.1 with one
+single-threaded worker process per core by default, or an existing cluster by address). Batches are submitted in
+a bounded window and their rows streamed to the output folder as they finish."""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .batching import batch_size, batches, estimated_run_seconds
+from .plan import SweepPlan, make_plan
+from .runner import run_batch
+from .store import ResultStore
+
+RETRIES = 3  # a task whose worker died (or that raised) is rerun up to this many times elsewhere
+
+
+def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:
+    """What identifies the sweep's results: the spec (without its path) and the FMUs' hashes."""
+    content = json.dumps({k: v for k, v in spec.items() if k != "source"}, sort_keys=True, default=str)
+    digest = hashlib.sha256((content + "".join(sorted(files))).encode()).hexdigest()[:32]
+    metrics = list(plan.metrics) + list(plan.expressions)
+    return {"name": plan.name, "source": spec["source"], "spec_hash": digest, "runs": runs,
+            "fmus": sorted(Path(path).name for path in files.values()),
+            "parameters": list(plan.parameter_names), "metrics": metrics,
+            "columns": ["index", *plan.parameter_names, *metrics, "status", "error", "wall_time_s"]}
+
+
+def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None = None, resume: bool = False,
+              serial: bool = False, progress: bool = True, dashboard: bool = False, fmus: dict | None = None) -> dict:
+    """Every run of a checked sweep spec into `out` (results.csv, results.npz, sweep.json, parts/); returns
+    {'runs', 'failed', 'ran', 'skipped', 'seconds', 'batch_size', 'workers', 'out', 'fmus'}. fmus: the standard
+    loop's {'controller', 'plant'} FMUs if chosen and built already (see plan.loop_fmus)."""
+    out = Path(out)
+    started = time.perf_counter()
+    plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)
+    runs = len(next(iter(columns.values())))
+    store = ResultStore(out, manifest_of(spec, plan, files, runs), resume)
+    todo = ~store.done() if resume else np.ones(runs, dtype=bool)
+    steps = round(plan.stop_time / plan.step)
+    run_seconds = estimated_run_seconds(steps, len(plan.system.components))
+    ran = int(todo.sum())
+    with _bar(ran, progress) as bar:
+        try:
+            if serial:
+                size, used = batch_size(ran, 1, run_seconds, spec.get("batch_size")), 1
+                _run_serially(plan, files, columns, todo, size, store, bar)
+            else:
+                with _client(scheduler, workers, dashboard) as client:
+                    used = max(1, len(client.scheduler_info()["workers"]))
+                    size = batch_size(ran, used, run_seconds, spec.get("batch_size"))
+                    _run_on_dask(client, plan, files, columns, todo, size, spec.get("retries", RETRIES), store,
+                                 bar)
+        finally:
+            store.flush()  # whatever finished is kept for --resume
+    summary = store.finish()
+    return {**summary, "ran": ran, "skipped": runs - ran, "seconds": time.perf_counter() - started,
+            "batch_size": size, "workers": used, "out": str(out), "fmus": store.manifest["fmus"]}
+
+
+def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
+    """Batches in this process. SIGINT / SIGTERM end the sweep after the run in progress (a signal landing inside
+    a pythonfmu FMU would otherwise turn into that run's fmi2Fatal): KeyboardInterrupt / SystemExit(143)."""
+    received: list[int] = []
+    handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        for number in (signal.SIGINT, signal.SIGTERM):
+            handlers[number] = signal.signal(number, lambda signum, frame: received.append(signum))
+    try:
+        for first, stop in batches(todo, size):
+            batch = run_batch(plan, files, first, _slice(columns, first, stop), should_stop=lambda: bool(received))
+            store.add(batch)
+            bar.update(len(batch["index"]))
+            if received:
+                break
+    finally:
+        for number, handler in handlers.items():
+            signal.signal(number, handler)
+    if received:
+        raise KeyboardInterrupt if received[0] == signal.SIGINT else SystemExit(143)
+
+
+def _slice(columns: dict, first: int, stop: int) -> dict:
+    return {name: column[first:stop] for name, column in columns.items()}
+
+
+def _run_on_dask(client, plan, files, columns, todo, size, retries, store, bar) -> None:
+    """Submit batches in a window of a few per worker, stream finished ones into the store; a batch that fails
+    as a whole (a worker died on every retry) is split into single runs, and a single run that still fails
+    becomes a row with its error. The plan and the FMUs' bytes are scattered to every worker once (workers on
+    other machines get the FMUs this way), and scattered again if every worker holding them died."""
+    from distributed import as_completed
+
+    payload = {key: Path(path).read_bytes() for key, path in files.items()}
+    shared: dict = {}
+
+    def share() -> None:
+        for name, data in (("plan", plan), ("files", payload)):
+            if name not in shared or shared[name].status != "finished":
+                client.wait_for_workers(1, timeout=120)  # crashed workers are being restarted
+                shared[name] = client.scatter([data], broadcast=True)[0]  # one future (a dict would give many)
+
+    share()
+    window = max(4, 3 * len(client.scheduler_info()["workers"]))
+    pending = iter(batches(todo, size))
+    ranges, lost = {}, {}
+
+    def submit(first: int, stop: int, tries: int):
+        future = client.submit(run_batch, shared["plan"], shared["files"], first, _slice(columns, first, stop),
+                               retries=tries, pure=False, key=f"sweep-runs-{first}-{stop}-{time.time_ns()}")
+        ranges[future.key] = (first, stop, tries)
+        return future
+
+    running = as_completed([submit(*r, retries) for r in _take(pending, window)], with_results=False)
+    for future in running:
+        first, stop, tries = ranges.pop(future.key)
+        status, result, error = future.status, None, None
+        try:
+            if status == "finished":
+                result = future.result()
+            elif status == "error":
+                error = future.exception()
+        except Exception:  # noqa: BLE001 - cancelled or forgotten meanwhile: its inputs were lost
+            status = "lost"
+        if result is not None:
+            store.add(result)
+            bar.update(stop - first)
+        elif status != "error" and lost.get((first, stop), 0) < 3:  # lost with its scattered inputs
+            lost[(first, stop)] = lost.get((first, stop), 0) + 1
+            share()
+            running.add(submit(first, stop, tries))
+        elif stop - first > 1:
+            for i in range(first, stop):
+                running.add(submit(i, i + 1, 0))
+        else:
+            error = error or RuntimeError(f"the workers running it died on every attempt (task {status}): a crash "
+                                          "in an FMU?")
+            store.add(_failed_row(plan, columns, first, error))
+            bar.update(1)
+        future.release()
+        for r in _take(pending, 1):
+            running.add(submit(*r, retries))
+
+
+def _take(iterator, count: int) -> list:
+    taken = []
+    for item in iterator:
+        taken.append(item)
+        if len(taken) == count:
+            break
+    return taken
+
+
+def _failed_row(plan: SweepPlan, columns: dict, index: int, error) -> dict:
+    """The row of a run whose task could not complete (its worker process died on it)."""
+    row = {"index": np.array([index], dtype=np.int64)}
+    row.update({name: column[index:index + 1] for name, column in columns.items()})
+    for name in list(plan.metrics) + list(plan.expressions):
+        row[name] = np.array([np.nan])
+    text = " ".join(f"{type(error).__name__}: {error}".split())
+    row.update(status=np.array(["failed"], dtype=object), error=np.array([text], dtype=object),
+               wall_time_s=np.array([np.nan]))
+    return row
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None, dashboard: bool):
+    """A dask Client: to `scheduler` (or DASK_SCHEDULER_ADDRESS), else to a LocalCluster on 127.0.0.1 with
+    `workers` (default: the cores) single-threaded worker processes and no dashboard unless asked."""
+    from distributed import Client, LocalCluster
+
+    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    if address:
+        with Client(address, timeout="20s") as client:
+            if workers:
+                client.wait_for_workers(workers, timeout=60)
+            yield client
+        return
+    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                      host="127.0.0.1", dashboard_address=":8787" if dashboard else None) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+def _bar(total: int, progress: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", leave=False, disable=not (progress and sys.stderr.isatty()))
