@@ -117,7 +117,7 @@ def test_every_example_of_the_docs_runs(project):
     assert ran["docs/signals-file.md"]["yaml"] == 2 and ran["docs/system-file.md"]["yaml"] == 1
     assert ran["docs/scenario-file.md"]["yaml"] == 4
     assert ran["README.md"]["prompt"] == 1 and ran["README.md"]["python"] >= 2 and ran["README.md"]["shell"] >= 2
-    assert ran["README.md"]["yaml"] == 1
+    assert ran["README.md"]["yaml"] == 2  # the signals file and the sweep file
     assert ran["README.md"]["skipped"] >= 2  # at least the install and the whole test suite
 
 
