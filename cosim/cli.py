@@ -22,7 +22,8 @@ from cosim.commands import ssp as ssp_command
 from cosim.commands.version import version_text
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-INTERRUPTIBLE = ("simulate", "run", "paper")  # SIGINT/SIGTERM stop these at a step boundary: exit 130 / 143
+INTERRUPTIBLE = ("simulate", "run", "paper", "check", "export-ssp", "ssp")  # run FMU code: SIGINT/SIGTERM only set
+# a flag (never an exception inside an FMU), runs stop at a step boundary, exit 130 / 143
 
 
 def _build(args: argparse.Namespace) -> int:
