@@ -272,7 +272,27 @@ def _sigterm_unwinds(exiting: bool):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
-    PHD_COSIM_TRACEBACK=1 to see it)."""
+    PHD_COSIM_TRACEBACK=1 to see it).
+
+    As a program (`phd-cosim ...`, argv None) the process ends here: the exit functions run (temporary folders
+    are removed), then os._exit skips the interpreter's finalization, where pythonfmu 0.7.0's binary releases
+    memory that a static destructor already freed ("corrupted double-linked list", SIGABRT after a successful
+    run with pythonfmu FMUs)."""
+    code = _main(argv)
+    if argv is not None:
+        return code
+    import atexit
+
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code if isinstance(code, int) else EXIT_FAILED)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = make_parser()
     as_program = argv is None  # `phd-cosim ...` / `python -m cosim.cli`: the process ends with the command
     argv = sys.argv[1:] if argv is None else list(argv)
