@@ -274,16 +274,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
     PHD_COSIM_TRACEBACK=1 to see it).
 
-    As a program (`phd-cosim ...`, argv None) the process ends here: the exit functions run (temporary folders
-    are removed), then os._exit skips the interpreter's finalization, where pythonfmu 0.7.0's binary releases
+    As a program (`phd-cosim ...`, argv None) the process ends here: threads are joined and the exit functions
+    run, as at any interpreter exit (temporary folders are removed), then os._exit skips the interpreter's finalization, where pythonfmu 0.7.0's binary releases
     memory that a static destructor already freed ("corrupted double-linked list", SIGABRT after a successful
     run with pythonfmu FMUs)."""
     code = _main(argv)
     if argv is not None:
         return code
     import atexit
+    import threading
 
-    atexit._run_exitfuncs()
+    threading._shutdown()     # what the interpreter's exit does first: join non-daemon threads (process pools)
+    atexit._run_exitfuncs()   # then the exit functions
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
