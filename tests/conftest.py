@@ -1,6 +1,7 @@
 """Session fixtures: every FMU the tests use is built once from the working tree, nothing is downloaded."""
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import zipfile
@@ -59,28 +60,49 @@ def faulty_fmu(fmu_dir) -> Fmu:
     return Fmu(build_fmu(HERE / "fmus" / "faulty_fmu.py", [], fmu_dir, private={PLUMBING: "Faulty_fmi2_plumbing"}))
 
 
+def compile_c_test_fmu(folder: str, model: str, out: Path) -> Path:
+    """Compile tests/fmus/<folder>/<folder>.c with gcc and zip it with its modelDescription.xml as <model>.fmu."""
+    source = HERE / "fmus" / folder
+    library = out / f"{model}.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(library), str(source / f"{folder}.c")], check=True)
+    path = out / f"{model}.fmu"
+    with zipfile.ZipFile(path, "w") as fmu:
+        fmu.write(source / "modelDescription.xml", "modelDescription.xml")
+        fmu.write(library, f"binaries/linux64/{model}.so")
+    return path
+
+
 @pytest.fixture(scope="session")
 def status_fmu(fmu_dir) -> Fmu:
     """StatusFmu, compiled here from tests/fmus/status_fmu (C): it returns fmi2Error or fmi2Fatal on purpose."""
-    source = HERE / "fmus" / "status_fmu"
-    library = fmu_dir / "StatusFmu.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(library), str(source / "status_fmu.c")], check=True)
-    path = fmu_dir / "StatusFmu.fmu"
-    with zipfile.ZipFile(path, "w") as fmu:
-        fmu.write(source / "modelDescription.xml", "modelDescription.xml")
-        fmu.write(library, "binaries/linux64/StatusFmu.so")
-    return Fmu(path)
+    return Fmu(compile_c_test_fmu("status_fmu", "StatusFmu", fmu_dir))
 
 
 @pytest.fixture(scope="session")
 def stair_fmu(fmu_dir) -> Fmu:
     """StairFmu, compiled here from tests/fmus/stair_fmu (C): counts steps, asks to terminate at stop_time, discards
     long steps without asking to terminate, saves and restores its state."""
-    source = HERE / "fmus" / "stair_fmu"
-    library = fmu_dir / "StairFmu.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(library), str(source / "stair_fmu.c")], check=True)
-    path = fmu_dir / "StairFmu.fmu"
-    with zipfile.ZipFile(path, "w") as fmu:
-        fmu.write(source / "modelDescription.xml", "modelDescription.xml")
-        fmu.write(library, "binaries/linux64/StairFmu.so")
-    return Fmu(path)
+    return Fmu(compile_c_test_fmu("stair_fmu", "StairFmu", fmu_dir))
+
+
+_EXIT_STATUS = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS["code"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """End the test process once pytest has reported, skipping the interpreter's finalization: pythonfmu 0.7.0's
+    binary corrupts the heap there ("corrupted double-linked list", SIGABRT after every test passed), as the CLI
+    avoids in cosim.cli.main. The exit code stays pytest's."""
+    if "code" in _EXIT_STATUS and not config.option.help:
+        import atexit
+        import threading
+
+        threading._shutdown()
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT_STATUS["code"])
