@@ -35,7 +35,7 @@ def _build(args: argparse.Namespace) -> int:
         print(f"phd-cosim build: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.native:
-        from fmu_src.native_build import NativeBuildError, build_controller_native
+        from fmu_src.native_build import NativeBuildError, build_controller_native, compilers, missing_platforms_note
         from plants.build import build_plant_native
 
         try:
@@ -44,6 +44,9 @@ def _build(args: argparse.Namespace) -> int:
         except NativeBuildError as error:
             print(f"phd-cosim build --native: {error}", file=sys.stderr)
             return EXIT_FAILED
+        note = missing_platforms_note()
+        if note:  # the FMUs are complete for the platforms built (and carry their sources for any other)
+            print(f"phd-cosim build --native: built for {', '.join(compilers())} only; {note}", file=sys.stderr)
         return EXIT_OK
     from fmu_src.build import build_controller, build_signal_source
     from plants.build import build_plant

@@ -30,8 +30,12 @@ COMMON = Path(__file__).resolve().parent / "native" / "common"
 CFLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-std=c11", "-Wall", "-Wextra", "-fvisibility=hidden")
 PLATFORMS = {  # FMI platform folder -> (compiler, suffix, extra flags)
     "linux64": ("gcc", ".so", ("-shared", "-fPIC")),
-    "win64": ("x86_64-w64-mingw32-gcc", ".dll", ("-shared", "-static-libgcc")),
+    # -static-libgcc: the DLL imports only KERNEL32.dll and msvcrt.dll, which every Windows has
+    # no build time, no image base drawn from the output path, no symbols: equal sources give an equal DLL
+    "win64": ("x86_64-w64-mingw32-gcc", ".dll", ("-shared", "-static-libgcc", "-s",
+                                                 "-Wl,--no-insert-timestamp,--disable-auto-image-base")),
 }
+DEBIAN_PACKAGES = {"linux64": "gcc", "win64": "gcc-mingw-w64-x86-64"}  # where each compiler comes from
 
 
 class NativeBuildError(RuntimeError):
@@ -42,6 +46,7 @@ def native_model_description(python_xml: bytes, model_identifier: str, sources: 
                              guid: str) -> ElementTree.Element:
     """The Python FMU's model description turned into the native twin's (same variables and structure)."""
     root = ElementTree.fromstring(python_xml)
+    root.attrib.pop("generationDateAndTime", None)  # optional; without it equal sources give an equal twin
     root.set("guid", "{" + guid + "}")
     root.set("generationTool", f"phd-cosim native twin ({root.get('generationTool', 'PythonFMU')} description)")
     cs = root.find("CoSimulation")
@@ -52,6 +57,12 @@ def native_model_description(python_xml: bytes, model_identifier: str, sources: 
         if name.endswith(".c"):
             ElementTree.SubElement(files, "File", name=name)
     return root
+
+
+def _without_build_marks(xml: bytes) -> bytes:
+    """The description without its generationDateAndTime and guid (pythonfmu draws a new one per build): the
+    twin's GUID (and so its binaries) depend on the content only, not on when the Python FMU was built."""
+    return re.sub(rb'\s(generationDateAndTime|guid)="[^"]*"', b"", xml, count=2)
 
 
 def variables_header(root: ElementTree.Element) -> str:
@@ -76,6 +87,16 @@ def variables_header(root: ElementTree.Element) -> str:
 def compilers() -> dict[str, tuple[str, str, tuple[str, ...]]]:
     """The platforms whose compiler is installed here."""
     return {platform: spec for platform, spec in PLATFORMS.items() if shutil.which(spec[0])}
+
+
+def missing_platforms_note() -> str | None:
+    """One line naming the platforms the native twins get no binary for here (their compiler is not on PATH),
+    or None when every platform's compiler is installed."""
+    missing = [p for p in PLATFORMS if p not in compilers()]
+    if not missing:
+        return None
+    return "; ".join(f"no {p} binary: {PLATFORMS[p][0]} not found (Debian: apt-get install {DEBIAN_PACKAGES[p]})"
+                     for p in missing)
 
 
 def compile_binary(sources_dir: Path, out: Path, platform: str) -> Path:
@@ -106,7 +127,7 @@ def build_native_fmu(python_fmu: Path, model_dir: Path, model_identifier: str,
             if source.suffix in (".c", ".h"):
                 shutil.copy(source, sources / source.name)
         names = sorted(p.name for p in sources.iterdir()) + ["model_variables.h"]
-        digest = hashlib.sha256(python_xml + model_identifier.encode())
+        digest = hashlib.sha256(_without_build_marks(python_xml) + model_identifier.encode())
         for name in sorted(p.name for p in sources.iterdir()):
             digest.update((sources / name).read_bytes())
         guid = str(uuid.UUID(digest.hexdigest()[:32]))

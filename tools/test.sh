@@ -6,10 +6,14 @@ cd "$(dirname "$0")/.."
 
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-DEBIAN_PACKAGES="libtbb12 gcc"  # ecos (ecospy) links against oneTBB; gcc builds the C test FMU
-if ! dpkg -s $DEBIAN_PACKAGES >/dev/null 2>&1; then
+# ecos (ecospy) links against oneTBB; gcc builds the C test FMUs and the native twins' linux64 binaries;
+# gcc-mingw-w64-x86-64 their win64 DLLs
+DEBIAN_PACKAGES="libtbb12 gcc gcc-mingw-w64-x86-64"
+WINE_PACKAGES="wine64"  # runs the win64 DLLs in the tests (~100 MB download; without recommends: no GUI stack)
+if ! dpkg -s $DEBIAN_PACKAGES $WINE_PACKAGES >/dev/null 2>&1; then
     $SUDO apt-get update -qq
     $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $DEBIAN_PACKAGES
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $WINE_PACKAGES
 fi
 
 python3 -m pip install --quiet --disable-pip-version-check ".[test]"
