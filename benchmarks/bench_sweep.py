@@ -1,18 +1,25 @@
 """Sweep throughput: runs per second serially in one process, on a dask LocalCluster of 1 and of 2 single-threaded
 worker processes (127.0.0.1), and the scheduling overhead: the share of the workers' time not spent in runs
-(1 - sum of the runs' wall times / (workers x elapsed)), which also counts load imbalance at the end.
+(1 - sum of the runs' wall times / (workers x elapsed)), which also counts the client's set-up, the final table
+and load imbalance at the end.
 
-    python benchmarks/bench_sweep.py [--runs 96] [--stop-time 1.0] [--fmus native|python]
+    python benchmarks/bench_sweep.py [--runs 480] [--stop-time 1.0] [--rounds 3] [--load] [--fmus native|python]
 
-Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Goal on 2 idle cores: 2 workers >= 1.7x 1 worker,
-overhead under 5 %. The clusters are started before the clock starts (and warmed up by one sweep); the FMUs
-are built once. --fmus native (default): the C twins, what sweeps use when gcc builds them.
+Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Each round measures the three engines one after the
+other (interleaved), and the table gives the median and the range (min-max) over the rounds. Goal on 2 idle
+cores: 2 workers >= 1.7x 1 worker, overhead under 5 %. The clusters are started before the clock starts and
+warmed up by one sweep each; the FMUs are built once. --load also measures every engine with one core kept busy
+by a process the benchmark starts (and stops by its PID), and prints both tables. --fmus native (default): the C
+twins, what sweeps use when gcc builds them.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import statistics
+import subprocess
+import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -29,50 +36,97 @@ def spec(runs: int, stop_time: float, fmus: str) -> dict:
             "metrics": ["stable", "overshoot_pct", "max_abs_torque", "energy_J"]}
 
 
-def measure(data: dict, fmus: dict, out: Path, workers: int | None) -> dict:
+def measure(data: dict, fmus: dict, out: Path, scheduler: str | None, workers: int) -> dict:
+    """One sweep into `out`: serially in this process (scheduler None) or on the cluster at `scheduler`."""
     from cosim.sweep.engine import run_sweep
     from cosim.sweep.store import read_results
 
-    if workers is None:
+    if scheduler is None:
         summary = run_sweep(data, out, serial=True, progress=False, fmus=fmus)
     else:
-        from distributed import LocalCluster
-
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None) as cluster:
-            run_sweep(data, out / "warm", scheduler=cluster.scheduler_address, progress=False, fmus=fmus)
-            summary = run_sweep(data, out, scheduler=cluster.scheduler_address, progress=False, fmus=fmus)
+        summary = run_sweep(data, out, scheduler=scheduler, progress=False, fmus=fmus)
     table = read_results(out)
     busy = float(np.sum(table["wall_time_s"]))
     return {"seconds": summary["seconds"], "rate": summary["runs"] / summary["seconds"],
-            "overhead": 1.0 - busy / ((workers or 1) * summary["seconds"]), "batch": summary["batch_size"],
+            "overhead": 1.0 - busy / (workers * summary["seconds"]), "batch": summary["batch_size"],
             "run_s": busy / summary["runs"]}
+
+
+def rounds(data: dict, fmus: dict, folder: Path, clusters: dict, count: int) -> dict:
+    """{engine: [measurement per round]}, the engines interleaved within each round."""
+    engines = {"serial": (None, 1), **{label: (c.scheduler_address, n) for label, (c, n) in clusters.items()}}
+    results: dict = {label: [] for label in engines}
+    for r in range(count):
+        for label, (address, workers) in engines.items():
+            out = folder / f"{label.replace(' ', '_')}-{r}"
+            results[label].append(measure(data, fmus, out, address, workers))
+    return results
+
+
+def spread(values: list[float], form: str) -> str:
+    return f"{format(statistics.median(values), form)} ({format(min(values), form)}-{format(max(values), form)})"
+
+
+def table(results: dict, state: str, runs: int) -> str:
+    lines = [f"### {state}: {runs} runs per sweep, median (range) over {len(results['serial'])} rounds", "",
+             "| engine | runs/s | elapsed [s] | mean run [ms] | runs per task | overhead [%] |",
+             "|---|---|---|---|---|---|"]
+    for label, ms in results.items():
+        lines.append(f"| {label} | {spread([m['rate'] for m in ms], '.1f')} | "
+                     f"{spread([m['seconds'] for m in ms], '.2f')} | {spread([1e3 * m['run_s'] for m in ms], '.1f')} | "
+                     f"{ms[0]['batch']} | {spread([100 * m['overhead'] for m in ms], '.1f')} |")
+    rate = {label: statistics.median(m["rate"] for m in ms) for label, ms in results.items()}
+    pairs = [results["2 workers"][k]["rate"] / results["1 worker"][k]["rate"] for k in range(len(results["serial"]))]
+    lines += ["", f"- 2 workers / 1 worker = {rate['2 workers'] / rate['1 worker']:.2f} (per round: "
+                  f"{min(pairs):.2f}-{max(pairs):.2f})   [goal >= 1.7 on 2 idle cores]",
+              f"- 1 worker / serial = {rate['1 worker'] / rate['serial']:.2f}",
+              f"- overhead, 2 workers = {statistics.median(100 * m['overhead'] for m in results['2 workers']):.1f} %"
+              "   [goal < 5 %]"]
+    return "\n".join(lines)
+
+
+@contextlib.contextmanager
+def one_core_busy():
+    """A process spinning on one core for the duration, stopped by its PID."""
+    load = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        yield
+    finally:
+        load.kill()
+        load.wait()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=96)
+    parser.add_argument("--runs", type=int, default=480)
     parser.add_argument("--stop-time", type=float, default=1.0)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--load", action="store_true",
+                        help="also measure with one core kept busy by a load process, and print both tables")
     parser.add_argument("--fmus", choices=["native", "python"], default="native",
                         help="the C twins (what sweeps use when gcc builds them) or the pythonfmu FMUs")
     args = parser.parse_args()
+    from distributed import LocalCluster
+
     from cosim.sweep.plan import loop_fmus
 
-    with tempfile.TemporaryDirectory() as tmp:
-        fmus = loop_fmus(args.fmus, Path(tmp) / "fmu")
+    with tempfile.TemporaryDirectory() as tmp, contextlib.ExitStack() as stack:
+        folder = Path(tmp)
+        fmus = loop_fmus(args.fmus, folder / "fmu")
         data = spec(args.runs, args.stop_time, args.fmus)
-        rows = {}
-        for label, workers in (("serial", None), ("1 worker", 1), ("2 workers", 2)):
-            rows[label] = measure(data, fmus, Path(tmp) / label.replace(" ", "_"), workers)
-    print(f"{args.runs} runs of {args.stop_time:g} s (1 ms step), T.4 PHD and PD on the hardware-like loop, "
-          f"{args.fmus} FMUs")
-    print("| engine | runs/s | elapsed [s] | mean run [ms] | runs per task | overhead |")
-    print("|---|---|---|---|---|---|")
-    for label, r in rows.items():
-        print(f"| {label} | {r['rate']:.2f} | {r['seconds']:.2f} | {1e3 * r['run_s']:.1f} | {r['batch']} | "
-              f"{100 * r['overhead']:.1f} % |")
-    print(f"2 workers / 1 worker: {rows['2 workers']['rate'] / rows['1 worker']['rate']:.2f} (goal >= 1.7 on 2 idle "
-          f"cores); 1 worker / serial: {rows['1 worker']['rate'] / rows['serial']['rate']:.2f}")
+        clusters = {}
+        for label, n in (("1 worker", 1), ("2 workers", 2)):
+            cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                       host="127.0.0.1", dashboard_address=None))
+            measure(data, fmus, folder / f"warm-{n}", cluster.scheduler_address, n)  # imports, FMUs, numba cache
+            clusters[label] = (cluster, n)
+        print(f"{args.stop_time:g} s runs (1 ms step), T.4 PHD and PD on the hardware-like loop, {args.fmus} FMUs\n")
+        print(table(rounds(data, fmus, folder / "idle", clusters, args.rounds), "no added load", args.runs),
+              flush=True)
+        if args.load:
+            with one_core_busy():
+                print("\n" + table(rounds(data, fmus, folder / "load", clusters, args.rounds),
+                                   "one core kept busy by a load process", args.runs), flush=True)
 
 
 if __name__ == "__main__":

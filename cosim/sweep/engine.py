@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .batching import batch_size, batches, estimated_run_seconds
+from .batching import MeasuredRunTime, batch_size, batches, estimated_run_seconds
 from .plan import SweepPlan, make_plan
 from .runner import run_batch
 from .store import ResultStore
@@ -56,9 +56,8 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
             else:
                 with _client(scheduler, workers, dashboard) as client:
                     used = max(1, len(client.scheduler_info()["workers"]))
-                    size = batch_size(ran, used, run_seconds, spec.get("batch_size"))
-                    _run_on_dask(client, plan, files, columns, todo, size, spec.get("retries", RETRIES), store,
-                                 bar)
+                    size = _run_on_dask(client, plan, files, columns, todo, used, (run_seconds, spec.get("batch_size")),
+                                 spec.get("retries", RETRIES), store, bar)
         finally:
             store.flush()  # whatever finished is kept for --resume
     summary = store.finish()
@@ -92,8 +91,10 @@ def _slice(columns: dict, first: int, stop: int) -> dict:
     return {name: column[first:stop] for name, column in columns.items()}
 
 
-def _run_on_dask(client, plan, files, columns, todo, size, retries, store, bar) -> None:
-    """Submit batches in a window of a few per worker, stream finished ones into the store; a batch that fails
+def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, store, bar) -> int:
+    """Submit batches in a window of a few per worker, stream finished ones into the store. sizing: (estimated
+    seconds per run, fixed batch size or None); without a fixed size each batch is sized from the runs not yet
+    submitted and the measured seconds per run (see batching); returns the median runs per batch. A batch that fails
     as a whole (a worker died on every retry) is split into single runs, and a single run that still fails
     becomes a row with its error. The plan and the FMUs' bytes are scattered to every worker once (workers on
     other machines get the FMUs this way), and scattered again if every worker holding them died."""
@@ -110,7 +111,15 @@ def _run_on_dask(client, plan, files, columns, todo, size, retries, store, bar) 
 
     share()
     window = max(4, 3 * len(client.scheduler_info()["workers"]))
-    pending = iter(batches(todo, size))
+    estimate, fixed = sizing
+    per_run = MeasuredRunTime(estimate)
+    sizes: list[int] = []
+
+    def next_size(left: int) -> int:
+        sizes.append(batch_size(left, workers, float(per_run), fixed))
+        return sizes[-1]
+
+    pending = iter(batches(todo, next_size))
     ranges, lost = {}, {}
 
     def submit(first: int, stop: int, tries: int):
@@ -131,6 +140,7 @@ def _run_on_dask(client, plan, files, columns, todo, size, retries, store, bar) 
         except Exception:  # noqa: BLE001 - cancelled or forgotten meanwhile: its inputs were lost
             status = "lost"
         if result is not None:
+            per_run.add(result["wall_time_s"])
             store.add(result)
             bar.update(stop - first)
         elif status != "error" and lost.get((first, stop), 0) < 3:  # lost with its scattered inputs
@@ -148,6 +158,7 @@ def _run_on_dask(client, plan, files, columns, todo, size, retries, store, bar) 
         future.release()
         for r in _take(pending, 1):
             running.add(submit(*r, retries))
+    return int(np.median(sizes)) if sizes else 0
 
 
 def _take(iterator, count: int) -> list:
