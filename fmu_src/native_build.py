@@ -20,7 +20,7 @@ import subprocess
 import uuid
 import zipfile
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 from xml.etree import ElementTree
 
 from cosim.output_files import atomic_path
@@ -112,6 +112,14 @@ def compile_binary(sources_dir: Path, out: Path, platform: str) -> Path:
     return library
 
 
+def _add(archive: zipfile.ZipFile, name: str, data: bytes, mode: int = 0o644) -> None:
+    """One member with a fixed time stamp (1980-01-01, zip's first date): equal sources give an equal FMU file,
+    byte for byte, so its content hash (a sweep's FMU key, the build cache) does not change with the build time."""
+    info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+    info.compress_type, info.external_attr = zipfile.ZIP_DEFLATED, mode << 16
+    archive.writestr(info, data)
+
+
 def build_native_fmu(python_fmu: Path, model_dir: Path, model_identifier: str,
                      out_dir: str | os.PathLike) -> Path:
     """Write out_dir/<model_identifier>.fmu: the C sources of common/ and model_dir, the generated header, the
@@ -141,19 +149,36 @@ def build_native_fmu(python_fmu: Path, model_dir: Path, model_identifier: str,
         target = out / f"{model_identifier}.fmu"
         # a temporary per process, renamed into place: concurrent or killed builds never leave a mixed FMU
         with atomic_path(target) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-            fmu.writestr("modelDescription.xml",
-                         b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(root))
+            _add(fmu, "modelDescription.xml", b'<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(root))
             for name in names:
-                fmu.write(sources / name, f"sources/{name}")
+                _add(fmu, f"sources/{name}", (sources / name).read_bytes())
             for platform, library in libraries.items():
-                fmu.write(library, f"binaries/{platform}/{library.name}")
+                _add(fmu, f"binaries/{platform}/{library.name}", library.read_bytes(), 0o755)
     return target
 
 
+def cached_native_fmu(model_identifier: str, out_dir, python_fmu: Callable[[Path], Path], model_dir: Path) -> Path:
+    """out_dir/<model_identifier>.fmu from the user's build cache (fmu_src/build_cache.py) when the sources and
+    compilers are those of a previous build, else built (python_fmu(folder) gives the Python FMU for its XML)."""
+    from fmu_src.build_cache import cached_fmu, source_digest, tool_identity
+
+    if not compilers():  # the same one-line error with or without a cache
+        raise NativeBuildError("no C compiler found: install gcc (Debian: apt-get install gcc) to build "
+                               f"{model_identifier}.fmu")
+
+    def build(folder: Path) -> Path:
+        with temporary_folder("python") as python_folder:
+            return build_native_fmu(python_fmu(Path(python_folder)), model_dir, model_identifier, folder)
+
+    key = source_digest()
+    key.update(tool_identity({p: spec[0] for p, spec in compilers().items()}) + model_identifier.encode())
+    return cached_fmu(f"{model_identifier}.fmu", key.digest(), out_dir, build)
+
+
 def build_controller_native(out_dir: str | os.PathLike = "build/fmu") -> Path:
-    """Write out_dir/PHDController_native.fmu (the Python FMU is built in a temporary folder for its XML)."""
+    """Write out_dir/PHDController_native.fmu (the Python FMU is built in a temporary folder for its XML; the
+    result is cached per user, see cached_native_fmu)."""
     from fmu_src.build import build_controller
 
-    with temporary_folder("python") as folder:
-        return build_native_fmu(build_controller(folder), Path(__file__).resolve().parent / "native" /
-                                "PHDController", "PHDController_native", out_dir)
+    return cached_native_fmu("PHDController_native", out_dir, build_controller,
+                             Path(__file__).resolve().parent / "native" / "PHDController")

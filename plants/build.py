@@ -16,9 +16,8 @@ def build_plant(out_dir: str | os.PathLike = "build/fmu") -> Path:
 
 
 def build_plant_native(out_dir: str | os.PathLike = "build/fmu") -> Path:
-    """Write `out_dir/ArmPlant_native.fmu`, the C twin of ArmPlant.fmu (see fmu_src/native_build.py)."""
-    from cosim.temporary_folders import temporary_folder
-    from fmu_src.native_build import build_native_fmu
+    """Write `out_dir/ArmPlant_native.fmu`, the C twin of ArmPlant.fmu (see fmu_src/native_build.py; cached per
+    user)."""
+    from fmu_src.native_build import cached_native_fmu
 
-    with temporary_folder("python") as folder:
-        return build_native_fmu(build_plant(folder), ARM_PLANT / "native", "ArmPlant_native", out_dir)
+    return cached_native_fmu("ArmPlant_native", out_dir, build_plant, ARM_PLANT / "native")

@@ -1,9 +1,12 @@
 """Session fixtures: every FMU the tests use is built once from the working tree, nothing is downloaded."""
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import zipfile
 from pathlib import Path
 
@@ -11,6 +14,12 @@ import pytest
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+
+# The native twins' build cache (fmu_src/build_cache.py) of this test session, also for the CLI subprocesses:
+# the tests never read or fill the user's own cache.
+_BUILD_CACHE = tempfile.mkdtemp(prefix="phd-cosim-test-build-cache.")
+os.environ["PHD_COSIM_CACHE_DIR"] = _BUILD_CACHE
+atexit.register(shutil.rmtree, _BUILD_CACHE, True)
 
 from fmi_host import Fmu  # noqa: E402
 from fmu_src.build import PLUMBING, build_controller, build_fmu  # noqa: E402

@@ -75,7 +75,6 @@ def test_the_checks_catch_a_dll_that_needs_mingw_runtime_dlls(tmp_path):
     pe = read_pe(tmp_path / "threads.dll")
     assert pe.is_pe32_plus_x86_64_dll and pe.exports == ("thread_id",)
     assert "libwinpthread-1.dll" in pe.imports and not system_only(pe.imports)
-    assert not read_pe(sys.executable if sys.platform == "win32" else tmp_path / "threads.dll").exports == ()
     (tmp_path / "main.c").write_text("int main(void) { return 0; }\n")
     subprocess.run([MINGW, "-o", str(tmp_path / "main.exe"), str(tmp_path / "main.c")], check=True,
                    capture_output=True)
@@ -113,9 +112,10 @@ def build_native(out: Path, env: dict) -> subprocess.CompletedProcess:
 
 @pytest.mark.slow
 def test_without_the_cross_compiler_the_build_is_linux64_only_says_so_and_changes_nothing_else(tmp_path):
-    hidden = {**os.environ, "PATH": path_without_mingw(tmp_path / "bin")}
+    hidden = {**os.environ, "PATH": path_without_mingw(tmp_path / "bin"), "PHD_COSIM_CACHE_DIR": "off"}
     assert shutil.which(MINGW, path=hidden["PATH"]) is None and shutil.which("gcc", path=hidden["PATH"])
-    without, with_ = build_native(tmp_path / "without", hidden), build_native(tmp_path / "with", dict(os.environ))
+    without = build_native(tmp_path / "without", hidden)
+    with_ = build_native(tmp_path / "with", {**os.environ, "PHD_COSIM_CACHE_DIR": "off"})
     assert without.returncode == 0 and with_.returncode == 0, without.stderr + with_.stderr
     assert with_.stderr == ""
     assert without.stderr.count("\n") == 1 and "win64" in without.stderr and MINGW in without.stderr \
@@ -132,12 +132,13 @@ def test_without_the_cross_compiler_the_build_is_linux64_only_says_so_and_change
 
 @pytest.mark.slow
 def test_two_builds_give_the_same_fmu_contents(tmp_path, controller_native_fmu, plant_native_fmu):
-    """Reproducible twins: the GUID comes from the content (not pythonfmu's random one or the build time) and
-    the DLL carries no build time or path-derived image base."""
-    assert build_native(tmp_path / "again", dict(os.environ)).returncode == 0
+    """Reproducible twins: the GUID comes from the content (not pythonfmu's random one or the build time), the
+    DLL carries no build time or path-derived image base, the zip members a fixed time stamp."""
+    assert build_native(tmp_path / "again", {**os.environ, "PHD_COSIM_CACHE_DIR": "off"}).returncode == 0
     for fmu in (controller_native_fmu, plant_native_fmu):
         with zipfile.ZipFile(fmu.path) as a, zipfile.ZipFile(tmp_path / "again" / fmu.path.name) as b:
             assert a.namelist() == b.namelist() and all(a.read(n) == b.read(n) for n in a.namelist())
+        assert fmu.path.read_bytes() == (tmp_path / "again" / fmu.path.name).read_bytes()  # the zip too
 
 
 CONTROLLER_CASES = {  # parameters (kind, value reference, value), by the controller's modelDescription

@@ -23,7 +23,7 @@ _FILES: dict[str, str] = {}  # fmu key -> local file, once per worker process
 def local_fmu(key: str, source) -> str:
     """A local path of the FMU `key`: `source` is its path (same machine) or its bytes (written once per process
     into a cache folder, named by the hash, so the master extracts it once per process too)."""
-    if key in _FILES:
+    if key in _FILES and os.path.isfile(_FILES[key]):  # a path given by an earlier sweep may be gone since
         return _FILES[key]
     if isinstance(source, (str, os.PathLike)):
         _FILES[key] = str(source)
