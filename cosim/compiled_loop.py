@@ -20,6 +20,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .slave import SimulationError
+from .signal_arrays import signal_on_grid
 
 OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED = range(6)
 
@@ -184,10 +185,10 @@ class CompiledLoop:
             n0 = n1
 
     def _signal_values(self, times: np.ndarray) -> np.ndarray:
-        """Each signal at each grid point, as the Python loop evaluates it (one scalar call per point)."""
+        """Each signal at each grid point, the floats the Python loop's scalar calls give (cosim.signal_arrays)."""
         if not self.sig_functions:
             return np.zeros((len(times), 1))
-        return np.array([[f(t) for f in self.sig_functions] for t in times.tolist()], dtype=np.float64)
+        return np.column_stack([signal_on_grid(f, times) for f in self.sig_functions])
 
     def _raise(self) -> None:
         code, _n, i, status, index = (int(v) for v in self.err)
