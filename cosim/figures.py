@@ -27,6 +27,25 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+MAX_LINE_POINTS = 2000  # a panel is a few hundred pixels wide: more points per line cannot be seen
+
+
+def drawable(x, y, max_points: int = MAX_LINE_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) thinned to at most ~max_points for drawing a line: in each of max_points/2 consecutive buckets the
+    lowest and the highest sample, in time order, plus the first and last, so peaks (an overshoot) and the final
+    value are drawn exactly where they are."""
+    x, y = np.asarray(x), np.asarray(y)
+    n = len(y)
+    if n <= max_points:
+        return x, y
+    size = -(-n // (max_points // 2))
+    padded = np.concatenate([y, np.full(size * -(-n // size) - n, y[-1])]).reshape(-1, size)
+    base = np.arange(len(padded)) * size
+    keep = np.unique(np.concatenate([[0, n - 1], base + padded.argmin(axis=1), base + padded.argmax(axis=1)]))
+    keep = keep[keep < n]
+    return x[keep], y[keep]
+
+
 def _label_grid(axes, xlabel: str, ylabel: str) -> None:
     """Axis labels on the bottom row and the left column of a grid of axes."""
     for ax in axes[-1]:
@@ -92,7 +111,7 @@ def step_grid(result: dict, path: Path) -> Path:
     for trace in result["traces"]:
         ax = axes[cases.index(trace["case"])][inertias.index(trace["inertia"])]
         row = rows[(trace["case"], trace["controller"], trace["inertia"])]
-        ax.plot(trace["time"], trace["q"], color=COLORS[trace["controller"]],
+        ax.plot(*drawable(trace["time"], trace["q"]), color=COLORS[trace["controller"]],
                 label=f"{trace['controller']} {overshoot_text(row['overshoot_pct'])}")
         ax.set_title(f"{trace['case']}, m = {trace['inertia']:g} kg.m2", fontsize=9)
         ax.legend(fontsize=8, loc="lower right")
@@ -110,7 +129,8 @@ def inertia_invariance(result: dict, path: Path) -> Path:
     for ax, controller in zip(axes, ("PHD", "PD")):
         for trace, style in zip([t for t in result["traces"] if t["controller"] == controller], ("-", "--")):
             row = rows[(controller, trace["inertia"])]
-            ax.plot(trace["time"] / row["peak_time_s"], trace["q"], linestyle=style, color=COLORS[controller],
+            ax.plot(*drawable(trace["time"] / row["peak_time_s"], trace["q"]), linestyle=style,
+                    color=COLORS[controller],
                     label=f"m = {trace['inertia']:.3g} kg.m2: {row['overshoot_pct']:.1f} %")
         ax.set_xlim(0, 6)
         ax.set_xlabel("t / peak time")

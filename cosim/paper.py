@@ -17,7 +17,7 @@ from .results import atomic_path
 from .scenarios.loader import bundled_scenarios
 from .scenarios.run import run_scenario
 
-ARRAYS = ("traces", "loops", "maps")  # figure data, not written to results.json
+ARRAYS = ("traces", "loops", "maps", "figure_files")  # figure data and file names, not written to results.json
 
 
 FMU_KINDS = ("python", "native")
@@ -37,25 +37,41 @@ def build_fmus(folder: Path, kind: str = "python") -> dict:
     return {"controller": str(build_controller(folder)), "plant": str(build_plant(folder))}
 
 
-def run_all(paths, fmus: dict, workers: int, progress: bool = False) -> list[dict]:
+def run_and_draw(path, fmus: dict, figures_out) -> dict:
+    """run_scenario, then (if figures_out is a folder) its figures drawn there by the same process, so that the
+    workers draw them in parallel with the other scenarios' runs; their names are under 'figure_files'."""
+    result = run_scenario(path, fmus)
+    if figures_out is not None:
+        result["figure_files"] = [p.name for p in figures_for(result, Path(figures_out))]
+    return result
+
+
+COST_ORDER = ("map", "frequency", "t1_t3", "hysteresis", "stability")  # longest run + figures first
+
+
+def _cost_rank(name: str) -> int:
+    """Where a scenario file goes in the submission order: the longest first, so the two workers end together."""
+    return next((i for i, part in enumerate(COST_ORDER) if part in name), len(COST_ORDER))
+
+
+def run_all(paths, fmus: dict, workers: int, progress: bool = False, figures_out=None) -> list[dict]:
     """Results in the order of `paths`; the longest scenarios are submitted first. progress: a bar over the
-    scenarios on stderr when it is a terminal."""
+    scenarios on stderr when it is a terminal. figures_out: a folder for each scenario's figures (run_and_draw)."""
     from tqdm import tqdm
 
     paths = list(paths)
-    order = sorted(range(len(paths)), key=lambda i: ("map" not in paths[i].name, "stability" not in paths[i].name,
-                                                     "frequency" not in paths[i].name))
+    order = sorted(range(len(paths)), key=lambda i: _cost_rank(paths[i].name))
     on_terminal = progress and sys.stderr.isatty()
     with tqdm(total=len(paths), unit="scenario", leave=False, mininterval=0, disable=not on_terminal) as bar:
         if workers <= 1:
             results = []
             for p in paths:
-                results.append(run_scenario(p, fmus))
+                results.append(run_and_draw(p, fmus, figures_out))
                 bar.update()
             return results
         with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                  initializer=ignore_interrupts_in_worker) as pool:
-            futures = {i: pool.submit(run_scenario, paths[i], fmus) for i in order}
+            futures = {i: pool.submit(run_and_draw, paths[i], fmus, figures_out) for i in order}
             while not wait(futures.values(), timeout=0.1, return_when=FIRST_EXCEPTION).not_done == set():
                 bar.update(sum(f.done() for f in futures.values()) - bar.n)
                 if received() is not None:
@@ -101,8 +117,8 @@ def write_paper(out_dir, workers: int = 2, scenarios=None, fmus: str = "python",
     start = time.perf_counter()
     if fmus not in FMU_KINDS:
         raise ValueError(f"fmus = {fmus!r} is not known; choose one of {', '.join(FMU_KINDS)}")
-    results = run_all(scenarios or bundled_scenarios(), build_fmus(out / "fmu", fmus), workers, progress)
-    figures = [path.name for r in results for path in figures_for(r, out)]
+    results = run_all(scenarios or bundled_scenarios(), build_fmus(out / "fmu", fmus), workers, progress, out)
+    figures = [name for r in results for name in r["figure_files"]]
     data = json_results(results)
     data["runtime_s"] = time.perf_counter() - start
     with atomic_path(out / "results.json") as temporary:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import functools
 import os
 import shutil
 import zipfile
@@ -17,10 +18,11 @@ from xml.etree import ElementTree
 import fmpy
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
+from fmpy.fmi2 import (defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
                        fmi2ValueReference)
 from fmpy.logging import addLoggerProxy
 
+from .fmpy_fast_load import FMU2SlaveFastLoad
 from .interrupts import on_hard_stop
 
 from .safe_zip import ArchiveError, check_archive_file, extract_archive
@@ -93,10 +95,28 @@ def _remove_extracted() -> None:
 on_hard_stop(_remove_extracted)
 
 
+_OPENED: dict[tuple, tuple] = {}  # file identity -> (model description, folder): a sweep's runs check and parse once
+
+
 def open_fmu(name: str, fmu_path) -> tuple:
     """(model description, extracted folder) of an FMU file, checked to be a co-simulation FMU with a binary for
-    this platform; ConfigurationError names the component and what is wrong."""
+    this platform; ConfigurationError names the component and what is wrong. A file opened before and unchanged
+    since (same path, inode, size, mtime and ctime) is not checked and parsed again."""
     path = Path(fmu_path)
+    try:
+        info = os.stat(path)
+        identity = (os.path.realpath(path), info.st_ino, info.st_size, info.st_mtime_ns, info.st_ctime_ns)
+    except OSError:
+        identity = None
+    if identity in _OPENED and os.path.isdir(_OPENED[identity][1]):
+        return _OPENED[identity]
+    opened = _open_fmu(name, path)
+    if identity is not None:
+        _OPENED[identity] = opened
+    return opened
+
+
+def _open_fmu(name: str, path: Path) -> tuple:
     if not path.is_file():
         raise ConfigurationError(f"component {name!r}: FMU {path} does not exist")
     if not zipfile.is_zipfile(path):
@@ -135,7 +155,7 @@ class FmuSlave:
         self.name = name
         self.md, self.unzipped = open_fmu(name, fmu_path)
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
+        self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
         try:
@@ -290,6 +310,7 @@ MARKER = ("VendorAnnotations/Tool[@name='phd-cosim']/SurvivesExceptions")
 slave is guarded, so the instance can be freed after it raised."""
 
 
+@functools.lru_cache(maxsize=256)  # an extracted folder never changes: parse its description once
 def guards_itself(unzipped: str) -> bool:
     """The FMU says (MARKER) that its slave survives its own exceptions."""
     try:

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 
 def first_harmonic(t: np.ndarray, y: np.ndarray, omega: float) -> complex:
@@ -32,6 +31,8 @@ def complex_stiffness_impedance(omega, k: float, beta: float, inertia: float):
 def h1_frf(u: np.ndarray, y: np.ndarray, fs: float, nperseg: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """H1 estimate of y/u, H = S_uy / S_uu, and the coherence |S_uy|^2 / (S_uu S_yy), by Welch averaging with a
     Hann window and 50 % overlap. Returns (omega [rad/s], H, coherence)."""
+    from scipy import signal  # imported here: scipy.signal costs ~1 s, and only F.1 needs it
+
     f, s_uy = signal.csd(u, y, fs=fs, nperseg=nperseg)
     _, s_uu = signal.welch(u, fs=fs, nperseg=nperseg)
     _, s_yy = signal.welch(y, fs=fs, nperseg=nperseg)
