@@ -9,7 +9,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from . import slave as slave_module
+from . import instance_pool, slave as slave_module
 from .algorithms import ALGORITHMS
 from .compiled_loop import LOOPS, choose as choose_loop
 from .coupling import Coupling
@@ -31,7 +31,10 @@ class SimulationConfig:
     timeout: wall-clock limit of the run [s] (None: none), checked between macro steps (RunTimeout names the
     component that was stepping when it passed);
     loop: 'auto' (the compiled loop of cosim.compiled_loop where it can run the system, else the Python loop),
-    'python', or 'compiled' (as auto, but numba must be installed); all three give identical results."""
+    'python', or 'compiled' (as auto, but numba must be installed); all three give identical results;
+    reuse_instances: take pythonfmu instances a previous run left healthy (reset) instead of instantiating, and
+    leave this run's for the next (cosim.instance_pool; results are identical, and repeated runs in one process
+    allocate nothing new); PHD_COSIM_REUSE_INSTANCES=0 turns it off for the process."""
 
     stop_time: float
     step: float
@@ -42,6 +45,7 @@ class SimulationConfig:
     discard_retries: int = 0
     timeout: float | None = None
     loop: str = "auto"
+    reuse_instances: bool = True
 
     def steps(self) -> int:
         """Number of macro steps; the step must divide the simulated time. Checks every field."""
@@ -63,6 +67,8 @@ class SimulationConfig:
         if not (isinstance(self.discard_retries, int) and 0 <= self.discard_retries <= 20):
             raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
                              "from 0 to 20")
+        if not isinstance(self.reuse_instances, bool):
+            raise ValueError(f"reuse_instances = {self.reuse_instances!r} is not allowed; it must be True or False")
         if self.timeout is not None and not (isinstance(self.timeout, (int, float)) and 0 < self.timeout < math.inf):
             raise ValueError(f"timeout = {self.timeout!r} s is not allowed; it must be a number > 0")
         ratio = (self.stop_time - self.start_time) / self.step
@@ -107,12 +113,13 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
     SIGINT/SIGTERM (cosim.interrupts) and config.timeout stop the run between macro steps: Interrupted or
     RunTimeout carries the rows recorded so far."""
     n_steps = config.steps()
+    reuse = instance_pool.reuse_enabled(config.reuse_instances)  # checks PHD_COSIM_REUSE_INSTANCES before any work
     algorithm = ALGORITHMS[config.algorithm]()
     slaves: list[FmuSlave] = []
     recorder = None
     with run_flag(config.timeout, _stepping) as stop:
         try:
-            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves)
+            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse)
             recorder = Recorder(coupling, names)
             recorder.sample(config.start_time)
             retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
@@ -192,12 +199,12 @@ def _rows_so_far(recorder) -> np.ndarray:
         return np.empty(0)
 
 
-def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave]):
+def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave], reuse: bool = True):
     """Instantiate every component into `slaves` (so the caller frees them whatever happens), check the system
     against the FMUs, and initialize: start values and signals at t0, then each instance leaves initialization
     after the sources its initial outputs depend on. Returns (coupling, signals, recorded names)."""
     for component in system.components:
-        slaves.append(FmuSlave(component.name, component.fmu))
+        slaves.append(FmuSlave(component.name, component.fmu, reuse))
     names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
                                     if v.causality == "output" and v.type == "Real"]
     coupling = Coupling(system, slaves, names)

@@ -21,6 +21,7 @@ from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2C
                        fmi2ValueReference)
 from fmpy.logging import addLoggerProxy
 
+from . import instance_pool
 from .interrupts import on_hard_stop
 
 from .safe_zip import ArchiveError, check_archive_file, extract_archive
@@ -91,6 +92,7 @@ def _remove_extracted() -> None:
 
 
 on_hard_stop(_remove_extracted)
+atexit.register(instance_pool.free_pooled_instances)  # runs before _remove_extracted (last registered, first run)
 
 
 def open_fmu(name: str, fmu_path) -> tuple:
@@ -131,20 +133,22 @@ def open_fmu(name: str, fmu_path) -> tuple:
 class FmuSlave:
     """Instantiates `fmu_path` as `name`; `reals_out(names)` / `reals_in(names)` give fast batched accessors."""
 
-    def __init__(self, name: str, fmu_path):
+    def __init__(self, name: str, fmu_path, reuse: bool = True):
+        """reuse: take a pooled instance of the same FMU file and name when there is one, and give this one back
+        to the pool when it is freed healthy (cosim.instance_pool; pythonfmu FMUs only)."""
         self.name = name
         self.md, self.unzipped = open_fmu(name, fmu_path)
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
+        self.reuse = self.pythonfmu and instance_pool.reuse_enabled(reuse)
+        self.pool_key = (self.unzipped, self.md.guid, self.md.coSimulation.modelIdentifier, name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
-        try:
-            self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
-        except Exception:  # noqa: BLE001 - fmpy raises a bare Exception when fmi2Instantiate returns NULL
-            _LOGS.pop(name, None)
-            said = "; ".join(" ".join(text.split()) for _, text in self.log)
-            raise ConfigurationError(f"component {name!r}: fmi2Instantiate failed" + (f": {said}" if said else ""))\
-                from None
+        self.fmu = instance_pool.take(self.pool_key) if self.reuse else None
+        self.reused = self.fmu is not None
+        if self.reused:  # reset when it was given back: as if just instantiated; its messages now come here
+            _LOGS[name] = self.log
+        else:
+            self._instantiate(name)
         self.component = self.fmu.component
         dll = self.fmu.dll  # hot-path calls go straight to the binary; fmpy's wrappers cost ~2.5 us a call
         self.raw_get_real, self.raw_set_real, self._raw_do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
@@ -154,13 +158,27 @@ class FmuSlave:
         self._raw_do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
         self._raw_do_step.restype = ctypes.c_int
         self.freed = False
+        self.in_doubt = False     # a call ended in a Python exception: the instance's state is unknown
         self.initialized = False  # left initialization mode: fmi2Terminate is allowed
         self.broken = False       # a call returned Error or Fatal: nothing but (perhaps) fmi2FreeInstance
         self.failure = 0          # the worst status a call returned (3 Error, 4 Fatal)
         self.terminated = False   # the FMU asked to end the simulation (Discard with fmi2Terminated)
         self.no_prior_state = 1   # fmi2DoStep's noSetFMUStatePriorToCurrentPoint: 0 while a rollback may follow
-        self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
         self.time = 0.0
+
+    def _instantiate(self, name: str) -> None:
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        try:
+            self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
+        except Exception:  # noqa: BLE001 - fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            _LOGS.pop(name, None)
+            said = "; ".join(" ".join(text.split()) for _, text in self.log)
+            raise ConfigurationError(f"component {name!r}: fmi2Instantiate failed" + (f": {said}" if said else ""))\
+                from None
+        finally:
+            if self.pythonfmu:
+                _drop_repeated_path(os.path.join(self.unzipped, "resources"))
 
     def variable(self, name: str, causality: str | None = None):
         """The model variable `name`, checked to exist (and to have `causality`)."""
@@ -177,6 +195,9 @@ class FmuSlave:
             return function(*args)
         except FMICallException as error:
             self.fail(what, error.status)
+        except BaseException:
+            self.in_doubt = True
+            raise
 
     def fail(self, what: str, status: int):
         """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
@@ -263,7 +284,9 @@ class FmuSlave:
         return self.failure == 3 and not self.pythonfmu
 
     def free(self) -> None:
-        """Terminate (when the FMI state machine allows it) and free the instance; safe to call twice.
+        """Terminate (when the FMI state machine allows it) and free the instance, or, when it may be reused
+        (`reuse`, every call returned OK or Warning), reset it and give it to cosim.instance_pool; safe to call
+        twice.
 
         After Error or Fatal fmi2Terminate is never called. An instance that may not be freed (may_be_freed) is
         left allocated and kept referenced for the life of the process: pythonfmu 0.7.0 has already released an
@@ -279,9 +302,34 @@ class FmuSlave:
         if self.initialized and not self.broken:
             try:
                 self.fmu.terminate()
-            except FMICallException:
-                pass  # freeing must still happen
-        self.fmu.freeInstance()
+            except FMICallException as error:
+                self.failure = max(self.failure, error.status)  # freeing must still happen; no reuse
+        if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
+            instance_pool.give(self.pool_key, self.fmu)
+        elif self.may_be_freed:
+            self.fmu.freeInstance()
+        else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
+            _ABANDONED.append(self.fmu)
+
+    def _reset(self) -> bool:
+        """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
+        reset = self.fmu.dll.fmi2Reset
+        reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
+        status = reset(self.component)
+        if status > 1:
+            self.failure = max(self.failure, status)
+        return status <= 1
+
+
+def _drop_repeated_path(folder: str) -> None:
+    """Keep one entry of `folder` in sys.path: pythonfmu's fmi2Instantiate inserts it at the front once per
+    instance. The first occurrence stays, so the search order is that of one insertion."""
+    import sys
+
+    target = os.path.normpath(folder)
+    found = [i for i, entry in enumerate(sys.path) if isinstance(entry, str) and os.path.normpath(entry) == target]
+    for i in reversed(found[1:]):
+        del sys.path[i]
 
 
 _ABANDONED: list = []  # instances that failed fatally and may not be freed: never called, never collected
