@@ -2,10 +2,12 @@
 resident memory and the cost per step every 10^5 steps, then the growth and the last/first cost ratio.
 
     python benchmarks/bench_long_run.py [--steps 1000000] [--runs 2000] [--csv-rows 1000000] [--only long|runs|csv]
+                                        [--no-reuse]
 
-Also: 2000 short runs of the standard loop in one process (resident memory growth; goal under 10 MB) and the peak
-memory of writing a 10^6-row CSV (goal under 2x the table). Goals of the long run: memory grows by less than
-20 MB, the cost per step stays flat.
+Also: 2000 short runs of the standard loop in one process (resident memory growth, goal under 10 MB, and the slave
+classes and sys.path entries left behind; --no-reuse instantiates every run's FMUs afresh instead of reusing the
+previous run's reset instances, to show what reuse saves) and the peak memory of writing a 10^6-row CSV (goal under
+2x the table). Goals of the long run: memory grows by less than 20 MB, the cost per step stays flat.
 """
 from __future__ import annotations
 
@@ -34,26 +36,37 @@ def resident_mb() -> float:
     return float("nan")
 
 
-def many_runs(runs: int) -> None:
+def many_runs(runs: int, reuse: bool = True) -> None:
     """`runs` short runs (0.1 s, 100 steps) of the standard loop in one process: resident memory after each
-    tenth of them, and the growth per run (goal: under 10 MB for 2000 runs)."""
+    tenth of them, and the growth per run (goal: under 10 MB for 2000 runs). reuse: SimulationConfig's
+    reuse_instances (pythonfmu instances reset and reused across runs)."""
     import gc
+    import sys
 
     with tempfile.TemporaryDirectory() as build:
         system = standard_closed_loop(build_controller(build), build_plant(build), CTRL, PLANT)
-        config = SimulationConfig(stop_time=0.1, step=H, progress=False)
+        config = SimulationConfig(stop_time=0.1, step=H, progress=False, reuse_instances=reuse)
         for _ in range(20):  # warm-up: caches, first imports, extracted FMUs
             simulate(system, config)
         gc.collect()
-        base = resident_mb()
+        base, classes, path = resident_mb(), slave_classes(), len(sys.path)
         for k in range(1, runs + 1):
             simulate(system, config)
             if k % max(1, runs // 10) == 0:
                 gc.collect()
                 print(f"{k:>6d} runs  {resident_mb():7.1f} MB", flush=True)
-    growth = resident_mb() - base
-    print(f"{runs} runs: resident memory {growth:+.1f} MB ({growth * 1024 / runs:.1f} kB per run; goal: under 10 MB "
-          "for 2000 runs)")
+        growth = resident_mb() - base
+        print(f"{runs} runs ({'reusing reset instances' if reuse else 'fresh instances every run'}): resident memory "
+              f"{growth:+.1f} MB ({growth * 1024 / runs:.1f} kB per run; goal: under 10 MB for 2000 runs); "
+              f"{slave_classes() - classes:+d} slave classes, {len(sys.path) - path:+d} sys.path entries")
+
+
+def slave_classes() -> int:
+    """Class objects named like the two slaves (pythonfmu 0.7.0 leaks a new one per fmi2Instantiate)."""
+    import gc
+
+    gc.collect()
+    return sum(1 for o in gc.get_objects() if isinstance(o, type) and o.__name__ in ("PHDController", "ArmPlant"))
 
 
 def csv_peak(rows: int) -> None:
@@ -84,9 +97,10 @@ def main():
     parser.add_argument("--runs", type=int, default=2000, help="short runs in one process for the memory check")
     parser.add_argument("--csv-rows", type=int, default=1_000_000, help="rows of the CSV peak-memory check")
     parser.add_argument("--only", choices=["long", "runs", "csv"], help="run one of the three checks")
+    parser.add_argument("--no-reuse", action="store_true", help="short runs: fresh FMU instances every run")
     options = parser.parse_args()
     if options.only in (None, "runs"):
-        many_runs(options.runs)
+        many_runs(options.runs, reuse=not options.no_reuse)
     if options.only in (None, "csv"):
         csv_peak(options.csv_rows)
     if options.only not in (None, "long"):
