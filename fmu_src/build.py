@@ -1,6 +1,7 @@
 """Build the project's pythonfmu FMUs: `build_fmu` is generic, `build_controller` writes PHDController.fmu."""
 from __future__ import annotations
 
+import ast
 import os
 import shutil
 import sys
@@ -22,6 +23,10 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
 
     The FMU is built in a temporary folder and then renamed into `out_dir` (cosim.output_files.atomic_path), so
     concurrent builds into one folder, or a build that is killed, never leave a truncated or mixed FMU there.
+
+    The script is bundled as `<stem>_slave.py` under a thin entry module `<stem>.py` (thin_entry_module): then
+    pythonfmu 0.7.0's fmi2Instantiate, which runs the entry module's source again per instance, leaks about 0.5 kB
+    per instance instead of a copy of the slave class (about 29 kB).
     """
     from pythonfmu import FmuBuilder  # build-time only
 
@@ -31,7 +36,8 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with temporary_folder("build") as staging:
-        files = [Path(f) for f in project_files]
+        script, slave = thin_entry_module(Path(script), Path(staging))
+        files = [slave] + [Path(f) for f in project_files]
         for source, module in (private or {}).items():
             files.append(Path(shutil.copy(source, Path(staging) / f"{module}.py")))
         folders = list(dict.fromkeys(str(f.parent) for f in files))
@@ -46,6 +52,31 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
         with atomic_path(out / built.name) as temporary:
             shutil.copyfile(built, temporary)
         return out / built.name
+
+
+ENTRY = '''"""pythonfmu's entry module of this FMU; the slave is defined in {slave}.py.
+
+pythonfmu 0.7.0's fmi2Instantiate executes this file again for every instance and keeps whatever classes it
+defines; importing the class defines none. It also releases one reference to this module's globals per instance,
+which the line after the import gives back (without it the dictionary is freed after a few instances).
+"""
+from {slave} import {classes}
+
+globals().setdefault("_REFERENCES_PER_INSTANCE", []).append(globals())
+'''
+
+
+def thin_entry_module(script: Path, staging: Path) -> tuple[Path, Path]:
+    """(entry module, slave module) in `staging`: the script copied as `<stem>_slave.py` and an entry module
+    `<stem>.py` that imports its top-level classes (see ENTRY), so that creating an instance leaks no class."""
+    classes = [node.name for node in ast.parse(script.read_text()).body if isinstance(node, ast.ClassDef)]
+    if not classes:
+        raise ValueError(f"{script} defines no class; an FMU script must define its Fmi2Slave subclass")
+    slave = Path(shutil.copy(script, staging / f"{script.stem}_slave.py"))
+    entry = staging / "entry" / script.name
+    entry.parent.mkdir()
+    entry.write_text(ENTRY.format(slave=slave.stem, classes=", ".join(classes)))
+    return entry, slave
 
 
 def build_controller(out_dir: str | os.PathLike = "build/fmu") -> Path:

@@ -139,22 +139,40 @@ def test_the_standard_loop_leaves_no_class_or_object_behind_per_run(controller_f
     assert len(gc.get_objects()) - objects < 100
 
 
-def test_without_reuse_every_run_instantiates_but_sys_path_stays_put(controller_fmu, plant_fmu, monkeypatch):
-    """reuse_instances=False and PHD_COSIM_REUSE_INSTANCES=0 free every instance (nothing pooled); the class copy
-    pythonfmu leaks per instance shows (the check above is not vacuous), sys.path still gets one entry per FMU."""
-    system = standard_closed_loop(controller_fmu.path, plant_fmu.path, T1_CTRL, NOISY_PLANT)
-    off = SimulationConfig(stop_time=0.1, step=1e-3, progress=False, reuse_instances=False)
-    simulate(system, off)
-    classes, path = classes_named("PHDController", "ArmPlant"), len(sys.path)
+def test_without_reuse_a_foreign_fmu_leaks_its_class_per_run_and_sys_path_stays_put(ramp_fmu, monkeypatch):
+    """reuse_instances=False and PHD_COSIM_REUSE_INSTANCES=0 free every instance (nothing pooled); then pythonfmu's
+    class copy per instance shows (the checks above are not vacuous); sys.path still gets one entry per FMU."""
+    off = SimulationConfig(stop_time=0.01, step=1e-3, progress=False, reuse_instances=False)
+    simulate(ramp_system(ramp_fmu), off)
+    classes, path = classes_named("PlainRampPool"), len(sys.path)
     for _ in range(3):
-        simulate(system, off)
+        simulate(ramp_system(ramp_fmu), off)
     assert instance_pool.pooled_count() == 0
-    assert classes_named("PHDController", "ArmPlant") == classes + 6
+    assert classes_named("PlainRampPool") == classes + 3
     monkeypatch.setenv(instance_pool.ENV, "0")
-    simulate(system, SHORT)
+    simulate(ramp_system(ramp_fmu), SHORT)
     assert instance_pool.pooled_count() == 0
-    assert classes_named("PHDController", "ArmPlant") == classes + 8
+    assert classes_named("PlainRampPool") == classes + 4
     assert len(sys.path) == path
+
+
+def test_fresh_instances_of_this_projects_fmus_leak_no_class(controller_fmu, plant_fmu):
+    """This project's FMUs bundle their slave under a thin entry module (fmu_src.build.thin_entry_module): 20 runs
+    with fresh instances create no class copy, add no sys.path entry, and keep the entry modules' globals at a
+    constant reference count (pythonfmu 0.7.0 releases one reference per instance, which the module gives back)."""
+    system = standard_closed_loop(controller_fmu.path, plant_fmu.path, T1_CTRL, NOISY_PLANT)
+    off = SimulationConfig(stop_time=0.01, step=1e-3, progress=False, reuse_instances=False)
+    simulate(system, off)
+    entries = [sys.modules[name].__dict__ for name in ("phd_controller", "arm_plant")]
+    gc.collect()
+    classes, path, references = classes_named("PHDController", "ArmPlant"), len(sys.path), \
+        [sys.getrefcount(d) for d in entries]
+    for _ in range(20):
+        simulate(system, off)
+    gc.collect()
+    assert classes_named("PHDController", "ArmPlant") == classes
+    assert len(sys.path) == path
+    assert [sys.getrefcount(d) for d in entries] == references
 
 
 def test_bad_reuse_settings_are_one_line_errors(controller_fmu, plant_fmu, monkeypatch):
