@@ -69,6 +69,16 @@ def edited(change) -> dict:
     (lambda d: d.update(batch_size=0), "batch_size", "must be >= 1"),
     (lambda d: d.update(fmus="c"), "fmus", "must be auto (native C FMUs when gcc builds them), native or python"),
     (lambda d: d.pop("metrics"), "metrics", "needs the keys"),
+    (lambda d: d.update(metrics=["stable", "overshoot_pct", "stable"]), "metrics[2]", "'stable' is listed twice"),
+    # sizes bounded before anything is built (a linspace of 10^9 values once took 22 GB before the check)
+    (lambda d: d["parameters"]["grid"].update({"plant.J": {"linspace": {"from": 0.1, "to": 2, "count": 10 ** 9}}}),
+     "parameters.grid.plant.J.linspace.count", "must be at most 10000000"),
+    (lambda d: d["parameters"].update(lhs={"count": 10 ** 10, "ranges": {"ctrl.k": [1, 2]}}),
+     "parameters.lhs.count", "must be at most 10000000"),
+    (lambda d: d["parameters"]["grid"].update({"ctrl.k": {"linspace": {"from": 1, "to": 2, "count": 5000}},
+                                               "plant.J": {"logspace": {"from": 0.1, "to": 2, "count": 2000}}}),
+     "parameters", "= 20000000 runs; at most 10000000"),
+    (lambda d: d["simulation"].update(stop_time=1e12), "simulation.stop_time", "at most 1000000"),
 ])
 def test_a_bad_sweep_file_is_refused_in_one_line_naming_the_file_and_key(tmp_path, change, key, message):
     path = write(tmp_path, edited(change))
@@ -133,3 +143,20 @@ def test_expressions_evaluate_like_numpy():
 def test_expressions_refuse_everything_but_arithmetic_on_recorded_variables(text):
     with pytest.raises(ExpressionError):
         parse_expression(text)
+
+
+def test_the_largest_allowed_sweep_is_accepted_without_building_its_columns(tmp_path):
+    """The bounds are inclusive, and checking a 10^7-run file builds nothing (the check stays fast and small)."""
+    import tracemalloc
+
+    from cosim.sweep.spec import MAX_RUNS, MAX_STEPS
+
+    data = edited(lambda d: d["parameters"]["grid"].update(
+        {"plant.J": {"linspace": {"from": 0.1, "to": 2, "count": MAX_RUNS // 2}}}))
+    data["simulation"] = {"stop_time": MAX_STEPS * 0.001, "step": 0.001}
+    data["settle"] = {"window": 1.0}
+    tracemalloc.start()
+    load_scenario(write(tmp_path, data))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 20e6  # the columns would be 2 x 80 MB

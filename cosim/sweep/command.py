@@ -1,6 +1,6 @@
 """`phd-cosim sweep FILE [--out DIR] [--scheduler ADDR] [--workers N] [--resume]` (and `phd-cosim run` on a sweep
 file): check everything, run the sweep on dask, print where the table is. Exit codes: 0 done (failed runs are
-rows of the table), 2 bad input, 130 interrupted, 143 terminated; --resume continues an interrupted sweep."""
+rows of the table), 1 every run failed, 2 bad input, 130 interrupted, 143 terminated; --resume continues an interrupted sweep."""
 from __future__ import annotations
 
 import argparse
@@ -103,4 +103,13 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
               f"{summary['failed']} failed) of {', '.join(summary['fmus'])} on {summary['workers']} workers, "
               f"{summary['batch_size']} runs per task, "
               f"in {summary['seconds']:.1f} s -> {folder}/results.csv, results.npz{figure}")
+    if summary["runs"] and summary["failed"] == summary["runs"]:
+        return fail(f"every run failed; the first error: {_first_error(folder)}", EXIT_FAILED)
     return EXIT_OK
+
+
+def _first_error(folder: Path) -> str:
+    from .store import read_results
+
+    errors = [e for e in read_results(folder)["error"] if e]
+    return str(errors[0]) if errors else "(no error text)"

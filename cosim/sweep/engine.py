@@ -9,7 +9,6 @@ import json
 import os
 import signal
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -66,25 +65,23 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
 
 
 def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
-    """Batches in this process. SIGINT / SIGTERM end the sweep after the run in progress (a signal landing inside
-    a pythonfmu FMU would otherwise turn into that run's fmi2Fatal): KeyboardInterrupt / SystemExit(143)."""
-    received: list[int] = []
-    handlers = {}
-    if threading.current_thread() is threading.main_thread():
-        for number in (signal.SIGINT, signal.SIGTERM):
-            handlers[number] = signal.signal(number, lambda signum, frame: received.append(signum))
-    try:
+    """Batches in this process. SIGINT / SIGTERM stop the run in progress at its next macro step (cosim.interrupts:
+    a signal landing inside a pythonfmu FMU would otherwise turn into that run's fmi2Fatal) and end the sweep with
+    the finished runs kept: KeyboardInterrupt / SystemExit(143). A second Ctrl-C within a second stops at once."""
+    from .. import interrupts
+
+    with interrupts.stop_on_signals():
         for first, stop in batches(todo, size):
-            batch = run_batch(plan, files, first, _slice(columns, first, stop), should_stop=lambda: bool(received))
-            store.add(batch)
-            bar.update(len(batch["index"]))
-            if received:
+            batch = run_batch(plan, files, first, _slice(columns, first, stop),
+                              should_stop=lambda: interrupts.received() is not None)
+            if batch is not None:
+                store.add(batch)
+                bar.update(len(batch["index"]))
+            if interrupts.received() is not None:
                 break
-    finally:
-        for number, handler in handlers.items():
-            signal.signal(number, handler)
-    if received:
-        raise KeyboardInterrupt if received[0] == signal.SIGINT else SystemExit(143)
+    signum = interrupts.received()
+    if signum is not None:
+        raise KeyboardInterrupt if signum == signal.SIGINT else SystemExit(143)
 
 
 def _slice(columns: dict, first: int, stop: int) -> dict:

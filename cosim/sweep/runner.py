@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -13,28 +12,29 @@ import numpy as np
 
 from ..execution import PartialResultError, SimulationConfig, simulate
 from ..signals import Step
+from ..temporary_folders import new_temporary_folder
 from .expressions import evaluate, parse_expression
 from .metrics import compute_metrics
 from .plan import SweepPlan
 
 _FILES: dict[str, str] = {}  # fmu key -> local file, once per worker process
+_FOLDER: str | None = None  # where this process writes the FMUs it received as bytes
 
 
 def local_fmu(key: str, source) -> str:
     """A local path of the FMU `key`: `source` is its path (same machine) or its bytes (written once per process
-    into a cache folder, named by the hash, so the master extracts it once per process too)."""
+    into this process's private temporary folder, named by the hash, so the master extracts it once per process
+    too; a shared folder under /tmp would let another user plant a binary there first)."""
     if key in _FILES and os.path.isfile(_FILES[key]):  # a path given by an earlier sweep may be gone since
         return _FILES[key]
     if isinstance(source, (str, os.PathLike)):
         _FILES[key] = str(source)
         return _FILES[key]
-    folder = Path(tempfile.gettempdir()) / f"phd-cosim-sweep-{os.getuid() if hasattr(os, 'getuid') else 0}"
-    folder.mkdir(exist_ok=True)
-    path = folder / f"{key}.fmu"
-    if not path.is_file() or path.stat().st_size != len(source):
-        temporary = folder / f".{key}.{os.getpid()}.tmp"
-        temporary.write_bytes(source)
-        os.replace(temporary, path)
+    global _FOLDER
+    if _FOLDER is None or not os.path.isdir(_FOLDER):
+        _FOLDER = new_temporary_folder("sweep")  # private (mkdtemp), this process's, removed at its exit
+    path = Path(_FOLDER) / f"{key}.fmu"
+    path.write_bytes(source)
     _FILES[key] = str(path)
     return _FILES[key]
 
@@ -88,7 +88,10 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
 def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_stop=None) -> dict:
     """Runs first, first + 1, ... with columns {parameter: values of these runs}; returns the batch as columns:
     {'index': ..., parameters..., metrics..., 'status', 'error', 'wall_time_s'}. should_stop() is asked after
-    every run: when true the batch ends early with the runs done so far."""
+    every run: when true the batch ends early with the runs done so far. A run stopped by SIGINT/SIGTERM
+    (cosim.interrupts.Interrupted) is not a row: the batch ends with the runs before it (None if there are none)."""
+    from ..interrupts import Interrupted
+
     count = len(next(iter(columns.values()))) if columns else 1
     rows = []
     for i in range(count):
@@ -96,8 +99,13 @@ def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_st
             break
         values = {name: _plain(column[i]) for name, column in columns.items()}
         start = time.perf_counter()
-        row = run_one(plan, files, values)
+        try:
+            row = run_one(plan, files, values)
+        except Interrupted:
+            break
         rows.append({**row, "wall_time_s": time.perf_counter() - start})
+    if not rows:
+        return None
     count = len(rows)
     batch = {"index": np.arange(first, first + count, dtype=np.int64)}
     batch.update({name: np.asarray(column[:count]) for name, column in columns.items()})

@@ -18,6 +18,8 @@ REQUIRED = ("name", "system", "simulation", "parameters", "metrics")
 OBSERVE_DEFAULTS = {"response": "plant.q", "torque": "ctrl.tau", "actuator_torque": "plant.tau_act",
                     "velocity": "plant.qd"}
 SPECIAL_PARAMETERS = ("controller", "step.target", "step.time")
+MAX_RUNS = 10_000_000  # runs of one sweep file: the parameter columns (8 bytes a value) are built in the client
+MAX_STEPS = 1_000_000  # macro steps of one run (1000 s at 1 ms): a sweep's runs are recorded whole in its worker
 
 
 class SweepSpecError(ScenarioError):
@@ -97,6 +99,9 @@ def check_sweep(data: dict, source: str) -> None:
     h = c.number(sim.get("step"), "simulation.step", positive=True)
     if abs(round(stop / h) - stop / h) > 1e-9 * max(1.0, stop / h):
         c.fail("simulation.step", f"{h!r} s does not divide simulation.stop_time = {stop!r} s")
+    if round(stop / h) > MAX_STEPS:
+        c.fail("simulation.stop_time", f"{stop!r} s at a step of {h!r} s is {round(stop / h)} macro steps per run; at "
+               f"most {MAX_STEPS} (a sweep's runs are recorded whole: shorten the runs or lengthen the step)")
     if step.get("time", 0.0) >= stop:
         c.fail("step.time", f"must be before simulation.stop_time = {stop!r}, found {step['time']!r}")
     if sim.get("algorithm", "gauss-seidel") not in ALGORITHMS:
@@ -116,6 +121,8 @@ def check_sweep(data: dict, source: str) -> None:
     if not isinstance(metrics, list) or not metrics:
         c.fail("metrics", f"must be a non-empty list of {sorted(METRICS)}, found {metrics!r}")
     for i, name in enumerate(metrics):
+        if name in metrics[:i]:
+            c.fail(f"metrics[{i}]", f"{name!r} is listed twice (metrics[{metrics.index(name)}])")
         if name not in METRICS:
             near = difflib.get_close_matches(str(name), sorted(METRICS), n=1)
             c.fail(f"metrics[{i}]", f"{name!r} is not a known metric" +
@@ -196,6 +203,7 @@ def _check_parameters(c: _Check, parameters: dict, controllers: dict) -> None:
     if not parameters:
         c.fail("parameters", "needs at least one of grid, zip, random, lhs")
     seen: set[str] = set()
+    blocks: dict[str, int] = {}  # where: runs it contributes (the sweep is their product)
 
     def name_ok(name, key: str) -> None:
         if name in seen:
@@ -209,15 +217,19 @@ def _check_parameters(c: _Check, parameters: dict, controllers: dict) -> None:
         for name, axis in c.mapping(parameters, group, "parameters.").items():
             key = f"parameters.{group}.{name}"
             name_ok(name, key)
-            lengths[name] = len(_axis(c, axis, key, name, controllers))
+            lengths[name] = _axis(c, axis, key, name, controllers)
+            if group == "grid":
+                blocks[key] = lengths[name]
         if group == "zip" and len(set(lengths.values())) > 1:
             c.fail("parameters.zip", f"zipped lists must have one length, found {lengths}")
+        if group == "zip" and lengths:
+            blocks["parameters.zip"] = next(iter(lengths.values()))
     for method in ("random", "lhs"):
         if method not in parameters:
             continue
         spec, where = c.mapping(parameters, method, "parameters."), f"parameters.{method}."
         c.keys(spec, {"count", "seed", "ranges"}, where)
-        c.number(spec.get("count"), f"{where}count", integer=True, minimum=1)
+        blocks[f"{where}count"] = _count(c, spec.get("count"), f"{where}count")
         c.number(spec.get("seed", 0), f"{where}seed", integer=True, minimum=0)
         ranges = c.mapping(spec, "ranges", where, required=True)
         if not ranges:
@@ -241,30 +253,41 @@ def _check_parameters(c: _Check, parameters: dict, controllers: dict) -> None:
                 c.fail(key, f"high must be above low, found {r!r}")
             if log and low <= 0:
                 c.fail(key, f"a log range needs low > 0, found {low!r}")
+    total = math.prod(blocks.values())
+    if total > MAX_RUNS:
+        sizes = " x ".join(f"{n} ({key})" for key, n in blocks.items())
+        c.fail("parameters", f"{sizes} = {total} runs; at most {MAX_RUNS} in one sweep file (split it into several)")
 
 
-def _axis(c: _Check, axis, key: str, name: str, controllers: dict) -> list:
-    from .parameters import axis_values
+def _count(c: _Check, value, key: str) -> int:
+    """A number of values or samples: an integer from 1 to MAX_RUNS (checked before anything is built)."""
+    c.number(value, key, integer=True, minimum=1)
+    if value > MAX_RUNS:
+        c.fail(key, f"must be at most {MAX_RUNS} (runs of one sweep file), found {value!r}")
+    return value
 
+
+def _axis(c: _Check, axis, key: str, name: str, controllers: dict) -> int:
+    """Check one grid or zip axis; returns its number of values (without building linspace/logspace)."""
     if name == "controller":
         if not isinstance(axis, list) or not axis:
             c.fail(key, f"must be a list of controller presets {sorted(controllers)}, found {axis!r}")
         for value in axis:
             if value not in controllers:
                 c.fail(key, f"{value!r} is not a preset under controllers: {sorted(controllers)}")
-        return axis
+        return len(axis)
     if isinstance(axis, dict) and "values" in axis:
         c.keys(axis, {"values", "scale"}, f"{key}.")
-        _axis(c, axis["values"], f"{key}.values", name, controllers)
+        length = _axis(c, axis["values"], f"{key}.values", name, controllers)
         if "scale" in axis:
             c.number(axis["scale"], f"{key}.scale")
-        return axis_values(axis)
+        return length
     if isinstance(axis, list):
         if not axis:
             c.fail(key, "must not be empty")
         for i, value in enumerate(axis):
             c.number(value, f"{key}[{i}]")
-        return axis
+        return len(axis)
     if not isinstance(axis, dict):
         c.fail(key, f"must be a list, {{values: [...]}}, {{linspace: {{from, to, count}}}} or {{logspace: ...}}, "
                     f"found {axis!r}")
@@ -276,9 +299,9 @@ def _axis(c: _Check, axis, key: str, name: str, controllers: dict) -> list:
     where = f"{key}.{spaces[0]}."
     c.keys(space, {"from", "to", "count"}, where)
     low, high = c.number(space.get("from"), f"{where}from"), c.number(space.get("to"), f"{where}to")
-    c.number(space.get("count"), f"{where}count", integer=True, minimum=1)
+    count = _count(c, space.get("count"), f"{where}count")
     if spaces[0] == "logspace" and (low <= 0 or high <= 0):
         c.fail(f"{where}from", f"logspace needs from and to > 0, found {low!r}, {high!r}")
     if "scale" in axis:
         c.number(axis["scale"], f"{key}.scale")
-    return axis_values(axis)
+    return count
