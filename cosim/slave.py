@@ -22,6 +22,7 @@ from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2C
 from fmpy.logging import addLoggerProxy
 
 from .interrupts import on_hard_stop
+from .pythonfmu_exit import release_at_exit
 
 from .safe_zip import ArchiveError, check_archive_file, extract_archive
 
@@ -160,6 +161,8 @@ class FmuSlave:
         self.terminated = False   # the FMU asked to end the simulation (Discard with fmi2Terminated)
         self.no_prior_state = 1   # fmi2DoStep's noSetFMUStatePriorToCurrentPoint: 0 while a rollback may follow
         self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
+        if self.pythonfmu:
+            release_at_exit(dll)  # defuses pythonfmu 0.7.0's double release at process exit
         self.time = 0.0
 
     def variable(self, name: str, causality: str | None = None):

@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-DEBIAN_PACKAGES="libtbb12 gcc"  # ecos (ecospy) links against oneTBB; gcc builds the C test FMU
+DEBIAN_PACKAGES="libtbb12 gcc valgrind"  # ecos (ecospy) links against oneTBB; gcc builds the C test FMU;
+# valgrind sees pythonfmu's exit-time access to freed memory (tests/test_pythonfmu_processes_exit_cleanly.py)
 if ! dpkg -s $DEBIAN_PACKAGES >/dev/null 2>&1; then
     $SUDO apt-get update -qq
     $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $DEBIAN_PACKAGES
