@@ -3,7 +3,7 @@
     (a) Python loop + pythonfmu FMUs      (b) compiled loop + pythonfmu FMUs
     (c) Python loop + native FMUs         (d) compiled loop + native FMUs
     (e) ecos and (f) libcosim on each FMU kind
-    (g) the floor: a numba loop making the same FMI calls as (d) per step, with nothing recorded
+    (g) the floor: a numba loop making the master's FMI calls, with nothing recorded
 
 Each line runs once per round, the rounds interleave the lines, and the table gives the median and the range
 (min-max) over the rounds, in microseconds per macro step. Only the stepping is timed (not instantiation or
@@ -12,14 +12,17 @@ stops by its PID), and prints both tables.
 
     python benchmarks/bench_master_overhead.py [--rounds 5] [--load]
 
-(b) runs pythonfmu FMUs in the compiled loop, which the master does not do by itself (pythonfmu 0.7.0 corrupts
-the heap at process exit after such runs, see cosim.compiled_loop.unsupported): this script therefore ends with
-os._exit after printing.
+The FMI calls per macro step (Gauss-Seidel, every step recorded), counted in both loops: fmi2SetReal(ctrl: q,
+qd), fmi2DoStep(ctrl), fmi2GetReal(ctrl: tau), fmi2SetReal(plant: tau_cmd), fmi2DoStep(plant), fmi2GetReal(plant:
+q_meas, qd_meas, q, qd, tau_act). None is redundant: the controller's inputs change every step, its tau is read
+once (for the plant and the record), and the plant's one read serves both the record and the controller's next
+inputs (the controller has no direct feedthrough, so no inputs are set again after the step). The floor (g)
+makes exactly these six calls with the same value references, so (d) / (g) and (b) / (g) measure the master's
+own work: the bookkeeping between the calls, recording, and the chunks' set-up.
 """
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -28,7 +31,6 @@ import time
 
 import numpy as np
 
-import cosim.compiled_loop as compiled_loop
 from cosim.execution import Observer, SimulationConfig, simulate
 from cosim.scenarios.standard_loop import standard_closed_loop
 from fmu_src.build import build_controller
@@ -42,13 +44,12 @@ STEPS = {"pythonfmu": 10_000, "native": 100_000}  # per run: enough for >= 0.1 s
 
 
 def run_master(ctrl_fmu, plant_fmu, steps, loop):
-    """Seconds per step from the 1000th step to the last, and q."""
-    compiled_loop.ALLOW_PYTHONFMU = loop == "compiled"
+    """Seconds per step from the first tenth of the run to its end, and q. The timing observer runs every tenth
+    of the run only: each observer call ends a chunk of the compiled loop, which costs a few us."""
     system = standard_closed_loop(ctrl_fmu, plant_fmu, CTRL, PLANT)
     marks = []
     result = simulate(system, SimulationConfig(stop_time=steps * H, step=H, progress=False, loop=loop),
-                      observers=[Observer(1000, lambda n, t: marks.append((n, time.perf_counter())))])
-    compiled_loop.ALLOW_PYTHONFMU = False
+                      observers=[Observer(steps // 10, lambda n, t: marks.append((n, time.perf_counter())))])
     (n0, t0), (n1, t1) = marks[0], marks[-1]
     return (t1 - t0) / (n1 - n0), result["plant.q"]
 
@@ -59,28 +60,35 @@ def _floor_kernel():
     from cosim._compiled_kernel import _call_do_step, _call_real_access
 
     @njit(nogil=True)
-    def loop(steps, h, c, p, fc, fp, vr_fb, vr_tau, vr_cmd, vr_plant, fb, tau):
+    def loop(steps, h, c, p, fc, fp, c_in, c_out, p_in, p_out, c_vals, p_vals):
         for n in range(steps):  # Gauss-Seidel: controller on the plant's readings, then the plant
             t = n * h
-            _call_real_access(fc[1], c, vr_fb.ctypes.data, 2, fb.ctypes.data)
+            _call_real_access(fc[1], c, c_in.ctypes.data, 2, p_vals.ctypes.data)  # ctrl.q, qd = plant.q_meas, qd_meas
             _call_do_step(fc[2], c, t, h, 1)
-            _call_real_access(fc[0], c, vr_tau.ctypes.data, 1, tau.ctypes.data)
-            _call_real_access(fp[1], p, vr_cmd.ctypes.data, 1, tau.ctypes.data)
+            _call_real_access(fc[0], c, c_out.ctypes.data, 1, c_vals.ctypes.data)  # ctrl.tau
+            _call_real_access(fp[1], p, p_in.ctypes.data, 1, c_vals.ctypes.data)  # plant.tau_cmd = ctrl.tau
             _call_do_step(fp[2], p, t, h, 1)
-            _call_real_access(fp[0], p, vr_plant.ctypes.data, 2, fb.ctypes.data)
-        return fb[0]
+            _call_real_access(fp[0], p, p_out.ctypes.data, p_out.shape[0], p_vals.ctypes.data)
+        return p_vals[0]
 
     return loop
 
 
 def run_floor(ctrl_fmu, plant_fmu, steps):
-    """The same six FMI calls per step as the master's Gauss-Seidel step, from numba, nothing recorded."""
+    """The FMI calls the master makes per macro step, from numba, nothing recorded: fmi2SetReal(ctrl.q, qd),
+    fmi2DoStep(ctrl), fmi2GetReal(ctrl.tau), fmi2SetReal(plant.tau_cmd), fmi2DoStep(plant), fmi2GetReal of the
+    plant's five published values (q_meas, qd_meas for the controller, q, qd, tau_act for the record), with the
+    master's own value-reference lists (cosim.coupling.Coupling of the same system)."""
     import ctypes
 
+    from cosim.coupling import Coupling
     from cosim.slave import FmuSlave
 
+    system = standard_closed_loop(ctrl_fmu, plant_fmu, CTRL, PLANT)
     ctrl, plant = FmuSlave("ctrl", ctrl_fmu), FmuSlave("plant", plant_fmu)
     try:
+        coupling = Coupling(system, [ctrl, plant], list(system.record))
+        assert coupling.step_order == [0, 1] and not coupling.settle  # the order the loop below hard-codes
         for slave, values in ((ctrl, CTRL), (plant, PLANT)):
             slave.enter_initialization(0.0)
             slave.set_start_values(values)
@@ -92,12 +100,10 @@ def run_floor(ctrl_fmu, plant_fmu, steps):
 
         fns = [np.array([address(s.raw_get_real), address(s.raw_set_real), address(s._raw_do_step)],
                         dtype=np.int64) for s in (ctrl, plant)]
-        vr = {s.name: {v.name: v.valueReference for v in s.md.modelVariables} for s in (ctrl, plant)}
-        u32 = np.uint32
-        args = (H, int(ctrl.component), int(plant.component), fns[0], fns[1],
-                np.array([vr["ctrl"]["q"], vr["ctrl"]["qd"]], dtype=u32), np.array([vr["ctrl"]["tau"]], dtype=u32),
-                np.array([vr["plant"]["tau_cmd"]], dtype=u32),
-                np.array([vr["plant"]["q_meas"], vr["plant"]["qd_meas"]], dtype=u32), np.zeros(2), np.zeros(1))
+        vrs = [np.array(list(access.vrs), dtype=np.uint32) for access in
+               (coupling.inputs[0], coupling.outputs[0], coupling.inputs[1], coupling.outputs[1])]
+        assert [len(v) for v in vrs] == [2, 1, 1, 5]
+        args = (H, int(ctrl.component), int(plant.component), fns[0], fns[1], *vrs, np.zeros(1), np.zeros(5))
         kernel = _floor_kernel()
         kernel(1, *args)  # compile outside the timing
         start = time.perf_counter()
@@ -222,8 +228,6 @@ def main():
             finally:
                 load.kill()
                 load.wait()
-    sys.stdout.flush()
-    os._exit(0)  # see the module docstring: pythonfmu's exit-time double release after (b)
 
 
 if __name__ == "__main__":

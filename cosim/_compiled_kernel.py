@@ -40,13 +40,13 @@ def _call_do_step(typingctx, function, component, t, h, no_set_prior):
     return signature, codegen
 
 
-@njit(cache=True, _nrt=False, nogil=True, inline="always")
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
 def _fail(err, code, n, i, status, index):
     err[0], err[1], err[2], err[3], err[4] = code, n, i, status, index
     return False
 
 
-@njit(cache=True, _nrt=False, nogil=True, inline="always")
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
 def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
     """Coupling.outputs_of: read component i's published values unless they are fresh; refuse a NaN."""
     if fresh[i]:
@@ -64,20 +64,46 @@ def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh
     return True
 
 
-@njit(cache=True, _nrt=False, nogil=True)
-def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn, set_fn, step_fn,
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
+def _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
+    """fmi2DoStep of component i from t [s] by its step_multiple * h [s] (FmuSlave.do_step + mark_stepped):
+    slave_time[i] is t while it runs (errors name it) and t + step after."""
+    slave_time[i] = t
+    step = multiples[i] * h
+    status = _call_do_step(step_fn[i], comps[i], t, step, 1)
+    if status > 1:
+        return _fail(err, STEP_FAILED, n, i, status, 0)
+    slave_time[i] = t + step
+    fresh[i] = 0
+    return True
+
+
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
+def _grid(n, n0, times, tick0, tick_step, denominator):
+    """t_n [s]: TimeGrid's (tick0 + n*tick_step) / denominator, in float64 when every integer is below 2**53
+    (converted exactly, divided with correct rounding: Python's int / int), else from times[n - n0]."""
+    if denominator:
+        return float(tick0 + n * tick_step) / float(denominator)
+    return times[n - n0]
+
+
+@njit(cache=True, _nrt=False, nogil=True, error_model="numpy")
+def run_chunk(n0, n1, times, tick0, tick_step, denominator, h, jacobi, order, settle, multiples, single_rate, comps, get_fn, set_fn, step_fn,
               out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals,
               w_start, w_len, w_j, w_src, w_slot, w_gain, w_off,
               sig_slave, sig_start, sig_len, sig_vr, sig_vals, rec_comp, rec_slot, every, rows, slave_time, due, err):
-    """Macro steps n0 .. n1-1 (times[k] = t of step n0 + k, times[-1] the end); returns the rows recorded.
-    On a failure err holds (code, step, component, status, index) and the rows so far are returned."""
+    """Macro steps n0 .. n1-1 at t_n = (tick0 + n*tick_step) / denominator, or, with denominator 0, at
+    times[n - n0] (times[-1] the end); returns the rows recorded.
+    single_rate: every multiple is 1 and `due` is all ones (the multiples are then not looked at). On a failure
+    err holds (code, step, component, status, index) and the rows so far are returned."""
     n_slaves = comps.shape[0]
+    n_signals = sig_slave.shape[0]
     done = 0
+    record_at = (n0 // every + 1) * every - 1  # the next n with (n + 1) % every == 0: Recorder.sample(t_next)
     for n in range(n0, n1):
         k = n - n0
-        t = times[k]
-        # signals (InputSignals.apply): set the driven inputs to their values at t
-        for g in range(sig_slave.shape[0]):
+        t = _grid(n, n0, times, tick0, tick_step, denominator)
+        for g in range(n_signals):  # signals (InputSignals.apply): set the driven inputs to their values at t
             i = sig_slave[g]
             s = sig_start[g]
             status = _call_real_access(set_fn[i], comps[i], sig_vr.ctypes.data + 4 * s, sig_len[g],
@@ -86,10 +112,11 @@ def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn,
                 _fail(err, SIGNAL_SET_FAILED, n, i, status, 0)
                 return done
             fresh[i] = 0
-        n_due = 0
-        for i in range(n_slaves):
-            due[i] = 1 if n % multiples[i] == 0 else 0
-            n_due += due[i]
+        everyone = True
+        if not single_rate:
+            for i in range(n_slaves):
+                due[i] = 1 if n % multiples[i] == 0 else 0
+                everyone = everyone and due[i] == 1
         if jacobi:
             for i in range(n_slaves):  # gather: every connected output is read before any input is set
                 if due[i]:
@@ -108,51 +135,37 @@ def run_chunk(n0, n1, times, h, jacobi, order, settle, multiples, comps, get_fn,
                             return done
                     fresh[i] = 0
             for i in range(n_slaves):
-                if due[i]:
-                    slave_time[i] = t
-                    step = multiples[i] * h
-                    status = _call_do_step(step_fn[i], comps[i], t, step, 1)
-                    if status > 1:
-                        _fail(err, STEP_FAILED, n, i, status, 0)
-                        return done
-                    slave_time[i] = t + step
-                    fresh[i] = 0
+                if due[i] and not _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
+                    return done
         else:
-            everyone = n_due == order.shape[0]
             for p in range(order.shape[0]):
                 i = order[p]
-                if not due[i]:
-                    continue
-                if not _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr,
-                             in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
-                    return done
-                slave_time[i] = t
-                step = multiples[i] * h
-                status = _call_do_step(step_fn[i], comps[i], t, step, 1)
-                if status > 1:
-                    _fail(err, STEP_FAILED, n, i, status, 0)
-                    return done
-                slave_time[i] = t + step
-                fresh[i] = 0
+                if due[i]:
+                    if not _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr,
+                                 in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
+                        return done
+                    if not _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
+                        return done
             if everyone:
                 for p in range(settle.shape[0]):
                     if not _pull(settle[p], n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh,
                                  in_vr, in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain,
                                  w_off, err):
                         return done
-        if (n + 1) % every == 0:  # Recorder.sample(t_next)
+        if n == record_at:
+            record_at += every
             for c in range(rec_comp.shape[0]):
                 i = rec_comp[c]
                 if not _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
                     return done
-            rows[done, 0] = times[k + 1]
+            rows[done, 0] = _grid(n + 1, n0, times, tick0, tick_step, denominator)
             for c in range(rec_comp.shape[0]):
                 rows[done, c + 1] = out_vals[out_start[rec_comp[c]] + rec_slot[c]]
             done += 1
     return done
 
 
-@njit(cache=True, _nrt=False, nogil=True, inline="always")
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
 def _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len,
           in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
     """Coupling.pull: set component i's connected inputs to gain * source output + offset."""

@@ -6,15 +6,16 @@ Why numba and not a C loop compiled at run time: numba comes from the package re
 needed on the user's machine), calls a function pointer in ~10 ns, and caches the compiled loop on disk; a C loop
 would need gcc on every machine that runs a simulation.
 
-The run is cut into chunks (at most PROGRESS_CHUNK + 1 steps, ending where an observer is due): signals are
-evaluated for a chunk's grid points in Python before it (scalar calls, so the values are the ones the Python loop
-would compute), the progress bar, observers and interrupts get control between chunks. What the compiled loop
-does not do (Integer/Boolean connections or recorded variables, discard retries, other algorithms) is left to the
-Python loop: `plan()` says why in `CompiledLoop.reason`.
+The run is cut into chunks (from 1024 steps, growing while a chunk takes under CHUNK_SECONDS / 2, ending where an
+observer is due): signals are evaluated for a chunk's grid points in Python before it (scalar calls, so the values
+are the ones the Python loop would compute), the progress bar, observers and interrupts get control between
+chunks. What the compiled loop does not do (Integer/Boolean connections or recorded variables, discard
+retries, other algorithms) is left to the Python loop: `unsupported()` says why.
 """
 from __future__ import annotations
 
 import ctypes
+import time
 from typing import Callable, Sequence
 
 import numpy as np
@@ -45,18 +46,10 @@ def _kernel():
     return _KERNEL
 
 
-def unsupported(coupling, algorithm, retry, allow_pythonfmu: bool = False) -> str:
-    """'' when the compiled loop can run this system, else why not (one sentence).
-
-    pythonfmu FMUs stay in the Python loop: pythonfmu 0.7.0's binary releases its interpreter state twice at
-    process exit (a C++ static destructor, then its ELF destructor decrements the freed shared_ptr count:
-    valgrind shows the invalid read with either loop), and after a compiled run that stale write lands on live
-    malloc metadata far more often (6 of 12 runs aborted with "corrupted double-linked list", 1 of 12 with the
-    GIL released, 0 of 12 after the Python loop). allow_pythonfmu=True (benchmarks only) runs them anyway."""
+def unsupported(coupling, algorithm, retry) -> str:
+    """'' when the compiled loop can run this system, else why not (one sentence)."""
     from .algorithms import GaussSeidel, Jacobi
 
-    if not allow_pythonfmu and any(getattr(s, "pythonfmu", False) for s in coupling.slaves):
-        return "pythonfmu FMUs run in the Python loop (pythonfmu 0.7.0 corrupts the heap at exit otherwise)"
     if retry is not None:
         return "discard retries need the Python loop"
     if type(algorithm) not in (GaussSeidel, Jacobi) or getattr(algorithm, "order", None) is not None:
@@ -71,8 +64,8 @@ def unsupported(coupling, algorithm, retry, allow_pythonfmu: bool = False) -> st
 
 
 LOOPS = ("auto", "python", "compiled")
-ALLOW_PYTHONFMU = False
-"""Benchmarks only: let the compiled loop run pythonfmu FMUs too (see `unsupported` for why it does not)."""
+CHUNK_SECONDS = 0.05  # aim: the bar, interrupts and the timeout get control about this often [s]
+MAX_CHUNK = 2 ** 20   # steps per chunk at most (the chunk's signal values and rows are held in memory)
 
 
 def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry) -> "CompiledLoop | None":
@@ -80,7 +73,7 @@ def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry)
     when `unsupported` finds nothing ('compiled' without numba is refused: it was asked for explicitly)."""
     if mode == "python":
         return None
-    reason = unsupported(coupling, algorithm, retry, ALLOW_PYTHONFMU)
+    reason = unsupported(coupling, algorithm, retry)
     if reason == "numba is not installed" and mode == "compiled":
         raise ValueError("loop = 'compiled' needs numba: pip install numba (or use loop = 'auto' or 'python')")
     return None if reason else CompiledLoop(coupling, algorithm, signals, recorder, every)
@@ -119,6 +112,7 @@ class CompiledLoop:
         self.order = np.array(coupling.step_order, dtype=np.int64)
         self.settle = np.array(coupling.settle, dtype=np.int64)
         self.multiples = np.array(coupling.multiples, dtype=np.int64)
+        self.single_rate = bool(np.all(self.multiples == 1))
         groups = signals._groups if signals else []
         self.sig_slave = np.array([i for i, _, _ in groups], dtype=np.int64)
         self.sig_vr, self.sig_start, self.sig_len = _flatten([list(a.vrs) for _, a, _ in groups], np.uint32)
@@ -128,7 +122,7 @@ class CompiledLoop:
         self.rec_slot = np.array([slot for _, slot in coupling.record_slots], dtype=np.int64)
         self.fresh = np.zeros(n, dtype=np.int8)
         self.slave_time = np.zeros(n)
-        self.due = np.zeros(n, dtype=np.int64)  # which components step at the current macro step
+        self.due = np.ones(n, dtype=np.int64)  # which components step at the current macro step (all: single rate)
         self.err = np.zeros(5, dtype=np.int64)
 
     def _load_state(self) -> None:
@@ -153,34 +147,42 @@ class CompiledLoop:
     def run(self, grid, n_steps: int, h: float, bar, observers: Sequence, progress_chunk: int,
             interrupted: Callable[[], None] = lambda: None) -> None:
         """Take the macro steps 0 .. n_steps-1; rows go to the recorder, the bar and observers run between
-        chunks. Failures raise the SimulationError the Python loop would raise, after the rows so far are kept."""
+        chunks. Failures raise the SimulationError the Python loop would raise, after the rows so far are kept.
+
+        A chunk starts at progress_chunk + 1 steps and doubles while one takes less than CHUNK_SECONDS / 2 (the
+        bar, interrupts and the timeout are seen at least about every CHUNK_SECONDS), up to MAX_CHUNK steps; it
+        ends early at the first step an observer is due at. Where chunks end does not change any value."""
         kernel = _kernel()
         self._load_state()
-        limit = progress_chunk + 1
+        ticks = (grid.start_ticks, grid.step_ticks, grid.denominator) if exact_grid(grid, n_steps) else (0, 0, 0)
+        no_times = np.zeros(1)
+        chunk = progress_chunk + 1
         n0 = 0
         while n0 < n_steps:
-            n1 = min(n_steps, (n0 // limit + 1) * limit)
+            started = time.perf_counter()
+            n1 = min(n_steps, n0 + chunk)
             for observer in observers:  # end the chunk after the first step an observer is due at
                 n1 = min(n1, (n0 // observer.every + 1) * observer.every)
-            times = grid_times(grid, n0, n1)
+            times = grid_times(grid, n0, n1) if self.sig_functions or not ticks[2] else no_times
             sig_vals = self._signal_values(times[:-1])
             rows = np.empty(((n1 - n0) // self.every + 1, 1 + len(self.rec_comp)))
-            done = kernel(n0, n1, times, h, self.jacobi, self.order, self.settle, self.multiples, self.comps,
-                          self.get_fn, self.set_fn, self.step_fn, self.out_vr, self.out_start, self.out_len,
-                          self.out_vals, self.fresh, self.in_vr, self.in_start, self.in_len, self.in_vals,
-                          self.w_start, self.w_len, self.w_j, self.w_src, self.w_slot, self.w_gain, self.w_off,
-                          self.sig_slave, self.sig_start, self.sig_len, self.sig_vr, sig_vals, self.rec_comp,
-                          self.rec_slot, self.every, rows, self.slave_time, self.due, self.err)
+            done = kernel(n0, n1, times, *ticks, h, self.jacobi, self.order, self.settle, self.multiples, self.single_rate,
+                          self.comps, self.get_fn, self.set_fn, self.step_fn, self.out_vr, self.out_start,
+                          self.out_len, self.out_vals, self.fresh, self.in_vr, self.in_start, self.in_len,
+                          self.in_vals, self.w_start, self.w_len, self.w_j, self.w_src, self.w_slot, self.w_gain,
+                          self.w_off, self.sig_slave, self.sig_start, self.sig_len, self.sig_vr, sig_vals,
+                          self.rec_comp, self.rec_slot, self.every, rows, self.slave_time, self.due, self.err)
             self.recorder.extend_rows(rows[:done])
             self._store_state()
             if self.err[0] != OK_CODE:
                 self._raise()
-            if n1 % limit == 0:
-                bar.update(limit)
+            bar.update(n1 - n0)
             for observer in observers:
                 if n1 % observer.every == 0:
-                    observer.function(n1, times[-1])
+                    observer.function(n1, grid(n1))
             interrupted()
+            if n1 - n0 == chunk and chunk < MAX_CHUNK and time.perf_counter() - started < CHUNK_SECONDS / 2:
+                chunk *= 2
             n0 = n1
 
     def _signal_values(self, times: np.ndarray) -> np.ndarray:
@@ -205,12 +207,17 @@ class CompiledLoop:
 EXACT = 2 ** 53  # integers below this convert to float64 exactly
 
 
+def exact_grid(grid, n_last: int) -> bool:
+    """Whether every grid(n), 0 <= n <= n_last, is computed exactly in float64: TimeGrid computes
+    (start_ticks + n*step_ticks) / denominator with Python's correctly rounded int / int; when the integers are
+    below 2**53 they convert to float64 exactly and the correctly rounded float division gives the same floats."""
+    last = abs(grid.start_ticks) + abs(n_last) * abs(grid.step_ticks)
+    return last < EXACT and grid.denominator < EXACT
+
+
 def grid_times(grid, n0: int, n1: int) -> np.ndarray:
-    """grid(n) for n = n0 .. n1 as float64. TimeGrid computes (start_ticks + n*step_ticks) / denominator with
-    Python's correctly rounded int / int; when both integers are below 2**53 they convert to float64 exactly and
-    numpy's correctly rounded division gives the same floats, 40x faster than calling grid(n)."""
-    last = abs(grid.start_ticks) + max(abs(n0), abs(n1)) * abs(grid.step_ticks)
-    if last >= EXACT or grid.denominator >= EXACT:
+    """grid(n) for n = n0 .. n1 as float64 (vectorized where exact_grid holds: 40x faster than grid(n))."""
+    if not exact_grid(grid, max(abs(n0), abs(n1))):
         return np.array([grid(n) for n in range(n0, n1 + 1)], dtype=np.float64)
     ticks = grid.start_ticks + np.arange(n0, n1 + 1, dtype=np.int64) * grid.step_ticks
     return ticks.astype(np.float64) / float(grid.denominator)

@@ -1,8 +1,11 @@
 """The compiled coupling loop (cosim.compiled_loop) gives the Python loop's results bit for bit: both algorithms,
 native FMUs, multi-rate components, signals, connections with gain and offset through a third C FMU,
 record_every, observers between chunks; the same error, with the same rows kept, when an output turns NaN or an
-FMU fails a step; and what it does not do (pythonfmu FMUs, discard retries) runs in the Python loop."""
+FMU fails a step; the same FMI calls in the same order; pythonfmu FMUs too; and what it does not do (discard
+retries) runs in the Python loop."""
 from __future__ import annotations
+
+import ctypes
 
 import numpy as np
 import pytest
@@ -134,15 +137,69 @@ def test_auto_uses_the_compiled_loop(controller_native_fmu, plant_native_fmu, mo
     assert calls == [1]
 
 
-def test_pythonfmu_fmus_run_in_the_python_loop(controller_fmu, plant_native_fmu, monkeypatch):
-    """pythonfmu 0.7.0's exit-time double release turns into heap corruption after compiled runs (see
-    cosim.compiled_loop.unsupported): a system with a pythonfmu FMU never reaches the kernel."""
+GET_SET = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
+                           ctypes.POINTER(ctypes.c_double))
+DO_STEP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+
+
+def count_fmi_calls(monkeypatch) -> list:
+    """Every fmi2GetReal / fmi2SetReal / fmi2DoStep any FmuSlave makes from now on, as (function, instance,
+    number of values or step size), through C callbacks put in place of the binaries' function pointers: the
+    Python loop calls them through ctypes, the compiled loop through their addresses."""
+    import cosim.slave as slave_module
+
+    calls: list = []
+    real_init = slave_module.FmuSlave.__init__
+
+    def counting_init(self, name, fmu_path):
+        real_init(self, name, fmu_path)
+        get, put, step = self.raw_get_real, self.raw_set_real, self._raw_do_step
+        self._counting = (GET_SET(lambda c, vr, n, v: calls.append(("get", name, n)) or get(c, vr, n, v)),
+                          GET_SET(lambda c, vr, n, v: calls.append(("set", name, n)) or put(c, vr, n, v)),
+                          DO_STEP(lambda c, t, h, flag: calls.append(("step", name, h)) or step(c, t, h, flag)))
+        self.raw_get_real, self.raw_set_real, self._raw_do_step = self._counting
+
+    monkeypatch.setattr(slave_module.FmuSlave, "__init__", counting_init)
+    return calls
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_both_loops_make_the_same_fmi_calls(controller_native_fmu, plant_native_fmu, algorithm, monkeypatch):
+    calls = count_fmi_calls(monkeypatch)
+    made = {}
+    for loop in ("python", "compiled"):
+        calls.clear()
+        simulate(loop_system(controller_native_fmu, plant_native_fmu, ctrl_multiple=2),
+                 SimulationConfig(stop_time=0.3, step=1e-3, progress=False, loop=loop, algorithm=algorithm,
+                                  record_every=3))
+        made[loop] = list(calls)
+    assert len(made["python"]) > 4 * 300 and made["compiled"] == made["python"]
+
+
+def test_the_benchmark_loop_makes_six_fmi_calls_per_step(controller_native_fmu, plant_native_fmu, monkeypatch):
+    """The sequence benchmarks/bench_master_overhead.py's floor repeats: nothing read or set twice."""
+    from cosim.scenarios.standard_loop import standard_closed_loop
+
+    calls = count_fmi_calls(monkeypatch)
+    for loop in ("python", "compiled"):
+        calls.clear()
+        simulate(standard_closed_loop(controller_native_fmu.path, plant_native_fmu.path),
+                 SimulationConfig(stop_time=0.1, step=1e-3, progress=False, loop=loop))
+        steady = calls[-6 * 50:]
+        assert steady == [("set", "ctrl", 2), ("step", "ctrl", 1e-3), ("get", "ctrl", 1), ("set", "plant", 1),
+                          ("step", "plant", 1e-3), ("get", "plant", 5)] * 50, loop
+        assert len(calls) == 6 * 100 + 5  # and before the steps: initialization and the first record
+
+
+def test_pythonfmu_fmus_run_in_the_compiled_loop(controller_fmu, plant_fmu, monkeypatch):
+    """By default, with identical results (the exit-time fix that makes this safe: test_pythonfmu_processes_exit)."""
     import cosim.compiled_loop as compiled_loop
 
-    monkeypatch.setattr(compiled_loop.CompiledLoop, "run", lambda *a, **k: pytest.fail("compiled loop used"))
-    result = simulate(loop_system(controller_fmu, plant_native_fmu),
-                      SimulationConfig(stop_time=0.2, step=1e-3, progress=False, loop="compiled"))
-    assert len(result) == 201
+    runs = []
+    real = compiled_loop.CompiledLoop.run
+    monkeypatch.setattr(compiled_loop.CompiledLoop, "run", lambda self, *a, **k: (runs.append(1), real(self, *a, **k)))
+    python, compiled = both_loops(loop_system(controller_fmu, plant_fmu), stop_time=0.3, step=1e-3)
+    assert runs == [1] and python.tobytes() == compiled.tobytes()
 
 
 @pytest.mark.parametrize("start,step", [(0.0, 1e-3), (0.3, 0.1), (-2.5, 1 / 3), (1e6, 7e-5), (0.0, 2.0 ** -20)])

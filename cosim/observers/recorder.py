@@ -18,6 +18,7 @@ class Recorder:
         self._coupling = coupling
         self._slots = coupling.record_slots
         self._data = array("d")
+        self._blocks: list[np.ndarray] = []  # rows recorded before _data's, in order (the compiled loop's)
 
     def sample(self, t: float) -> None:
         values_of = self._coupling.outputs_of
@@ -27,12 +28,18 @@ class Recorder:
         data.extend(row)
 
     def extend_rows(self, rows: np.ndarray) -> None:
-        """Append complete rows (time, then the columns) recorded elsewhere (the compiled loop)."""
-        self._data.frombytes(np.ascontiguousarray(rows, dtype=np.float64).tobytes())
+        """Append complete rows (time, then the columns) recorded elsewhere (the compiled loop); the array is kept,
+        not copied, and must not be changed afterwards."""
+        if len(self._data):
+            self._blocks.append(np.frombuffer(self._data, dtype=np.float64).reshape(-1, 1 + len(self.columns)).copy())
+            self._data = array("d")
+        if len(rows):
+            self._blocks.append(np.asarray(rows, dtype=np.float64))
 
     def result(self) -> np.ndarray:
         """The rows recorded so far as a structured array (float64 fields: time, then the columns)."""
         dtype = np.dtype([("time", np.float64)] + [(name, np.float64) for name in self.columns])
         complete = len(self._data) // len(dtype.names) * len(dtype.names)
-        table = np.frombuffer(self._data, dtype=np.float64, count=complete).copy() if complete else np.empty(0)
+        tail = np.frombuffer(self._data, dtype=np.float64, count=complete) if complete else np.empty(0)
+        table = np.concatenate([b.reshape(-1) for b in self._blocks] + [tail]) if self._blocks else tail.copy()
         return table.view(dtype).reshape(-1)
