@@ -11,7 +11,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED = range(6)
+OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED, STOPPED = range(7)
 
 
 @intrinsic
@@ -67,7 +67,8 @@ def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh
 @njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
 def _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
     """fmi2DoStep of component i from t [s] by its step_multiple * h [s] (FmuSlave.do_step + mark_stepped):
-    slave_time[i] is t while it runs (errors name it) and t + step after."""
+    slave_time[i] is t while it runs (errors name it) and t + step after; err[5] = i (the timeout names it)."""
+    err[5] = i
     slave_time[i] = t
     step = multiples[i] * h
     status = _call_do_step(step_fn[i], comps[i], t, step, 1)
@@ -91,16 +92,22 @@ def _grid(n, n0, times, tick0, tick_step, denominator):
 def run_chunk(n0, n1, times, tick0, tick_step, denominator, h, jacobi, order, settle, multiples, single_rate, comps, get_fn, set_fn, step_fn,
               out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals,
               w_start, w_len, w_j, w_src, w_slot, w_gain, w_off,
-              sig_slave, sig_start, sig_len, sig_vr, sig_vals, rec_comp, rec_slot, every, rows, slave_time, due, err):
+              sig_slave, sig_start, sig_len, sig_vr, sig_vals, rec_comp, rec_slot, every, rows, slave_time, due, stop,
+              err):
     """Macro steps n0 .. n1-1 at t_n = (tick0 + n*tick_step) / denominator, or, with denominator 0, at
-    times[n - n0] (times[-1] the end); returns the rows recorded.
+    times[n - n0] (times[-1] the end); returns the rows recorded. Before each step, stop[0] = 1 (a signal or the
+    timeout, see cosim.interrupts.StopFlag.mirror) ends the chunk there with err = (STOPPED, n, ...).
     single_rate: every multiple is 1 and `due` is all ones (the multiples are then not looked at). On a failure
-    err holds (code, step, component, status, index) and the rows so far are returned."""
+    err holds (code, step, component, status, index) and the rows so far are returned; err[5] is the component
+    in or last in fmi2DoStep."""
     n_slaves = comps.shape[0]
     n_signals = sig_slave.shape[0]
     done = 0
     record_at = (n0 // every + 1) * every - 1  # the next n with (n + 1) % every == 0: Recorder.sample(t_next)
     for n in range(n0, n1):
+        if stop[0]:
+            _fail(err, STOPPED, n, 0, 0, 0)
+            return done
         k = n - n0
         t = _grid(n, n0, times, tick0, tick_step, denominator)
         for g in range(n_signals):  # signals (InputSignals.apply): set the driven inputs to their values at t

@@ -22,7 +22,7 @@ import numpy as np
 
 from .slave import SimulationError
 
-OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED = range(6)
+OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED, STOPPED = range(7)
 
 
 def numba_available() -> bool:
@@ -123,7 +123,9 @@ class CompiledLoop:
         self.fresh = np.zeros(n, dtype=np.int8)
         self.slave_time = np.zeros(n)
         self.due = np.ones(n, dtype=np.int64)  # which components step at the current macro step (all: single rate)
-        self.err = np.zeros(5, dtype=np.int64)
+        self.err = np.array([OK_CODE, 0, 0, 0, 0, -1], dtype=np.int64)  # code, step, component, status, index;
+        # [5]: the component in (or last in) fmi2DoStep
+        self.stop_now = np.zeros(1, dtype=np.int8)  # StopFlag.mirror: 1 stops before the next step
 
     def _load_state(self) -> None:
         """Copy the Python loop's view (fresh published values, slave times) into the arrays."""
@@ -144,14 +146,21 @@ class CompiledLoop:
                 c._values[i] = self.out_vals[s:s + self.out_len[i]].tolist()
             slave.time = float(self.slave_time[i])
 
-    def run(self, grid, n_steps: int, h: float, bar, observers: Sequence, progress_chunk: int,
-            interrupted: Callable[[], None] = lambda: None) -> None:
+    def run(self, grid, n_steps: int, h: float, bar, observers: Sequence, progress_chunk: int, stop=None,
+            stopped: Callable[[float], None] = lambda t: None) -> None:
         """Take the macro steps 0 .. n_steps-1; rows go to the recorder, the bar and observers run between
         chunks. Failures raise the SimulationError the Python loop would raise, after the rows so far are kept.
+        `stop` (a cosim.interrupts.StopFlag) is seen before every step, as in the Python loop: the run then ends
+        with stopped(t) at that step boundary t [s], which raises.
 
         A chunk starts at progress_chunk + 1 steps and doubles while one takes less than CHUNK_SECONDS / 2 (the
-        bar, interrupts and the timeout are seen at least about every CHUNK_SECONDS), up to MAX_CHUNK steps; it
-        ends early at the first step an observer is due at. Where chunks end does not change any value."""
+        bar and observers get control about every CHUNK_SECONDS), up to MAX_CHUNK steps; it ends early at the
+        first step an observer is due at. Where chunks end does not change any value."""
+        from . import slave as slave_module
+
+        if stop is not None:
+            stop.mirror, self.stop_now[0] = self.stop_now, int(stop.stop)
+        slave_module.STEPPING[0] = _Stepping(self)
         kernel = _kernel()
         self._load_state()
         ticks = (grid.start_ticks, grid.step_ticks, grid.denominator) if exact_grid(grid, n_steps) else (0, 0, 0)
@@ -171,16 +180,19 @@ class CompiledLoop:
                           self.out_len, self.out_vals, self.fresh, self.in_vr, self.in_start, self.in_len,
                           self.in_vals, self.w_start, self.w_len, self.w_j, self.w_src, self.w_slot, self.w_gain,
                           self.w_off, self.sig_slave, self.sig_start, self.sig_len, self.sig_vr, sig_vals,
-                          self.rec_comp, self.rec_slot, self.every, rows, self.slave_time, self.due, self.err)
+                          self.rec_comp, self.rec_slot, self.every, rows, self.slave_time, self.due,
+                          self.stop_now, self.err)
             self.recorder.extend_rows(rows[:done])
             self._store_state()
+            if self.err[0] == STOPPED:
+                stopped(grid(int(self.err[1])))
+                raise SimulationError(f"stopped at t = {grid(int(self.err[1]))!r} s")
             if self.err[0] != OK_CODE:
                 self._raise()
             bar.update(n1 - n0)
             for observer in observers:
                 if n1 % observer.every == 0:
                     observer.function(n1, grid(n1))
-            interrupted()
             if n1 - n0 == chunk and chunk < MAX_CHUNK and time.perf_counter() - started < CHUNK_SECONDS / 2:
                 chunk *= 2
             n0 = n1
@@ -192,7 +204,7 @@ class CompiledLoop:
         return np.array([[f(t) for f in self.sig_functions] for t in times.tolist()], dtype=np.float64)
 
     def _raise(self) -> None:
-        code, _n, i, status, index = (int(v) for v in self.err)
+        code, _n, i, status, index = (int(v) for v in self.err[:5])
         slave = self.coupling.slaves[i]
         if code == GET_FAILED:
             slave.fail("fmi2GetReal", status)
@@ -202,6 +214,25 @@ class CompiledLoop:
             slave.fail("fmi2DoStep", status)
         name = self.coupling.outputs[i].names[index]
         raise SimulationError(f"{slave.name}.{name} is NaN at t = {slave.time!r} s")
+
+
+class _Stepping:
+    """What cosim.slave.STEPPING[0] holds during a compiled run: the component in (or last in) fmi2DoStep, read
+    by a run's timeout from the kernel's arrays while the kernel runs."""
+
+    def __init__(self, loop: CompiledLoop):
+        self._loop = loop
+
+    def __bool__(self) -> bool:
+        return bool(self._loop.err[5] >= 0)
+
+    @property
+    def name(self) -> str:
+        return self._loop.coupling.slaves[int(self._loop.err[5])].name
+
+    @property
+    def time(self) -> float:
+        return float(self._loop.slave_time[int(self._loop.err[5])])
 
 
 EXACT = 2 ** 53  # integers below this convert to float64 exactly

@@ -131,8 +131,8 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
             compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, every, retry)
             with _progress_bar(config, n_steps) as bar:
                 if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
-                    compiled.run(grid, n_steps, h, bar, observers, PROGRESS_CHUNK,
-                                 interrupted=lambda: stop.stop and _stopped(stop, recorder, slaves[0].time))
+                    compiled.run(grid, n_steps, h, bar, observers, PROGRESS_CHUNK, stop,
+                                 stopped=lambda t: _stopped(stop, recorder, t))
                 for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
                     t, t_next = t_next, grid(n + 1)
                     if stop.stop:  # a signal or the timeout, seen between macro steps only

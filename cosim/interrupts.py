@@ -40,18 +40,21 @@ class Interrupted(KeyboardInterrupt):
 
 
 class StopFlag:
-    """Read by the step loop between macro steps: `stop` turns true when a signal arrives or the run's wall-clock
+    """Read by the step loop before each macro step: `stop` turns true when a signal arrives or the run's wall-clock
     limit passes; `signum` / `reason` say which."""
 
-    __slots__ = ("stop", "signum", "reason")
+    __slots__ = ("stop", "signum", "reason", "mirror")
 
     def __init__(self):
         self.stop, self.signum, self.reason = False, None, ""
+        self.mirror = None  # an array whose [0] turns 1 with `stop` (the compiled loop reads it every step)
 
     def request(self, signum: int | None = None, reason: str = "") -> None:
         if not self.stop:
             self.signum, self.reason = signum, reason
             self.stop = True
+            if self.mirror is not None:
+                self.mirror[0] = 1
 
 
 _ACTIVE: set[StopFlag] = set()  # the runs in progress

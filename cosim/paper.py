@@ -67,15 +67,27 @@ def run_all(paths, fmus: dict, workers: int, progress: bool = False) -> list[dic
             return [futures[i].result() for i in range(len(paths))]
 
 
+STOP_WAIT = 30.0  # seconds the workers get to stop their runs and leave after SIGTERM
+
+
 def _stop_workers(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and ask each worker (SIGTERM) to stop its run at the next step boundary; the
-    workers then leave normally, removing their temporary folders."""
+    workers then leave normally, removing their temporary folders. A worker still alive after STOP_WAIT seconds
+    is killed: one can block for ever writing a result to the pool, which no longer reads once it shuts down
+    (seen: paper hung after a SIGINT that came while a scenario was sending its result)."""
     pool.shutdown(wait=False, cancel_futures=True)
-    for child in multiprocessing.active_children():
+    children = multiprocessing.active_children()
+    for child in children:
         try:
             os.kill(child.pid, signal.SIGTERM)
         except ProcessLookupError:
             pass
+    deadline = time.monotonic() + STOP_WAIT
+    for child in children:
+        child.join(timeout=max(0.0, deadline - time.monotonic()))
+        if child.is_alive():
+            child.kill()
+            child.join()
     pool.shutdown(wait=True)
 
 
