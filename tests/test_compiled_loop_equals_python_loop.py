@@ -151,8 +151,8 @@ def count_fmi_calls(monkeypatch) -> list:
     calls: list = []
     real_init = slave_module.FmuSlave.__init__
 
-    def counting_init(self, name, fmu_path):
-        real_init(self, name, fmu_path)
+    def counting_init(self, name, fmu_path, *args, **kwargs):
+        real_init(self, name, fmu_path, *args, **kwargs)
         get, put, step = self.raw_get_real, self.raw_set_real, self._raw_do_step
         self._counting = (GET_SET(lambda c, vr, n, v: calls.append(("get", name, n)) or get(c, vr, n, v)),
                           GET_SET(lambda c, vr, n, v: calls.append(("set", name, n)) or put(c, vr, n, v)),
