@@ -7,10 +7,11 @@ needed on the user's machine), calls a function pointer in ~10 ns, and caches th
 would need gcc on every machine that runs a simulation.
 
 The run is cut into chunks (from 1024 steps, growing while a chunk takes under CHUNK_SECONDS / 2, ending where an
-observer is due): signals are evaluated for a chunk's grid points in Python before it (scalar calls, so the values
-are the ones the Python loop would compute), the progress bar, observers and interrupts get control between
-chunks. What the compiled loop does not do (Integer/Boolean connections or recorded variables, discard
-retries, other algorithms) is left to the Python loop: `unsupported()` says why.
+observer is due): signals are evaluated for a chunk's grid points before it (cosim.signal_arrays: the floats the
+Python loop's scalar calls give), the progress bar and observers get control between chunks, and a signal or the
+timeout stops the run before the next step (the kernel reads StopFlag.mirror). What the compiled loop does not do
+(Integer/Boolean connections or recorded variables, discard retries, other algorithms) is left to the Python
+loop: `unsupported()` says why.
 """
 from __future__ import annotations
 

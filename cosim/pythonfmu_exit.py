@@ -7,8 +7,9 @@ shared_ptr again: a reference count in freed memory is decremented, glibc later 
 ("corrupted double-linked list", SIGABRT after a successful run).
 
 This happens only to a binary still loaded at exit: fmpy unloads an FMU's library when its instance is freed,
-and dlclose runs the ELF destructor before the static one (harmless), but a pythonfmu binary often cannot be
-unloaded (the first one a process loads stays mapped: a later one binds to its unique C++ symbols), so its
+and dlclose runs the ELF destructor before the static one (harmless), but a pythonfmu binary often stays loaded
+(seen: the first one a process loads stays mapped after its instances are freed; it exports STB_GNU_UNIQUE C++
+symbols, which make glibc keep it; pooled instances, cosim.instance_pool, keep theirs loaded too), so its
 destructors wait for exit(), which runs the static destructors first.
 
 The binary exports `finalizePythonInterpreter()` (extern "C"). Calling it once ourselves from an exit function
