@@ -165,7 +165,14 @@ def _run(args: argparse.Namespace) -> int:
     from cosim.sweep.command import is_sweep_file, run_sweep_file
 
     if is_sweep_file(path):
-        return run_sweep_file(str(path), args.out, command="run")
+        return run_sweep_file(str(path), args.out, scheduler=args.scheduler, workers=args.workers,
+                              resume=args.resume, quiet=args.quiet, command="run")
+    given = [flag for flag, value in (("--resume", args.resume or None), ("--workers", args.workers),
+                                      ("--scheduler", args.scheduler)) if value is not None]
+    if given:
+        print(f"phd-cosim run: {' and '.join(given)}: only for kind: sweep files, and {args.scenario} is not one",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         if not path.exists():
             bundled = ", ".join(p.stem for p in bundled_scenarios())
@@ -228,6 +235,8 @@ def make_parser() -> argparse.ArgumentParser:
                      "t1_t3_steps, t4_hardware_steps, t4_stability, f1_frequency, hysteresis_loops")
     run.add_argument("--out", default="out/run", help="output folder (default: out/run)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    for flag, options in (("--resume", {"action": "store_true"}), ("--workers", {"type": int}), ("--scheduler", {})):
+        run.add_argument(flag, **options, help=f"kind: sweep files only: as `phd-cosim sweep {flag}`")
     run.set_defaults(run=_run)
 
     from cosim.sweep.command import add_parser as add_sweep_parser

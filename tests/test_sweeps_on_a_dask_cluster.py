@@ -260,12 +260,34 @@ def test_resume_finishes_an_interrupted_sweep_without_rerunning_done_runs(cluste
     assert_same_table(table, loop40[1])
 
 
+def test_too_few_workers_on_a_reached_scheduler_is_said_so_and_nothing_is_written(cluster, tiny_ssp, tmp_path):
+    address, _, tmp = cluster
+    path = tiny_sweep(tiny_ssp, {"grid": {"step.target": [1.0, 2.0]}}, "five.yaml")
+    env = {**environment(tmp), "PHD_COSIM_SWEEP_WAIT_SECONDS": "2"}
+    run = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(path), "--out", str(tmp_path / "out"),
+                            "--scheduler", address, "--workers", "5"], env=env, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
+    _, err = run.communicate(timeout=120)
+    assert run.returncode == 1, err
+    assert err.strip() == (f"phd-cosim sweep: --scheduler {address}: reached the dask scheduler, but 2 of the 5 "
+                           "workers needed (--workers 5) joined within 2 s (PHD_COSIM_SWEEP_WAIT_SECONDS sets the "
+                           "wait)"), err
+    assert not (tmp_path / "out").exists()
+    # the two it has are enough for --workers 2, through the variable instead of the option
+    env["DASK_SCHEDULER_ADDRESS"] = address
+    run = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(path), "--out", str(tmp_path / "out"),
+                            "--workers", "2"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out, err = run.communicate(timeout=120)
+    assert run.returncode == 0 and "on 2 workers" in out, err
+    assert read_results(tmp_path / "out")["y_final"].tolist() == [1.0, 2.0]
+
+
 def test_run_takes_a_sweep_file_and_runs_it_on_a_local_cluster(tiny_ssp, tmp_path):
     path = tiny_sweep(tiny_ssp, {"grid": {"step.target": [0.5, 1.5, 2.5]}}, "run.yaml")
     run = cli("run", path, "--out", tmp_path / "out", tmp=tmp_path)
     out, err = run.communicate(timeout=300)
     assert run.returncode == 0, err
-    assert "on 2 workers" in out or "on 1 workers" in out, out
+    assert "on 2 workers" in out or "on 1 worker," in out, out
     assert read_results(tmp_path / "out")["y_final"].tolist() == [0.5, 1.5, 2.5]
 
 

@@ -1,10 +1,10 @@
 """`phd-cosim sweep FILE [--out DIR] [--scheduler ADDR] [--workers N] [--resume]` (and `phd-cosim run` on a sweep
 file): check everything, run the sweep on dask, print where the table is. Exit codes: 0 done (failed runs are
-rows of the table), 2 bad input, 130 interrupted, 143 terminated; --resume continues an interrupted sweep."""
+rows of the table), 1 the cluster cannot be used (unreachable, not a dask scheduler, too few
+workers), 2 bad input, 130 interrupted, 143 terminated; --resume continues an interrupted sweep."""
 from __future__ import annotations
 
 import argparse
-import re
 import signal
 import sys
 from pathlib import Path
@@ -12,7 +12,6 @@ from pathlib import Path
 import yaml
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/]+(:\d+)?/?$")
 
 
 def add_parser(sub) -> None:
@@ -60,10 +59,19 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
     path = Path(scenario)
     if not path.is_file() and (DATA / f"{scenario}.yaml").is_file():
         path = DATA / f"{scenario}.yaml"
-    if workers is not None and workers < 1:
-        return fail(f"--workers {workers}: must be an integer >= 1")
-    if scheduler is not None and not ADDRESS.match(scheduler):
-        return fail(f"--scheduler {scheduler!r}: expected an address like tcp://HOST:PORT")
+    from .cluster import ClusterInputError, ClusterUnusableError, check_workers, scheduler_address, wait_seconds
+    from .engine import _check_serial
+
+    try:  # the options, before any work: one line, exit 2
+        if serial:
+            _check_serial(scheduler, workers, dashboard)
+        else:
+            remote = scheduler_address(scheduler) is not None
+            check_workers(workers, remote)
+            if remote:
+                wait_seconds()
+    except ClusterInputError as error:
+        return fail(error)
     try:
         spec = load_scenario(path)
     except ScenarioError as error:
@@ -85,8 +93,10 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
                             progress=not quiet, dashboard=dashboard)
     except (SweepOutputError, ValueError) as error:
         return fail(error)
-    except OSError as error:  # the scheduler cannot be reached
-        return fail(f"cannot reach the dask scheduler {scheduler or ''}: {error}")
+    except ClusterUnusableError as error:  # reached or not, the cluster cannot run the sweep
+        return fail(error, EXIT_FAILED)
+    except OSError as error:  # the connection to the cluster broke during the sweep
+        return fail(f"the dask cluster failed during the sweep: {error}", EXIT_FAILED)
     finally:
         signal.signal(signal.SIGTERM, previous)
     figure = ""
@@ -100,7 +110,8 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
                                     "table": read_results(folder)}, folder / "map.png").name
     if not quiet:
         print(f"{summary['runs']} runs ({summary['ran']} run now, {summary['skipped']} already done, "
-              f"{summary['failed']} failed) of {', '.join(summary['fmus'])} on {summary['workers']} workers, "
-              f"{summary['batch_size']} runs per task, "
+              f"{summary['failed']} failed) of {', '.join(summary['fmus'])} on {summary['workers']} "
+              f"worker{'s' if summary['workers'] != 1 else ''}, "
+              f"{summary['batch_size']} run{'s' if summary['batch_size'] != 1 else ''} per task, "
               f"in {summary['seconds']:.1f} s -> {folder}/results.csv, results.npz{figure}")
     return EXIT_OK

@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import logging
 import os
 import signal
 import sys
@@ -41,28 +42,43 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
     loop's {'controller', 'plant'} FMUs if chosen and built already (see plan.loop_fmus)."""
     out = Path(out)
     started = time.perf_counter()
-    plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)
-    runs = len(next(iter(columns.values())))
-    store = ResultStore(out, manifest_of(spec, plan, files, runs), resume)
-    todo = ~store.done() if resume else np.ones(runs, dtype=bool)
-    steps = round(plan.stop_time / plan.step)
-    run_seconds = estimated_run_seconds(steps, len(plan.system.components))
-    ran = int(todo.sum())
-    with _bar(ran, progress) as bar:
-        try:
-            if serial:
-                size, used = batch_size(ran, 1, run_seconds, spec.get("batch_size")), 1
-                _run_serially(plan, files, columns, todo, size, store, bar)
-            else:
-                with _client(scheduler, workers, dashboard) as client:
-                    used = max(1, len(client.scheduler_info()["workers"]))
-                    size = _run_on_dask(client, plan, files, columns, todo, used, (run_seconds, spec.get("batch_size")),
-                                 spec.get("retries", RETRIES), store, bar)
-        finally:
-            store.flush()  # whatever finished is kept for --resume
+    if serial:
+        _check_serial(scheduler, workers, dashboard)
+    # the cluster first: an address that is wrong or unusable is reported before anything is written to `out`
+    with contextlib.nullcontext() if serial else _client(scheduler, workers, dashboard) as client:
+        plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)
+        runs = len(next(iter(columns.values())))
+        store = ResultStore(out, manifest_of(spec, plan, files, runs), resume)
+        todo = ~store.done() if resume else np.ones(runs, dtype=bool)
+        steps = round(plan.stop_time / plan.step)
+        run_seconds = estimated_run_seconds(steps, len(plan.system.components))
+        ran = int(todo.sum())
+        with _bar(ran, progress) as bar:
+            try:
+                if serial:
+                    size, used = batch_size(ran, 1, run_seconds, spec.get("batch_size")), 1
+                    _run_serially(plan, files, columns, todo, size, store, bar)
+                else:
+                    used = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
+                    size = _run_on_dask(client, plan, files, columns, todo, used,
+                                        (run_seconds, spec.get("batch_size")), spec.get("retries", RETRIES), store,
+                                        bar)
+            finally:
+                store.flush()  # whatever finished is kept for --resume
     summary = store.finish()
     return {**summary, "ran": ran, "skipped": runs - ran, "seconds": time.perf_counter() - started,
             "batch_size": size, "workers": used, "out": str(out), "fmus": store.manifest["fmus"]}
+
+
+def _check_serial(scheduler, workers, dashboard) -> None:
+    """--serial runs in this process: a cluster option with it is a contradiction, refused (ClusterInputError)."""
+    from .cluster import ClusterInputError
+
+    given = [name for name, value in (("--scheduler", scheduler), ("--workers", workers),
+                                      ("--dashboard", dashboard or None)) if value is not None]
+    if given:
+        raise ClusterInputError(f"--serial runs the sweep in this process, without dask: it cannot be combined "
+                                f"with {' or '.join(given)}")
 
 
 def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
@@ -184,20 +200,28 @@ def _failed_row(plan: SweepPlan, columns: dict, index: int, error) -> dict:
 
 @contextlib.contextmanager
 def _client(scheduler: str | None, workers: int | None, dashboard: bool):
-    """A dask Client: to `scheduler` (or DASK_SCHEDULER_ADDRESS), else to a LocalCluster on 127.0.0.1 with
-    `workers` (default: the cores) single-threaded worker processes and no dashboard unless asked."""
+    """A dask Client: to `scheduler` (or DASK_SCHEDULER_ADDRESS; see cluster.connect: every stage bounded in time,
+    `workers` = the workers to wait for), else to a LocalCluster on 127.0.0.1 with `workers` (default: the cores)
+    single-threaded worker processes, logging errors only (Ctrl-C would make each print a warning per cancelled
+    task). Without `dashboard` no HTTP route is served: the scheduler and workers cannot
+    run without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no routes."""
+    import dask
     from distributed import Client, LocalCluster
 
-    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-    if address:
-        with Client(address, timeout="20s") as client:
-            if workers:
-                client.wait_for_workers(workers, timeout=60)
+    from .cluster import check_workers, connect, scheduler_address
+
+    found = scheduler_address(scheduler)
+    check_workers(workers, remote=found is not None)
+    if found:
+        with connect(*found, workers) as client:
             yield client
         return
-    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address=":8787" if dashboard else None) as cluster, \
-            Client(cluster) as client:
+    quiet = {} if dashboard else {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}
+    with dask.config.set(quiet), \
+            LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                         host="127.0.0.1", dashboard_address="127.0.0.1:8787" if dashboard else "127.0.0.1:0",
+                         scheduler_kwargs={"dashboard": dashboard},
+                         silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
 
 
