@@ -152,6 +152,13 @@ def test_a_local_cluster_of_more_workers_than_the_cap_is_refused_in_one_line(tmp
     assert code == 2 and not (tmp_path / "out").exists(), err
 
 
+def test_dashboard_with_an_existing_scheduler_is_refused_in_one_line(tmp_path):
+    code, _, err = cli(tmp_path, "sweep", "tiny.yaml", "--out", "out", "--dashboard",
+                       env={"DASK_SCHEDULER_ADDRESS": "tcp://127.0.0.1:1"})
+    assert code == 2 and "cannot be combined with --scheduler or DASK_SCHEDULER_ADDRESS" in one_line(err), err
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("options, named", [
     (["--scheduler", "tcp://127.0.0.1:8786"], "--scheduler"),
     (["--workers", "2"], "--workers"),

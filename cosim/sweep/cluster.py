@@ -16,8 +16,8 @@ SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
 CONNECT_SECONDS = 5.0  # each stage: the TCP connection, the scheduler's handshake, dask's Client
 WAIT_ENV = "PHD_COSIM_SWEEP_WAIT_SECONDS"  # how long --scheduler waits for its workers (s), default 60
 WAIT_SECONDS = 60.0
-# A local worker is a process of ~100 MB running CPU-bound runs: beyond a few per core they only add memory and
-# context switches (the runs of one core are shared by its workers), and a mistyped count would fork thousands.
+# A local worker is a process (65 MB RSS idle, more with FMUs loaded) running CPU-bound runs: beyond a few per
+# core they only add memory and context switches, and a mistyped count would fork thousands.
 WORKERS_PER_CORE = 4
 _HANDSHAKE_LIMIT = 1 << 16  # bytes: a dask handshake is ~100; an HTTP reply read as a length is ~10^18
 _TCP_LIKE = ("tcp", "tls", "ws", "wss", "ucx")
@@ -64,8 +64,13 @@ def check_address(text: str, where: str) -> str:
     return text
 
 
-def check_workers(workers: int | None, remote: bool) -> None:
-    """--workers: at least 1; for a local cluster at most WORKERS_PER_CORE x the cores."""
+def check_workers(workers: int | None, remote: bool, dashboard: bool = False) -> None:
+    """--workers: at least 1; for a local cluster at most WORKERS_PER_CORE x the cores. --dashboard: a local
+    cluster's only (an existing scheduler's dashboard is set where it is started)."""
+    if dashboard and remote:
+        raise ClusterInputError("--dashboard serves a local cluster's dashboard; an existing scheduler serves its "
+                                "own (dask scheduler --dashboard-address), so it cannot be combined with "
+                                "--scheduler or DASK_SCHEDULER_ADDRESS")
     if workers is None:
         return
     if workers < 1:

@@ -67,7 +67,7 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
             _check_serial(scheduler, workers, dashboard)
         else:
             remote = scheduler_address(scheduler) is not None
-            check_workers(workers, remote)
+            check_workers(workers, remote, dashboard)
             if remote:
                 wait_seconds()
     except ClusterInputError as error:

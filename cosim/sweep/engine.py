@@ -211,7 +211,7 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
     from .cluster import check_workers, connect, scheduler_address
 
     found = scheduler_address(scheduler)
-    check_workers(workers, remote=found is not None)
+    check_workers(workers, remote=found is not None, dashboard=dashboard)
     if found:
         with connect(*found, workers) as client:
             yield client
