@@ -153,8 +153,8 @@ def test_interrupting_paper_and_run_exits_130_without_warnings(command, tmp_path
         folder = tmp_path / f"{command}{k}"
         args = ["paper", "--out", "out"] if command == "paper" else ["run", "t4_stability", "--out", "out"]
         process, temporary = start(args, folder)
-        time.sleep(rng.uniform(0.3, 6.0))
-        os.kill(process.pid, signal.SIGINT)
+        time.sleep(rng.uniform(0.3, 6.0) if command == "paper" else rng.uniform(0.3, 1.5))  # `run t4_stability`
+        os.kill(process.pid, signal.SIGINT)                      # takes 3-5 s now: a later signal found it done
         code, err = finish(process)
         assert code == 130, (k, code, err)
         assert "warning" not in err.lower() and "Traceback" not in err and "leaked" not in err, err
