@@ -21,6 +21,8 @@ from .runner import run_batch
 from .store import ResultStore
 
 RETRIES = 3  # a task whose worker died (or that raised) is rerun up to this many times elsewhere
+ALONE_RETRIES = 1  # a single run blamed for worker deaths is submitted again this many times before it is a failed
+# row: dask blames every task queued on a dying worker, so a run queued behind the crashing one was blamed too
 
 
 def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:
@@ -120,7 +122,9 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
         return sizes[-1]
 
     pending = iter(batches(todo, next_size))
-    ranges, lost = {}, {}
+    ranges, lost, alone = {}, {}, {}
+    suspects: list[int] = []  # single runs blamed for a worker death once, waiting to run again
+    suspect = [None]          # (first, stop) of the suspect running now (at most one at a time)
 
     def submit(first: int, stop: int, tries: int):
         future = client.submit(run_batch, shared["plan"], shared["files"], first, _slice(columns, first, stop),
@@ -131,7 +135,7 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     running = as_completed([submit(*r, retries) for r in _take(pending, window)], with_results=False)
     for future in running:
         first, stop, tries = ranges.pop(future.key)
-        status, result, error = future.status, None, None
+        status, result, error, again = future.status, None, None, False
         try:
             if status == "finished":
                 result = future.result()
@@ -147,15 +151,25 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
             lost[(first, stop)] = lost.get((first, stop), 0) + 1
             share()
             running.add(submit(first, stop, tries))
+            again = True
         elif stop - first > 1:
             for i in range(first, stop):
                 running.add(submit(i, i + 1, 0))
+        elif type(error).__name__ == "KilledWorker" and alone.get(first, 0) < ALONE_RETRIES:
+            alone[first] = alone.get(first, 0) + 1  # it may only have queued behind the run that kills workers:
+            suspects.append(first)                  # try again, one suspect at a time
         else:
             error = error or RuntimeError(f"the workers running it died on every attempt (task {status}): a crash "
                                           "in an FMU?")
             store.add(_failed_row(plan, columns, first, error))
             bar.update(1)
         future.release()
+        if suspect[0] == (first, stop) and not again:
+            suspect[0] = None
+        if suspects and suspect[0] is None:
+            index = suspects.pop(0)
+            suspect[0] = (index, index + 1)
+            running.add(submit(index, index + 1, 0))
         for r in _take(pending, 1):
             running.add(submit(*r, retries))
     return int(np.median(sizes)) if sizes else 0
