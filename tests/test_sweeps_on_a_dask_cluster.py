@@ -316,6 +316,6 @@ def test_a_variable_the_fmu_does_not_have_is_refused_before_any_run(tiny_ssp, tm
     run = cli("sweep", path, "--out", tmp_path / "out", "--serial", tmp=tmp_path)
     _, err = run.communicate(timeout=120)
     assert run.returncode == 2, err
-    assert err.strip() == (f"phd-cosim sweep: {path}: parameters: s.fial_at: s has no variable 'fial_at'; "
+    assert err.strip() == (f"phd-cosim sweep: {path}: parameters.grid.s.fial_at: s has no variable 'fial_at'; "
                            "did you mean 'fail_at'?"), err
-    assert not (tmp_path / "out" / "parts").exists() or not list((tmp_path / "out" / "parts").iterdir())
+    assert not (tmp_path / "out").exists()  # refused before anything is extracted into --out

@@ -58,7 +58,53 @@ def parse_expression(text: str) -> ast.Expression:
         if isinstance(node, ast.Name) and node.id not in FUNCTIONS and node.id != "time" and \
                 not any(isinstance(p, ast.Attribute) and p.value is node for p in ast.walk(tree)):
             raise ExpressionError(f"{text!r}: {node.id!r} is not `time` or a component.variable")
+    calls = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and node.id in FUNCTIONS and id(node) not in calls:
+            raise ExpressionError(f"{text!r}: {node.id} is a function: call it, e.g. {node.id}(plant.q)")
+    if _is_series(tree.body):
+        raise ExpressionError(f"{text!r} gives a series, not a number: reduce it with max, min, mean, rms, std, "
+                              "final, initial or integral")
+    _evaluate_constants(tree.body, text)
     return tree
+
+
+def _is_series(node) -> bool:
+    """Whether the node's value is a series (one value per recorded time) rather than one number: known from the
+    tree alone, so an expression that cannot give a number is refused before any run."""
+    if isinstance(node, ast.Constant):
+        return False
+    if isinstance(node, (ast.Attribute, ast.Name)):
+        return True
+    if isinstance(node, ast.BinOp):
+        return _is_series(node.left) or _is_series(node.right)
+    if isinstance(node, ast.UnaryOp):
+        return _is_series(node.operand)
+    return node.func.id in ELEMENTWISE and _is_series(node.args[0])
+
+
+def _is_constant(node) -> bool:
+    return not any(isinstance(n, (ast.Attribute, ast.Name)) and not (isinstance(n, ast.Name) and n.id in FUNCTIONS)
+                   for n in ast.walk(node)) and not any(isinstance(n, ast.Call) and n.func.id == "integral"
+                                                        for n in ast.walk(node))
+
+
+def _evaluate_constants(node, text: str) -> None:
+    """Evaluate each largest subexpression made of numbers only, once, so that 1/0 or 10 ** 10 ** 10 is refused
+    here instead of failing every run; a NaN (log(-1)) is a legitimate answer and stays."""
+    if _is_constant(node):
+        try:
+            with np.errstate(all="ignore"):
+                value = _eval(node, None)
+            if isinstance(value, complex):  # Python's (-8.0) ** 0.5
+                raise ValueError("the result is not a real number")
+        except (ZeroDivisionError, OverflowError, ValueError) as error:
+            reason = error.args[-1] if error.args else type(error).__name__
+            raise ExpressionError(f"{text!r}: {ast.unparse(node)} cannot be computed: {reason}") from None
+        return
+    for child in node.args if isinstance(node, ast.Call) else ast.iter_child_nodes(node):
+        if isinstance(child, ast.expr):
+            _evaluate_constants(child, text)
 
 
 def variables(tree: ast.Expression) -> set[str]:
@@ -68,7 +114,8 @@ def variables(tree: ast.Expression) -> set[str]:
 
 def evaluate(tree: ast.Expression, record: np.ndarray) -> float:
     """The expression's value on a record (structured array with `time`); it must reduce to one number."""
-    value = _eval(tree.body, record)
+    with np.errstate(all="ignore"):  # log(-1), 1/x at x = 0: NaN or inf is the answer, not a warning
+        value = _eval(tree.body, record)
     if np.ndim(value) != 0:
         raise ExpressionError("the expression gives a series, not a number: reduce it with max, mean, final, ...")
     return float(value)

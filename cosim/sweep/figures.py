@@ -63,7 +63,8 @@ def design_map(result: dict, path: Path) -> Path:
                     text = f"{color[r, c]:.0f}" if stable[r, c] == 1.0 else "x"
                     ax.text(xv, yv, text, ha="center", va="center", fontsize=6,
                             color="white" if stable[r, c] == 1.0 else "black")
-        if 0.0 < np.nanmean(stable) < 1.0 and min(len(xs), len(ys)) >= 2:
+        known = stable[np.isfinite(stable)]  # all NaN when every run failed: no boundary, and no warning
+        if len(known) and 0.0 < known.mean() < 1.0 and min(len(xs), len(ys)) >= 2:
             ax.contour(xs, ys, stable, levels=[0.5], colors="red", linewidths=1.5)
         point = figure.get("operating_point")
         if point:

@@ -47,8 +47,9 @@ def compute_metrics(record: np.ndarray, metrics, observe: dict, target: float, s
         elif name == "max_abs_torque":
             values[name] = float(np.max(np.abs(record[observe["torque"]])))
         elif name == "energy_J":
-            power = np.abs(record[observe["actuator_torque"]] * record[observe["velocity"]])
-            values[name] = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverged run's energy is inf or NaN, no warning
+                power = np.abs(record[observe["actuator_torque"]] * record[observe["velocity"]])
+                values[name] = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
         elif name == "final_error":
             values[name] = float(abs(q[-1] - target))
         else:

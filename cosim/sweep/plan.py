@@ -3,13 +3,16 @@ content hash (workers on other machines get the bytes, not a path), the simulati
 from __future__ import annotations
 
 import hashlib
+import shutil
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from ..start_values import did_you_mean
 from ..system import System
 from .expressions import parse_expression, variables
 from .metrics import recorded_for
 from .parameters import parameter_columns
+from .value_checks import SPECIAL, check_values, column_values
 from .spec import OBSERVE_DEFAULTS, STANDARD_LOOP, settle_of
 
 STEP_INPUT = "ctrl.q_des"
@@ -96,14 +99,38 @@ def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None, reuse: bool
 
 
 def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False) -> tuple[SweepPlan, dict, dict]:
-    """(plan, {fmu key: local path}, parameter columns) of a checked sweep spec."""
-    system = base_system(spec, Path(fmu_dir), fmus, reuse)
+    """(plan, {fmu key: local path}, parameter columns) of a checked sweep spec. The FMUs are built or extracted
+    into a temporary folder and moved into `fmu_dir` only once every name and value of the file is known good, so a
+    refused file creates nothing under the output folder (with `reuse`, FMUs already in fmu_dir are taken)."""
+    fmu_dir = Path(fmu_dir)
+    if reuse and fmu_dir.is_dir():
+        return _make_plan(spec, fmu_dir, fmus, reuse)
+    from ..temporary_folders import temporary_folder
+
+    with temporary_folder("sweepfmus") as staging:
+        plan, files, columns = _make_plan(spec, Path(staging), fmus, reuse)
+        moved = {}
+        for key, path in files.items():
+            try:
+                relative = Path(path).resolve().relative_to(Path(staging).resolve())
+            except ValueError:  # an FMU given by the caller, outside the staging folder
+                moved[key] = path
+                continue
+            target = fmu_dir / relative
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.move(str(path), str(target))
+            moved[key] = str(target)
+    return plan, moved, columns
+
+
+def _make_plan(spec: dict, fmu_dir: Path, fmus: dict | None, reuse: bool) -> tuple[SweepPlan, dict, dict]:
+    system = base_system(spec, fmu_dir, fmus, reuse)
     fixed = spec.get("start_values", {})
     known = {c.name for c in system.components}
     for name in fixed:
         if name not in known:
             raise ValueError(f"{spec['source']}: start_values.{name}: no component {name!r}; the system has "
-                             f"{sorted(known)}")
+                             f"{sorted(known)}{did_you_mean(name, known)}")
     files = {fmu_key(c.fmu): str(c.fmu) for c in system.components}
     components = tuple(replace(c, fmu=Path(fmu_key(c.fmu)), start_values={**c.start_values, **fixed.get(c.name, {})})
                        for c in system.components)
@@ -115,15 +142,21 @@ def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False
     step = spec.get("step", {})
     sim = spec["simulation"]
     columns = parameter_columns(spec["parameters"])
-    for name in columns:
+    for key, name, _, _ in column_values(spec["parameters"]):
         component = name.partition(".")[0]
-        if name not in ("controller", "step.target", "step.time") and component not in known:
-            raise ValueError(f"{spec['source']}: parameters: {name}: no component {component!r}; the system has "
-                             f"{sorted(known)}")
-    _check_variables(spec, system, columns, record)
+        if name not in SPECIAL and component not in known:
+            hint = did_you_mean(name, SPECIAL) if component == "step" else did_you_mean(component, known)
+            raise ValueError(f"{spec['source']}: {key}: no component {component!r}; the system has "
+                             f"{sorted(known)}{hint}")
+    _check_variables(spec, system, observe)
+    _check_figure_axes(spec)
+    step_input = step.get("input", STEP_INPUT)
+    check_values(spec, replace(system, components=tuple(replace(c, start_values={**c.start_values,
+                                                                                 **fixed.get(c.name, {})})
+                                                        for c in system.components)), step_input)
     plan = SweepPlan(name=spec["name"], system=replace(system, components=components, record=tuple(sorted(record))),
                      stop_time=float(sim["stop_time"]), step=float(sim["step"]),
-                     algorithm=sim.get("algorithm", "gauss-seidel"), step_input=step.get("input", STEP_INPUT),
+                     algorithm=sim.get("algorithm", "gauss-seidel"), step_input=step_input,
                      target=float(step.get("target", 1.0)), step_time=float(step.get("time", 0.0)),
                      metrics=tuple(spec["metrics"]), expressions=expressions, observe=observe,
                      settle=settle_of(spec),
@@ -131,27 +164,44 @@ def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False
     return plan, files, columns
 
 
-def _check_variables(spec: dict, system: System, columns: dict, record: set) -> None:
-    """Every varied, fixed, preset and observed variable exists in its component's FMU: one line naming the file
-    and the key before any run (else every run would fail the same way)."""
-    import difflib
+def _check_variables(spec: dict, system: System, observe: dict) -> None:
+    """Every varied, fixed, preset, observed and expression variable exists in its component's FMU: one line
+    naming the file and the exact key before any run (else every run would fail the same way)."""
+    from ..start_values import fmu_variables
 
-    from fmpy import read_model_description
-
-    names = {c.name: {v.name for v in read_model_description(str(c.fmu), validate=False).modelVariables}
-             for c in system.components}
-    wanted = [(f"parameters: {n}", n) for n in columns if n not in ("controller", "step.target", "step.time")]
+    names = {c.name: fmu_variables(c.fmu) for c in system.components}
+    wanted = [(key, n) for key, n, _, _ in column_values(spec["parameters"]) if n not in SPECIAL]
     wanted += [(f"start_values.{c}.{v}", f"{c}.{v}") for c, values in spec.get("start_values", {}).items()
                for v in values]
     wanted += [(f"controllers.{p}.{v}", f"ctrl.{v}") for p, values in spec.get("controllers", {}).items()
                for v in values]
-    wanted += [("observe / expressions / step.input", n) for n in sorted(record)]
+    read = recorded_for(spec["metrics"], observe)
+    given = spec.get("observe", {})
+    wanted += [(f"observe.{key}" if key in given else f"observe.{key} (default, read by metrics)", name)
+               for key, name in observe.items() if name in read or key in given]
+    for name, text in spec.get("expressions", {}).items():
+        wanted += [(f"expressions.{name}", n) for n in sorted(variables(parse_expression(text)))]
     wanted.append(("step.input", spec.get("step", {}).get("input", STEP_INPUT)))
     for key, name in wanted:
         component, _, variable = name.partition(".")
         if component not in names:
             raise ValueError(f"{spec['source']}: {key}: no component {component!r}; the system has {sorted(names)}")
         if variable not in names[component]:
-            near = difflib.get_close_matches(variable, sorted(names[component]), n=1)
             raise ValueError(f"{spec['source']}: {key}: {component} has no variable {variable!r}"
-                             + (f"; did you mean {near[0]!r}?" if near else ""))
+                             + did_you_mean(variable, sorted(names[component])))
+
+
+def _check_figure_axes(spec: dict) -> None:
+    """figure.x / figure.y name two different numeric grid parameters (checked after the parameters' names, so a
+    typo in the grid gets its did-you-mean, not a complaint about the figure)."""
+    figure = spec.get("figure") or {}
+    if not figure:
+        return
+    grid = sorted(set(spec["parameters"].get("grid", {})) - {"controller"})
+    for axis in ("x", "y"):
+        if figure[axis]["parameter"] not in grid:
+            raise ValueError(f"{spec['source']}: figure.{axis}.parameter: must be a numeric grid parameter {grid}, "
+                             f"found {figure[axis]['parameter']!r}")
+    if figure["x"]["parameter"] == figure["y"]["parameter"]:
+        raise ValueError(f"{spec['source']}: figure.y.parameter: must differ from figure.x.parameter, found "
+                         f"{figure['y']['parameter']!r} for both")

@@ -147,7 +147,8 @@ def _check_figure(c: _Check, figure: dict, data: dict) -> None:
         c.keys(spec, {"parameter", "label", "scale", "log"}, f"figure.{axis}.")
         if not isinstance(spec.get("log", False), bool):
             c.fail(f"figure.{axis}.log", f"must be true or false, found {spec['log']!r}")
-        if spec.get("parameter") not in grid or spec.get("parameter") == "controller":
+        # membership in the grid is checked with the FMUs (plan.py), after the grid's names get their did-you-mean
+        if not isinstance(spec.get("parameter"), str) or spec.get("parameter") == "controller":
             c.fail(f"figure.{axis}.parameter", f"must be a numeric grid parameter {sorted(set(grid) - {'controller'})}"
                    f", found {spec.get('parameter')!r}")
         if "scale" in spec:
