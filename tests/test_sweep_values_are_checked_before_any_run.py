@@ -82,6 +82,10 @@ def refusal(tmp_path: Path, loop: dict, change) -> str:
     (grid(ctrl__qd=[0.5]), "parameters.grid.ctrl.qd: ctrl.qd is an input connected to plant."),
     (lambda d: d["start_values"]["ctrl"].update(q=0.1), "start_values.ctrl.q: ctrl.q is an input connected to "),
     (lambda d: d.update(step={"input": "ctrl.tau"}), "step.input: ctrl.tau is a Real output; the step drives"),
+    (grid(step__time=[0.01, 0.05]), "parameters.grid.step.time: step.time = 0.05 s is not allowed; the step must "
+                                    "come at 0 <= t < simulation.stop_time = 0.05 s"),
+    (lambda d: d["parameters"].update(lhs={"count": 2, "ranges": {"step.time": [-0.01, 0.01]}}),
+     "parameters.lhs.ranges.step.time: step.time = -0.01 s is not allowed"),
     (lambda d: d["controllers"]["PHD"].update(delta=0.0), "controllers.PHD: ctrl refuses these values at "
                                                           "initialization"),
 ])

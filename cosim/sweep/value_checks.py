@@ -69,6 +69,11 @@ def check_values(spec: dict, system: System, step_input: str) -> None:
             if name == "step.target":
                 for value in values:
                     check(key, step_input, value, step=True)
+            stop = spec["simulation"]["stop_time"]
+            for value in values if name == "step.time" else ():
+                if not 0.0 <= value < stop:
+                    raise SweepValueError(f"{source}: {key}: step.time = {value!r} s is not allowed; the step must "
+                                          f"come at 0 <= t < simulation.stop_time = {stop!r} s")
             continue
         for value in values:
             check(key, name, value, sampled, bounds=values)
