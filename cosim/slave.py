@@ -25,6 +25,7 @@ from fmpy.logging import addLoggerProxy
 from . import instance_pool
 from .fmpy_fast_load import FMU2SlaveFastLoad
 from .interrupts import on_hard_stop
+from .pythonfmu_exit import release_at_exit
 
 from .safe_zip import ArchiveError, check_archive_file, extract_archive
 
@@ -184,6 +185,8 @@ class FmuSlave:
         self.failure = 0          # the worst status a call returned (3 Error, 4 Fatal)
         self.terminated = False   # the FMU asked to end the simulation (Discard with fmi2Terminated)
         self.no_prior_state = 1   # fmi2DoStep's noSetFMUStatePriorToCurrentPoint: 0 while a rollback may follow
+        if self.pythonfmu:
+            release_at_exit(dll)  # defuses pythonfmu 0.7.0's double release at process exit
         self.time = 0.0
 
     def _instantiate(self, name: str) -> None:
