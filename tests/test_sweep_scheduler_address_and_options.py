@@ -5,6 +5,7 @@ and serves no HTTP route without --dashboard; contradictory options are refused.
 import http.client
 import http.server
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -30,16 +31,16 @@ metrics: [final_error]
 
 def cli(tmp: Path, *args, env: dict | None = None, timeout: float = 120) -> tuple[int, str, str]:
     """Run phd-cosim in `tmp`; (exit code, stdout, stderr). A run still going after `timeout` is killed by PID and
-    reported as a hang (None)."""
+    reported as a hang (None), its process group killed by the leader's PID."""
     (tmp / "tiny.yaml").write_text(SWEEP)
     environment = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
                    "TMPDIR": str(tmp), **(env or {})}
     process = subprocess.Popen([sys.executable, "-m", "cosim.cli", *map(str, args)], cwd=tmp, env=environment,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         out, err = process.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        process.kill()
+        os.killpg(process.pid, signal.SIGKILL)  # its group: a hung local cluster's workers too
         process.communicate()
         return None, "", f"still running after {timeout} s"
     return process.returncode, out, err
@@ -205,7 +206,7 @@ def _http_status(host: str, port: int, path: str):
         return None  # not HTTP: dask's own protocol
 
 
-def test_a_local_cluster_without_dashboard_serves_no_http_route_and_listens_on_loopback_only():
+def test_a_local_cluster_without_dashboard_serves_no_http_route_and_listens_on_loopback_only(capsys):
     import psutil
 
     from cosim.sweep.engine import _client
@@ -228,3 +229,4 @@ def test_a_local_cluster_without_dashboard_serves_no_http_route_and_listens_on_l
     with _client(None, 1, dashboard=True) as client:  # the same check finds the dashboard when it is asked for
         dashboard = client.scheduler_info()["services"]["dashboard"]
         assert _http_status("127.0.0.1", dashboard, "/health") == 200
+    assert f"dask dashboard: http://127.0.0.1:{dashboard}/status" in capsys.readouterr().err  # where it is

@@ -282,6 +282,21 @@ def test_too_few_workers_on_a_reached_scheduler_is_said_so_and_nothing_is_writte
     assert read_results(tmp_path / "out")["y_final"].tolist() == [1.0, 2.0]
 
 
+def test_a_worker_address_given_as_the_scheduler_is_told_apart_and_nothing_is_written(cluster, tiny_ssp, tmp_path):
+    from distributed import Client
+
+    address, _, tmp = cluster
+    with Client(address, timeout="30s") as client:
+        worker = sorted(client.scheduler_info()["workers"])[0]
+    assert worker.startswith("tcp://127.0.0.1:") and worker != address
+    path = tiny_sweep(tiny_ssp, {"grid": {"step.target": [1.0, 2.0]}}, "worker.yaml")
+    run = cli("sweep", path, "--out", tmp_path / "out", "--scheduler", worker, tmp=tmp)
+    _, err = run.communicate(timeout=120)
+    assert run.returncode == 1 and len(err.strip().splitlines()) == 1, err
+    assert err.startswith(f"phd-cosim sweep: --scheduler {worker}: ") and "a dask worker's address" in err, err
+    assert not (tmp_path / "out").exists()
+
+
 def test_run_takes_a_sweep_file_and_runs_it_on_a_local_cluster(tiny_ssp, tmp_path):
     path = tiny_sweep(tiny_ssp, {"grid": {"step.target": [0.5, 1.5, 2.5]}}, "run.yaml")
     run = cli("run", path, "--out", tmp_path / "out", tmp=tmp_path)

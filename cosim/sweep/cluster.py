@@ -223,5 +223,6 @@ def _client_within(address: str, where: str, seconds: float):
     if "error" in result:
         error = result["error"]
         text = " ".join(f"{type(error).__name__}: {error}".split())
-        raise ClusterUnusableError(f"{where} {address}: cannot connect to the dask scheduler: {text}")
+        hint = " (a dask worker's address, not its scheduler's?)" if "Worker." in text else ""
+        raise ClusterUnusableError(f"{where} {address}: cannot connect to the dask scheduler: {text}{hint}")
     return result["client"]

@@ -222,6 +222,8 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
                          host="127.0.0.1", dashboard_address="127.0.0.1:8787" if dashboard else "127.0.0.1:0",
                          scheduler_kwargs={"dashboard": dashboard},
                          silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        if dashboard:
+            print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
         yield client
 
 
