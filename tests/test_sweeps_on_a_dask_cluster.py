@@ -57,8 +57,22 @@ def stop(process: subprocess.Popen) -> None:
 def start_worker(scheduler_file: Path, tmp: Path, name: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
                              str(scheduler_file), "--host", "127.0.0.1", "--nthreads", "1", "--nworkers", "1",
-                             "--no-dashboard", "--name", name], env=environment(tmp), start_new_session=True,
+                             "--no-dashboard", "--dashboard-address", "127.0.0.1:0", "--name", name], env=environment(tmp), start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=open(tmp / f"{name}.log", "w"))
+
+
+def assert_loopback_only(processes) -> None:
+    """Every listening TCP socket of these processes and their children is on 127.0.0.1 (`--no-dashboard` alone
+    still left the HTTP servers of the scheduler and the workers on 0.0.0.0)."""
+    import psutil
+
+    listening = []
+    for process in processes:
+        parent = psutil.Process(process.pid)
+        for p in [parent, *parent.children(recursive=True)]:
+            listening += [(p.pid, c.laddr.ip, c.laddr.port) for c in p.net_connections(kind="tcp")
+                          if c.status == psutil.CONN_LISTEN]
+    assert listening and all(ip == "127.0.0.1" for _, ip, _ in listening), listening
 
 
 @pytest.fixture(scope="module")
@@ -72,8 +86,8 @@ def cluster(tmp_path_factory):
     try:
         processes.append(subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
-             "--no-dashboard", "--scheduler-file", str(scheduler_file)], env=environment(tmp),
-            start_new_session=True, stdout=subprocess.DEVNULL, stderr=open(tmp / "scheduler.log", "w")))
+             "--no-dashboard", "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(scheduler_file)],
+            env=environment(tmp), start_new_session=True, stdout=subprocess.DEVNULL, stderr=open(tmp / "scheduler.log", "w")))
         deadline = time.monotonic() + 60
         while not scheduler_file.is_file() and time.monotonic() < deadline:
             time.sleep(0.1)
@@ -82,6 +96,7 @@ def cluster(tmp_path_factory):
         processes += [start_worker(scheduler_file, tmp, f"w{i}") for i in range(2)]
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
+        assert_loopback_only(processes)
         yield address, scheduler_file, tmp
     finally:
         for process in reversed(processes):
