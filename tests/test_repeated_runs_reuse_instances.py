@@ -200,6 +200,17 @@ def test_an_instance_that_failed_is_never_reused(tmp_path_factory, controller_fm
         assert instance_pool.pooled_names() == ["ctrl"]
 
 
+def test_a_reused_instance_reports_its_messages_to_the_run_that_uses_it(controller_fmu, plant_fmu):
+    """A healthy run pools ctrl; the next run takes it with k = -1, which the controller refuses: the error carries
+    the controller's own message (its log callback now feeds this run), and the refused instance is not pooled."""
+    simulate(standard_closed_loop(controller_fmu.path, plant_fmu.path, T1_CTRL, NOISY_PLANT), SHORT)
+    assert sorted(instance_pool.pooled_names()) == ["ctrl", "plant"]
+    bad = standard_closed_loop(controller_fmu.path, plant_fmu.path, {**T1_CTRL, "k": -1.0}, NOISY_PLANT)
+    with pytest.raises(PartialResultError, match=r"ctrl: .*k = -1\.0 is negative; it must be >= 0"):
+        simulate(bad, SHORT)
+    assert instance_pool.pooled_names() == ["plant"]
+
+
 def test_the_pool_is_bounded_and_frees_the_oldest():
     freed = []
 
