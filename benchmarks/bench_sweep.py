@@ -3,7 +3,7 @@ worker processes (127.0.0.1), and the scheduling overhead: the share of the work
 (1 - sum of the runs' wall times / (workers x elapsed)), which also counts the client's set-up, the final table
 and load imbalance at the end.
 
-    python benchmarks/bench_sweep.py [--runs 480] [--stop-time 1.0] [--rounds 3] [--load] [--fmus native|python]
+    python benchmarks/bench_sweep.py [--runs 2000] [--stop-time 1.0] [--rounds 3] [--load] [--fmus native|python]
 
 Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Each round measures the three engines one after the
 other (interleaved), and the table gives the median and the range (min-max) over the rounds. Goal on 2 idle
@@ -98,7 +98,7 @@ def one_core_busy():
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=480)
+    parser.add_argument("--runs", type=int, default=2000)
     parser.add_argument("--stop-time", type=float, default=1.0)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--load", action="store_true",
@@ -117,7 +117,7 @@ def main() -> None:
         clusters = {}
         for label, n in (("1 worker", 1), ("2 workers", 2)):
             cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                       host="127.0.0.1", dashboard_address=None))
+                                                       host="127.0.0.1", dashboard_address="127.0.0.1:0"))
             measure(data, fmus, folder / f"warm-{n}", cluster.scheduler_address, n)  # imports, FMUs, numba cache
             clusters[label] = (cluster, n)
         print(f"{args.stop_time:g} s runs (1 ms step), T.4 PHD and PD on the hardware-like loop, {args.fmus} FMUs\n")

@@ -18,7 +18,7 @@ def test_every_run_to_do_is_in_exactly_one_task_in_run_order():
 
 
 def test_tasks_shrink_as_the_runs_left_shrink_down_to_the_minimum_work():
-    run_s = 0.001  # 1 ms per run: 500 runs make TASK_SECONDS, 50 runs make MIN_TASK_SECONDS
+    run_s = 0.001  # 1 ms per run: 500 runs make TASK_SECONDS, 100 runs make MIN_TASK_SECONDS
     sizes = [b - a for a, b in batches(np.ones(20000, dtype=bool), lambda left: batch_size(left, 2, run_s))]
     assert sizes[0] == math.ceil(TASK_SECONDS / run_s)
     assert sizes == sorted(sizes, reverse=True)

@@ -11,7 +11,7 @@ import numpy as np
 
 TASK_SECONDS = 0.5  # work per task the size aims at
 TASKS_PER_WORKER = 4  # at least this many tasks per worker when there are enough runs
-MIN_TASK_SECONDS = 0.05  # the last, smallest tasks still carry this much work (the per-task cost stays small)
+MIN_TASK_SECONDS = 0.1  # the last, smallest tasks still carry this much work (dask's few ms per task < 5 %)
 STEP_COST_S = 30e-6  # one macro step of a two-FMU pythonfmu loop, roughly, on this project's hardware
 RUN_COST_S = 0.01  # instantiating and freeing the FMUs of one run, roughly
 
