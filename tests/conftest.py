@@ -73,7 +73,9 @@ def compile_c_test_fmu(folder: str, model: str, out: Path) -> Path:
     """Compile tests/fmus/<folder>/<folder>.c with gcc and zip it with its modelDescription.xml as <model>.fmu."""
     source = HERE / "fmus" / folder
     library = out / f"{model}.so"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-o", str(library), str(source / f"{folder}.c")], check=True)
+    headers = HERE.parent / "fmu_src" / "native" / "common"  # the FMI 2.0 standard headers
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-I", str(headers), "-o", str(library),
+                    str(source / f"{folder}.c")], check=True)
     path = out / f"{model}.fmu"
     with zipfile.ZipFile(path, "w") as fmu:
         fmu.write(source / "modelDescription.xml", "modelDescription.xml")
