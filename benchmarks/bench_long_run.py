@@ -18,10 +18,11 @@ import time
 
 import numpy as np
 
-from cosim.execution import Observer, SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
-from fmu_src.build import build_controller
-from plants.build import build_plant
+from cosim.master.observers import Observer
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.fmus.build import build_controller
+from cosim.fmus.plant_build import build_plant
 
 H = 1e-3
 CTRL = {"q_des": 1.0, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05, "wc": 120.0}
@@ -74,7 +75,7 @@ def csv_peak(rows: int) -> None:
     against the table's own size (goal: under 2x)."""
     import tracemalloc
 
-    from cosim.results import write_csv
+    from cosim.formats.results import write_csv
 
     names = ["time"] + [f"c{k}" for k in range(6)]
     table = np.zeros(rows, dtype=[(n, np.float64) for n in names])

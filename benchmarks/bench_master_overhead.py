@@ -31,11 +31,12 @@ import time
 
 import numpy as np
 
-from cosim.execution import Observer, SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
-from fmu_src.build import build_controller
-from fmu_src.native_build import build_controller_native
-from plants.build import build_plant, build_plant_native
+from cosim.master.observers import Observer
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.fmus.build import build_controller
+from cosim.fmus.native_build import build_controller_native
+from cosim.fmus.plant_build import build_plant, build_plant_native
 
 H = 1e-3
 CTRL = {"q_des": 1.0, "law": 1, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05}
@@ -57,7 +58,7 @@ def run_master(ctrl_fmu, plant_fmu, steps, loop):
 def _floor_kernel():
     from numba import njit
 
-    from cosim._compiled_kernel import _call_do_step, _call_real_access
+    from cosim.master.compiled_kernel import _call_do_step, _call_real_access
 
     @njit(nogil=True)
     def loop(steps, h, c, p, fc, fp, c_in, c_out, p_in, p_out, c_vals, p_vals):
@@ -78,11 +79,11 @@ def run_floor(ctrl_fmu, plant_fmu, steps):
     """The FMI calls the master makes per macro step, from numba, nothing recorded: fmi2SetReal(ctrl.q, qd),
     fmi2DoStep(ctrl), fmi2GetReal(ctrl.tau), fmi2SetReal(plant.tau_cmd), fmi2DoStep(plant), fmi2GetReal of the
     plant's five published values (q_meas, qd_meas for the controller, q, qd, tau_act for the record), with the
-    master's own value-reference lists (cosim.coupling.Coupling of the same system)."""
+    master's own value-reference lists (cosim.master.coupling.Coupling of the same system)."""
     import ctypes
 
-    from cosim.coupling import Coupling
-    from cosim.slave import FmuSlave
+    from cosim.master.coupling import Coupling
+    from cosim.master.fmi.fmi2_cs import FmuSlave
 
     system = standard_closed_loop(ctrl_fmu, plant_fmu, CTRL, PLANT)
     ctrl, plant = FmuSlave("ctrl", ctrl_fmu), FmuSlave("plant", plant_fmu)

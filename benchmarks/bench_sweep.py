@@ -108,7 +108,7 @@ def main() -> None:
     args = parser.parse_args()
     from distributed import LocalCluster
 
-    from cosim.sweep.plan import loop_fmus
+    from cosim.fmus.choose import loop_fmus
 
     with tempfile.TemporaryDirectory() as tmp, contextlib.ExitStack() as stack:
         folder = Path(tmp)

@@ -1,19 +1,26 @@
 """phd-cosim: co-simulation of the PHD impedance controller FMU with a 1-DOF arm plant FMU.
 
-The public API of the master: describe a System, run it with simulate(system, SimulationConfig(...)), get a
-numpy structured array with a `time` column. The names are imported on first use, so `python -m cosim.cli`
-installs its signal handlers before numpy and fmpy load."""
+The public API: describe a System, run it with simulate(system, SimulationConfig(...)), get a numpy structured
+array with a `time` column; signals for unconnected inputs (Step, Sine, ...); SSP files (read_ssp, write_ssp);
+the project's FMUs (build_controller, build_plant) and their standard closed loop. The names are imported on
+first use, so `python -m cosim.cli` installs its signal handlers before numpy and fmpy load.
+
+The package is in layers, each importing only those below it: cli, checks, experiments, sweep, analysis, fmus,
+formats, master, platform, errors (README, "Architecture")."""
 from __future__ import annotations
 
 import importlib
 
-_EXPORTS = {"PartialResultError": "execution", "SimulationConfig": "execution", "simulate": "execution",
-            "ConfigurationError": "slave", "SimulationError": "slave",
-            "Component": "system", "Connection": "system", "System": "system"}
+_EXPORTS = {"PartialResultError": "master.execution", "SimulationConfig": "master.execution",
+            "simulate": "master.execution", "ConfigurationError": "errors", "SimulationError": "errors",
+            "Component": "master.system", "Connection": "master.system", "System": "master.system",
+            **{name: "master.signals" for name in ("Chirp", "Constant", "Ramp", "Sine", "Step", "Table")},
+            "read_ssp": "formats.ssp", "write_ssp": "formats.ssp", "read_system_file": "formats.system_file",
+            "build_controller": "fmus.build", "build_signal_source": "fmus.build", "build_plant": "fmus.plant_build",
+            "standard_closed_loop": "fmus.standard_loop"}
 
 __version__ = "0.1.0"
-__all__ = ["Component", "ConfigurationError", "Connection", "PartialResultError", "SimulationConfig",
-           "SimulationError", "System", "simulate"]
+__all__ = sorted(_EXPORTS)
 
 
 def __getattr__(name: str):

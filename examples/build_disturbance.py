@@ -6,7 +6,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from fmu_src.build import build_fmu  # noqa: E402
+from cosim.fmus.build import build_fmu  # noqa: E402
 
 
 def build_disturbance(out_dir="build/fmu") -> Path:

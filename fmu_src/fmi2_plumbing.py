@@ -1,5 +1,5 @@
 """FMI 2.0 plumbing shared by the project's pythonfmu slaves (standard library + pythonfmu). Each FMU bundles its
-own copy under a per-model name (PHDController_fmi2_plumbing, ...; see fmu_src/build.py), because FMUs loaded into
+own copy under a per-model name (PHDController_fmi2_plumbing, ...; see cosim/fmus/build.py), because FMUs loaded into
 one Python process share sys.modules.
 
 A slave declares each variable once as a `Declared` row (name, type, causality, unit, range, description).

@@ -1,4 +1,4 @@
-"""SignalSource: one signal of cosim.signals (constant, step, ramp, sine, chirp) as an FMI 2.0 co-simulation slave,
+"""SignalSource: one signal of cosim.master.signals (constant, step, ramp, sine, chirp) as an FMI 2.0 co-simulation slave,
 so that an experiment's signals travel with an SSP into any FMI host. The signal kind and its fields are
 parameters; the output `y` is the signal.
 
@@ -9,7 +9,7 @@ grid, t0 + n*h is computed exactly from the decimals t0 and h were written as an
 0.30000000000000004). A host that
 transfers outputs before stepping (Jacobi) then feeds f(t_n) to the step from t_n, as the master does.
 
-The equations are cosim/signals.py, bundled into the FMU as SignalSource_signals (standard library only).
+The equations are cosim/master/signals.py, bundled into the FMU as SignalSource_signals (standard library only).
 """
 from dataclasses import dataclass
 from fractions import Fraction
@@ -55,7 +55,7 @@ class SignalParams:
         return self
 
     def signal(self):
-        """The cosim.signals object these parameters describe (ValueError when they describe none)."""
+        """The cosim.master.signals object these parameters describe (ValueError when they describe none)."""
         kind = KINDS[self.kind]
         if kind == "constant":
             return Constant(self.value)

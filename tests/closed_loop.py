@@ -1,5 +1,5 @@
-"""The standard closed loop for tests, from the FMU fixtures (cosim.scenarios.standard_loop)."""
-from cosim.scenarios.standard_loop import standard_closed_loop
+"""The standard closed loop for tests, from the FMU fixtures (cosim.fmus.standard_loop)."""
+from cosim.fmus.standard_loop import standard_closed_loop
 
 
 def closed_loop(controller_fmu, plant_fmu, ctrl: dict, plant: dict, record=("plant.q", "plant.qd", "ctrl.tau")):

@@ -15,16 +15,16 @@ import pytest
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-# The native twins' build cache (fmu_src/build_cache.py) of this test session, also for the CLI subprocesses:
+# The native twins' build cache (cosim/fmus/build_cache.py) of this test session, also for the CLI subprocesses:
 # the tests never read or fill the user's own cache.
 _BUILD_CACHE = tempfile.mkdtemp(prefix="phd-cosim-test-build-cache.")
 os.environ["PHD_COSIM_CACHE_DIR"] = _BUILD_CACHE
 atexit.register(shutil.rmtree, _BUILD_CACHE, True)
 
 from fmi_host import Fmu  # noqa: E402
-from fmu_src.build import PLUMBING, build_controller, build_fmu  # noqa: E402
-from fmu_src.native_build import build_controller_native  # noqa: E402
-from plants.build import build_plant, build_plant_native  # noqa: E402
+from cosim.fmus.build import PLUMBING, build_controller, build_fmu  # noqa: E402
+from cosim.fmus.native_build import build_controller_native  # noqa: E402
+from cosim.fmus.plant_build import build_plant, build_plant_native  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -107,7 +107,7 @@ def pytest_sessionfinish(session, exitstatus):
 def pytest_unconfigure(config):
     """End the test process once pytest has reported, skipping the interpreter's finalization: pythonfmu 0.7.0's
     binary corrupts the heap there ("corrupted double-linked list", SIGABRT after every test passed), as the CLI
-    avoids in cosim.cli.main. The exit code stays pytest's."""
+    avoids in cosim.cli.program. The exit code stays pytest's."""
     if "code" in _EXIT_STATUS and not config.option.help:
         import atexit
         import threading

@@ -8,7 +8,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from cosim.slave import logging_callbacks
+from cosim.platform.fmpy_logging import logging_callbacks
 
 __all__ = ["FMICallException", "Fmu", "Instance", "refused_at_initialization"]
 
@@ -46,7 +46,7 @@ class Instance:
         md = self.fmu.md
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.fmu.unzipped,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
-        # fmpy's logger proxy is process-wide: share the project's router (cosim.slave) instead of a second one.
+        # fmpy's logger proxy is process-wide: share the project's router (cosim.master.fmi.fmi2_cs) instead of a second one.
         self.slave.instantiate(callbacks=logging_callbacks(self.name, self.messages), loggingOn=True)
         self.freed = False
 

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.scenarios.loader import load_scenario
-from cosim.ssp import write_ssp
+from cosim.experiments.loader import load_scenario
+from cosim.formats.ssp import write_ssp
 from cosim.sweep.engine import run_sweep
 from cosim.sweep.store import read_results
-from cosim.system import Component, System
+from cosim.master.system import Component, System
 
 CRASHER = '''
 import os

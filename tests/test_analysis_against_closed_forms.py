@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 from scipy import optimize, signal
 
-from cosim.analysis import (complex_stiffness_impedance, describing_function, first_harmonic, h1_frf,
-                            step_metrics)
+from cosim.analysis import complex_stiffness_impedance, describing_function, first_harmonic, h1_frf, step_metrics
 from fmu_src.phd_law import hysteretic_torque
 
 

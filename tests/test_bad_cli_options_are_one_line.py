@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from bad_input import refused
 from cosim.cli import main
-from cosim.execution import SimulationConfig
+from cosim.master.execution import SimulationConfig
 
 
 @pytest.fixture(scope="module")

@@ -9,11 +9,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cosim.cli import main
-from cosim.execution import PartialResultError, SimulationConfig, simulate
-from cosim.scenarios.loader import REQUIRED, ScenarioError, load_scenario
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.slave import ConfigurationError
-from cosim.ssp import SspError, read_ssp, write_ssp
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+import cosim.checks  # noqa: F401 - registers kind: system with the loader
+from cosim.experiments.loader import KINDS, load_scenario
+from cosim.errors import ScenarioError
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.errors import ConfigurationError
+from cosim.formats.ssp import SspError, read_ssp, write_ssp
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,  # the same examples on every CI run
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -124,9 +126,9 @@ values = st.recursive(st.none() | st.booleans() | st.integers(-10, 10) | st.floa
 
 
 @SETTINGS
-@given(kind=st.sampled_from(sorted(REQUIRED) + ["bogus"]), data=st.data())
+@given(kind=st.sampled_from(sorted(KINDS) + ["bogus"]), data=st.data())
 def test_scenario_files_of_any_shape_load_or_are_refused_in_one_line(tmp_path, kind, data):
-    keys = list(REQUIRED.get(kind, ("name",))) + ["simulation", "plant", "controller"]
+    keys = list(KINDS[kind].required if kind in KINDS else ("name",)) + ["simulation", "plant", "controller"]
     document = {"kind": kind, **{k: data.draw(values) for k in data.draw(st.lists(st.sampled_from(keys),
                                                                                   unique=True))}}
     path = tmp_path / "scenario.yaml"

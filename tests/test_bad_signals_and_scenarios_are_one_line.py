@@ -11,11 +11,12 @@ from hypothesis import strategies as st
 
 from bad_input import refused
 from cosim.cli import main
-from cosim.report import report_markdown
-from cosim.scenarios.loader import ScenarioError, bundled_scenarios, load_scenario
-from cosim.scenarios.start_values import check_scenario_start_values
-from cosim.signals_file import read_signals_file
-from cosim.signals_schema import SignalsFileError
+from cosim.experiments.report import report_markdown
+from cosim.errors import ScenarioError
+from cosim.experiments.loader import bundled_scenarios, load_scenario
+from cosim.experiments.start_values import check_scenario_start_values
+from cosim.formats.signals_file import read_signals_file
+from cosim.formats.signals_schema import SignalsFileError
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -83,7 +84,7 @@ def test_yaml_1_2_numbers_are_numbers(loop, tmp_path):
     assert found["plant.tau_dist"].time == 0.005 and found["plant.tau_dist"].after == 10.0
     assert main(["simulate", str(loop), "--step", "1e-3", "--signals", str(signals), "--quiet", "--out",
                  str(tmp_path / "r.csv")]) == 0
-    from cosim.results import read_csv
+    from cosim.formats.results import read_csv
     r = read_csv(tmp_path / "r.csv")  # row k holds the disturbance held over the step before it
     assert list(r["plant.tau_dist"][1:7]) == [0.0] * 5 + [10.0]
 

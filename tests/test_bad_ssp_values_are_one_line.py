@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bad_input import refused
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.ssp import SspError, read_ssp, write_ssp
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.formats.ssp import SspError, read_ssp, write_ssp
 
 SETTINGS = settings(max_examples=30, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -76,7 +76,7 @@ def test_xs_boolean_reads_all_four_spellings(text, value):
 
     from lxml import etree
 
-    from cosim.ssp.values import add_parameters
+    from cosim.formats.ssp.values import add_parameters
     xml = (f'<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" '
            f'name="s"><ssv:Parameters><ssv:Parameter name="flag"><ssv:Boolean value="{text}"/></ssv:Parameter>'
            '</ssv:Parameters></ssv:ParameterSet>')

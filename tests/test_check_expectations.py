@@ -134,7 +134,8 @@ def test_bad_entries_are_refused_in_one_line_naming_file_key_and_value(entry, me
 
 
 def test_a_scenario_file_with_a_bad_expectation_is_refused_by_the_loader(tmp_path):
-    from cosim.scenarios.loader import ScenarioError, load_scenario
+    from cosim.errors import ScenarioError
+    from cosim.experiments.loader import load_scenario
 
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump({**SCENARIO, "expect": [{"metric": "overshoot_pct", "mx": 1}]}))

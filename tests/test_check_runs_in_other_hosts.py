@@ -11,9 +11,9 @@ import pytest
 import yaml
 
 from cosim.analysis import step_metrics
-from cosim.execution import SimulationConfig, simulate
-from cosim.scenarios.loader import DATA
-from cosim.scenarios.step import controllers, step_system
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.experiments.loader import DATA
+from cosim.experiments.step import controllers, step_system
 
 pytestmark = pytest.mark.slow
 

@@ -14,8 +14,8 @@ import pytest
 import yaml
 from lxml import etree
 
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.ssp import write_ssp
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.formats.ssp import write_ssp
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,7 +7,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from cosim.results import read_csv, read_npz
+from cosim.formats.results import read_csv, read_npz
 
 
 def cli(*args, cwd=None):

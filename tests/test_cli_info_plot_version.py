@@ -10,7 +10,7 @@ import pytest
 from fmpy import read_model_description
 
 from cli_run import build_plain_integrator, cli
-from cosim.results import read_csv
+from cosim.formats.results import read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -178,10 +178,10 @@ connections:
 
 def test_run_and_paper_show_a_progress_bar_unless_quiet(monkeypatch):
     import cosim.cli
-    import cosim.paper
+    import cosim.experiments.paper
 
     seen = []
-    monkeypatch.setattr(cosim.paper, "write_paper", lambda out, **options:
+    monkeypatch.setattr(cosim.experiments.paper, "write_paper", lambda out, **options:
                         seen.append(options.get("progress", False)) or {"step": [], "runtime_s": 0.0})
     assert cosim.cli.main(["paper", "--out", "unused"]) == 0
     assert cosim.cli.main(["paper", "--out", "unused", "--quiet"]) == 0
@@ -193,7 +193,7 @@ def test_the_progress_bar_counts_scenarios_on_a_terminal(monkeypatch, capsys):
     import io
     import sys
 
-    import cosim.paper
+    import cosim.experiments.paper
 
     class Terminal(io.StringIO):
         def isatty(self):
@@ -201,11 +201,11 @@ def test_the_progress_bar_counts_scenarios_on_a_terminal(monkeypatch, capsys):
 
     terminal = Terminal()
     monkeypatch.setattr(sys, "stderr", terminal)
-    monkeypatch.setattr(cosim.paper, "run_scenario", lambda path, fmus: {"path": path})
+    monkeypatch.setattr(cosim.experiments.paper, "run_scenario", lambda path, fmus: {"path": path})
     paths = [Path(f"{name}.yaml") for name in "abc"]
-    assert cosim.paper.run_all(paths, {}, workers=1, progress=True) == [{"path": p} for p in paths]
+    assert cosim.experiments.paper.run_all(paths, {}, workers=1, progress=True) == [{"path": p} for p in paths]
     assert "3/3" in terminal.getvalue() and "scenario" in terminal.getvalue()
     quiet = Terminal()
     monkeypatch.setattr(sys, "stderr", quiet)
-    cosim.paper.run_all(paths, {}, workers=1, progress=False)
+    cosim.experiments.paper.run_all(paths, {}, workers=1, progress=False)
     assert quiet.getvalue() == ""

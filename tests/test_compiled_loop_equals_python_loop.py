@@ -1,4 +1,4 @@
-"""The compiled coupling loop (cosim.compiled_loop) gives the Python loop's results bit for bit: both algorithms,
+"""The compiled coupling loop (cosim.master.compiled_loop) gives the Python loop's results bit for bit: both algorithms,
 native FMUs, multi-rate components, signals, connections with gain and offset through a third C FMU,
 record_every, observers between chunks; the same error, with the same rows kept, when an output turns NaN or an
 FMU fails a step; the same FMI calls in the same order; pythonfmu FMUs too; and what it does not do (discard
@@ -10,10 +10,11 @@ import ctypes
 import numpy as np
 import pytest
 
-from cosim.compiled_loop import CompiledLoop, choose
-from cosim.execution import Observer, PartialResultError, SimulationConfig, simulate
-from cosim.signals import Chirp, Sine, Step
-from cosim.system import Component, Connection, System
+from cosim.master.compiled_loop import CompiledLoop, choose
+from cosim.master.observers import Observer
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.master.signals import Chirp, Sine, Step
+from cosim.master.system import Component, Connection, System
 
 LINKS = (Connection("plant.q_meas", "ctrl.q"), Connection("plant.qd_meas", "ctrl.qd"),
          Connection("ctrl.tau", "plant.tau_cmd"))
@@ -104,8 +105,8 @@ def test_a_failed_step_gives_the_same_error_and_rows(controller_native_fmu, plan
 
 
 def test_what_the_compiled_loop_cannot_do_runs_in_python(controller_native_fmu, plant_native_fmu):
-    from cosim.algorithms import GaussSeidel
-    from cosim.coupling import Coupling  # noqa: F401 - the planner reads a Coupling's fields
+    from cosim.master.algorithms import GaussSeidel
+    from cosim.master.coupling import Coupling  # noqa: F401 - the planner reads a Coupling's fields
 
     system = loop_system(controller_native_fmu, plant_native_fmu)
     result = simulate(system, SimulationConfig(stop_time=0.5, step=1e-3, progress=False, discard_retries=2,
@@ -125,7 +126,7 @@ def test_what_the_compiled_loop_cannot_do_runs_in_python(controller_native_fmu, 
 
 def test_auto_uses_the_compiled_loop(controller_native_fmu, plant_native_fmu, monkeypatch):
     """Guards against a vacuous comparison: 'compiled' and 'auto' really run the kernel."""
-    import cosim.compiled_loop as compiled_loop
+    import cosim.master.compiled_loop as compiled_loop
 
     calls = []
     real = compiled_loop.CompiledLoop.run
@@ -146,7 +147,7 @@ def count_fmi_calls(monkeypatch) -> list:
     """Every fmi2GetReal / fmi2SetReal / fmi2DoStep any FmuSlave makes from now on, as (function, instance,
     number of values or step size), through C callbacks put in place of the binaries' function pointers: the
     Python loop calls them through ctypes, the compiled loop through their addresses."""
-    import cosim.slave as slave_module
+    import cosim.master.fmi.fmi2_cs as slave_module
 
     calls: list = []
     real_init = slave_module.FmuSlave.__init__
@@ -178,7 +179,7 @@ def test_both_loops_make_the_same_fmi_calls(controller_native_fmu, plant_native_
 
 def test_the_benchmark_loop_makes_six_fmi_calls_per_step(controller_native_fmu, plant_native_fmu, monkeypatch):
     """The sequence benchmarks/bench_master_overhead.py's floor repeats: nothing read or set twice."""
-    from cosim.scenarios.standard_loop import standard_closed_loop
+    from cosim.fmus.standard_loop import standard_closed_loop
 
     calls = count_fmi_calls(monkeypatch)
     for loop in ("python", "compiled"):
@@ -193,7 +194,7 @@ def test_the_benchmark_loop_makes_six_fmi_calls_per_step(controller_native_fmu, 
 
 def test_pythonfmu_fmus_run_in_the_compiled_loop(controller_fmu, plant_fmu, monkeypatch):
     """By default, with identical results (the exit-time fix that makes this safe: test_pythonfmu_processes_exit)."""
-    import cosim.compiled_loop as compiled_loop
+    import cosim.master.compiled_loop as compiled_loop
 
     runs = []
     real = compiled_loop.CompiledLoop.run
@@ -204,8 +205,8 @@ def test_pythonfmu_fmus_run_in_the_compiled_loop(controller_fmu, plant_fmu, monk
 
 @pytest.mark.parametrize("start,step", [(0.0, 1e-3), (0.3, 0.1), (-2.5, 1 / 3), (1e6, 7e-5), (0.0, 2.0 ** -20)])
 def test_vectorized_grid_times_equal_the_time_grid(start, step):
-    from cosim.compiled_loop import grid_times
-    from cosim.time_grid import TimeGrid
+    from cosim.master.compiled_loop import grid_times
+    from cosim.master.time_grid import TimeGrid
 
     grid = TimeGrid(start, step)
     expected = np.array([grid(n) for n in range(12_340, 25_001)])

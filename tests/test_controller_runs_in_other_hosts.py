@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.ssp import write_ssp
-from cosim.system import Component, Connection, System
+from cosim.formats.ssp import write_ssp
+from cosim.master.system import Component, Connection, System
 from other_hosts import ecos_run, libcosim_run
 
 H, STEPS = 1e-3, 400

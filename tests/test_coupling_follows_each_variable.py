@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from cosim.analysis.matching import match_pd
-from cosim.execution import SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.slave import ConfigurationError
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.errors import ConfigurationError
+from cosim.master.system import Component, Connection, System
 from plain_fmus import build_plain_fmu
-from plants.build import ARM_PLANT
+from cosim.fmus.plant_build import ARM_PLANT
 
 PLAIN_ARM = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real

@@ -6,10 +6,10 @@ import zipfile
 import numpy as np
 import pytest
 
-from cosim.execution import PartialResultError, SimulationConfig, simulate
-from cosim.signals import Sine
-from cosim.slave import ConfigurationError
-from cosim.system import Component, Connection, System
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.master.signals import Sine
+from cosim.errors import ConfigurationError
+from cosim.master.system import Component, Connection, System
 
 H = 1e-3
 U = Sine(amplitude=1.0, omega=50.0)
@@ -80,8 +80,8 @@ def test_retry_needs_every_component_to_save_its_state(stair_fmu, tmp_path):
 
 def test_cli_retries_discarded_steps_and_records_them(stair_fmu, tmp_path, capsys):
     from cosim.cli import main
-    from cosim.results import read_npz
-    from cosim.ssp import write_ssp
+    from cosim.formats.results import read_npz
+    from cosim.formats.ssp import write_ssp
 
     system = chain(stair_fmu.path, 3e-4)
     path = write_ssp(System(system.components, system.connections), tmp_path / "chain.ssp", stop_time=10 * H)

@@ -60,10 +60,10 @@ def run_prompt(body: str, cwd: Path) -> int:
 
 def load_yaml(body: str, cwd: Path, n: int) -> str:
     """Read the block with the reader of its format; a system file is simulated too. Returns the format."""
-    from cosim.run_options import check_names
-    from cosim.scenarios.loader import load_scenario
-    from cosim.signals_file import read_signals_file
-    from cosim.system_file import read_system_file
+    from cosim.cli.run_options import check_names
+    from cosim.experiments.loader import load_scenario
+    from cosim.formats.signals_file import read_signals_file
+    from cosim.formats.system_file import read_system_file
 
     data = yaml.safe_load(body)
     path = cwd / "examples" / f"doc_block_{n}.yaml"  # beside the examples: FMU paths are ../build/fmu/...

@@ -1,4 +1,4 @@
-"""Figures draw long traces thinned (cosim.figures.drawable) to what a panel can show: at most ~2000 points,
+"""Figures draw long traces thinned (cosim.experiments.figures.drawable) to what a panel can show: at most ~2000 points,
 in time order, with every bucket's extremes, so the overshoot peak, its time and the final value are drawn
 exactly; short traces are drawn whole."""
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim import figures
-from cosim.figures import MAX_LINE_POINTS, drawable
+from cosim.experiments import figures
+from cosim.experiments.figures import MAX_LINE_POINTS, drawable
 
 
 @pytest.mark.parametrize("n", [25_001, 5_001, 2_001, 100_003])
@@ -30,7 +30,7 @@ def test_short_traces_are_drawn_whole():
 
 def test_fig5_draws_each_traces_peak(monkeypatch, tmp_path):
     saved = []
-    monkeypatch.setattr(figures, "_save", lambda fig, path: saved.append(fig) or path)
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path: saved.append(fig) or path)
     t = np.arange(25_001) * 2e-4
     traces, rows = [], []
     for inertia, controller in ((15.0, "PHD"), (50.0, "PD")):

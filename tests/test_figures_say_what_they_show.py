@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from cosim import figures
+from cosim.experiments import figures
 
 
 @pytest.fixture
 def captured(monkeypatch):
     saved = []
-    monkeypatch.setattr(figures, "_save", lambda fig, path: saved.append(fig) or path)
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path: saved.append(fig) or path)
     return saved
 
 

@@ -9,8 +9,10 @@ import shutil
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from cosim.fmpy_fast_load import FMU2SlaveFastLoad
-from cosim.slave import ConfigurationError, FmuSlave, open_fmu
+from cosim.platform.fmpy_fast_load import FMU2SlaveFastLoad
+from cosim.errors import ConfigurationError
+from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.master.fmi.files import open_fmu
 from cosim.sweep import runner
 
 

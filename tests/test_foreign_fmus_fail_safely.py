@@ -7,11 +7,11 @@ import sys
 import numpy as np
 import pytest
 
-from cosim.execution import PartialResultError, SimulationConfig, simulate
-from cosim.results import read_csv
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.ssp import write_ssp
-from cosim.system import Component, Connection, System
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.formats.results import read_csv
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.formats.ssp import write_ssp
+from cosim.master.system import Component, Connection, System
 from fmus.signal_source_fmu import signals
 from plain_fmus import build_plain_fmu
 
@@ -65,9 +65,9 @@ def test_a_plain_pythonfmu_plant_that_raises_is_never_called_again(raising_plant
         assert "plain plant gave up at t = 0.100 s" in message, message
         assert len(caught.value.result) == 101
         assert np.all(np.isfinite(caught.value.result["plant.q"]))
-    from cosim import slave as slave_module
+    from cosim.platform.pythonfmu_guards import ABANDONED
 
-    assert len(slave_module._ABANDONED) >= 20 and all(a is not None for a in slave_module._ABANDONED)
+    assert len(ABANDONED) >= 20 and all(a is not None for a in ABANDONED)
     r = simulate(gain_chain(gain_fmu, signal_source_fmu), SimulationConfig(stop_time=0.5, step=0.01))
     assert np.allclose(r["g.y"], [3.0 * signals(t)[2] for t in r["time"]], rtol=0, atol=1e-15)
 

@@ -3,7 +3,7 @@ the state at t_n, held over the step, integrated exactly on the free inertia (a 
 import numpy as np
 
 from closed_loop import closed_loop
-from cosim.execution import SimulationConfig, simulate
+from cosim.master.execution import SimulationConfig, simulate
 
 K, BETA, DELTA, NU, J, H = 1288.0835, 0.5658, 0.003, 0.001, 300.0, 1e-3
 

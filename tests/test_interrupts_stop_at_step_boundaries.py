@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.execution import RunTimeout, SimulationConfig, simulate
-from cosim.interrupts import Interrupted
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.ssp import write_ssp
-from cosim.system import Component, System
+from cosim.master.execution import RunTimeout, SimulationConfig, simulate
+from cosim.platform.interrupts import Interrupted
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.formats.ssp import write_ssp
+from cosim.master.system import Component, System
 from plain_fmus import build_plain_fmu
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -128,7 +128,7 @@ def test_an_interrupted_run_keeps_the_rows_up_to_the_step_boundary(long_loop, tm
     assert f"{rows} rows recorded before the interrupt written to r.csv" in err, err
     import re
 
-    from cosim.results import read_csv
+    from cosim.formats.results import read_csv
 
     stopped_at = float(re.search(r"interrupted by SIGINT at t = (\S+) s", err)[1])
     assert stopped_at == read_csv(tmp_path / "r.csv")["time"][-1], err  # the boundary the last row holds
@@ -196,7 +196,7 @@ def test_a_timeout_stops_a_slow_fmu_between_steps_naming_it(slow_fmu, tmp_path):
                                             ("mgl=1e300", "mgl = 1e+300 N.m with J = 0.187 kg.m2")])
 def test_parameters_that_need_too_many_substeps_are_refused_at_the_first_step(controller_fmu, plant_fmu, value,
                                                                               message):
-    from cosim.execution import PartialResultError
+    from cosim.master.execution import PartialResultError
 
     name, number = value.split("=")
     system = standard_closed_loop(controller_fmu.path, plant_fmu.path, {"q_des": 1.0},

@@ -9,8 +9,8 @@ encoder noise, the master's first torque sees the first noisy reading and theirs
 import numpy as np
 import pytest
 
-from cosim.execution import SimulationConfig, simulate
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.master.system import Component, Connection, System
 from other_hosts import ecos_run, libcosim_run
 
 H, STEPS = 1e-3, 1500

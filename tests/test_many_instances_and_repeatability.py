@@ -2,9 +2,9 @@
 joint simulated alone, bit for bit; two identical runs give identical tables."""
 import numpy as np
 
-from cosim.execution import SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.master.system import Component, Connection, System
 
 CONFIG = SimulationConfig(stop_time=0.5, step=1e-3)
 CTRL = {"q_des": 1.0, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05, "wc": 120.0}

@@ -3,9 +3,10 @@ import numpy as np
 import pytest
 
 from closed_loop import closed_loop
-from cosim.execution import PartialResultError, SimulationConfig, simulate
-from cosim.slave import FmuSlave, SimulationError
-from cosim.system import Component, Connection, System
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.errors import SimulationError
+from cosim.master.system import Component, Connection, System
 
 CONFIG = SimulationConfig(stop_time=0.05, step=1e-3)
 

@@ -1,5 +1,5 @@
 """The native twins are built once per source tree and compiler set into a per-user cache
-(fmu_src/build_cache.py): a second build copies the cached FMU; any change of the sources, of pythonfmu or of a
+(cosim/fmus/build_cache.py): a second build copies the cached FMU; any change of the sources, of pythonfmu or of a
 compiler is another key; a cache folder someone else could write to is never used; concurrent builds and a
 build that fails leave no partial entry."""
 from __future__ import annotations
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-import fmu_src.native_build as native_build
-from fmu_src import build_cache
-from fmu_src.native_build import build_controller_native
+import cosim.fmus.native_build as native_build
+from cosim.fmus import build_cache
+from cosim.fmus.native_build import build_controller_native
 
 
 @pytest.fixture
@@ -48,8 +48,7 @@ def test_the_second_build_comes_from_the_cache_with_the_same_bytes(cache, tmp_pa
 
 def test_a_changed_source_pythonfmu_or_compiler_is_another_key(tmp_path, monkeypatch):
     tree = tmp_path / "fmu_src"
-    shutil.copytree(build_cache.ROOT / "fmu_src", tree)
-    monkeypatch.setattr(build_cache, "ROOT", tmp_path)
+    shutil.copytree(build_cache.FMU_SRC, tree)
     before = build_cache.source_digest([tree]).digest()
     assert build_cache.source_digest([tree]).digest() == before  # deterministic
     model = tree / "native" / "PHDController" / "model.c"

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.scenarios.loader import bundled_scenarios
-from cosim.scenarios.run import run_scenario
+from cosim.experiments.loader import bundled_scenarios
+from cosim.experiments.run import run_scenario
 
 
 def first_case_of(name: str, folder) -> str:

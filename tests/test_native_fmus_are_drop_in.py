@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from cosim.execution import SimulationConfig, simulate
-from cosim.ssp import write_ssp
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.formats.ssp import write_ssp
+from cosim.master.system import Component, Connection, System
 from other_hosts import ecos_run, libcosim_run
 from test_jacobi_agrees_with_ecos_and_libcosim import CTRL, H, LINKS, PLANT, STEPS
 

@@ -3,9 +3,9 @@ with the variables on the cycle."""
 import numpy as np
 import pytest
 
-from cosim.execution import SimulationConfig, simulate
-from cosim.slave import ConfigurationError, SimulationError
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.errors import ConfigurationError, SimulationError
+from cosim.master.system import Component, Connection, System
 from fmus.signal_source_fmu import signals
 
 H = 0.01
@@ -30,7 +30,7 @@ def test_jacobi_lags_the_feedthrough_by_one_step(gain_fmu, signal_source_fmu):
 def test_algebraic_loop_is_broken_at_a_named_connection_with_a_warning(gain_fmu):
     """a.y = 0.5*a.u, b.y = 0.5*b.u + ..., fed in a ring with an offset: Gauss-Seidel steps a first, so a.u takes
     b.y of the previous communication point: y_a[n+1] = 0.5*(y_b[n] + 1), y_b[n+1] = 0.5*y_a[n+1]."""
-    from cosim.coupling import AlgebraicLoopWarning
+    from cosim.master.coupling import AlgebraicLoopWarning
 
     system = System(components=(Component("a", gain_fmu.path, {"k": 0.5}), Component("b", gain_fmu.path, {"k": 0.5})),
                     connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u", offset=1.0)),
@@ -62,7 +62,7 @@ def test_an_initial_loop_that_does_not_converge_is_one_line_naming_the_loop(gain
 def test_a_signal_on_a_feedthrough_input_reaches_its_output_at_once(gain_fmu):
     """gain.y = 3*u: with a signal on u, the recorded y after each step is 3 * the signal at that step's start,
     and a second gain fed by y sees it in the same macro step (Gauss-Seidel)."""
-    from cosim.signals import Sine
+    from cosim.master.signals import Sine
 
     system = System(components=(Component("a", gain_fmu.path, {"k": 3.0}), Component("b", gain_fmu.path, {"k": 2.0})),
                     connections=(Connection("a.y", "b.u"),), record=("a.y", "b.y"),

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from closed_loop import closed_loop
-from cosim.execution import SimulationConfig, simulate
+from cosim.master.execution import SimulationConfig, simulate
 
 
 @pytest.fixture
@@ -22,7 +22,7 @@ def test_time_column_is_the_integer_grid(system):
 
 
 def test_grid_times_read_as_the_decimals_of_the_step(system, tmp_path):
-    from cosim.results import read_csv, write_csv
+    from cosim.formats.results import read_csv, write_csv
 
     r = simulate(system, SimulationConfig(start_time=0.2, stop_time=1.5, step=0.1, algorithm="jacobi"))
     path = write_csv(r, tmp_path / "r.csv")

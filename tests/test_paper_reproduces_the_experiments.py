@@ -1,5 +1,5 @@
 """CI scenario checks: the paper's claims are `expect:` entries of the bundled scenario files, and
-`phd-cosim check cosim/scenarios/data` holds the runs of the master and the FMUs to them (predictions from eqs.
+`phd-cosim check cosim/experiments/data` holds the runs of the master and the FMUs to them (predictions from eqs.
 (6), (11), (24) and eq. (3)'s loop area); `phd-cosim paper` keeps its outputs. A deliberately wrong expectation
 shows that a failing check fails."""
 import json
@@ -12,7 +12,7 @@ import pytest
 import yaml
 from lxml import etree
 
-from cosim.scenarios.loader import DATA
+from cosim.experiments.loader import DATA
 
 pytestmark = pytest.mark.slow
 

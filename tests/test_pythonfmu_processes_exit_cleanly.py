@@ -1,4 +1,4 @@
-"""Processes that ran pythonfmu FMUs exit normally (no os._exit): cosim.pythonfmu_exit empties each pythonfmu
+"""Processes that ran pythonfmu FMUs exit normally (no os._exit): cosim.platform.pythonfmu_exit empties each pythonfmu
 binary's PyState shared_ptr before the C++ static destructors run, so pythonfmu 0.7.0's ELF destructor no longer
 resets a destroyed shared_ptr ("corrupted double-linked list", SIGABRT in about 1 of 8 such processes before).
 valgrind sees the stale access deterministically; with the release switched off it must see it."""
@@ -16,12 +16,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 RUN = """
 import sys
-import cosim.slave
-from cosim.execution import SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
+import cosim.master.fmi.fmi2_cs
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
 ctrl, plant, loop, release = sys.argv[1:]
 if release == "off":
-    cosim.slave.release_at_exit = lambda library: None
+    cosim.master.fmi.fmi2_cs.release_at_exit = lambda library: None
 for _ in range(2):
     result = simulate(standard_closed_loop(ctrl, plant), SimulationConfig(stop_time=0.3, step=1e-3, progress=False,
                                                                          loop=loop))

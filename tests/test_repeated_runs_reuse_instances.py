@@ -1,5 +1,5 @@
 """Repeated runs in one process leave nothing behind: healthy pythonfmu instances are reset and reused
-(cosim.instance_pool) instead of instantiated again (pythonfmu 0.7.0's fmi2Instantiate leaks a new copy of the slave
+(cosim.platform.instance_pool) instead of instantiated again (pythonfmu 0.7.0's fmi2Instantiate leaks a new copy of the slave
 class and a sys.path entry per instance). Reused instances give the same results bit for bit as fresh ones, also
 after a run that changed parameters; failed instances are never reused; pooled instances are freed at exit."""
 import gc
@@ -11,11 +11,12 @@ import textwrap
 import numpy as np
 import pytest
 
-from cosim import instance_pool
-from cosim.execution import Observer, PartialResultError, SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.slave import FmuSlave
-from cosim.system import Component, System
+from cosim.platform import instance_pool
+from cosim.master.observers import Observer
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.master.system import Component, System
 from plain_fmus import build_plain_fmu
 from test_foreign_fmus_fail_safely import RAISING_PLANT
 
@@ -157,7 +158,7 @@ def test_without_reuse_a_foreign_fmu_leaks_its_class_per_run_and_sys_path_stays_
 
 
 def test_fresh_instances_of_this_projects_fmus_leak_no_class(controller_fmu, plant_fmu):
-    """This project's FMUs bundle their slave under a thin entry module (fmu_src.build.thin_entry_module): 20 runs
+    """This project's FMUs bundle their slave under a thin entry module (cosim.fmus.build.thin_entry_module): 20 runs
     with fresh instances create no class copy, add no sys.path entry, and keep the entry modules' globals at a
     constant reference count (pythonfmu 0.7.0 releases one reference per instance, which the module gives back)."""
     system = standard_closed_loop(controller_fmu.path, plant_fmu.path, T1_CTRL, NOISY_PLANT)
@@ -234,9 +235,9 @@ def test_the_pool_is_bounded_and_frees_the_oldest():
 EXIT_SCRIPT = """
 import atexit, gc, sys
 atexit.register(gc.collect)  # runs last: the slave objects the freed instances released are collected
-from cosim import instance_pool
-from cosim.execution import SimulationConfig, simulate
-from cosim.system import Component, System
+from cosim.platform import instance_pool
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.master.system import Component, System
 if sys.argv[2] == "without-exit-hook":
     atexit.unregister(instance_pool.free_pooled_instances)
 system = System(components=(Component("ramp", sys.argv[1]),), record=("ramp.y",))

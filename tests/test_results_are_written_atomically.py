@@ -3,7 +3,7 @@ keeps an earlier complete file intact."""
 import numpy as np
 import pytest
 
-from cosim.results import atomic_path, read_csv, write_csv
+from cosim.formats.results import atomic_path, read_csv, write_csv
 
 
 def table(n):

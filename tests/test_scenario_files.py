@@ -2,8 +2,9 @@
 brackets a known boundary."""
 import pytest
 
-from cosim.scenarios.loader import ScenarioError, bundled_scenarios, load_scenario
-from cosim.scenarios.stability import bisect
+from cosim.errors import ScenarioError
+from cosim.experiments.loader import bundled_scenarios, load_scenario
+from cosim.experiments.stability import bisect
 
 
 def test_bundled_scenarios_load():

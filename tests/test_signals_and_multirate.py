@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from closed_loop import closed_loop
-from cosim.execution import SimulationConfig, simulate
-from cosim.signals import Chirp, Constant, FromCallable, Ramp, Sine, Step, Table, signal_from_dict
-from cosim.system import Component, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.master.signals import Chirp, Constant, FromCallable, Ramp, Sine, Step, Table, signal_from_dict
+from cosim.master.system import Component, System
 
 
 def through_controller(controller_fmu, signal, stop=1.0, h=0.1):

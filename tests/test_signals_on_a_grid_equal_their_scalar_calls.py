@@ -1,4 +1,4 @@
-"""The compiled loop evaluates each signal on a whole chunk of the grid at once (cosim.signal_arrays): the values
+"""The compiled loop evaluates each signal on a whole chunk of the grid at once (cosim.master.signal_arrays): the values
 equal, bit for bit, those of calling the signal at each grid time as the Python loop does, for every kind of
 data signal, switching instants on and next to grid points, and any Python callable."""
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim.signal_arrays import signal_on_grid
-from cosim.signals import EPS, Chirp, Constant, FromCallable, Ramp, Sine, Step, Table
+from cosim.master.signal_arrays import signal_on_grid
+from cosim.master.signals import EPS, Chirp, Constant, FromCallable, Ramp, Sine, Step, Table
 
 
 def grid(n: int = 4001, step: float = 1e-3, start: float = 0.0) -> np.ndarray:

@@ -9,13 +9,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cosim.execution import SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.signal_components import signal_parameters
-from cosim.signals import Chirp, Ramp, Sine, Step, Table
-from cosim.ssp import read_ssp
-from cosim.system import Component, System
-from fmu_src.build import build_signal_source
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.fmus.signal_sources import signal_parameters
+from cosim.master.signals import Chirp, Ramp, Sine, Step, Table
+from cosim.formats.ssp import read_ssp
+from cosim.master.system import Component, System
+from cosim.fmus.build import build_signal_source
 from other_hosts import ecos_run
 
 H, STOP = 1e-3, 2.0
@@ -80,7 +80,7 @@ def test_the_signal_source_fmu_validates(signal_source):
                                     Sine(2.0, 7.0, 0.3, 0.1, 0.05), Chirp(1.0, 2.0, 30.0, 0.8),
                                     Chirp(1.0, 2.0, 30.0, 0.8, 0.1, "exponential")])
 def test_the_signal_source_fmu_outputs_the_signal_on_the_grid(signal, signal_source):
-    """After initialization f(0), after the n-th step f(n h) with n h exact: cosim.signals' values, bit for bit."""
+    """After initialization f(0), after the n-th step f(n h) with n h exact: cosim.master.signals' values, bit for bit."""
     system = System(components=(Component("s", signal_source, signal_parameters("x.u", signal)),),
                     record=("s.y",))
     r = simulate(system, SimulationConfig(stop_time=1.0, step=0.01))

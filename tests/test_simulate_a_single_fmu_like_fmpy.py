@@ -13,7 +13,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from cli_run import build_plain_integrator, cli, fmpy_simulate
-from cosim.results import read_csv, read_npz
+from cosim.formats.results import read_csv, read_npz
 
 H = "0.0009765625"  # 2**-10 s: every t_n and every h_n is exact in floating point
 INPUTS = [(0.0, 0.2, 0.0, 0.0, 0.0), (0.05, 0.7, 1.0, 0.1, -0.4), (0.1, 0.7, 1.0, 0.3, 0.2),

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
-from cosim.execution import SimulationConfig, simulate
-from cosim.signals import Chirp, Step
-from cosim.signals_file import read_signals_file, write_signals_file
-from cosim.ssp import SspError, read_ssp, write_ssp
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.master.signals import Chirp, Step
+from cosim.formats.signals_file import read_signals_file, write_signals_file
+from cosim.formats.ssp import SspError, read_ssp, write_ssp
+from cosim.master.system import Component, Connection, System
 from other_hosts import ecos_run
 
 CTRL = {"q_des": 1.0, "law": 2, "k": 30.0, "b": 1.83, "wc": 120.0}

@@ -3,7 +3,7 @@ import pytest
 
 from closed_loop import closed_loop
 from cosim.analysis.matching import match_pd
-from cosim.execution import SimulationConfig, simulate
+from cosim.master.execution import SimulationConfig, simulate
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.scenarios.loader import DATA, ScenarioError, load_scenario
+from cosim.experiments.loader import DATA, load_scenario
+from cosim.errors import ScenarioError
 from cosim.sweep.expressions import ExpressionError, evaluate, parse_expression
 from cosim.sweep.parameters import parameter_columns, samples
 

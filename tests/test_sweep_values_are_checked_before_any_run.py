@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.scenarios.loader import ScenarioError, load_scenario
+from cosim.errors import ScenarioError
+from cosim.experiments.loader import load_scenario
 from cosim.sweep.engine import run_sweep
 from cosim.sweep.expressions import ExpressionError, evaluate, parse_expression
 from cosim.sweep.plan import make_plan
@@ -133,7 +134,7 @@ def test_a_value_only_the_fmu_refuses_at_initialization_stays_a_failed_row(tmp_p
 
 
 def test_the_bundled_maps_pass_the_value_checks(tmp_path, loop):
-    from cosim.scenarios.loader import DATA
+    from cosim.experiments.loader import DATA
 
     for name in ("t4_map_bandwidth_delay", "t4_map_inertia_delay"):
         make_plan(load_scenario(DATA / f"{name}.yaml"), tmp_path / name, fmus=loop)
@@ -177,8 +178,8 @@ def test_nan_answers_come_without_numpy_warnings():
 def test_a_refused_ssp_sweep_creates_nothing_in_its_output_folder(tmp_path, status_fmu):
     """The FMUs of an SSP are extracted to a temporary folder first: a file refused after extraction (an
     expression naming a variable the FMU lacks) leaves --out absent, exit 2, the exact key in the message."""
-    from cosim.ssp import write_ssp
-    from cosim.system import Component, System
+    from cosim.formats.ssp import write_ssp
+    from cosim.master.system import Component, System
 
     write_ssp(System(components=(Component("s", status_fmu.path, {"fail_at": 1000000, "status_at_fail": 3}),)),
               tmp_path / "tiny.ssp", name="tiny", stop_time=0.005)

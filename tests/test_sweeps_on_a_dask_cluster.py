@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.scenarios.loader import load_scenario
-from cosim.ssp import write_ssp
+from cosim.experiments.loader import load_scenario
+from cosim.formats.ssp import write_ssp
 from cosim.sweep.engine import run_sweep
 from cosim.sweep.store import read_results
-from cosim.system import Component, System
+from cosim.master.system import Component, System
 
 ROOT = Path(__file__).resolve().parent.parent
 DETERMINISTIC = ("wall_time_s",)  # the one column that depends on the machine, not on the parameters
@@ -178,7 +178,7 @@ def test_each_worker_process_extracts_each_fmu_once(cluster, loop40, tmp_path):
     address, _, tmp = cluster
 
     def extracted():
-        from cosim.slave import _EXTRACTED
+        from cosim.master.fmi.files import _EXTRACTED
         return sorted(key[0] for key in _EXTRACTED)
 
     with Client(address) as client:

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from cli_run import cli, make_project
-from cosim.execution import SimulationConfig, simulate
-from cosim.results import read_npz
-from cosim.signals import Step
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.formats.results import read_npz
+from cosim.master.signals import Step
+from cosim.master.system import Component, Connection, System
 
 
 @pytest.fixture(scope="module")

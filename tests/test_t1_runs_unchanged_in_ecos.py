@@ -3,9 +3,9 @@ master's Jacobi results within 1e-6 (values read through ecos's API)."""
 import pytest
 
 from cosim.analysis import match_pd, step_metrics
-from cosim.execution import SimulationConfig, simulate
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.ssp import write_ssp
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.formats.ssp import write_ssp
 from other_hosts import ecos_run
 
 H, STOP = 1e-3, 4.0

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from cosim.execution import SimulationConfig, simulate
-from cosim.results import read_csv
-from cosim.ssp import write_ssp
-from cosim.system import Component, Connection, System
+from cosim.master.execution import SimulationConfig, simulate
+from cosim.formats.results import read_csv
+from cosim.formats.ssp import write_ssp
+from cosim.master.system import Component, Connection, System
 from plain_fmus import build_plain_fmu
 
 STOPPING = '''

@@ -1,9 +1,9 @@
-"""cosim.time_grid: each t_n is the float nearest to start + n*step in the decimals the user wrote."""
+"""cosim.master.time_grid: each t_n is the float nearest to start + n*step in the decimals the user wrote."""
 from fractions import Fraction
 
 import pytest
 
-from cosim.time_grid import TimeGrid, whole_multiple
+from cosim.master.time_grid import TimeGrid, whole_multiple
 
 
 @pytest.mark.parametrize("start,step", [(0.0, 0.1), (0.0, 1e-3), (0.25, 0.1), (1.7, 0.02), (-0.3, 0.05), (0.0, 2**-10)])

@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .spec import Expectation, selects
+from cosim.checks.spec import Expectation, selects
 
 PASS, FAIL, SKIP = "PASS", "FAIL", "SKIP"
 

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .catalog import Run, runs_of
-from .hosts import run_in_host
+from cosim.checks.catalog import Run, runs_of
+from cosim.checks.hosts import run_in_host
 
 RESPONSE = "plant.q"
 
@@ -58,7 +58,7 @@ def halved(scenario: dict) -> dict:
 
 def run_job(job: Job, fmus: dict) -> tuple[list[RunRecord], dict | None]:
     """The records of the job's runs, and the runner's result (figure data) for a whole-scenario job."""
-    from ..scenarios.loader import load_scenario
+    from cosim.experiments.loader import load_scenario
 
     scenario = load_scenario(job.path)
     if job.variant == "halved":
@@ -68,7 +68,7 @@ def run_job(job: Job, fmus: dict) -> tuple[list[RunRecord], dict | None]:
         return [_system_record(scenario, fmus, wanted[0], job.host)], None
     if job.runs is not None and scenario["kind"] == "step":
         return [_step_record(scenario, fmus, run, job.host) for run in wanted], None
-    from ..scenarios.run import RUNNERS
+    from cosim.experiments.run import RUNNERS
 
     result = RUNNERS[scenario["kind"]](scenario, fmus)
     result["source"] = scenario["source"]
@@ -81,8 +81,8 @@ def _algorithm(scenario: dict, host: str) -> str:
 
 
 def _step_record(scenario: dict, fmus: dict, run: Run, host: str) -> RunRecord:
-    from ..scenarios.step import controllers, predicted_damped_frequency, predicted_overshoot, response_metrics, \
-        step_system
+    from cosim.experiments.step import (controllers, predicted_damped_frequency, predicted_overshoot,
+                                        response_metrics, step_system)
 
     case = next(c for c in scenario["cases"] if c["name"] == run.fields["case"])
     params = controllers(case, scenario["nominal_inertia"])[run.fields["controller"]]
@@ -133,7 +133,7 @@ def records_from_result(scenario: dict, result: dict) -> list[RunRecord]:
 
 def frequency_metrics(result: dict, name: str, scenario: dict) -> dict:
     """Errors of the measured impedance against eq. (24) over the points of one input, and its coherence."""
-    from ..analysis import complex_stiffness_impedance
+    from cosim.analysis import complex_stiffness_impedance
 
     points = result["frequency"][name]
     params = scenario["controller"]
@@ -152,8 +152,8 @@ def frequency_metrics(result: dict, name: str, scenario: dict) -> dict:
 
 def system_of(scenario: dict, fmu_dir: str):
     """The scenario's SSP as a System, with its `set:` start values, `signals:` and the response recorded."""
-    from ..signals import signal_from_dict
-    from ..ssp import read_ssp
+    from cosim.master.signals import signal_from_dict
+    from cosim.formats.ssp import read_ssp
 
     base = Path(scenario["source"]).parent
     ssp = Path(scenario["ssp"])
@@ -171,7 +171,7 @@ def system_of(scenario: dict, fmu_dir: str):
 
 
 def _system_record(scenario: dict, fmus: dict, run: Run, host: str) -> RunRecord:
-    from ..scenarios.step import response_metrics
+    from cosim.experiments.step import response_metrics
 
     response, sim = scenario["response"], scenario["simulation"]
     with tempfile.TemporaryDirectory(prefix="phd_cosim_check_") as fmu_dir:

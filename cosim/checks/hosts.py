@@ -2,7 +2,7 @@
 ecos (PyPI `ecospy`) or OSP libcosim (PyPI `libcosimpy`). Values are read through the hosts' APIs after every step,
 not through their CSV writers (ecos's keeps 6 decimals). ecos and libcosim take Jacobi steps; libcosim initializes on its first step, so its record starts at
 t = step. Signals cannot be expressed in SSP: for ecos and libcosim each one becomes a SignalSource.fmu instance
-(cosim.signal_components).
+(cosim.fmus.signal_sources).
 """
 from __future__ import annotations
 
@@ -24,14 +24,14 @@ def run_in_host(host: str, system, stop_time: float, step: float, variables, alg
     SignalSource.fmu, which carries the system's signals into ecos and libcosim."""
     n_steps = round(stop_time / step)
     if host == "master":
-        from ..execution import SimulationConfig, simulate
+        from cosim.master.execution import SimulationConfig, simulate
 
         r = simulate(system, SimulationConfig(stop_time=stop_time, step=step, algorithm=algorithm, progress=False))
         return np.asarray(r["time"]), {v: np.asarray(r[v]) for v in variables}
     if system.signals:
         if signal_source is None:
             raise HostError(f"host {host}: the signals on {sorted(system.signals)} need SignalSource.fmu")
-        from ..signal_components import with_signal_sources
+        from cosim.fmus.signal_sources import with_signal_sources
 
         system = with_signal_sources(system, signal_source)
     if host == "ecos":
@@ -46,7 +46,7 @@ def _ecos(system, stop_time: float, step: float, n_steps: int, variables):
         from ecospy import EcosSimulation
     except ImportError as error:
         raise HostError(f"host ecos needs the package ecospy (pip install ecospy): {error}") from None
-    from ..ssp import write_ssp
+    from cosim.formats.ssp import write_ssp
 
     with tempfile.TemporaryDirectory(prefix="phd_cosim_ecos_") as folder:
         ssp = write_ssp(system, Path(folder) / "system.ssp", name="check", stop_time=stop_time)
@@ -73,7 +73,7 @@ def _libcosim(system, stop_time: float, step: float, n_steps: int, variables):
         from libcosimpy.CosimObserver import CosimObserver
     except ImportError as error:
         raise HostError(f"host libcosim needs the package libcosimpy (pip install libcosimpy): {error}") from None
-    from ..ssp import write_ssp
+    from cosim.formats.ssp import write_ssp
 
     log_output_level(CosimLogLevel.WARNING)
     with tempfile.TemporaryDirectory(prefix="phd_cosim_libcosim_") as folder:

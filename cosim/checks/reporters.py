@@ -9,7 +9,7 @@ from collections import defaultdict
 from datetime import datetime, timezone
 from xml.etree.ElementTree import Element, SubElement, tostring
 
-from .evaluate import Verdict
+from cosim.checks.evaluate import Verdict
 
 
 def _value(v: Verdict) -> str:

@@ -10,11 +10,11 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .catalog import HOST_KINDS, runs_of
-from .evaluate import Verdict, evaluate
-from .execute import Job, run_job
-from .hosts import HOSTS
-from .spec import Expectation, read_expectations, selects
+from cosim.checks.catalog import HOST_KINDS, runs_of
+from cosim.checks.evaluate import Verdict, evaluate
+from cosim.checks.execute import Job, run_job
+from cosim.checks.hosts import HOSTS
+from cosim.checks.spec import Expectation, read_expectations, selects
 
 
 @dataclass
@@ -61,7 +61,7 @@ def matcher(pattern: str | None):
 def _ids(e: Expectation, scenario: dict) -> list[str]:
     runs = [r for r in runs_of(scenario) if selects(e, r.fields)]
     if e.is_group:
-        from .evaluate import _group_label
+        from cosim.checks.evaluate import _group_label
 
         return [f"{e.scenario} :: {_group_label(e, runs)} :: {e.name}"]
     return [f"{e.scenario} :: {r.name} :: {e.name}" for r in runs]
@@ -69,7 +69,7 @@ def _ids(e: Expectation, scenario: dict) -> list[str]:
 
 def load_checks(paths, pattern: str | None = None) -> list[CheckedScenario]:
     """Every scenario file with expectations (selected by -k); ScenarioError for the first bad file."""
-    from ..scenarios.loader import load_scenario
+    from cosim.experiments.loader import load_scenario
 
     match = matcher(pattern)
     out = []
@@ -118,9 +118,9 @@ class CheckRunError(RuntimeError):
 
 
 def _timed(job: Job, fmus: dict):
-    from ..slave import ConfigurationError, SimulationError
-    from ..ssp import SspError
-    from .hosts import HostError
+    from cosim.errors import ConfigurationError, SimulationError
+    from cosim.formats.ssp import SspError
+    from cosim.checks.hosts import HostError
 
     start = time.perf_counter()
     try:

@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ..scenarios.validation import ScenarioError
-from .spec import _suggest, read_expectations
+from cosim.errors import ScenarioError
+from cosim.experiments.loader import ScenarioKind, register_file_check, register_kind
+from cosim.experiments.validation import check_scenario
+from cosim.checks.spec import _suggest, read_expectations
 
 SYSTEM_KEYS = ("name", "kind", "description", "ssp", "set", "signals", "simulation", "response", "expect")
 RESPONSE_KEYS = ("variable", "target", "torque")
@@ -49,7 +51,7 @@ def _system(data: dict, source: str) -> None:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or "." not in str(name):
             fail(f"set.{name}", f"must map component.variable to a number, found {value!r}")
     for name, spec in data.get("signals", {}).items():
-        from ..signals import signal_from_dict
+        from cosim.master.signals import signal_from_dict
 
         try:
             signal_from_dict(spec) if not (isinstance(spec, dict) and "csv" in spec) else None
@@ -57,8 +59,11 @@ def _system(data: dict, source: str) -> None:
             fail(f"signals.{name}", str(error))
 
 
-def check_checks(data: dict, source: str) -> None:
-    """Raise ScenarioError (one line: file, key, value, what is allowed) for a bad `expect:` or system key."""
-    if data["kind"] == "system":
-        _system(data, source)
-    read_expectations(data, source)
+def _check_system(data: dict, source: str) -> None:
+    check_scenario(data, source)
+    _system(data, source)
+
+
+# an SSP with a step response to check; the `expect:` blocks of every scenario file but sweeps (theirs: sweep.spec)
+register_kind("system", ScenarioKind(("name", "ssp", "simulation", "response"), _check_system))
+register_file_check(read_expectations)

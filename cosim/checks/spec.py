@@ -24,8 +24,8 @@ import difflib
 import math
 from dataclasses import dataclass, field
 
-from ..scenarios.validation import ScenarioError
-from .catalog import HOST_KINDS, METRICS, PREDICTED, runs_of
+from cosim.errors import ScenarioError
+from cosim.checks.catalog import HOST_KINDS, METRICS, PREDICTED, runs_of
 
 RUN_RULES = ("bounds", "near", "converged", "hosts_agree", "stable")
 GROUP_RULES = ("spread", "spread_ratio", "monotonic")

@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .batching import MeasuredRunTime, batch_size, batches, estimated_run_seconds
-from .plan import SweepPlan, make_plan
-from .runner import run_batch
-from .store import ResultStore
+from cosim.sweep.batching import MeasuredRunTime, batch_size, batches, estimated_run_seconds
+from cosim.sweep.plan import SweepPlan, make_plan
+from cosim.sweep.runner import run_batch
+from cosim.sweep.store import ResultStore
 
 RETRIES = 3  # a task whose worker died (or that raised) is rerun up to this many times elsewhere
 ALONE_RETRIES = 1  # a single run blamed for worker deaths is submitted again this many times before it is a failed
@@ -73,7 +73,7 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
 
 def _check_serial(scheduler, workers, dashboard) -> None:
     """--serial runs in this process: a cluster option with it is a contradiction, refused (ClusterInputError)."""
-    from .cluster import ClusterInputError
+    from cosim.sweep.cluster import ClusterInputError
 
     given = [name for name, value in (("--scheduler", scheduler), ("--workers", workers),
                                       ("--dashboard", dashboard or None)) if value is not None]
@@ -83,10 +83,10 @@ def _check_serial(scheduler, workers, dashboard) -> None:
 
 
 def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
-    """Batches in this process. SIGINT / SIGTERM stop the run in progress at its next macro step (cosim.interrupts:
+    """Batches in this process. SIGINT / SIGTERM stop the run in progress at its next macro step (cosim.platform.interrupts:
     a signal landing inside a pythonfmu FMU would otherwise turn into that run's fmi2Fatal) and end the sweep with
     the finished runs kept: KeyboardInterrupt / SystemExit(143). A second Ctrl-C within a second stops at once."""
-    from .. import interrupts
+    from cosim.platform import interrupts
 
     with interrupts.stop_on_signals():
         for first, stop in batches(todo, size):
@@ -219,7 +219,7 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
     import dask
     from distributed import Client, LocalCluster
 
-    from .cluster import check_workers, connect, scheduler_address
+    from cosim.sweep.cluster import check_workers, connect, scheduler_address
 
     found = scheduler_address(scheduler)
     check_workers(workers, remote=found is not None, dashboard=dashboard)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..analysis.step_response import settles, step_metrics
+from cosim.analysis.step_response import settles, step_metrics
 
 # name -> what it is; the units are in the name
 METRICS = {

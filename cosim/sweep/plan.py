@@ -7,13 +7,14 @@ import shutil
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ..start_values import did_you_mean
-from ..system import System
-from .expressions import parse_expression, variables
-from .metrics import recorded_for
-from .parameters import parameter_columns
-from .value_checks import SPECIAL, check_values, column_values
-from .spec import OBSERVE_DEFAULTS, STANDARD_LOOP, settle_of
+from cosim.fmus.choose import loop_fmus
+from cosim.master.start_values import did_you_mean
+from cosim.master.system import System
+from cosim.sweep.expressions import parse_expression, variables
+from cosim.sweep.metrics import recorded_for
+from cosim.sweep.parameters import parameter_columns
+from cosim.sweep.value_checks import SPECIAL, check_values, column_values
+from cosim.sweep.spec import OBSERVE_DEFAULTS, STANDARD_LOOP, settle_of
 
 STEP_INPUT = "ctrl.q_des"
 
@@ -48,47 +49,17 @@ def fmu_key(path) -> str:
     return digest.hexdigest()[:32]
 
 
-def loop_fmus(choice: str, fmu_dir: Path, python: dict | None = None, reuse: bool = False) -> dict:
-    """The standard loop's {'controller', 'plant'} FMUs: `choice` 'native' (the C twins, built into fmu_dir with
-    gcc), 'python' (the pythonfmu FMUs `python`, else built into fmu_dir) or 'auto' (native when they build).
-    With `reuse` (--resume) the FMUs already in fmu_dir are taken: a rebuild differs in its zip timestamps."""
-    names = {"native": ("PHDController_native.fmu", "ArmPlant_native.fmu"),
-             "python": ("PHDController.fmu", "ArmPlant.fmu")}
-    for kind in ("native", "python") if choice == "auto" else (choice,):
-        found = {"controller": fmu_dir / names[kind][0], "plant": fmu_dir / names[kind][1]}
-        if reuse and all(p.is_file() for p in found.values()):
-            return {k: str(v) for k, v in found.items()}
-    if choice != "python":
-        try:
-            from fmu_src.native_build import NativeBuildError, build_controller_native
-            from plants.build import build_plant_native
-
-            try:
-                return {"controller": str(build_controller_native(fmu_dir)), "plant": str(build_plant_native(fmu_dir))}
-            except (NativeBuildError, OSError) as error:
-                if choice == "native":
-                    raise ValueError(f"fmus: native: the C twins do not build here: {error}") from None
-        except ImportError:
-            if choice == "native":
-                raise ValueError("fmus: native: this installation has no native FMU builder") from None
-    if python:
-        return dict(python)
-    from ..paper import build_fmus
-
-    return build_fmus(fmu_dir)
-
-
 def base_system(spec: dict, fmu_dir: Path, fmus: dict | None = None, reuse: bool = False) -> System:
     """The standard loop (of `fmus` {'controller', 'plant'} if given, else of loop_fmus(spec's `fmus`, default
     auto)) or the SSP named by `system` (relative to the sweep file), with the signals file beside the SSP if
     there is one."""
     if spec["system"] == STANDARD_LOOP:
-        from ..scenarios.standard_loop import standard_closed_loop
+        from cosim.fmus.standard_loop import standard_closed_loop
 
         chosen = fmus or loop_fmus(spec.get("fmus", "auto"), fmu_dir, None, reuse)
         return standard_closed_loop(chosen["controller"], chosen["plant"])
-    from ..signals_file import read_signals_file, signals_file_for
-    from ..ssp import read_ssp
+    from cosim.formats.signals_file import read_signals_file, signals_file_for
+    from cosim.formats.ssp import read_ssp
 
     path = Path(spec["source"]).parent / spec["system"]
     system = read_ssp(path, fmu_dir)
@@ -105,7 +76,7 @@ def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False
     fmu_dir = Path(fmu_dir)
     if reuse and fmu_dir.is_dir():
         return _make_plan(spec, fmu_dir, fmus, reuse)
-    from ..temporary_folders import temporary_folder
+    from cosim.platform.temporary_folders import temporary_folder
 
     with temporary_folder("sweepfmus") as staging:
         plan, files, columns = _make_plan(spec, Path(staging), fmus, reuse)
@@ -167,7 +138,7 @@ def _make_plan(spec: dict, fmu_dir: Path, fmus: dict | None, reuse: bool) -> tup
 def _check_variables(spec: dict, system: System, observe: dict) -> None:
     """Every varied, fixed, preset, observed and expression variable exists in its component's FMU: one line
     naming the file and the exact key before any run (else every run would fail the same way)."""
-    from ..start_values import fmu_variables
+    from cosim.master.start_values import fmu_variables
 
     names = {c.name: fmu_variables(c.fmu) for c in system.components}
     wanted = [(key, n) for key, n, _, _ in column_values(spec["parameters"]) if n not in SPECIAL]

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..execution import PartialResultError, SimulationConfig, simulate
-from ..signals import Step
-from ..temporary_folders import new_temporary_folder
-from .expressions import evaluate, parse_expression
-from .metrics import compute_metrics
-from .plan import SweepPlan
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.master.signals import Step
+from cosim.platform.temporary_folders import new_temporary_folder
+from cosim.sweep.expressions import evaluate, parse_expression
+from cosim.sweep.metrics import compute_metrics
+from cosim.sweep.plan import SweepPlan
 
 _FILES: dict[str, str] = {}  # fmu key -> local file, once per worker process
 _FOLDER: str | None = None  # where this process writes the FMUs it received as bytes
@@ -89,8 +89,8 @@ def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_st
     """Runs first, first + 1, ... with columns {parameter: values of these runs}; returns the batch as columns:
     {'index': ..., parameters..., metrics..., 'status', 'error', 'wall_time_s'}. should_stop() is asked after
     every run: when true the batch ends early with the runs done so far. A run stopped by SIGINT/SIGTERM
-    (cosim.interrupts.Interrupted) is not a row: the batch ends with the runs before it (None if there are none)."""
-    from ..interrupts import Interrupted
+    (cosim.platform.interrupts.Interrupted) is not a row: the batch ends with the runs before it (None if there are none)."""
+    from cosim.platform.interrupts import Interrupted
 
     count = len(next(iter(columns.values()))) if columns else 1
     rows = []

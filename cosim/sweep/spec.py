@@ -6,10 +6,10 @@ import difflib
 import math
 from pathlib import Path
 
-from ..algorithms import ALGORITHMS
-from ..scenarios.validation import ScenarioError
-from .expressions import ExpressionError, parse_expression
-from .metrics import METRICS
+from cosim.master.algorithms import ALGORITHMS
+from cosim.errors import ScenarioError
+from cosim.sweep.expressions import ExpressionError, parse_expression
+from cosim.sweep.metrics import METRICS
 
 STANDARD_LOOP = "standard_loop"
 TOP_KEYS = {"kind", "name", "description", "system", "start_values", "controllers", "step", "simulation",

@@ -2,16 +2,16 @@
 grid or zip column, the bounds of each sampled range, each preset and fixed start value, the step input and its
 target. A value is allowed on a parameter or an unconnected input that no signal drives, of the variable's type
 (whole numbers for an Integer, true/false for a Boolean) and inside its declared min/max (the rules of
-cosim.start_values). Then a dry initialization of the base system and of each preset lets the FMUs refuse what
+cosim.master.start_values). Then a dry initialization of the base system and of each preset lets the FMUs refuse what
 they refuse at fmi2ExitInitializationMode. Each refusal is one line naming the file, the key and the value."""
 from __future__ import annotations
 
 from dataclasses import replace
 
-from ..dry_run import InitializationRefused, dry_initialize
-from ..start_values import StartValueError, coerce_start_value, fmu_variables
-from ..system import System
-from .parameters import axis_values
+from cosim.master.dry_run import InitializationRefused, dry_initialize
+from cosim.master.start_values import StartValueError, coerce_start_value, fmu_variables
+from cosim.master.system import System
+from cosim.sweep.parameters import axis_values
 
 SPECIAL = ("controller", "step.target", "step.time")
 

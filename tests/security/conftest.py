@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim.scenarios.standard_loop import standard_closed_loop
-from cosim.ssp import write_ssp
+from cosim.fmus.standard_loop import standard_closed_loop
+from cosim.formats.ssp import write_ssp
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -11,7 +11,7 @@ import zlib
 
 import pytest
 
-from cosim.safe_zip import ArchiveLimits
+from cosim.platform.safe_zip import ArchiveLimits
 from conftest import ROOT, assert_refused, run_cli, write_zip
 
 MB = 1 << 20
@@ -62,10 +62,11 @@ def bomb_fmu(fmu: bytes, path, megabytes=2100, declared=None):
 DRIVER = """
 import json, resource, sys, time
 resource.setrlimit(resource.RLIMIT_FSIZE, (100 * 2 ** 20, 100 * 2 ** 20))  # writing a bigger file kills us
-import cosim.cli, cosim.execution, cosim.ssp.reader, cosim.slave, cosim.signals_file, cosim.metadata
+import cosim.cli, cosim.master.execution, cosim.formats.ssp.reader, cosim.master.fmi.fmi2_cs, cosim.formats.signals_file, cosim.formats.metadata
 before, start = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, time.perf_counter()
 if sys.argv[1] == "open_fmu":
-    from cosim.slave import ConfigurationError, open_fmu
+    from cosim.errors import ConfigurationError
+    from cosim.master.fmi.files import open_fmu
     try:
         open_fmu("bomb", sys.argv[2])
         code = 0

@@ -6,7 +6,8 @@ import zipfile
 
 import pytest
 
-from cosim.slave import ConfigurationError, open_fmu
+from cosim.errors import ConfigurationError
+from cosim.master.fmi.files import open_fmu
 from conftest import write_zip
 
 

@@ -12,8 +12,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from cosim.output_files import atomic_path, output_file, remove_stale_parts
-from cosim.results import read_csv, read_npz, write_csv, write_result
+from cosim.platform.output_files import atomic_path, output_file, remove_stale_parts
+from cosim.formats.results import read_csv, read_npz, write_csv, write_result
 from conftest import ROOT, cli_process, write_zip
 
 
@@ -129,7 +129,7 @@ def test_an_exception_or_systemexit_while_writing_leaves_no_part(tmp_path):
 
 WRITER = """
 import sys, time
-from cosim.output_files import output_file
+from cosim.platform.output_files import output_file
 with output_file(sys.argv[1], "w") as f:
     f.write("time,a.y\\n0.0,1.0\\n")
     f.flush()
@@ -182,8 +182,8 @@ def test_stale_part_cleanup_touches_only_this_tools_names(tmp_path):
 
 
 def test_an_ssp_written_into_a_fifo_is_a_valid_zip(loop_members, controller_fmu, plant_fmu, tmp_path):
-    from cosim.scenarios.standard_loop import standard_closed_loop
-    from cosim.ssp import write_ssp
+    from cosim.fmus.standard_loop import standard_closed_loop
+    from cosim.formats.ssp import write_ssp
 
     fifo = tmp_path / "loop.fifo"
     os.mkfifo(fifo)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.ssp import SspError, read_ssp
+from cosim.formats.ssp import SspError, read_ssp
 from conftest import assert_refused, run_cli, write_zip
 
 CTRL = b'name="ctrl" source="resources/PHDController.fmu"'

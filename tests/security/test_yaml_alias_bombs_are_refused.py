@@ -26,7 +26,7 @@ def limited_cli(*args, cwd):
 @pytest.mark.parametrize("key", ["name", "description"])
 def test_a_scenario_file_with_an_alias_bomb_is_refused(tmp_path, key):
     scenario = tmp_path / "bomb.yaml"
-    text = (ROOT / "cosim" / "scenarios" / "data" / "t1_t3_steps.yaml").read_text()
+    text = (ROOT / "cosim" / "experiments" / "data" / "t1_t3_steps.yaml").read_text()
     lines = [f"{key}: {BOMB}" if line.startswith(f"{key}:") else line for line in text.splitlines()]
     assert any(BOMB in line for line in lines)
     scenario.write_text("\n".join(lines) + "\n")

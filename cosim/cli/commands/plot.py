@@ -1,0 +1,76 @@
+"""`phd-cosim plot RESULT.csv|.npz [VAR ...] [--out FIG.png] [--show]`: one axis per unit, time on x."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_BAD_INPUT = 0, 2
+
+
+def register(sub) -> None:
+    p = sub.add_parser("plot", help="plot a result file: one axis per unit, legend component.variable",
+                       description="Units come from the .npz metadata; for a CSV from the FMUs its header names "
+                       "(COMPONENT.fmu beside the CSV or in the current folder) or from --units-from.")
+    p.add_argument("result", help="a results .csv or .npz written by phd-cosim simulate")
+    p.add_argument("variables", nargs="*", metavar="VAR", help="columns to plot, glob patterns allowed (default: all)")
+    p.add_argument("--out", help="figure file: .png, .svg or .pdf (default: RESULT with the suffix .png)")
+    p.add_argument("--show", action="store_true", help="also open a window, when a display exists")
+    p.add_argument("--units-from", action="append", default=[], metavar="FILE",
+                   help="an .fmu, .ssp or system file whose FMUs give the units of a CSV's columns (repeatable)")
+    p.set_defaults(run=run)
+
+
+def read_result(path) -> tuple:
+    """(structured array, units) of a .csv or .npz result; ValueError names the file."""
+    from cosim.formats.results import read_csv, read_npz
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path} does not exist")
+    try:
+        if path.suffix.lower() == ".npz":
+            result, metadata = read_npz(path)
+            return result, dict(metadata.get("units") or {})
+        return read_csv(path), {}
+    except (ValueError, KeyError, OSError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path}: not a result file of phd-cosim: {' '.join(str(error).split())}") from None
+
+
+def csv_units(result, csv_path, sources) -> dict:
+    """Units of a CSV's columns from the FMUs its header names: --units-from files, else COMPONENT.fmu."""
+    from cosim.formats.sources import open_source
+    from cosim.platform.temporary_folders import temporary_folder
+    from cosim.formats.units import units_of
+
+    fmus = {}
+    with temporary_folder("plot") as fmu_dir:
+        for source in sources:
+            system, _, _, _ = open_source(source, fmu_dir)
+            fmus.update({c.name: c.fmu for c in system.components})
+        components = {n.partition(".")[0] for n in result.dtype.names if "." in n}
+        for component in sorted(components - set(fmus)):
+            for folder in (Path(csv_path).parent, Path.cwd()):
+                if (folder / f"{component}.fmu").is_file():
+                    fmus[component] = folder / f"{component}.fmu"
+                    break
+        return units_of(fmus, result.dtype.names)
+
+
+def run(args: argparse.Namespace) -> int:
+    from cosim.formats.plotting import plot_result
+
+    out = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
+    try:
+        result, units = read_result(args.result)
+        if len(result) == 0:
+            raise ValueError(f"{args.result}: the result has no rows")
+        if not units:
+            units = csv_units(result, args.result, args.units_from)
+        figure = plot_result(result, units, out, args.variables, show=args.show)
+    except ValueError as error:
+        print(f"phd-cosim plot: {' '.join(str(error).split())}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(figure)
+    return EXIT_OK

@@ -1,0 +1,196 @@
+"""`phd-cosim simulate X.fmu|X.ssp|system.yaml`: run a single FMU (like `fmpy simulate`), an SSP or a system file
+on this master and write the results (.csv or .npz), optionally plotted."""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from cosim.platform.temporary_folders import temporary_folder
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def register(sub) -> None:
+    from cosim.cli.options import finite, integer
+
+    p = sub.add_parser("simulate", help="run a single FMU, an SSP or a system file (.yaml) on this master",
+                       description="Run X.fmu (one component named after its model identifier), X.ssp (with "
+                       "X.signals.yaml beside it, if any) or a system file, and write the results.")
+    p.add_argument("system", help="an .fmu, an .ssp or a system file (.yaml)")
+    p.add_argument("--start-time", type=finite(), help="start time [s] (default: the file's default experiment, or 0)")
+    p.add_argument("--stop-time", type=finite(), help="stop time [s] (default: the file's default experiment)")
+    p.add_argument("--step", type=finite(positive=True),
+                   help="macro (communication) step [s]; must divide the run (default: the file's default "
+                   "experiment; an FMU without stepSize: the run in 500 steps)")
+    p.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"], help="coupling (default: the file's, or "
+                   "gauss-seidel)")
+    p.add_argument("--set", action="append", default=[], metavar="[COMP.]VAR=VALUE",
+                   help="override a start value (repeatable); a single FMU's component name may be left out")
+    p.add_argument("--start-values", nargs="+", default=[], metavar="NAME VALUE",
+                   help="fmpy's spelling of --set: pairs NAME VALUE ...")
+    p.add_argument("--signals", help="signals file (default for an SSP: X.signals.yaml beside it, if any)")
+    p.add_argument("--input", "--input-file", dest="input", metavar="CSV",
+                   help="input table: first column time [s], then one column per input")
+    p.add_argument("--interpolation", choices=["auto", "hold", "linear"], default="auto",
+                   help="of --input between rows: auto = linear for continuous Real inputs, hold for discrete "
+                   "ones (fmpy's rule; default)")
+    p.add_argument("--record", "--output-variables", dest="record", nargs="+", default=[], metavar="VAR",
+                   help="variables to record, glob patterns allowed ('plant.*'); default: every Real output")
+    p.add_argument("--output-interval", type=finite(positive=True), metavar="S",
+                   help="record every S seconds, a whole multiple of the step (default: every step)")
+    p.add_argument("--out", "--output-file", dest="out", default="results.csv",
+                   help="results: .csv or .npz, - for CSV on standard output (default: results.csv)")
+    p.add_argument("--plot", action="store_true", help="also plot the results to OUT with the suffix .png")
+    p.add_argument("--show", action="store_true", help="with --plot, open a window when a display exists")
+    p.add_argument("--allow-outside-paths", action="store_true",
+                   help="let the signals file name CSV tables outside its own folder (refused by default)")
+    p.add_argument("--discard-retries", type=integer(0, 20), default=0, metavar="D",
+                   help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
+    p.add_argument("--strict", action="store_true",
+                   help="exit 1 when an FMU asks to terminate the simulation early (default: a note, exit 0)")
+    p.add_argument("--timeout", type=float, metavar="S",
+                   help="wall-clock limit of the run [s], checked between macro steps (default: none)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+    p.set_defaults(run=run)
+
+
+def _fail(message: str, code: int) -> int:
+    print(f"phd-cosim simulate: {message}", file=sys.stderr)
+    return code
+
+
+def run(args: argparse.Namespace) -> int:
+    from cosim.master.execution import PartialResultError, simulate
+    from cosim.formats.results import write_result
+    from cosim.errors import SimulationError
+    from cosim.formats.ssp import SspError
+
+    from cosim.platform.output_path import check_output_file
+
+    try:
+        check_output_file(args.out, allow_stdout=True)
+        if args.plot and args.out == "-":
+            raise ValueError("--plot needs a results file (--out), not standard output")
+    except ValueError as error:
+        return _fail(str(error), EXIT_BAD_INPUT)
+    from cosim.platform.interrupts import Interrupted, remove_on_hard_stop
+
+    with temporary_folder("ssp") as fmu_dir:
+        remove_on_hard_stop(fmu_dir)
+        try:
+            system, config, metadata = prepare(args, fmu_dir)
+        except (SspError, ValueError, OSError) as error:
+            return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
+        try:
+            result = simulate(system, config)
+        except Interrupted as stop:
+            if stop.result is not None and len(stop.result):
+                write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
+                print(f"{len(stop.result)} rows recorded before the interrupt written to {args.out}", file=sys.stderr)
+            raise
+        except PartialResultError as error:
+            if len(error.result):
+                write_result(error.result, args.out, {**metadata, "error": str(error)})
+                print(f"{len(error.result)} rows recorded before the failure written to {args.out}", file=sys.stderr)
+            return _fail(str(error), EXIT_FAILED)
+        except (SimulationError, ValueError) as error:  # the system does not fit its FMUs
+            return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
+        write_result(result, args.out, {**metadata, "events": result.events})
+        figure = _plot(args, result, metadata["units"]) if args.plot else None
+    ended = [e for e in result.events if e.get("event") == "terminated"]
+    if ended:  # the model's normal end: a note, or a failure with --strict
+        e = ended[0]
+        print(f"phd-cosim simulate: {'error' if args.strict else 'note'}: {e['component']} asked to terminate the "
+              f"simulation at t = {e['time']!r} s" + (f" ({e['message']})" if e["message"] else "") +
+              f"; {len(result)} rows written to {args.out}", file=sys.stderr)
+        if args.strict:
+            return EXIT_FAILED
+    if not args.quiet:
+        summary = sys.stderr if args.out == "-" else sys.stdout  # `--out -`: stdout holds the CSV alone
+        print(f"{len(result)} rows, t = {float(result['time'][0])!r} .. {float(result['time'][-1])!r} s, "
+              f"{len(result.dtype.names) - 1} variables -> {args.out}" + (f", {figure}" if figure else ""),
+              file=summary)
+        retried = [e for e in result.events if e.get("event") == "retried"]
+        if retried:
+            print(f"{len(retried)} discarded steps were retaken in substeps (listed in the .npz metadata)",
+                  file=summary)
+    return EXIT_OK
+
+
+def prepare(args: argparse.Namespace, fmu_dir):
+    """(System, SimulationConfig, metadata) from the arguments, every option checked before any step."""
+    from cosim.master.execution import SimulationConfig
+    from cosim.formats.metadata import run_metadata
+    from cosim.cli.run_options import expand_record, input_table_signals, qualified_sets
+    from cosim.formats.sources import open_source
+    from cosim.master.time_grid import whole_multiple
+    from cosim.formats.units import units_of
+
+    from cosim.master.dry_run import dry_initialize
+    from cosim.cli.set_option import apply_sets
+    from cosim.master.start_values import check_system
+
+    system, experiment, kind, signals_source = open_source(args.system, fmu_dir, args.signals,
+                                                           args.allow_outside_paths)
+    system = apply_sets(system, qualified_sets(system, args.set, args.start_values))
+    if args.input:
+        system = replace(system, signals={**system.signals, **input_table_signals(system, args.input,
+                                                                                  args.interpolation)})
+    record = expand_record(system, args.record or system.record)
+    system = replace(system, record=record)
+    start = _first(args.start_time, experiment.start_time, 0.0)
+    stop = _first(args.stop_time, experiment.stop_time)
+    step = _first(args.step, experiment.step)
+    if stop is None:
+        raise ValueError(f"{args.system} has no default stop time: give --stop-time")
+    if step is None:
+        raise ValueError(f"{args.system} has no default step: give --step")
+    interval = _first(args.output_interval, experiment.output_interval)
+    every = 1
+    if interval is not None:
+        every = whole_multiple(interval, step)
+        if every is None:
+            raise ValueError(f"--output-interval {interval!r} is not allowed; it must be a whole multiple >= 1 of "
+                             f"the step {step!r} s")
+    config = SimulationConfig(stop_time=stop, step=step, start_time=start,
+                              algorithm=_first(args.algorithm, experiment.algorithm, "gauss-seidel"),
+                              record_every=every, progress=not args.quiet, discard_retries=args.discard_retries,
+                              timeout=args.timeout)
+    n = config.steps()
+    if n % every:
+        raise ValueError(f"--output-interval {interval!r} s does not divide the run of {n} steps of {step!r} s")
+    system = check_system(system, signals_source)  # start values, signals and recorded names against the FMUs
+    dry_initialize(system, config.start_time)       # and the FMUs' own checks of their start values
+    metadata = run_metadata(system, config)
+    fmus = {c.name: c.fmu for c in system.components}
+    names = list(record) or _default_record(system)
+    metadata["units"] = units_of(fmus, ["time", *names])
+    metadata["source"] = {"file": Path(args.system).name, "kind": kind}
+    return system, config, metadata
+
+
+def _default_record(system) -> list[str]:
+    from cosim.master.fmi.files import open_fmu
+
+    return [f"{c.name}.{v.name}" for c in system.components for v in open_fmu(c.name, c.fmu)[0].modelVariables
+            if v.causality == "output" and v.type == "Real"]
+
+
+def _in_file(path, error) -> str:
+    """The message with the file it concerns in front, once."""
+    message = " ".join(str(error).split())
+    return message if str(path) in message else f"{path}: {message}"
+
+
+def _first(*values):
+    return next((v for v in values if v is not None), None)
+
+
+def _plot(args, result, units: dict) -> Path:
+    from cosim.formats.plotting import plot_result
+
+    figure = Path(args.out).with_suffix(".png")
+    plot_result(result, units, figure, show=args.show)
+    return figure

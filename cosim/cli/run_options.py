@@ -1,0 +1,157 @@
+"""Command-line run options turned into a System: start values, input tables from CSV, recorded-variable patterns.
+
+Names are `component.variable`; for a system of one component the component may be left out (`k=30`, as fmpy)."""
+from __future__ import annotations
+
+import csv
+import fnmatch
+from pathlib import Path
+from typing import Sequence
+
+from cosim.master.signals import Table
+from cosim.master.system import System
+
+INTERPOLATIONS = ("auto", "hold", "linear")
+
+
+def qualify(system: System, name: str, option: str) -> tuple[str, str]:
+    """(component, variable) for `name`; ValueError names the option, the name and the components."""
+    components = [c.name for c in system.components]
+    component, dot, variable = name.partition(".")
+    if dot and component in components and variable:
+        return component, variable
+    if len(components) == 1:
+        return components[0], name
+    if dot and component and variable and option == "--set":
+        return component, variable  # cosim.cli.set_option names the unknown component, with a close candidate
+    if dot and component and variable:
+        from cosim.master.start_values import did_you_mean
+
+        raise ValueError(f"{option}: no component named {component!r}; the system has {sorted(components)}"
+                         + did_you_mean(component, components))
+    raise ValueError(f"{option} {name!r}: expected component.variable with a component from {components}")
+
+
+def qualified_sets(system: System, sets: Sequence[str], pairs: Sequence[str] = ()) -> list[str]:
+    """`--set NAME=VALUE` items and fmpy's `--start-values NAME VALUE ...` pairs as `component.variable=value`
+    items (cosim.cli.set_option parses and checks those); a single FMU's component may be left out."""
+    if len(pairs) % 2:
+        raise ValueError(f"--start-values {' '.join(pairs)}: expected pairs NAME VALUE")
+    items = []
+    for item in list(sets) + [f"{pairs[i]}={pairs[i + 1]}" for i in range(0, len(pairs), 2)]:
+        name, equals, text = item.partition("=")
+        if not (equals and name.strip()):
+            raise ValueError(f"--set {item!r}: expected component.variable=number (for a single FMU the "
+                             "component may be left out)")
+        component, variable = qualify(system, name.strip(), "--set")
+        items.append(f"{component}.{variable}={text}")
+    return items
+
+
+def input_table_signals(system: System, path, interpolation: str = "auto") -> dict:
+    """Signals from a CSV table: first column time [s] (non-decreasing; a repeated time is a jump), then one
+    column per input. 'auto' interpolates continuous Real inputs linearly and holds discrete ones (fmpy's rule);
+    before the first row the first value, after the last the last."""
+    from cosim.master.fmi.files import open_fmu
+
+    path = Path(path)
+    if interpolation not in INTERPOLATIONS:
+        raise ValueError(f"--interpolation {interpolation!r}: choose one of {list(INTERPOLATIONS)}")
+    try:
+        with path.open(newline="") as f:
+            rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"--input {path}: cannot be read: {error}") from None
+    if len(rows) < 2 or len(rows[0]) < 2:
+        raise ValueError(f"--input {path}: expected a header 'time,input,...' and at least one row")
+    header = [h.strip() for h in rows[0]]
+    columns = list(zip(*[[_float(path, i + 2, j, cell) for j, cell in enumerate(r)] for i, r in
+                         enumerate(rows[1:]) if _width(path, i + 2, r, len(header))]))
+    times = columns[0]
+    if any(b < a for a, b in zip(times, times[1:])):
+        raise ValueError(f"--input {path}: the time column decreases; it must not")
+    components = {c.name: c for c in system.components}
+    signals = {}
+    for name, values in zip(header[1:], columns[1:]):
+        component, variable = qualify(system, name, f"--input {path}: column")
+        md, _ = open_fmu(component, components[component].fmu)
+        found = [v for v in md.modelVariables if v.name == variable]
+        if not found or found[0].causality != "input":
+            inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+            raise ValueError(f"--input {path}: column {name!r} is not an input of {component}; its inputs: {inputs}")
+        mode = interpolation
+        if mode == "auto":
+            mode = "linear" if found[0].type == "Real" and found[0].variability == "continuous" else "hold"
+        signals[f"{component}.{variable}"] = Table(tuple(times), tuple(values), mode)
+    return signals
+
+
+def _width(path, line: int, row: list, width: int) -> bool:
+    if len(row) != width:
+        raise ValueError(f"--input {path}: line {line} has {len(row)} cells, the header {width}")
+    return True
+
+
+def _float(path, line: int, column: int, cell: str) -> float:
+    try:
+        value = float(cell)
+    except ValueError:
+        raise ValueError(f"--input {path}: line {line}, column {column + 1}: {cell!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise ValueError(f"--input {path}: line {line}, column {column + 1}: {cell!r} is not a finite number")
+    return value
+
+
+def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
+    """Recorded names from names or glob patterns (`plant.*`, `*.tau`), over every numeric variable of every
+    component, in the FMUs' order; a pattern that matches nothing is refused (a plain name is kept as it is, for
+    the FMU checks to name). Empty patterns: empty (default)."""
+    from cosim.master.fmi.files import open_fmu
+
+    if not patterns:
+        return ()
+    available = []
+    for c in system.components:
+        md, _ = open_fmu(c.name, c.fmu)
+        available += [f"{c.name}.{v.name}" for v in md.modelVariables
+                      if v.type in ("Real", "Integer", "Enumeration", "Boolean")]
+    chosen: list[str] = []
+    for pattern in patterns:
+        qualified = pattern if len(system.components) > 1 or pattern.startswith(system.components[0].name + ".") \
+            else f"{system.components[0].name}.{pattern}"
+        if not any(ch in qualified for ch in "*?["):  # a plain name: checked with the FMUs (cosim.master.start_values)
+            chosen += [qualified] if qualified not in chosen else []
+            continue
+        matches = [name for name in available if fnmatch.fnmatchcase(name, qualified)]
+        if not matches:
+            raise ValueError(f"--record {pattern!r} matches no variable; e.g. {', '.join(available[:6])}")
+        chosen += [m for m in matches if m not in chosen]
+    return tuple(chosen)
+
+
+def check_names(system: System) -> None:
+    """Every connection, signal and start value names a variable its FMU has, of the right causality
+    (connections output -> input, signals on inputs); ValueError names the first that does not."""
+    from cosim.master.fmi.files import open_fmu
+    from cosim.master.system import split_name
+
+    variables = {c.name: {v.name: v for v in open_fmu(c.name, c.fmu)[0].modelVariables} for c in system.components}
+
+    def find(name: str, causality: str | None, what: str):
+        component, variable = split_name(name)
+        if component not in variables:
+            raise ValueError(f"{what} {name}: no component named {component!r}; the system has {sorted(variables)}")
+        if variable not in variables[component]:
+            raise ValueError(f"{what} {name}: component {component!r} has no variable {variable!r}")
+        found = variables[component][variable]
+        if causality and found.causality != causality:
+            raise ValueError(f"{what} {name}: {variable} is a {found.causality}, not an {causality}")
+
+    for c in system.connections:
+        find(c.source, "output", f"connection {c.source} -> {c.target}:")
+        find(c.target, "input", f"connection {c.source} -> {c.target}:")
+    for target in system.signals:
+        find(target, "input", "signal on")
+    for c in system.components:
+        for variable in c.start_values:
+            find(f"{c.name}.{variable}", None, "start value of")

@@ -1,0 +1,31 @@
+"""The error types of the library: what a run or a system description can raise (each names what failed)."""
+from __future__ import annotations
+
+
+class SimulationError(RuntimeError):
+    """A co-simulation failed; the message names the component, the variable or function, and the time [s]."""
+
+
+class DiscardError(SimulationError):
+    """An FMU returned fmi2Discard: it could not complete the call (a step it may manage in smaller pieces)."""
+
+
+class TerminateRequest(SimulationError):
+    """An FMU returned fmi2Discard and fmi2Terminated: it asks to end the simulation (its model's normal end)."""
+
+    def __init__(self, component: str, t: float, end_time: float, message: str = ""):
+        super().__init__(f"{component} asked to terminate the simulation at t = {end_time!r} s (fmi2Terminated "
+                         f"after the step from t = {t!r} s)" + (f": {message}" if message else ""))
+        self.component, self.time, self.end_time, self.message = component, t, end_time, message
+
+    def event(self) -> dict:
+        return {"event": "terminated", "component": self.component, "time": self.end_time, "step_start": self.time,
+                "message": self.message}
+
+
+class ConfigurationError(SimulationError, ValueError):
+    """The system description does not fit its FMUs (unknown variable, wrong causality, bad connection)."""
+
+
+class ScenarioError(ValueError):
+    """A scenario file (scenario, sweep, expectations) cannot be used; the message names the file and the key."""

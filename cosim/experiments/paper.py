@@ -1,0 +1,132 @@
+"""`phd-cosim paper`: every scenario of the paper through the master and the FMUs, in parallel, then
+results.json, report.md and the figures."""
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import signal
+import sys
+import time
+from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+from pathlib import Path
+
+from cosim.experiments.figures import figures_for
+from cosim.experiments.loader import bundled_scenarios
+from cosim.experiments.run import run_scenario
+from cosim.fmus.choose import FMU_KINDS, build_fmus
+from cosim.formats.results import atomic_path
+from cosim.platform.interrupts import Interrupted, ignore_interrupts_in_worker, received
+
+ARRAYS = ("traces", "loops", "maps", "figure_files")  # figure data and file names, not written to results.json
+
+
+def run_and_draw(path, fmus: dict, figures_out) -> dict:
+    """run_scenario, then (if figures_out is a folder) its figures drawn there by the same process, so that the
+    workers draw them in parallel with the other scenarios' runs; their names are under 'figure_files'."""
+    result = run_scenario(path, fmus)
+    if figures_out is not None:
+        result["figure_files"] = [p.name for p in figures_for(result, Path(figures_out))]
+    return result
+
+
+COST_ORDER = ("map", "frequency", "t1_t3", "hysteresis", "stability")  # longest run + figures first
+
+
+def _cost_rank(name: str) -> int:
+    """Where a scenario file goes in the submission order: the longest first, so the two workers end together."""
+    return next((i for i, part in enumerate(COST_ORDER) if part in name), len(COST_ORDER))
+
+
+def run_all(paths, fmus: dict, workers: int, progress: bool = False, figures_out=None) -> list[dict]:
+    """Results in the order of `paths`; the longest scenarios are submitted first. progress: a bar over the
+    scenarios on stderr when it is a terminal. figures_out: a folder for each scenario's figures (run_and_draw)."""
+    from tqdm import tqdm
+
+    paths = list(paths)
+    order = sorted(range(len(paths)), key=lambda i: _cost_rank(paths[i].name))
+    on_terminal = progress and sys.stderr.isatty()
+    with tqdm(total=len(paths), unit="scenario", leave=False, mininterval=0, disable=not on_terminal) as bar:
+        if workers <= 1:
+            results = []
+            for p in paths:
+                results.append(run_and_draw(p, fmus, figures_out))
+                bar.update()
+            return results
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=ignore_interrupts_in_worker) as pool:
+            futures = {i: pool.submit(run_and_draw, paths[i], fmus, figures_out) for i in order}
+            while not wait(futures.values(), timeout=0.1, return_when=FIRST_EXCEPTION).not_done == set():
+                bar.update(sum(f.done() for f in futures.values()) - bar.n)
+                if received() is not None:
+                    _stop_workers(pool)
+                    raise Interrupted(received())
+                if any(f.done() and f.exception() is not None for f in futures.values()):
+                    break
+            bar.update(len(paths) - bar.n)
+            return [futures[i].result() for i in range(len(paths))]
+
+
+STOP_WAIT = 30.0  # seconds the workers get to stop their runs and leave after SIGTERM
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and ask each worker (SIGTERM) to stop its run at the next step boundary; the
+    workers then leave normally, removing their temporary folders. A worker still alive after STOP_WAIT seconds
+    is killed: one can block for ever writing a result to the pool, which no longer reads once it shuts down
+    (seen: paper hung after a SIGINT that came while a scenario was sending its result)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    children = multiprocessing.active_children()
+    for child in children:
+        try:
+            os.kill(child.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + STOP_WAIT
+    for child in children:
+        child.join(timeout=max(0.0, deadline - time.monotonic()))
+        if child.is_alive():
+            child.kill()
+            child.join()
+    pool.shutdown(wait=True)
+
+
+def json_results(results: list[dict]) -> dict:
+    """The contract of results.json: step rows of every step scenario, frequency of F.1, plus extras."""
+    merged: dict = {"step": [], "gains": []}
+    for r in results:
+        data = {k: v for k, v in r.items() if k not in ARRAYS}
+        for key in ("step", "gains"):
+            merged[key].extend(data.pop(key, []))
+        for key in ("kind", "scenario", "source"):
+            data.pop(key, None)
+        merged.setdefault("sweeps", {}).update(data.pop("sweeps", {}))
+        merged.update(data)
+    return merged
+
+
+def write_paper(out_dir, workers: int = 2, scenarios=None, fmus: str = "python", progress: bool = False) -> dict:
+    """Run the scenarios (default: all of the paper's) on the `fmus` kind of FMUs (see build_fmus), write
+    everything under out_dir; returns results.json. progress: a bar over the scenarios on a terminal."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    if fmus not in FMU_KINDS:
+        raise ValueError(f"fmus = {fmus!r} is not known; choose one of {', '.join(FMU_KINDS)}")
+    results = run_all(scenarios or bundled_scenarios(), build_fmus(out / "fmu", fmus), workers, progress, out)
+    figures = [name for r in results for name in r["figure_files"]]
+    data = json_results(results)
+    data["runtime_s"] = time.perf_counter() - start
+    with atomic_path(out / "results.json") as temporary:
+        temporary.write_text(json.dumps(data, indent=1))
+    from cosim.experiments.report import report_markdown
+
+    chosen = None
+    if scenarios is not None:  # `phd-cosim run`: the report describes the scenarios it ran, not the paper
+        from cosim.experiments.loader import load_scenario
+
+        chosen = [{"name": s["name"], "description": s.get("description"), "source": Path(s["source"]).name}
+                  for s in map(load_scenario, scenarios)]
+    with atomic_path(out / "report.md") as temporary:
+        temporary.write_text(report_markdown(data, figures, chosen))
+    return data

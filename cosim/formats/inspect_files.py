@@ -1,0 +1,145 @@
+"""What an FMU, an SSP or a system file contains, as plain data (for `phd-cosim info`)."""
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+CAPABILITIES = ("canGetAndSetFMUstate", "canSerializeFMUstate", "canHandleVariableCommunicationStepSize",
+                "canInterpolateInputs", "providesDirectionalDerivative", "needsExecutionTool",
+                "canBeInstantiatedOnlyOncePerProcess")
+
+
+def _typed(text, kind: str):
+    """A model description's attribute text as a number or bool of the variable's type; None stays None."""
+    if text is None:
+        return None
+    if kind == "Real":
+        return float(text)
+    if kind in ("Integer", "Enumeration"):
+        return int(text)
+    if kind == "Boolean":
+        return str(text).lower() in ("true", "1")
+    return str(text)
+
+
+def _attribute(variable, name: str):
+    """The variable's own attribute, else its declared type's (unit, min, max)."""
+    own = getattr(variable, name, None)
+    declared = getattr(variable, "declaredType", None)
+    return own if own is not None or declared is None else getattr(declared, name, None)
+
+
+def platforms(fmu) -> list[str]:
+    """Binary platforms in the archive (binaries/<platform>/...), plus 'sources' when it ships C sources."""
+    with zipfile.ZipFile(fmu) as archive:
+        names = archive.namelist()
+    found = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2
+                    and not n.endswith("/")})
+    return found + (["sources"] if any(n.startswith("sources/") and not n.endswith("/") for n in names) else [])
+
+
+def fmu_info(path) -> dict:
+    """FMI version, model identifier, GUID, platforms, capabilities, default experiment and every variable."""
+    from fmpy import read_model_description
+
+    path = Path(path)
+    try:
+        md = read_model_description(str(path))
+    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
+        raise ValueError(f"{path}: not a readable FMU: {' '.join(str(error).split())}") from None
+    cs = md.coSimulation
+    experiment = md.defaultExperiment
+    return {
+        "file": str(path), "kind": "fmu", "fmiVersion": md.fmiVersion, "modelName": md.modelName,
+        "modelIdentifier": cs.modelIdentifier if cs else (md.modelExchange.modelIdentifier if md.modelExchange
+                                                          else None),
+        "interfaces": [k for k, v in (("CoSimulation", cs), ("ModelExchange", md.modelExchange)) if v],
+        "guid": md.guid, "description": md.description, "generationTool": md.generationTool,
+        "platforms": platforms(path),
+        "capabilities": {name: bool(getattr(cs, name, False)) for name in CAPABILITIES} if cs else {},
+        "defaultExperiment": {key: float(getattr(experiment, key)) if getattr(experiment, key) is not None else None
+                              for key in ("startTime", "stopTime", "stepSize", "tolerance")} if experiment else None,
+        "variables": [{
+            "name": v.name, "valueReference": v.valueReference, "causality": v.causality,
+            "variability": v.variability, "initial": v.initial, "type": v.type, "unit": _attribute(v, "unit"),
+            "start": _typed(v.start, v.type), "min": _typed(_attribute(v, "min"), v.type),
+            "max": _typed(_attribute(v, "max"), v.type), "description": v.description,
+        } for v in md.modelVariables],
+    }
+
+
+def system_info(path, fmu_dir) -> dict:
+    """Components (FMU, model, GUID), connections, parameter sets (start values), signals, record, experiment
+    of an SSP (with its signals file) or a system file."""
+    from fmpy import read_model_description
+
+    from cosim.master.signals import signal_to_dict
+    from cosim.formats.sources import open_source
+
+    system, experiment, kind, _ = open_source(path, fmu_dir)
+    components = []
+    for c in system.components:
+        md = read_model_description(str(c.fmu))
+        components.append({"name": c.name, "fmu": c.fmu.name, "modelIdentifier": md.coSimulation.modelIdentifier,
+                           "guid": md.guid, "fmiVersion": md.fmiVersion, "step_multiple": c.step_multiple})
+    return {
+        "file": str(path), "kind": kind, "components": components,
+        "connections": [{"from": c.source, "to": c.target, "gain": c.gain, "offset": c.offset}
+                        for c in system.connections],
+        "parameterSets": {c.name: dict(c.start_values) for c in system.components if c.start_values},
+        "signals": {target: _plain(signal_to_dict, s) for target, s in system.signals.items()},
+        "record": list(system.record),
+        "experiment": {k: getattr(experiment, k) for k in experiment.__dataclass_fields__
+                       if getattr(experiment, k) is not None},
+    }
+
+
+def _plain(to_dict, signal) -> dict:
+    try:
+        return to_dict(signal)
+    except ValueError:
+        return {"kind": "callable"}
+
+
+def format_fmu(info: dict) -> str:
+    """The text `phd-cosim info X.fmu` prints."""
+    experiment = info["defaultExperiment"] or {}
+    lines = [f"{info['file']}: FMI {info['fmiVersion']} {', '.join(info['interfaces'])}",
+             f"  model        {info['modelName']} (identifier {info['modelIdentifier']})",
+             f"  GUID         {info['guid']}",
+             f"  generated by {info['generationTool']}",
+             f"  platforms    {', '.join(info['platforms']) or 'none'}",
+             f"  capabilities {', '.join(k for k, v in info['capabilities'].items() if v) or 'none'}",
+             "  experiment   " + (", ".join(f"{k} = {v:g}" for k, v in experiment.items() if v is not None)
+                                  or "none"),
+             f"  description  {info['description'] or ''}", "",
+             f"  {'variable':<18} {'causality':<17} {'variability':<11} {'type':<8} {'unit':<10} "
+             f"{'start':>10} {'min':>8} {'max':>8}  description"]
+    show = (lambda v: "" if v is None else f"{v:g}" if isinstance(v, float) else str(v))
+    for v in info["variables"]:
+        lines.append(f"  {v['name']:<18} {v['causality'] or '':<17} {v['variability'] or '':<11} {v['type']:<8} "
+                     f"{v['unit'] or '':<10} {show(v['start']):>10} {show(v['min']):>8} {show(v['max']):>8}  "
+                     f"{v['description'] or ''}")
+    return "\n".join(lines)
+
+
+def format_system(info: dict) -> str:
+    """The text `phd-cosim info X.ssp|system.yaml` prints."""
+    lines = [f"{info['file']}: {'SSP' if info['kind'] == 'ssp' else 'system file'} with "
+             f"{len(info['components'])} components", "  components"]
+    lines += [f"    {c['name']:<12} {c['fmu']} ({c['modelIdentifier']}, FMI {c['fmiVersion']}, GUID {c['guid']})"
+              + (f", every {c['step_multiple']} steps" if c["step_multiple"] != 1 else "")
+              for c in info["components"]]
+    lines.append("  connections")
+    lines += [f"    {c['from']} -> {c['to']}" + (f" (gain {c['gain']:g}, offset {c['offset']:g})"
+                                                 if (c["gain"], c["offset"]) != (1.0, 0.0) else "")
+              for c in info["connections"]] or ["    none"]
+    lines.append("  parameter sets (start values)")
+    lines += [f"    {name}: " + ", ".join(f"{k} = {v}" for k, v in values.items())
+              for name, values in info["parameterSets"].items()] or ["    none"]
+    lines.append("  signals")
+    lines += [f"    {target}: " + ", ".join(f"{k} = {v}" for k, v in spec.items())
+              for target, spec in info["signals"].items()] or ["    none"]
+    lines.append(f"  record       {', '.join(info['record']) or 'every Real output'}")
+    lines.append("  experiment   " + (", ".join(f"{k} = {v}" for k, v in info["experiment"].items()) or "none"))
+    return "\n".join(lines)

@@ -1,0 +1,124 @@
+"""What `phd-cosim simulate` and `info` can open: a single FMU, an SSP (with its signals file) or a system file.
+
+Each gives a System and the defaults of its experiment (start, stop, step [s], algorithm, output interval)."""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import yaml
+
+from cosim.master.system import Component, System
+from cosim.formats.system_file import EXPERIMENT_KEYS, Experiment, SystemFileError, read_system_file
+
+DEFAULT_STEPS = 500  # a single FMU without a DefaultExperiment stepSize is run in this many steps
+
+
+def kind_of(path) -> str:
+    """'fmu', 'ssp' or 'system' by the file's suffix; ValueError names what is allowed."""
+    suffix = Path(path).suffix.lower()
+    kinds = {".fmu": "fmu", ".ssp": "ssp", ".yaml": "system", ".yml": "system"}
+    if suffix not in kinds:
+        raise ValueError(f"{path}: expected an .fmu, an .ssp or a system file (.yaml), not {suffix or 'no suffix'!r}")
+    if not Path(path).is_file():
+        raise ValueError(f"{path} does not exist")
+    return kinds[suffix]
+
+
+def single_fmu(path) -> tuple[System, Experiment]:
+    """One component named after the FMU's model identifier; the experiment from its DefaultExperiment (FMI:
+    startTime, stopTime, stepSize), a missing stopTime is start + 1 s (as fmpy), a missing stepSize divides the run
+    into DEFAULT_STEPS steps."""
+    from cosim.master.fmi.files import open_fmu
+
+    md, _ = open_fmu(Path(path).stem, path)
+    name = md.coSimulation.modelIdentifier
+    experiment = md.defaultExperiment
+    get = (lambda key: float(getattr(experiment, key)) if experiment is not None and
+           getattr(experiment, key) not in (None, "") else None)
+    start = get("startTime") or 0.0
+    stop = get("stopTime") if get("stopTime") is not None else start + 1.0
+    step = get("stepSize")
+    if step is None:
+        from cosim.master.time_grid import exact
+        step = float((exact(stop) - exact(start)) / DEFAULT_STEPS)
+    return System(components=(Component(name, Path(path), {}),)), Experiment(start, stop, step)
+
+
+def ssp_system(path, fmu_dir, signals_path=None, allow_outside_paths: bool = False):
+    """(System, Experiment, signals file or None) of the SSP with the signals file (given, or X.signals.yaml beside
+    X.ssp when present) applied; its optional `experiment` key holds what SSP 1.0 cannot say (the step)."""
+    from cosim.formats.signals_file import default_signals_file, read_signals_file
+    from cosim.formats.ssp import read_ssp
+    from cosim.formats.ssp.reader import default_experiment
+
+    refuse_an_fmu(path)
+    system = read_ssp(path, fmu_dir)
+    start, stop = default_experiment(path)
+    experiment = Experiment(start_time=start, stop_time=stop)
+    signals_path = Path(signals_path) if signals_path else default_signals_file(path, allow_outside_paths)
+    if signals_path is not None:
+        signals, record = read_signals_file(signals_path, allow_outside_paths)
+        system = replace(system, signals=signals, record=record or system.record)
+        experiment = _merge(experiment, signals_file_experiment(signals_path))
+    return system, experiment, signals_path
+
+
+def refuse_an_fmu(path) -> None:
+    """An .ssp that is an FMU (a zip with a modelDescription.xml, no SSD) is refused, saying so."""
+    import zipfile
+
+    if not zipfile.is_zipfile(path):
+        return
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+    if "modelDescription.xml" in names and "SystemStructure.ssd" not in names:
+        raise ValueError(f"{path} is an FMU, not an SSP; name it .fmu to simulate it alone")
+
+
+def signals_file_experiment(path) -> Experiment:
+    """The `experiment` mapping of a signals file (keys as in the system file), empty when absent."""
+    path = Path(path)
+    data = yaml.safe_load(path.read_text()) or {}
+    spec = data.get("experiment") or {} if isinstance(data, dict) else {}
+    if not isinstance(spec, dict) or not set(spec) <= EXPERIMENT_KEYS:
+        raise SystemFileError(f"{path}: experiment must be a mapping with keys from {sorted(EXPERIMENT_KEYS)}, "
+                              f"found {spec!r}")
+    for key, value in spec.items():
+        if key != "algorithm" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise SystemFileError(f"{path}: experiment.{key} = {value!r} is not allowed; it must be a number")
+    return Experiment(**spec)
+
+
+def _merge(base: Experiment, override: Experiment) -> Experiment:
+    return Experiment(**{k: getattr(override, k) if getattr(override, k) is not None else getattr(base, k)
+                         for k in base.__dataclass_fields__})
+
+
+def open_source(path, fmu_dir, signals_path=None, allow_outside_paths: bool = False):
+    """(System, Experiment, kind, signals file or None) for an .fmu, .ssp or system .yaml file; a signals file
+    given adds its signals and replaces the recorded names."""
+    from cosim.formats.signals_file import read_signals_file
+
+    kind = kind_of(path)
+    if kind == "ssp":
+        system, experiment, signals_path = ssp_system(path, fmu_dir, signals_path, allow_outside_paths)
+        return system, experiment, kind, signals_path
+    system, experiment = single_fmu(path) if kind == "fmu" else read_system_file(path)
+    if signals_path:
+        signals, record = read_signals_file(signals_path, allow_outside_paths)
+        if kind == "fmu":
+            name = system.components[0].name
+            signals, record = _qualified(signals, name), tuple(_qualify(r, name) for r in record)
+        system = replace(system, signals={**system.signals, **signals}, record=record or system.record)
+        experiment = _merge(experiment, signals_file_experiment(signals_path))
+    return system, experiment, kind, signals_path
+
+
+def _qualify(name: str, component: str) -> str:
+    """For a single FMU 'x' means 'component.x'; 'component.x' stays."""
+    return name if name.startswith(component + ".") else f"{component}.{name}"
+
+
+def _qualified(signals: dict, component: str) -> dict:
+    return {_qualify(target, component): signal for target, signal in signals.items()}

@@ -1,0 +1,8 @@
+"""SSP 1.0 adapters around the in-memory System: `write_ssp` and `read_ssp` (with the FMUs inside the archive).
+
+What SSP cannot express (signals, the variables to record) goes to a scenario file beside the archive
+(see cosim.scenario_file)."""
+from cosim.formats.ssp.reader import SspError, read_ssp
+from cosim.formats.ssp.writer import write_ssp
+
+__all__ = ["SspError", "read_ssp", "write_ssp"]

@@ -1,0 +1,178 @@
+"""Connections compiled for one run: which outputs feed which inputs, in what order components go.
+
+Each component has one list of published variables: its connected Real outputs and its recorded variables, read
+in one fmi2GetReal. `Coupling.pull(i)` sets component i's connected inputs from its sources' published values,
+reading a source again only after it stepped (`mark_stepped`); the recorder reads the same values. Integer and
+Boolean outputs connect to inputs of the same type (no gain or offset). Orders come from the dependencies of each
+variable (cosim.master.dependencies): `step_order` for Gauss-Seidel, `init_groups` for initialization, `settle` for the
+inputs set again after a macro step, `broken` for the connections of a real algebraic loop that take the value
+of the previous communication point.
+"""
+from __future__ import annotations
+
+import warnings
+
+from cosim.master.dependencies import Wire, component_groups, feedthrough, settle_pulls, variable_cycles
+from cosim.errors import ConfigurationError, SimulationError
+from cosim.master.fmi.fmi2_cs import DiscreteAccess, FmuSlave
+from cosim.master.system import System, split_name
+
+DISCRETE = {"Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}  # FMI type -> accessor kind
+
+
+class AlgebraicLoopWarning(UserWarning):
+    """A loop of direct feedthrough between components is broken at a named connection (one step of lag)."""
+
+
+class Coupling:
+    def __init__(self, system: System, slaves: list[FmuSlave], record: list[str]):
+        self.slaves = slaves
+        index = {s.name: i for i, s in enumerate(slaves)}
+        published: list[list[str]] = [[] for _ in slaves]  # per component, its connected and recorded variables
+        wiring: list[list[tuple]] = [[] for _ in slaves]   # per target, (input, source, output slot, gain, offset)
+        discrete: list[list[tuple]] = [[] for _ in slaves]  # per target, (reader of the source, writer of the input)
+        self.wires: list[Wire] = []
+        for c in system.connections:
+            (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
+            for comp in (sc, tc):
+                if comp not in index:
+                    raise ConfigurationError(f"connection {c.source} -> {c.target}: no component named {comp!r}")
+            source, target = slaves[index[sc]], slaves[index[tc]]
+            out, inp = source.variable(sv, "output"), target.variable(tv, "input")
+            if out.unit and inp.unit and out.unit != inp.unit:
+                raise ConfigurationError(f"connection {c.source} -> {c.target}: unit {out.unit!r} does not match "
+                                         f"{inp.unit!r}")
+            if any(w.target == index[tc] and w.input == tv for w in self.wires):
+                raise ConfigurationError(f"input {c.target} is connected twice")
+            if out.type == "Real" and inp.type == "Real":
+                if sv not in published[index[sc]]:
+                    published[index[sc]].append(sv)
+                wiring[index[tc]].append((tv, index[sc], published[index[sc]].index(sv), c.gain, c.offset))
+            elif out.type in DISCRETE and DISCRETE.get(inp.type) == DISCRETE[out.type]:
+                if (c.gain, c.offset) != (1.0, 0.0):
+                    raise ConfigurationError(f"connection {c.source} -> {c.target}: gain = {c.gain!r}, offset = "
+                                             f"{c.offset!r}; a {out.type} connection allows only gain 1, offset 0")
+                kind = DISCRETE[out.type]
+                discrete[index[tc]].append((DiscreteAccess(source, [out.valueReference], kind),
+                                            DiscreteAccess(target, [inp.valueReference], kind, write=True)))
+            else:
+                article = "an" if out.type[0] in "AEIOU" else "a"
+                raise ConfigurationError(f"connection {c.source} -> {c.target}: {article} {out.type} output can only "
+                                         f"feed an input of the same type, not {inp.type}")
+            self.wires.append(Wire(index[sc], sv, index[tc], tv, f"{c.source} -> {c.target}"))
+        self.record_slots = []  # per recorded column: (component, slot in its published Reals) or (None, reader)
+        for qualified in record:
+            component, variable = split_name(qualified)
+            if component not in index:
+                raise ConfigurationError(f"recorded variable {qualified}: no component named {component!r}")
+            slave = slaves[index[component]]
+            kind = slave.variable(variable).type
+            if kind in ("Integer", "Enumeration", "Boolean"):
+                reader = DiscreteAccess(slave, [slave.variable(variable).valueReference],
+                                        "Boolean" if kind == "Boolean" else "Integer")
+                self.record_slots.append((None, reader))
+                continue
+            if kind != "Real":
+                raise ConfigurationError(f"recorded variable {qualified} is a {kind}; only numbers are recorded")
+            names = published[index[component]]
+            if variable not in names:
+                names.append(variable)
+            self.record_slots.append((index[component], names.index(variable)))
+        self.outputs = [s.reals_out(names) for s, names in zip(slaves, published)]
+        self.inputs = [s.reals_in([w[0] for w in wires]) for s, wires in zip(slaves, wiring)]
+        self.wiring = [[(j, *w[1:]) for j, w in enumerate(wires)] for wires in wiring]
+        self._fresh = [False] * len(slaves)
+        self._values = [None] * len(slaves)
+        self.multiples = [c.step_multiple for c in system.components]
+        self._single_rate, self._everyone = all(k == 1 for k in self.multiples), list(range(len(slaves)))
+        self.discrete = discrete
+        self.connected_inputs = {f"{slaves[w.target].name}.{w.input}" for w in self.wires}
+        self._plan_orders()
+
+    def _plan_orders(self) -> None:
+        slaves, wires, n = self.slaves, self.wires, len(self.slaves)
+        stepping = [feedthrough(s.md, initialization=False) for s in slaves]
+        self.init_groups = component_groups(n, wires, [feedthrough(s.md, initialization=True) for s in slaves])
+        self.init_order = [c for group in self.init_groups for c in group]
+        self.step_order = [c for group in component_groups(n, wires, stepping) for c in group]
+        position = {c: p for p, c in enumerate(self.step_order)}
+        loops = variable_cycles(wires, stepping)
+        on_loop = [set(loop) for loop in loops]
+        self.broken = [w for w in wires if position[w.source] >= position[w.target]
+                       and any((w.source, w.output) in s and (w.target, w.input) in s for s in on_loop)]
+        self.settle = settle_pulls(self.step_order, wires, stepping, set(self.broken))
+        for loop in loops:
+            names = ", ".join(f"{slaves[c].name}.{v}" for c, v in loop)
+            cut = [w.label for w in self.broken if (w.source, w.output) in loop]
+            warnings.warn(AlgebraicLoopWarning(
+                f"algebraic loop between communication points through {names}: Gauss-Seidel breaks it at "
+                f"{', '.join(cut)} (that input takes the value of the previous communication point)"), stacklevel=3)
+
+    def due(self, n: int) -> list[int]:
+        """Components that step at macro step n."""
+        if self._single_rate:
+            return self._everyone
+        return [i for i, k in enumerate(self.multiples) if n % k == 0]
+
+    def mark_stepped(self, i: int) -> None:
+        """Component i stepped or its inputs changed: read its published values again when next needed."""
+        self._fresh[i] = False
+
+    def outputs_of(self, i: int):
+        """Component i's published values now; a NaN is refused with the variable's name and the time."""
+        if not self._fresh[i]:
+            values = self.outputs[i].get()[: self.outputs[i].n]
+            total = sum(values)  # NaN if any value is (or for inf + -inf, sorted out below): one cheap test
+            if total != total:
+                for name, value in zip(self.outputs[i].names, values):
+                    if value != value:
+                        raise SimulationError(f"{self.slaves[i].name}.{name} is NaN at t = {self.slaves[i].time!r} s")
+            self._values[i] = values
+            self._fresh[i] = True
+        return self._values[i]
+
+    def gather(self, i: int) -> None:
+        """Compute component i's connected inputs (gain * source output + offset) without setting them."""
+        target = self.inputs[i].values
+        outputs_of = self.outputs_of
+        for j, src, slot, gain, offset in self.wiring[i]:
+            target[j] = gain * outputs_of(src)[slot] + offset
+        for reader, writer in self.discrete[i]:
+            writer.values[0] = reader.get()[0]
+
+    def send(self, i: int) -> None:
+        """Set component i's inputs computed by gather(i)."""
+        if self.wiring[i]:
+            self.inputs[i].set()
+        for _, writer in self.discrete[i]:
+            writer.set()
+        self._fresh[i] = False  # outputs with direct feedthrough have changed
+
+    def pull(self, i: int) -> None:
+        """Set component i's connected inputs: gain * source output + offset."""
+        wiring = self.wiring[i]
+        if wiring:
+            target = self.inputs[i].values
+            outputs_of = self.outputs_of
+            for j, src, slot, gain, offset in wiring:
+                target[j] = gain * outputs_of(src)[slot] + offset
+            self.inputs[i].set()
+            self._fresh[i] = False
+        if self.discrete[i]:
+            self.gather(i)
+            self.send(i)
+
+    def published_values(self, components) -> list[float]:
+        """Every published Real of the given components, read now (for fixed-point iteration)."""
+        values = []
+        for i in components:
+            self._fresh[i] = False
+            values.extend(self.outputs_of(i))
+            values.extend(reader.get()[0] for j in range(len(self.slaves)) for reader, _ in self.discrete[j]
+                          if reader.slave is self.slaves[i])
+        return values
+
+    def loop_variables(self, components) -> str:
+        """'a.y, b.u, ...': the connections between the given components, for messages."""
+        members = set(components)
+        return ", ".join(w.label for w in self.wires if w.source in members and w.target in members)

@@ -1,0 +1,42 @@
+"""A dry initialization: instantiate every component, set its start values, enter and leave initialization mode,
+free it. It lets the FMUs' own parameter checks (which run at fmi2ExitInitializationMode) refuse bad start values
+before a run starts or an SSP is written, with the FMU's reason as the message."""
+from __future__ import annotations
+
+import re
+
+from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.errors import SimulationError
+from cosim.master.system import System
+
+# pythonfmu 0.7 appends this to the slave's own message whenever a Python callback raises
+_PYTHONFMU_NOISE = re.compile(r"^Fatal py exception encountered\b|PyObject_CallMethod unknown error")
+
+
+class InitializationRefused(ValueError):
+    """An FMU refused its start values at initialization; the message is the FMU's reason, one line."""
+
+
+def fmu_reason(log, fallback: str) -> str:
+    """The FMU's own messages (warnings and worse) from a slave's log, without pythonfmu's wrapper noise."""
+    said = [" ".join(text.split()) for level, text in log if level >= 1]
+    said = [text for text in said if text and not _PYTHONFMU_NOISE.search(text)]
+    return "; ".join(said) if said else " ".join(fallback.split())
+
+
+def dry_initialize(system: System, start_time: float = 0.0) -> None:
+    """Initialize every component alone with its start values and free it; InitializationRefused on the first
+    refusal. Connected inputs keep their declared start values (the run would set them from the connections)."""
+    for component in system.components:
+        slave = FmuSlave(component.name, component.fmu)
+        try:
+            slave.enter_initialization(start_time)
+            slave.set_start_values(component.start_values)
+            slave.exit_initialization()
+        except SimulationError as error:
+            raise InitializationRefused(fmu_reason(slave.log, str(error))) from None
+        finally:
+            slave.free()
+
+
+__all__ = ["InitializationRefused", "dry_initialize", "fmu_reason"]

@@ -1,0 +1,255 @@
+"""Run a System: instantiate, initialize with outputs propagated through the connections, step on an integer
+grid t_n = start_time + n*step (exact, see cosim.master.time_grid), record, and free every instance whatever happens."""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from cosim.platform import instance_pool
+from cosim.master.fmi import fmi2_cs as slave_module
+from cosim.master.algorithms import ALGORITHMS
+from cosim.master.compiled_loop import LOOPS, choose as choose_loop
+from cosim.master.coupling import Coupling
+from cosim.platform.interrupts import Interrupted, run_flag
+from cosim.master.manipulators import InputSignals
+from cosim.master.observers import Observer, Recorder
+from cosim.master.rollback import DiscardRetry
+from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
+from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.master.system import System
+from cosim.master.time_grid import TimeGrid
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step;
+    progress: show a progress bar on runs longer than a second when stderr is a terminal; discard_retries: when
+    an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
+    (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
+    timeout: wall-clock limit of the run [s] (None: none), checked between macro steps (RunTimeout names the
+    component that was stepping when it passed);
+    loop: 'auto' (the compiled loop of cosim.master.compiled_loop where it can run the system, else the Python loop),
+    'python', or 'compiled' (as auto, but numba must be installed); all three give identical results;
+    reuse_instances: take pythonfmu instances a previous run left healthy (reset) instead of instantiating, and
+    leave this run's for the next (cosim.platform.instance_pool; results are identical, and repeated runs in one process
+    allocate nothing new); PHD_COSIM_REUSE_INSTANCES=0 turns it off for the process."""
+
+    stop_time: float
+    step: float
+    start_time: float = 0.0
+    algorithm: str = "gauss-seidel"
+    record_every: int = 1
+    progress: bool = True
+    discard_retries: int = 0
+    timeout: float | None = None
+    loop: str = "auto"
+    reuse_instances: bool = True
+
+    def steps(self) -> int:
+        """Number of macro steps; the step must divide the simulated time. Checks every field."""
+        for name in ("start_time", "stop_time", "step"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{name} = {value!r} is not allowed; it must be a finite number")
+        if not (self.step > 0.0):
+            raise ValueError(f"step = {self.step!r} is not allowed; it must be > 0")
+        if not self.stop_time > self.start_time:
+            raise ValueError(f"stop_time = {self.stop_time!r} s is not allowed; it must be after start_time = "
+                             f"{self.start_time!r} s")
+        if self.algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm = {self.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
+        if not (isinstance(self.record_every, int) and self.record_every >= 1):
+            raise ValueError(f"record_every = {self.record_every!r} is not allowed; it must be an integer >= 1")
+        if self.loop not in LOOPS:
+            raise ValueError(f"loop = {self.loop!r} is not known; choose one of {', '.join(LOOPS)}")
+        if not (isinstance(self.discard_retries, int) and 0 <= self.discard_retries <= 20):
+            raise ValueError(f"discard_retries = {self.discard_retries!r} is not allowed; it must be an integer "
+                             "from 0 to 20")
+        if not isinstance(self.reuse_instances, bool):
+            raise ValueError(f"reuse_instances = {self.reuse_instances!r} is not allowed; it must be True or False")
+        if self.timeout is not None and not (isinstance(self.timeout, (int, float)) and 0 < self.timeout < math.inf):
+            raise ValueError(f"timeout = {self.timeout!r} s is not allowed; it must be a number > 0")
+        ratio = (self.stop_time - self.start_time) / self.step
+        if not math.isfinite(ratio):
+            raise ValueError(f"step = {self.step!r} s is too small for stop_time - start_time = "
+                             f"{self.stop_time - self.start_time!r} s")
+        # absolute tolerance in steps (a relative one let stop 1e9, step 0.3 end at 999999999.9), but not below
+        # the resolution of the float division itself (1e6 s / 1e-5 s is 99999999999.99998)
+        n = round(ratio)
+        if n < 1 or abs(n - ratio) > max(1e-9, 4 * math.ulp(ratio)):
+            raise ValueError(f"step = {self.step!r} s does not divide stop_time - start_time = "
+                             f"{self.stop_time - self.start_time!r} s into a whole number of steps")
+        return n
+
+
+class SimulationResult(np.ndarray):
+    """The recorded rows (a numpy structured array with a `time` column [s]); `events` lists what the master did
+    besides plain steps (retried steps: time, step, substeps, reason)."""
+
+    def __array_finalize__(self, obj):
+        self.events = getattr(obj, "events", [])
+
+
+class PartialResultError(SimulationError):
+    """A run stopped early; `result` holds every row recorded before the failure."""
+
+    def __init__(self, message: str, result: np.ndarray):
+        super().__init__(message)
+        self.result = result
+
+
+def simulate(system: System, config: SimulationConfig, observers: Sequence[Observer] = ()) -> SimulationResult:
+    """Run `system` and return its recorded variables as a structured array with a `time` column [s].
+
+    SIGINT/SIGTERM (cosim.platform.interrupts) and config.timeout stop the run between macro steps: Interrupted or
+    RunTimeout carries the rows recorded so far."""
+    n_steps = config.steps()
+    reuse = instance_pool.reuse_enabled(config.reuse_instances)  # checks PHD_COSIM_REUSE_INSTANCES before any work
+    algorithm = ALGORITHMS[config.algorithm]()
+    slaves: list[FmuSlave] = []
+    recorder = None
+    with run_flag(config.timeout, _stepping) as stop:
+        try:
+            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse)
+            recorder = Recorder(coupling, names)
+            recorder.sample(config.start_time)
+            retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
+            for slave in slaves:  # noSetFMUStatePriorToCurrentPoint: true only when no rollback can follow
+                slave.no_prior_state = 0 if retry else 1
+
+            def take(n: int, t: float, step: float) -> None:
+                if signals:
+                    signals.apply(t, coupling)
+                algorithm.step(coupling, n, t, step)
+
+            grid, h, every, sample = TimeGrid(config.start_time, config.step), config.step, config.record_every, \
+                recorder.sample
+            plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
+            t_next = grid(0)
+            compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, every, retry)
+            with _progress_bar(config, n_steps) as bar:
+                if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
+                    compiled.run(grid, n_steps, h, bar, observers, PROGRESS_CHUNK, stop,
+                                 stopped=lambda t: _stopped(stop, recorder, t))
+                for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
+                    t, t_next = t_next, grid(n + 1)
+                    if stop.stop:  # a signal or the timeout, seen between macro steps only
+                        _stopped(stop, recorder, t)
+                    if plain:
+                        plain(coupling, n, t, h)
+                    elif retry:
+                        retry.step(take, n, t, h)
+                    else:
+                        take(n, t, h)
+                    if (n + 1) % every == 0:
+                        sample(t_next)
+                    if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
+                        bar.update(PROGRESS_CHUNK + 1)
+                    for observer in observers:
+                        if (n + 1) % observer.every == 0:
+                            observer.function(n + 1, t_next)
+            result = recorder.result().view(SimulationResult)
+            result.events = retry.events if retry else []
+            return result
+        except TerminateRequest as request:  # the model's normal end: the rows so far are the result
+            result = recorder.result().view(SimulationResult)
+            result.events = (retry.events if retry else []) + [request.event()]
+            return result
+        except (ConfigurationError, PartialResultError):
+            raise
+        except SimulationError as error:
+            raise PartialResultError(str(error), _rows_so_far(recorder)) from error
+        finally:
+            slave_module.STEPPING[0] = None
+            for slave in slaves:
+                slave.free()
+
+
+class RunTimeout(PartialResultError):
+    """The run passed SimulationConfig.timeout; `result` holds the rows recorded so far."""
+
+
+def _stopped(stop, recorder: Recorder, t: float) -> None:
+    """Raise Interrupted (a signal) or RunTimeout (the wall-clock limit) at the step boundary t [s]."""
+    if stop.signum is not None:
+        raise Interrupted(stop.signum, _rows_so_far(recorder), t)
+    raise RunTimeout(f"{stop.reason}; stopped at t = {t!r} s", _rows_so_far(recorder))
+
+
+def _stepping() -> str:
+    slave = slave_module.STEPPING[0]
+    return f"component {slave.name!r} was stepping (fmi2DoStep at t = {slave.time!r} s)" if slave else \
+        "no component was stepping"
+
+
+def _rows_so_far(recorder) -> np.ndarray:
+    """The recorded rows for an error report; never raises, so the original cause stays the message."""
+    try:
+        return recorder.result() if recorder else np.empty(0)
+    except Exception:  # noqa: BLE001 - the error being reported matters more
+        return np.empty(0)
+
+
+def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave], reuse: bool = True):
+    """Instantiate every component into `slaves` (so the caller frees them whatever happens), check the system
+    against the FMUs, and initialize: start values and signals at t0, then each instance leaves initialization
+    after the sources its initial outputs depend on. Returns (coupling, signals, recorded names)."""
+    for component in system.components:
+        slaves.append(FmuSlave(component.name, component.fmu, reuse))
+    names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
+                                    if v.causality == "output" and v.type == "Real"]
+    coupling = Coupling(system, slaves, names)
+    for component in system.components:
+        if n_steps % component.step_multiple:
+            raise ConfigurationError(f"component {component.name}: step_multiple = {component.step_multiple} does "
+                                     f"not divide the {n_steps} macro steps")
+    signals = InputSignals(slaves, system.signals, coupling.connected_inputs)
+    for slave, component in zip(slaves, system.components):
+        slave.enter_initialization(t0)
+        slave.set_start_values(component.start_values)
+    signals.apply(t0, coupling)
+    for group in coupling.init_groups:
+        if len(group) > 1 or any(w.source == w.target == group[0] for w in coupling.wires):
+            _solve_initial_loop(coupling, group)
+        for i in group:
+            coupling.pull(i)
+            slaves[i].exit_initialization()
+            coupling.mark_stepped(i)
+    return coupling, signals, names
+
+
+LOOP_RTOL, LOOP_ATOL, LOOP_SWEEPS = 1e-12, 1e-14, 100  # fixed-point iteration of initial loops
+
+
+def _solve_initial_loop(coupling: Coupling, group: list[int]) -> None:
+    """Fixed-point iteration in initialization mode over a strongly connected group of components: set their
+    inputs, get their outputs, until no value changes by more than LOOP_RTOL relative or LOOP_ATOL absolute,
+    at most LOOP_SWEEPS sweeps; SimulationError names the connections of the loop and the last change."""
+    previous = coupling.published_values(group)
+    change = float("nan")
+    for _ in range(LOOP_SWEEPS):
+        for i in group:
+            coupling.pull(i)
+        values = coupling.published_values(group)
+        changes = [abs(a - b) for a, b in zip(values, previous)]
+        if all(d <= max(LOOP_ATOL, LOOP_RTOL * abs(a)) for d, a in zip(changes, values)):
+            return
+        change, previous = max(changes), values
+    raise SimulationError(f"initialization of the loop {coupling.loop_variables(group)} did not converge in "
+                          f"{LOOP_SWEEPS} sweeps (relative {LOOP_RTOL:g}, absolute {LOOP_ATOL:g}): the last sweep "
+                          f"changed a value by {change!r}")
+
+
+PROGRESS_CHUNK = 1023  # update the bar every 1024 steps
+
+
+def _progress_bar(config: SimulationConfig, n_steps: int):
+    """tqdm bar that appears only after a second, only on a terminal, only if config.progress."""
+    from tqdm import tqdm
+
+    return tqdm(total=n_steps, unit="step", delay=1.0, leave=False,
+                disable=not (config.progress and sys.stderr.isatty()))

@@ -1,0 +1,82 @@
+"""FMU files opened once per process: checked (archive limits, model description, co-simulation, a binary for this
+platform), extracted once, and removed at exit."""
+from __future__ import annotations
+
+import atexit
+import os
+import shutil
+import zipfile
+from pathlib import Path
+
+import fmpy
+from fmpy import read_model_description
+
+from cosim.errors import ConfigurationError
+from cosim.platform import instance_pool
+from cosim.platform.interrupts import on_hard_stop
+from cosim.platform.safe_zip import ArchiveError, check_archive_file, extract_archive
+
+_EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (and one loaded binary) per FMU file
+
+
+@atexit.register
+def _remove_extracted() -> None:
+    for folder in list(_EXTRACTED.values()):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+on_hard_stop(_remove_extracted)
+atexit.register(instance_pool.free_pooled_instances)  # runs before _remove_extracted (last registered, first run)
+
+
+_OPENED: dict[tuple, tuple] = {}  # file identity -> (model description, folder): a sweep's runs check and parse once
+
+
+def open_fmu(name: str, fmu_path) -> tuple:
+    """(model description, extracted folder) of an FMU file, checked to be a co-simulation FMU with a binary for
+    this platform; ConfigurationError names the component and what is wrong. A file opened before and unchanged
+    since (same path, inode, size, mtime and ctime) is not checked and parsed again."""
+    path = Path(fmu_path)
+    try:
+        info = os.stat(path)
+        identity = (os.path.realpath(path), info.st_ino, info.st_size, info.st_mtime_ns, info.st_ctime_ns)
+    except OSError:
+        identity = None
+    if identity in _OPENED and os.path.isdir(_OPENED[identity][1]):
+        return _OPENED[identity]
+    opened = _open_fmu(name, path)
+    if identity is not None:
+        _OPENED[identity] = opened
+    return opened
+
+
+def _open_fmu(name: str, path: Path) -> tuple:
+    if not path.is_file():
+        raise ConfigurationError(f"component {name!r}: FMU {path} does not exist")
+    if not zipfile.is_zipfile(path):
+        raise ConfigurationError(f"component {name!r}: {path} is not an FMU (not a zip archive)")
+    try:
+        check_archive_file(path)  # limits and member names, before fmpy reads a byte of it
+    except ArchiveError as error:
+        raise ConfigurationError(f"component {name!r}: {error}") from None
+    try:
+        md = read_model_description(str(path))
+    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
+        raise ConfigurationError(f"component {name!r}: {path.name} has no valid modelDescription.xml: "
+                                 f"{' '.join(str(error).split())}") from None
+    if md.coSimulation is None:
+        raise ConfigurationError(f"component {name!r}: {path.name} is not a co-simulation FMU")
+    with zipfile.ZipFile(path) as archive:
+        platforms = sorted({n.split("/")[1] for n in archive.namelist()
+                            if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")})
+    if fmpy.platform not in platforms:
+        raise ConfigurationError(f"component {name!r}: {path.name} has no binary for {fmpy.platform} (it has: "
+                                 f"{', '.join(platforms) or 'none'})")
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key not in _EXTRACTED or not os.path.isdir(_EXTRACTED[key]):
+        try:
+            _EXTRACTED[key] = extract_archive(path)
+        except ArchiveError as error:  # the file changed since it was checked
+            raise ConfigurationError(f"component {name!r}: {error}") from None
+    return md, _EXTRACTED[key]

@@ -1,0 +1,274 @@
+"""One FMI 2.0 co-simulation instance over fmpy's low-level API, with preallocated value-reference arrays.
+
+Errors become SimulationError naming the component, the FMI function, the status and the simulation time.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+from collections import deque
+from functools import partial
+
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+
+from cosim.errors import ConfigurationError, DiscardError, SimulationError, TerminateRequest
+from cosim.master.fmi.files import open_fmu
+from cosim.platform import instance_pool
+from cosim.platform.fmpy_fast_load import FMU2SlaveFastLoad
+from cosim.platform.fmpy_logging import forget_log, logging_callbacks
+from cosim.platform.pythonfmu_exit import release_at_exit
+from cosim.platform.pythonfmu_guards import ABANDONED, drop_repeated_path, guards_itself, is_pythonfmu
+
+STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+STEPPING: list = [None]  # the slave in (or last in) fmi2DoStep, for the message of a run's timeout
+
+
+class FmuSlave:
+    """Instantiates `fmu_path` as `name`; `reals_out(names)` / `reals_in(names)` give fast batched accessors."""
+
+    def __init__(self, name: str, fmu_path, reuse: bool = True):
+        """reuse: take a pooled instance of the same FMU file and name when there is one, and give this one back
+        to the pool when it is freed healthy (cosim.platform.instance_pool; pythonfmu FMUs only)."""
+        self.name = name
+        self.md, self.unzipped = open_fmu(name, fmu_path)
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
+        self.reuse = self.pythonfmu and instance_pool.reuse_enabled(reuse)
+        self.pool_key = (self.unzipped, self.md.guid, self.md.coSimulation.modelIdentifier, name)
+        self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
+        self.fmu = instance_pool.take(self.pool_key) if self.reuse else None
+        self.reused = self.fmu is not None
+        if self.reused:  # reset when it was given back: as if just instantiated; its messages now come here
+            logging_callbacks(name, self.log)
+        else:
+            self._instantiate(name)
+        self.component = self.fmu.component
+        dll = self.fmu.dll  # hot-path calls go straight to the binary; fmpy's wrappers cost ~2.5 us a call
+        self.raw_get_real, self.raw_set_real, self._raw_do_step = dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep
+        for f in (self.raw_get_real, self.raw_set_real):
+            f.argtypes, f.restype = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
+                                     ctypes.POINTER(fmi2Real)], ctypes.c_int
+        self._raw_do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+        self._raw_do_step.restype = ctypes.c_int
+        self.freed = False
+        self.in_doubt = False     # a call ended in a Python exception: the instance's state is unknown
+        self.initialized = False  # left initialization mode: fmi2Terminate is allowed
+        self.broken = False       # a call returned Error or Fatal: nothing but (perhaps) fmi2FreeInstance
+        self.failure = 0          # the worst status a call returned (3 Error, 4 Fatal)
+        self.terminated = False   # the FMU asked to end the simulation (Discard with fmi2Terminated)
+        self.no_prior_state = 1   # fmi2DoStep's noSetFMUStatePriorToCurrentPoint: 0 while a rollback may follow
+        if self.pythonfmu:
+            release_at_exit(dll)  # defuses pythonfmu 0.7.0's double release at process exit
+        self.time = 0.0
+
+    def _instantiate(self, name: str) -> None:
+        self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
+                                     modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        try:
+            self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
+        except Exception:  # noqa: BLE001 - fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            forget_log(name, self.log)
+            said = "; ".join(" ".join(text.split()) for _, text in self.log)
+            raise ConfigurationError(f"component {name!r}: fmi2Instantiate failed" + (f": {said}" if said else ""))\
+                from None
+        finally:
+            if self.pythonfmu:
+                drop_repeated_path(os.path.join(self.unzipped, "resources"))
+
+    def variable(self, name: str, causality: str | None = None):
+        """The model variable `name`, checked to exist (and to have `causality`)."""
+        if name not in self.variables:
+            raise ConfigurationError(f"component {self.name!r} has no variable {name!r}")
+        v = self.variables[name]
+        if causality and v.causality != causality:
+            raise ConfigurationError(f"{self.name}.{name} has causality {v.causality}, not {causality}")
+        return v
+
+    def _call(self, what: str, function, *args):
+        self.log.clear()
+        try:
+            return function(*args)
+        except FMICallException as error:
+            self.fail(what, error.status)
+        except BaseException:
+            self.in_doubt = True
+            raise
+
+    def fail(self, what: str, status: int):
+        """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
+        self.broken = self.broken or status >= 3
+        self.failure = max(self.failure, status)
+        said = "; ".join(" ".join(text.split()) for level, text in self.log if level >= 1)
+        if status == 2 and what == "fmi2DoStep" and self.asks_to_terminate():
+            self.terminated = True
+            raise TerminateRequest(self.name, self.time, self.last_successful_time(self.time), said)
+        label = STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
+        error = DiscardError if status == 2 else SimulationError
+        raise error(f"{self.name}: {what} returned {label} at t = {self.time!r} s" + (f": {said}" if said else ""))
+
+    def set_start_values(self, values: dict) -> None:
+        for name, value in values.items():
+            v = self.variable(name)
+            if v.type == "Real":
+                self._call(f"fmi2SetReal({name})", self.fmu.setReal, [v.valueReference], [float(value)])
+            elif v.type in ("Integer", "Enumeration"):
+                self._call(f"fmi2SetInteger({name})", self.fmu.setInteger, [v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self._call(f"fmi2SetBoolean({name})", self.fmu.setBoolean, [v.valueReference], [bool(value)])
+            else:
+                raise ConfigurationError(f"{self.name}.{name} is a {v.type}; only numbers can be set")
+
+    def enter_initialization(self, start_time: float) -> None:
+        self.time = start_time
+        self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time)
+        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+        self.initialized = True
+
+    def reals_out(self, names) -> "RealAccess":
+        return RealAccess(self, [self.variable(n).valueReference for n in names], names)
+
+    def reals_in(self, names) -> "RealAccess":
+        return RealAccess(self, [self.variable(n, "input").valueReference for n in names], names)
+
+    def do_step(self, t: float, h: float) -> None:
+        """Step from t by h [s]; `time` is t while the call runs (errors name it) and t + h after it."""
+        self.time = t
+        STEPPING[0] = self
+        status = self._raw_do_step(self.component, t, h, self.no_prior_state)
+        if status > 1:
+            self.fail("fmi2DoStep", status)
+        self.time = t + h
+
+    def asks_to_terminate(self) -> bool:
+        """After a Discard: fmi2GetBooleanStatus(fmi2Terminated), false when the FMU cannot say."""
+        try:
+            return bool(self.fmu.getBooleanStatus(3))  # fmi2Terminated
+        except Exception:  # noqa: BLE001 - FMICallException or a missing function: it did not ask
+            return False
+
+    def last_successful_time(self, default: float) -> float:
+        """fmi2GetRealStatus(fmi2LastSuccessfulTime) [s], or `default` when the FMU cannot say."""
+        try:
+            return float(self.fmu.getRealStatus(2))  # fmi2LastSuccessfulTime
+        except Exception:  # noqa: BLE001
+            return default
+
+    @property
+    def can_save_state(self) -> bool:
+        return bool(self.md.coSimulation.canGetAndSetFMUstate)
+
+    def get_state(self):
+        return self._call("fmi2GetFMUstate", self.fmu.getFMUstate)
+
+    def set_state(self, state) -> None:
+        self._call("fmi2SetFMUstate", self.fmu.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        self._call("fmi2FreeFMUstate", self.fmu.freeFMUstate, state)
+
+    @property
+    def may_be_freed(self) -> bool:
+        """Whether fmi2FreeInstance is safe: always before a failure; after fmi2Error (FMI 2.0 allows freeing) unless
+        the FMU is an unguarded pythonfmu one; after fmi2Fatal (no call at all is allowed) only for FMUs that guard
+        themselves against pythonfmu's double release (this project's, marked in their model description)."""
+        if self.failure < 3 or self.guarded:
+            return True
+        return self.failure == 3 and not self.pythonfmu
+
+    def free(self) -> None:
+        """Terminate (when the FMI state machine allows it) and free the instance, or, when it may be reused
+        (`reuse`, every call returned OK or Warning), reset it and give it to cosim.platform.instance_pool; safe to call
+        twice.
+
+        After Error or Fatal fmi2Terminate is never called. An instance that may not be freed (may_be_freed) is
+        left allocated and kept referenced for the life of the process: pythonfmu 0.7.0 has already released an
+        unguarded slave's Python objects, and freeing it (or calling into it at all) would crash the host."""
+        if self.freed:
+            return
+        self.freed = True
+        forget_log(self.name, self.log)
+        if not self.may_be_freed:
+            ABANDONED.append(self.fmu)
+            return
+        if self.initialized and not self.broken:
+            try:
+                self.fmu.terminate()
+            except FMICallException as error:
+                self.failure = max(self.failure, error.status)  # freeing must still happen; no reuse
+        if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
+            instance_pool.give(self.pool_key, self.fmu)
+        elif self.may_be_freed:
+            self.fmu.freeInstance()
+        else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
+            ABANDONED.append(self.fmu)
+
+    def _reset(self) -> bool:
+        """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
+        reset = self.fmu.dll.fmi2Reset
+        reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
+        status = reset(self.component)
+        if status > 1:
+            self.failure = max(self.failure, status)
+        return status <= 1
+
+
+class RealAccess:
+    """Get or set a fixed list of Real variables of one slave through preallocated ctypes arrays.
+
+    `values` is the ctypes buffer, `bytes` the size of its first n values. The FMI call with all its arguments
+    is bound once (functools.partial), which keeps the per-step cost to the call itself."""
+
+    def __init__(self, slave: FmuSlave, vrs: list, names):
+        self.slave, self.names, self.n = slave, list(names), len(vrs)
+        self.vrs = (fmi2ValueReference * self.n)(*vrs)
+        self.values = (fmi2Real * max(1, self.n))()
+        self.bytes = ctypes.sizeof(fmi2Real) * self.n
+        self._get = partial(slave.raw_get_real, slave.component, self.vrs, self.n, self.values)
+        self._set = partial(slave.raw_set_real, slave.component, self.vrs, self.n, self.values)
+
+    def get(self) -> "ctypes.Array":
+        if self.n:
+            status = self._get()
+            if status > 1:
+                self.slave.fail("fmi2GetReal", status)
+        return self.values
+
+    def set(self, values=None) -> None:
+        """Send `values` (or, when None, what is already in `self.values`) to the FMU."""
+        if self.n:
+            if values is not None:
+                self.values[: self.n] = values
+            status = self._set()
+            if status > 1:
+                self.slave.fail("fmi2SetReal", status)
+
+
+class DiscreteAccess:
+    """Get (or, with write=True, set) a fixed list of Integer or Boolean variables; values as Python ints."""
+
+    def __init__(self, slave: FmuSlave, vrs: list, kind: str, write: bool = False):
+        self.what = f"fmi2{'Set' if write else 'Get'}{kind}"
+        function = getattr(slave.fmu.dll, self.what)
+        function.argtypes = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
+                             ctypes.POINTER(ctypes.c_int)]
+        function.restype = ctypes.c_int
+        self.slave, self.kind, self.n = slave, kind, len(vrs)
+        self.vrs = (fmi2ValueReference * self.n)(*vrs)
+        self.values = (ctypes.c_int * max(1, self.n))()
+        self._call = partial(function, slave.component, self.vrs, self.n, self.values)
+
+    def get(self) -> list[int]:
+        status = self._call()
+        if status > 1:
+            self.slave.fail(self.what, status)
+        return self.values[: self.n]
+
+    def set(self) -> None:
+        """Send what is in `values` to the FMU."""
+        status = self._call()
+        if status > 1:
+            self.slave.fail(self.what, status)

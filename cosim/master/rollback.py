@@ -1,0 +1,53 @@
+"""Retry a discarded macro step: every component's FMU state is saved before each step; when an FMU returns
+fmi2Discard, all are rolled back and the step is taken again as 2, 4, ... substeps, at most `depth` halvings."""
+from __future__ import annotations
+
+from typing import Callable
+
+from cosim.master.coupling import Coupling
+from cosim.errors import ConfigurationError, DiscardError, SimulationError
+from cosim.master.fmi.fmi2_cs import FmuSlave
+
+
+class DiscardRetry:
+    def __init__(self, slaves: list[FmuSlave], coupling: Coupling, depth: int):
+        for slave in slaves:
+            if not slave.can_save_state:
+                raise ConfigurationError(f"discarded steps cannot be retried: component {slave.name!r} cannot get "
+                                         "and set its FMU state (canGetAndSetFMUstate is false)")
+        if any(k != 1 for k in coupling.multiples):
+            raise ConfigurationError("discarded steps cannot be retried in a multi-rate system")
+        self.slaves, self.coupling, self.depth = slaves, coupling, depth
+        self.events: list[dict] = []  # one per retried macro step
+
+    def step(self, take: Callable[[int, float, float], None], n: int, t: float, h: float) -> None:
+        """take(n, t, h) advances every component; on Discard retry it in 2**level equal substeps."""
+        states = [s.get_state() for s in self.slaves]
+        try:
+            try:
+                take(n, t, h)
+                return
+            except DiscardError as error:
+                first = error
+            for level in range(1, self.depth + 1):
+                pieces = 2 ** level
+                self._restore(states)
+                try:
+                    for j in range(pieces):
+                        take(n, t + j * h / pieces, h / pieces)
+                except DiscardError:
+                    continue
+                self.events.append({"event": "retried", "time": t, "step": h, "substeps": pieces,
+                                    "reason": str(first)})
+                return
+            raise SimulationError(f"{first}; still discarded after {self.depth} halvings of the step "
+                                  f"({2 ** self.depth} substeps)")
+        finally:
+            for slave, state in zip(self.slaves, states):
+                if not slave.broken:
+                    slave.free_state(state)
+
+    def _restore(self, states) -> None:
+        for i, (slave, state) in enumerate(zip(self.slaves, states)):
+            slave.set_state(state)
+            self.coupling.mark_stepped(i)

@@ -1,0 +1,145 @@
+"""Start values, signals and recorded names checked against the FMUs' model descriptions before any run.
+
+A start value is allowed on a parameter or an unconnected input, of the variable's type: a finite number for a
+Real, a whole number within the 32-bit range for an Integer, true/false (or 1/0) for a Boolean, inside the declared
+min/max. Each refusal is one line naming where the value came from, component.variable, the value and what is
+allowed; an unknown name lists the close candidates.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from functools import lru_cache
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from cosim.master.system import System, split_name
+
+INT32_MIN, INT32_MAX = -2 ** 31, 2 ** 31 - 1
+SETTABLE = ("parameter", "input")
+
+
+class StartValueError(ValueError):
+    """A start value, signal or recorded name does not fit its FMU; the message is one line."""
+
+
+@lru_cache(maxsize=64)
+def _variables(fmu: str, size: int, mtime: int) -> dict:
+    return {v.name: v for v in read_model_description(fmu, validate=False).modelVariables}
+
+
+def fmu_variables(fmu) -> dict:
+    """name -> fmpy ScalarVariable of the FMU file (cached while the file is unchanged)."""
+    path = Path(fmu).resolve()
+    stat = path.stat()
+    return _variables(str(path), stat.st_size, stat.st_mtime_ns)
+
+
+def did_you_mean(name: str, candidates) -> str:
+    """'; did you mean 'J'?' (close matches from difflib, case-insensitive too), or ''."""
+    candidates = list(candidates)
+    close = difflib.get_close_matches(name, candidates, n=3, cutoff=0.6)
+    lower = {c.lower(): c for c in candidates}
+    if name.lower() in lower and lower[name.lower()] not in close:
+        close.insert(0, lower[name.lower()])
+    return f"; did you mean {' or '.join(repr(c) for c in close[:3])}?" if close else ""
+
+
+def find_variable(variables: dict, component: str, name: str):
+    if name not in variables:
+        raise StartValueError(f"component {component!r} has no variable {name!r}" + did_you_mean(name, variables))
+    return variables[name]
+
+
+def _bounds(v) -> tuple[float | None, float | None]:
+    declared = getattr(v, "declaredType", None)
+    low = v.min if v.min is not None else getattr(declared, "min", None)
+    high = v.max if v.max is not None else getattr(declared, "max", None)
+    return (None if low is None else float(low)), (None if high is None else float(high))
+
+
+def coerce_start_value(component: str, v, value):
+    """`value` as the Python type of variable `v` (float, int or bool), or StartValueError saying why not."""
+    name = f"{component}.{v.name}"
+    if v.causality not in SETTABLE or v.variability == "constant":
+        what = "a constant" if v.variability == "constant" else f"an {v.causality}" if v.causality[0] in "aeiou" \
+            else f"a {v.causality}"
+        raise StartValueError(f"{name} is {what}; only parameters and inputs take start values (found {value!r})")
+    if v.type == "Real":
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise StartValueError(f"{name} = {value!r} is not allowed; it is a Real and needs a finite number")
+        value = float(value)
+    elif v.type in ("Integer", "Enumeration"):
+        integral = isinstance(value, int) or (isinstance(value, float) and math.isfinite(value) and value.is_integer())
+        if isinstance(value, bool) or not integral:
+            raise StartValueError(f"{name} = {value!r} is not allowed; it is an {v.type} and needs a whole number")
+        value = int(value)
+        if not INT32_MIN <= value <= INT32_MAX:
+            raise StartValueError(f"{name} = {value!r} is not allowed; an {v.type} must lie in the 32-bit range "
+                                  f"{INT32_MIN} .. {INT32_MAX}")
+    elif v.type == "Boolean":
+        if not (isinstance(value, bool) or (isinstance(value, (int, float)) and value in (0, 1))):
+            raise StartValueError(f"{name} = {value!r} is not allowed; it is a Boolean and needs true or false")
+        value = bool(value)
+    else:
+        raise StartValueError(f"{name} is a {v.type}; only Real, Integer and Boolean variables can be set here")
+    low, high = _bounds(v)
+    if v.type != "Boolean" and ((low is not None and value < low) or (high is not None and value > high)):
+        allowed = f"{low:g} .. {high:g}" if low is not None and high is not None else \
+            (f">= {low:g}" if low is not None else f"<= {high:g}")
+        raise StartValueError(f"{name} = {value!r} is outside its declared range {allowed}")
+    return value
+
+
+def check_system(system: System, signals_source: str | None = None) -> System:
+    """The system with every start value coerced to its variable's type; StartValueError for the first start value,
+    signal or recorded name that does not fit (unknown, wrong causality or type, out of range, connected input).
+    `signals_source` (a file name) prefixes the messages about signals and recorded names."""
+    from dataclasses import replace
+
+    by_name = {c.name: c for c in system.components}
+    variables = {c.name: fmu_variables(c.fmu) for c in system.components if Path(c.fmu).is_file()}
+    connected = {c.target: c.source for c in system.connections}
+
+    def lookup(qualified: str, what: str):
+        component, variable = split_name(qualified)
+        if component not in by_name:
+            raise StartValueError(f"{what} {qualified}: no component named {component!r}"
+                                  + did_you_mean(component, by_name))
+        if component not in variables:
+            return None  # a missing FMU is reported by the run with its own message
+        try:
+            return find_variable(variables[component], component, variable)
+        except StartValueError as error:
+            raise StartValueError(f"{what} {qualified}: {error}") from None
+
+    components = []
+    for c in system.components:
+        values = {}
+        for name, value in c.start_values.items():
+            v = lookup(f"{c.name}.{name}", "start value for")
+            if v is not None and f"{c.name}.{name}" in connected:
+                raise StartValueError(f"{c.name}.{name} is an input connected to {connected[f'{c.name}.{name}']}; a "
+                                      f"connected input takes no start value (found {value!r})")
+            values[name] = value if v is None else coerce_start_value(c.name, v, value)
+        components.append(replace(c, start_values=values))
+    origin = f"{signals_source}: " if signals_source else ""
+    for target in system.signals:
+        v = lookup(target, f"{origin}signal on")
+        if v is None:
+            continue
+        if v.causality != "input" or v.type != "Real":
+            article = "an" if v.type[0] in "AEIOU" else "a"
+            raise StartValueError(f"{origin}signal on {target}: it is {article} {v.type} {v.causality}; signals "
+                                  "drive Real inputs only")
+        if target in connected:
+            raise StartValueError(f"{origin}signal on {target}: the input is connected to {connected[target]}; an "
+                                  "input takes a connection or a signal, not both")
+    for qualified in system.record:
+        lookup(qualified, f"{origin}recorded variable")
+    return replace(system, components=tuple(components))
+
+
+__all__ = ["StartValueError", "check_system", "coerce_start_value", "did_you_mean", "find_variable",
+           "fmu_variables"]

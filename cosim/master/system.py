@@ -1,0 +1,59 @@
+"""The in-memory description of a co-simulation system: components, connections, what to record.
+
+Names are `component.variable`. The master knows FMUs, variables, connections and time, never what they model.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Component:
+    """One FMU instance: `name` is the instance name, `start_values` maps variable name -> value set before init.
+
+    step_multiple = k makes the component step every k-th macro step with a step of k macro steps (multi-rate).
+    """
+
+    name: str
+    fmu: Path
+    start_values: dict = field(default_factory=dict)
+    step_multiple: int = 1
+
+    def __post_init__(self):
+        object.__setattr__(self, "fmu", Path(os.fspath(self.fmu)))
+        if not self.name or "." in self.name:
+            raise ValueError(f"component name {self.name!r} is not allowed; it must be non-empty and contain no '.'")
+        if not (isinstance(self.step_multiple, int) and self.step_multiple >= 1):
+            raise ValueError(f"component {self.name}: step_multiple = {self.step_multiple!r} is not allowed; "
+                             "it must be an integer >= 1")
+
+
+@dataclass(frozen=True)
+class Connection:
+    """target input := gain * source output + offset, both named `component.variable`."""
+
+    source: str
+    target: str
+    gain: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
+class System:
+    """Components, connections output -> input, external signals on inputs ('comp.input' -> signal, see
+    cosim.master.signals) and the variables to record (empty: every Real output)."""
+
+    components: tuple
+    connections: tuple = ()
+    record: tuple = ()
+    signals: dict = field(default_factory=dict)
+
+
+def split_name(qualified: str) -> tuple[str, str]:
+    """'comp.var.sub' -> ('comp', 'var.sub')."""
+    component, dot, variable = qualified.partition(".")
+    if not dot or not variable:
+        raise ValueError(f"variable name {qualified!r} is not of the form component.variable")
+    return component, variable

@@ -1,0 +1,219 @@
+"""SIGINT and SIGTERM stop a run at the next macro-step boundary; a wall-clock limit does the same.
+
+FMUs built with pythonfmu run in this interpreter, so a KeyboardInterrupt raised by Python's default handler
+usually lands inside an FMU's code and comes back as fmi2Fatal. Here the handlers only set a flag (`StopFlag`)
+that the step loop reads between macro steps; the run then raises `Interrupted` carrying the rows so far. A
+second SIGINT within HARD_STOP_WINDOW seconds stops the process at once (exit 130), even while an FMU is stuck in
+one doStep: a watcher thread reads the signals from the interpreter's wake-up pipe, removes the registered
+temporary files and folders, kills child processes and exits.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import sys
+import threading
+import time
+from contextlib import contextmanager
+from typing import Callable, Iterator
+
+EXIT_CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
+HARD_STOP_WINDOW = 1.0  # [s] a second SIGINT within this time of the first stops at once
+
+
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by SIGINT or SIGTERM at a step boundary; `result` holds the rows recorded so far.
+    A KeyboardInterrupt (not an Exception), so code that handles failed runs lets it through."""
+
+    def __init__(self, signum: int, result=None, time: float | None = None):
+        super().__init__(signum, result, time)
+        self.signum, self.result, self.time = signum, result, time
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_CODES.get(self.signum, 128 + int(self.signum))
+
+    def __str__(self) -> str:
+        name = signal.Signals(self.signum).name
+        return f"interrupted by {name}" + (f" at t = {self.time!r} s" if self.time is not None else "")
+
+
+class StopFlag:
+    """Read by the step loop before each macro step: `stop` turns true when a signal arrives or the run's wall-clock
+    limit passes; `signum` / `reason` say which."""
+
+    __slots__ = ("stop", "signum", "reason", "mirror")
+
+    def __init__(self):
+        self.stop, self.signum, self.reason = False, None, ""
+        self.mirror = None  # an array whose [0] turns 1 with `stop` (the compiled loop reads it every step)
+
+    def request(self, signum: int | None = None, reason: str = "") -> None:
+        if not self.stop:
+            self.signum, self.reason = signum, reason
+            self.stop = True
+            if self.mirror is not None:
+                self.mirror[0] = 1
+
+
+_ACTIVE: set[StopFlag] = set()  # the runs in progress
+_RECEIVED: list[int] = []       # signals received while our handlers were installed (sticky)
+_CLEANUP: list[Callable[[], None]] = []  # run by a hard stop before the process exits
+
+
+def received() -> int | None:
+    """The first SIGINT or SIGTERM received since the handlers were installed, or None."""
+    return _RECEIVED[0] if _RECEIVED else None
+
+
+def _handler(signum, _frame) -> None:
+    _RECEIVED.append(signum)
+    for flag in list(_ACTIVE):
+        flag.request(signum)
+
+
+def hold_signals() -> None:
+    """Record SIGINT and SIGTERM as flags from now on (a program's first line; stop_on_signals takes over)."""
+    for s in EXIT_CODES:
+        signal.signal(s, _handler)
+
+
+def release_signals() -> int | None:
+    """Give SIGINT and SIGTERM back their default behaviour; returns the exit code of a signal already held."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    return EXIT_CODES[_RECEIVED[0]] if _RECEIVED else None
+
+
+def on_hard_stop(function: Callable[[], None]) -> None:
+    """Call `function` (remove a temporary folder, ...) if the process is stopped at once by a second SIGINT."""
+    _CLEANUP.append(function)
+
+
+def remove_on_hard_stop(path) -> Callable[[], None]:
+    """Register removal of a file or folder for a hard stop; returns the registered function (for forget())."""
+    def remove(path=os.fspath(path)):
+        if os.path.isdir(path):
+            shutil.rmtree(path, ignore_errors=True)
+        elif os.path.lexists(path):
+            os.remove(path)
+    on_hard_stop(remove)
+    return remove
+
+
+def forget(function: Callable[[], None]) -> None:
+    if function in _CLEANUP:
+        _CLEANUP.remove(function)
+
+
+_HARD_STOPPING = threading.Event()  # set once a hard stop began: the main thread must not finish first
+
+
+def _hard_stop(code: int) -> None:
+    import multiprocessing
+
+    _HARD_STOPPING.set()
+    for function in list(_CLEANUP):
+        try:
+            function()
+        except Exception:  # noqa: BLE001 - clean up as much as possible, then exit
+            pass
+    for child in multiprocessing.active_children():
+        child.kill()
+    try:
+        os.write(2, b"phd-cosim: interrupted twice: stopped at once\n")
+    finally:
+        os._exit(code)
+
+
+def _watch(read_fd: int) -> None:
+    """Counts SIGINTs from the wake-up pipe (written by the C-level handler even while Python code cannot run)."""
+    last = None
+    while True:
+        try:
+            data = os.read(read_fd, 64)
+        except OSError:
+            return
+        if not data:
+            return
+        for signum in data:
+            if signum != signal.SIGINT:
+                continue
+            now = time.monotonic()
+            if last is not None and now - last <= HARD_STOP_WINDOW:
+                _hard_stop(EXIT_CODES[signal.SIGINT])
+            last = now
+
+
+@contextmanager
+def stop_on_signals(hard_stop: bool = True) -> Iterator[None]:
+    """While active (main thread only), SIGINT and SIGTERM set every running simulation's StopFlag instead of
+    raising; with hard_stop, a second SIGINT within HARD_STOP_WINDOW exits at once."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, _handler) for s in EXIT_CODES}
+    pipe = None
+    if hard_stop:
+        pipe = os.pipe()
+        os.set_blocking(pipe[1], False)
+        old_fd = signal.set_wakeup_fd(pipe[1], warn_on_full_buffer=False)
+        threading.Thread(target=_watch, args=(pipe[0],), name="phd-cosim-hard-stop", daemon=True).start()
+    try:
+        yield
+    finally:
+        if _HARD_STOPPING.is_set():  # the watcher is removing files under our feet and will exit the process
+            time.sleep(60)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if pipe:
+            signal.set_wakeup_fd(old_fd)
+            os.close(pipe[1])  # the watcher reads end-of-file and ends
+
+
+def ignore_interrupts_in_worker() -> None:
+    """Initializer of worker processes: SIGINT is ignored (the parent decides), SIGTERM stops the current run at
+    its next step boundary (the parent sends it to stop the workers)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _handler)
+
+
+@contextmanager
+def run_flag(timeout: float | None = None, stepping: Callable[[], str] | None = None) -> Iterator[StopFlag]:
+    """A StopFlag for one run: set by SIGINT/SIGTERM (also one received before the run began), and after
+    `timeout` seconds [s] of wall-clock time, with the reason naming what `stepping()` says was running."""
+    flag = StopFlag()
+    if _RECEIVED:
+        flag.request(_RECEIVED[0])
+    own_handler = None
+    if (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+        own_handler = signal.signal(signal.SIGINT, _handler)  # library use: Ctrl-C stops at a step boundary too
+    timer = None
+    if timeout is not None:
+        def expire():
+            flag.request(reason=f"the run exceeded its wall-clock limit of {timeout:g} s"
+                                + (f" while {stepping()}" if stepping else ""))
+        timer = threading.Timer(timeout, expire)
+        timer.daemon = True
+        timer.start()
+    _ACTIVE.add(flag)
+    try:
+        yield flag
+    finally:
+        _ACTIVE.discard(flag)
+        if timer:
+            timer.cancel()
+        if own_handler is not None:
+            signal.signal(signal.SIGINT, own_handler)
+            if _RECEIVED and not _installed_by_cli():
+                _RECEIVED.clear()
+
+
+def _installed_by_cli() -> bool:
+    return signal.getsignal(signal.SIGTERM) is _handler
+
+
+__all__ = ["EXIT_CODES", "HARD_STOP_WINDOW", "Interrupted", "StopFlag", "forget", "hold_signals", "ignore_interrupts_in_worker", "release_signals",
+           "on_hard_stop", "received", "remove_on_hard_stop", "run_flag", "stop_on_signals"]
