@@ -1,4 +1,4 @@
-"""Processes that ran pythonfmu FMUs exit normally (no os._exit): cosim.platform.pythonfmu_exit empties each pythonfmu
+"""Processes that ran pythonfmu FMUs exit normally (no os._exit, the command line included): cosim.platform.pythonfmu_exit empties each pythonfmu
 binary's PyState shared_ptr before the C++ static destructors run, so pythonfmu 0.7.0's ELF destructor no longer
 resets a destroyed shared_ptr ("corrupted double-linked list", SIGABRT in about 1 of 8 such processes before).
 valgrind sees the stale access deterministically; with the release switched off it must see it."""
@@ -33,6 +33,22 @@ def command(controller_fmu, plant_fmu, loop: str, release: str = "on") -> list[s
     return [sys.executable, "-c", RUN, str(controller_fmu.path), str(plant_fmu.path), loop, release]
 
 
+@pytest.fixture
+def loop_ssp(controller_fmu, plant_fmu, tmp_path):
+    """The standard loop of the pythonfmu FMUs as an SSP, for runs through the command line."""
+    from cosim import standard_closed_loop, write_ssp
+
+    path = tmp_path / "loop.ssp"
+    write_ssp(standard_closed_loop(controller_fmu.path, plant_fmu.path), path, name="loop")
+    return path
+
+
+def cli_command(ssp, out) -> list[str]:
+    """`phd-cosim simulate` of both pythonfmu FMUs: the program exits through the interpreter's normal exit."""
+    return [sys.executable, "-m", "cosim.cli", "simulate", str(ssp), "--stop-time", "0.3", "--step", "0.001",
+            "--out", str(out), "--quiet"]
+
+
 def environment() -> dict:
     return dict(os.environ, PYTHONPATH=str(ROOT))
 
@@ -53,6 +69,27 @@ def test_processes_with_pythonfmu_in_the_compiled_loop_exit_cleanly(controller_f
                     process.kill()
                     process.wait()
     assert outcomes == [(0, "rows 301", "")] * 12
+
+
+@pytest.mark.slow
+def test_the_command_line_with_pythonfmu_fmus_exits_cleanly(loop_ssp, tmp_path):
+    outcomes = []
+    for round_ in range(6):  # 12 processes, two at a time
+        pair = [subprocess.Popen(cli_command(loop_ssp, tmp_path / f"r{round_}{i}.csv"), cwd=tmp_path,
+                                 env=environment(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                for i in range(2)]
+        try:
+            for process in pair:
+                out, err = process.communicate(timeout=240)
+                outcomes.append((process.returncode, err[-300:]))
+        finally:
+            for process in pair:
+                if process.poll() is None:
+                    process.kill()
+                    process.wait()
+    assert outcomes == [(0, "")] * 12
+    rows = (tmp_path / "r00.csv").read_text().splitlines()
+    assert len(rows) == 302 and rows[0].startswith("time,")  # a header and the 301 grid points
 
 
 def fmu_binary_errors(log: str) -> list[str]:
@@ -83,3 +120,13 @@ def test_exit_touches_no_freed_memory_in_pythonfmu_binaries(controller_fmu, plan
         logs[release] = fmu_binary_errors(log.read_text())
     assert logs["on"] == []
     assert len(logs["off"]) >= 1 and "finalizePythonInterpreter" in logs["off"][0]  # the check is not vacuous
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed (tools/test.sh installs it)")
+def test_the_command_line_touches_no_freed_memory_at_exit(loop_ssp, tmp_path):
+    log = tmp_path / "valgrind-cli.txt"
+    done = subprocess.run(["valgrind", f"--log-file={log}", *cli_command(loop_ssp, tmp_path / "r.csv")],
+                          cwd=tmp_path, env=environment(), capture_output=True, text=True, timeout=400)
+    assert done.returncode == 0, done.stderr[-500:]
+    assert fmu_binary_errors(log.read_text()) == []

@@ -282,24 +282,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
     PHD_COSIM_TRACEBACK=1 to see it).
 
-    As a program (`phd-cosim ...`, argv None) the process ends here: threads are joined and the exit functions
-    run, as at any interpreter exit (temporary folders are removed), then os._exit skips the interpreter's finalization, where pythonfmu 0.7.0's binary releases
-    memory that a static destructor already freed ("corrupted double-linked list", SIGABRT after a successful
-    run with pythonfmu FMUs)."""
+    As a program (`phd-cosim ...`, argv None) the process then exits normally: the exit functions remove the
+    temporary folders and defuse pythonfmu 0.7.0's exit-time double release (cosim.platform.pythonfmu_exit); the
+    output streams are flushed here, so a reader that went away (`| head`) costs no traceback at exit."""
     code = _main(argv)
-    if argv is not None:
-        return code
-    import atexit
-    import threading
+    if argv is None:
+        _flush_or_detach(sys.stdout, sys.stderr)
+    return code
 
-    threading._shutdown()     # what the interpreter's exit does first: join non-daemon threads (process pools)
-    atexit._run_exitfuncs()   # then the exit functions
-    for stream in (sys.stdout, sys.stderr):
+
+def _flush_or_detach(*streams) -> None:
+    """Flush each stream; one whose reader is gone is pointed at /dev/null, so the interpreter's own flush at exit
+    finds nothing to write and prints no 'Exception ignored' line."""
+    for stream in streams:
         try:
             stream.flush()
         except (OSError, ValueError):
-            pass
-    os._exit(code if isinstance(code, int) else EXIT_FAILED)
+            try:
+                os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
+            except (OSError, ValueError):
+                pass
 
 
 def _main(argv: Sequence[str] | None) -> int:
