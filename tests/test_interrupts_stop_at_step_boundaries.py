@@ -6,7 +6,6 @@ import random
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -14,6 +13,7 @@ import numpy as np
 import pytest
 
 from cosim.master.execution import RunTimeout, SimulationConfig, simulate
+from cosim.master.observers import Observer
 from cosim.platform.interrupts import Interrupted
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.formats.ssp import write_ssp
@@ -163,14 +163,18 @@ def test_interrupting_paper_and_run_exits_130_without_warnings(command, tmp_path
 
 def test_a_sigint_in_library_use_raises_interrupted_with_the_rows(controller_fmu, plant_fmu):
     system = standard_closed_loop(controller_fmu.path, plant_fmu.path, {"q_des": 1.0})
-    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.raises(Interrupted) as caught:
-            simulate(system, SimulationConfig(stop_time=1000.0, step=1e-3, progress=False))
-    finally:
-        timer.cancel()
+    sent = []
+
+    def interrupt_once(steps: int, t: float) -> None:  # after 2000 steps, whatever the machine's load
+        if not sent:
+            sent.append(steps)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    with pytest.raises(Interrupted) as caught:
+        simulate(system, SimulationConfig(stop_time=1000.0, step=1e-3, progress=False),
+                 observers=[Observer(2000, interrupt_once)])
     rows = caught.value.result
+    assert sent == [2000] and len(rows) >= 2001
     assert caught.value.exit_code == 130 and 1 < len(rows) < 10 ** 6
     assert np.allclose(np.diff(rows["time"]), 1e-3, rtol=0, atol=1e-9) and np.all(np.isfinite(rows["plant.q"]))
     assert caught.value.time == pytest.approx(rows["time"][-1], abs=1e-12)

@@ -4,10 +4,9 @@ evaluate."""
 from __future__ import annotations
 
 import fnmatch
-import multiprocessing
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 from cosim.checks.catalog import HOST_KINDS, runs_of
@@ -15,6 +14,7 @@ from cosim.checks.evaluate import Verdict, evaluate
 from cosim.checks.execute import Job, run_job
 from cosim.checks.hosts import HOSTS
 from cosim.checks.spec import Expectation, read_expectations, selects
+from cosim.platform.process_pool import run_jobs
 
 
 @dataclass
@@ -150,12 +150,7 @@ def run_checks(checked: list[CheckedScenario], fmus: dict, hosts: tuple = ("mast
                                 f"(other hosts run {list(HOST_KINDS)} scenarios)")
     jobs.sort(key=lambda ij: ij[1].runs is not None)  # whole scenarios first: they take longest
     records: dict = {}
-    if workers <= 1:
-        outcomes = [_timed(job, fmus) for _, job in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(_timed, job, fmus) for _, job in jobs]
-            outcomes = [f.result() for f in futures]
+    outcomes = run_jobs(partial(_timed, fmus=fmus), [job for _, job in jobs], workers)
     for (i, job), (recs, result, seconds) in zip(jobs, outcomes):
         c = checked[i]
         c.seconds += seconds

@@ -3,12 +3,9 @@ results.json, report.md and the figures."""
 from __future__ import annotations
 
 import json
-import multiprocessing
-import os
-import signal
 import sys
 import time
-from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+from functools import partial
 from pathlib import Path
 
 from cosim.experiments.figures import figures_for
@@ -16,7 +13,7 @@ from cosim.experiments.loader import bundled_scenarios
 from cosim.experiments.run import run_scenario
 from cosim.fmus.choose import FMU_KINDS, build_fmus
 from cosim.formats.results import atomic_path
-from cosim.platform.interrupts import Interrupted, ignore_interrupts_in_worker, received
+from cosim.platform.process_pool import run_jobs
 
 ARRAYS = ("traces", "loops", "maps", "figure_files")  # figure data and file names, not written to results.json
 
@@ -47,48 +44,8 @@ def run_all(paths, fmus: dict, workers: int, progress: bool = False, figures_out
     order = sorted(range(len(paths)), key=lambda i: _cost_rank(paths[i].name))
     on_terminal = progress and sys.stderr.isatty()
     with tqdm(total=len(paths), unit="scenario", leave=False, mininterval=0, disable=not on_terminal) as bar:
-        if workers <= 1:
-            results = []
-            for p in paths:
-                results.append(run_and_draw(p, fmus, figures_out))
-                bar.update()
-            return results
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                 initializer=ignore_interrupts_in_worker) as pool:
-            futures = {i: pool.submit(run_and_draw, paths[i], fmus, figures_out) for i in order}
-            while not wait(futures.values(), timeout=0.1, return_when=FIRST_EXCEPTION).not_done == set():
-                bar.update(sum(f.done() for f in futures.values()) - bar.n)
-                if received() is not None:
-                    _stop_workers(pool)
-                    raise Interrupted(received())
-                if any(f.done() and f.exception() is not None for f in futures.values()):
-                    break
-            bar.update(len(paths) - bar.n)
-            return [futures[i].result() for i in range(len(paths))]
-
-
-STOP_WAIT = 30.0  # seconds the workers get to stop their runs and leave after SIGTERM
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and ask each worker (SIGTERM) to stop its run at the next step boundary; the
-    workers then leave normally, removing their temporary folders. A worker still alive after STOP_WAIT seconds
-    is killed: one can block for ever writing a result to the pool, which no longer reads once it shuts down
-    (seen: paper hung after a SIGINT that came while a scenario was sending its result)."""
-    pool.shutdown(wait=False, cancel_futures=True)
-    children = multiprocessing.active_children()
-    for child in children:
-        try:
-            os.kill(child.pid, signal.SIGTERM)
-        except ProcessLookupError:
-            pass
-    deadline = time.monotonic() + STOP_WAIT
-    for child in children:
-        child.join(timeout=max(0.0, deadline - time.monotonic()))
-        if child.is_alive():
-            child.kill()
-            child.join()
-    pool.shutdown(wait=True)
+        return run_jobs(partial(run_and_draw, fmus=fmus, figures_out=figures_out), paths, workers, order,
+                        progress=lambda done: bar.update(done - bar.n))
 
 
 def json_results(results: list[dict]) -> dict:
