@@ -3,7 +3,8 @@ keeps an earlier complete file intact."""
 import numpy as np
 import pytest
 
-from cosim.formats.results import atomic_path, read_csv, write_csv
+from cosim.platform.output_files import atomic_path
+from cosim.formats.results import read_csv, write_csv
 
 
 def table(n):

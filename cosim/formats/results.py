@@ -49,4 +49,4 @@ def write_result(result: np.ndarray, path, metadata: dict) -> Path:
     return write_csv(result, path)
 
 
-__all__ = ["atomic_path", "read_csv", "read_npz", "write_csv", "write_npz", "write_result"]
+__all__ = ["read_csv", "read_npz", "write_csv", "write_npz", "write_result"]

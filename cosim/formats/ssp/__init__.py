@@ -2,7 +2,8 @@
 
 What SSP cannot express (signals, the variables to record) goes to a scenario file beside the archive
 (see cosim.scenario_file)."""
-from cosim.formats.ssp.reader import SspError, read_ssp
+from cosim.formats.ssp.reader import read_ssp
+from cosim.formats.ssp.values import SspError
 from cosim.formats.ssp.writer import write_ssp
 
 __all__ = ["SspError", "read_ssp", "write_ssp"]
