@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
+TEST_FMUS = HERE / "support" / "fmus"  # the sources of the test FMUs
 
 # The native twins' build cache (cosim/fmus/build_cache.py) of this test session, also for the CLI subprocesses:
 # the tests never read or fill the user's own cache.
@@ -21,7 +21,7 @@ _BUILD_CACHE = tempfile.mkdtemp(prefix="phd-cosim-test-build-cache.")
 os.environ["PHD_COSIM_CACHE_DIR"] = _BUILD_CACHE
 atexit.register(shutil.rmtree, _BUILD_CACHE, True)
 
-from fmi_host import Fmu  # noqa: E402
+from tests.support.fmi_host import Fmu  # noqa: E402
 from cosim.fmus.build import PLUMBING, build_controller, build_fmu  # noqa: E402
 from cosim.fmus.native_build import build_controller_native  # noqa: E402
 from cosim.fmus.plant_build import build_plant, build_plant_native  # noqa: E402
@@ -51,7 +51,7 @@ def plant_native_fmu(fmu_dir) -> Fmu:
 
 @pytest.fixture(scope="session")
 def signal_source_fmu(fmu_dir) -> Fmu:
-    return Fmu(build_fmu(HERE / "fmus" / "signal_source_fmu.py", [], fmu_dir))
+    return Fmu(build_fmu(TEST_FMUS / "signal_source_fmu.py", [], fmu_dir))
 
 
 @pytest.fixture(scope="session")
@@ -61,17 +61,18 @@ def plant_fmu(fmu_dir) -> Fmu:
 
 @pytest.fixture(scope="session")
 def gain_fmu(fmu_dir) -> Fmu:
-    return Fmu(build_fmu(HERE / "fmus" / "gain_fmu.py", [], fmu_dir))
+    return Fmu(build_fmu(TEST_FMUS / "gain_fmu.py", [], fmu_dir))
 
 
 @pytest.fixture(scope="session")
 def faulty_fmu(fmu_dir) -> Fmu:
-    return Fmu(build_fmu(HERE / "fmus" / "faulty_fmu.py", [], fmu_dir, private={PLUMBING: "Faulty_fmi2_plumbing"}))
+    return Fmu(build_fmu(TEST_FMUS / "faulty_fmu.py", [], fmu_dir, private={PLUMBING: "Faulty_fmi2_plumbing"}))
 
 
 def compile_c_test_fmu(folder: str, model: str, out: Path) -> Path:
-    """Compile tests/fmus/<folder>/<folder>.c with gcc and zip it with its modelDescription.xml as <model>.fmu."""
-    source = HERE / "fmus" / folder
+    """Compile tests/support/fmus/<folder>/<folder>.c with gcc and zip it with its modelDescription.xml as
+    <model>.fmu."""
+    source = TEST_FMUS / folder
     library = out / f"{model}.so"
     headers = HERE.parent / "fmu_src" / "native" / "common"  # the FMI 2.0 standard headers
     subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-I", str(headers), "-o", str(library),
@@ -85,14 +86,15 @@ def compile_c_test_fmu(folder: str, model: str, out: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def status_fmu(fmu_dir) -> Fmu:
-    """StatusFmu, compiled here from tests/fmus/status_fmu (C): it returns fmi2Error or fmi2Fatal on purpose."""
+    """StatusFmu, compiled here from tests/support/fmus/status_fmu (C): it returns fmi2Error or fmi2Fatal on
+    purpose."""
     return Fmu(compile_c_test_fmu("status_fmu", "StatusFmu", fmu_dir))
 
 
 @pytest.fixture(scope="session")
 def stair_fmu(fmu_dir) -> Fmu:
-    """StairFmu, compiled here from tests/fmus/stair_fmu (C): counts steps, asks to terminate at stop_time, discards
-    long steps without asking to terminate, saves and restores its state."""
+    """StairFmu, compiled here from tests/support/fmus/stair_fmu (C): counts steps, asks to terminate at stop_time,
+    discards long steps without asking to terminate, saves and restores its state."""
     return Fmu(compile_c_test_fmu("stair_fmu", "StairFmu", fmu_dir))
 
 

@@ -18,8 +18,8 @@ from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.formats.ssp import write_ssp
 
 pytestmark = pytest.mark.slow
-ROOT = Path(__file__).resolve().parents[1]
-HERE = Path(__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[2]
+SUPPORT = Path(__file__).resolve().parents[1] / "support"
 
 
 def workflow() -> dict:
@@ -33,7 +33,7 @@ def project(tmp_path_factory, controller_fmu):
     """A user's repository: scenarios/ = examples/ci/ with my_loop.ssp made from a plain pythonfmu plant."""
     root = tmp_path_factory.mktemp("user_repo")
     shutil.copytree(ROOT / "examples" / "ci", root / "scenarios")
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(HERE / "fmus" / "user_plant.py"), "-d",
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(SUPPORT / "fmus" / "user_plant.py"), "-d",
                     str(root)], check=True,
                    capture_output=True)
     system = standard_closed_loop(controller_fmu.path, root / "UserPlant.fmu", ctrl={"law": 1})
@@ -66,6 +66,7 @@ def test_the_workflows_check_command_passes_on_the_examples(project):
     assert any((project / "figures").glob("*.png"))
 
 
+@pytest.mark.hosts
 def test_the_users_ssp_gives_the_same_response_in_every_host(project):
     run = subprocess.run([sys.executable, "-m", "cosim.cli", "check", "scenarios/my_plant_in_ssp.yaml", "--host",
                           "all", "--json", "v.json"], cwd=project, capture_output=True, text=True, timeout=900)

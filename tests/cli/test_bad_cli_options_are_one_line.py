@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bad_input import refused
+from tests.support.bad_input import refused
 from cosim.cli import main
 from cosim.master.execution import SimulationConfig
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from cli_run import build_plain_integrator, cli
+from tests.support.cli_run import build_plain_integrator, cli
 from cosim.formats.results import read_csv
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

@@ -13,9 +13,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from cli_run import make_project
+from tests.support.cli_run import make_project
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PAGES = ["docs/cli.md", "docs/signals-file.md", "docs/system-file.md", "docs/scenario-file.md", "README.md"]
 FENCE = re.compile(r"(?P<before>[^\n]*)\n(?P<indent> *)```(?P<lang>[\w-]*)\n(?P<body>.*?)\n(?P=indent)```", re.S)
 SHELL = ("sh", "bash", "shell")

@@ -3,7 +3,7 @@ system built in Python give identical results; every key is checked."""
 import numpy as np
 import pytest
 
-from cli_run import cli, make_project
+from tests.support.cli_run import cli, make_project
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.formats.results import read_npz
 from cosim.master.signals import Step

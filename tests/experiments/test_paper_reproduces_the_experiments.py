@@ -152,7 +152,7 @@ def test_results_json_keeps_its_contract(paper):
 
 def test_readme_quotes_the_overshoots_of_the_current_code(paper):
     """README's table of T.1-T.3 overshoots is the one this code produces (rounded to 2 decimals)."""
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     rows = {(r["case"], r["controller"]): r for r in paper[1]["step"] if r["case"] != "T.4"}
     for (case, controller) in rows:
         values = [r["overshoot_pct"] for r in paper[1]["step"] if (r["case"], r["controller"]) == (case, controller)]
@@ -187,6 +187,7 @@ def test_design_maps_agree_with_the_bisection_and_the_step_runs(paper):
 
 
 @pytest.mark.slow
+@pytest.mark.gcc
 def test_native_fmus_give_identical_numbers(paper, tmp_path):
     """`paper --fmus native` (the C twins, compiled loop) writes the same results.json, every number equal."""
     run = subprocess.run([sys.executable, "-m", "cosim.cli", "paper", "--fmus", "native", "--out", str(tmp_path)],

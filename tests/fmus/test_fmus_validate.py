@@ -14,6 +14,7 @@ def test_fmpy_validate_finds_no_problem(fixture, request):
 
 
 @pytest.mark.parametrize("fixture", FMUS)
+@pytest.mark.hosts
 def test_fmutool_check_passes(fixture, request):
     fmu = request.getfixturevalue(fixture)
     run = subprocess.run(["fmutool", "-input", str(fmu.path), "-check"], capture_output=True, text=True)

@@ -17,6 +17,8 @@ import cosim.fmus.native_build as native_build
 from cosim.fmus import build_cache
 from cosim.fmus.native_build import build_controller_native
 
+pytestmark = pytest.mark.gcc
+
 
 @pytest.fixture
 def cache(tmp_path, monkeypatch) -> Path:

@@ -19,8 +19,8 @@ from fmpy import simulate_fmu
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.formats.ssp import write_ssp
 from cosim.master.system import Component, Connection, System
-from other_hosts import ecos_run, libcosim_run
-from test_jacobi_agrees_with_ecos_and_libcosim import CTRL, H, LINKS, PLANT, STEPS
+from tests.support.other_hosts import ecos_run, libcosim_run
+from tests.hosts.test_jacobi_agrees_with_ecos_and_libcosim import CTRL, H, LINKS, PLANT, STEPS
 
 PAIRS = [("controller_fmu", "controller_native_fmu"), ("plant_fmu", "plant_native_fmu")]
 
@@ -99,6 +99,7 @@ def test_ecos_and_libcosim_apis_equal_the_master_on_native_fmus(controller_nativ
     assert np.max(np.abs(libcosim - native_master[1:])) < 1e-9
 
 
+@pytest.mark.hosts
 def test_ecos_binary_runs_native_fmus_without_python(controller_native_fmu, plant_native_fmu, native_master,
                                                      tmp_path):
     """No LD_PRELOAD, no PYTHONPATH: nothing of Python is in the process."""
@@ -134,6 +135,7 @@ def test_fmpy_simulate_fmu_gives_identical_results(request, python, native):
     assert results[0].tobytes() == results[1].tobytes()
 
 
+@pytest.mark.gcc
 def test_cli_build_native_writes_both_valid_fmus(tmp_path):
     import sys
 

@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from pe_file import read_pe
-from win64_host import MINGW, compile_hosts, run_binary, script, wine
+from tests.support.pe_file import read_pe
+from tests.support.win64_host import MINGW, compile_hosts, run_binary, script, wine
 
-pytestmark = pytest.mark.skipif(shutil.which(MINGW) is None, reason=f"{MINGW} (gcc-mingw-w64-x86-64) not installed")
+pytestmark = [pytest.mark.skipif(shutil.which(MINGW) is None, reason=f"{MINGW} (gcc-mingw-w64-x86-64) not installed"),
+              pytest.mark.wine, pytest.mark.gcc]
 
 NATIVE = ["controller_native_fmu", "plant_native_fmu"]
 # FMI 2.0 section 2.1 (common) and 4.2 (co-simulation): the functions a co-simulation FMU's binary must export
@@ -82,6 +83,7 @@ def test_the_checks_catch_a_dll_that_needs_mingw_runtime_dlls(tmp_path):
 
 
 @pytest.mark.parametrize("native", NATIVE)
+@pytest.mark.hosts
 def test_fmpy_and_fmutool_accept_the_fmu_with_both_platforms(request, native):
     fmu = request.getfixturevalue(native)
     with zipfile.ZipFile(fmu.path) as archive:

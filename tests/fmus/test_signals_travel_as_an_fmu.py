@@ -16,7 +16,7 @@ from cosim.master.signals import Chirp, Ramp, Sine, Step, Table
 from cosim.formats.ssp import read_ssp
 from cosim.master.system import Component, System
 from cosim.fmus.build import build_signal_source
-from other_hosts import ecos_run
+from tests.support.other_hosts import ecos_run
 
 H, STOP = 1e-3, 2.0
 SIGNALS_FILE = """signals:
@@ -52,6 +52,7 @@ def test_the_exported_ssp_holds_one_signal_source_per_signal(exported, tmp_path)
                                                                     ("signal_plant_tau_dist.y", "plant.tau_dist")}
 
 
+@pytest.mark.hosts
 def test_ecos_runs_the_signals_as_the_master_does_on_jacobi_steps(exported, controller_fmu, plant_fmu):
     master = own_signals(controller_fmu, plant_fmu, "jacobi")
     assert master.max() > 1.1 and abs(master[450]) < 0.1  # the step at 0.5 s moved the arm, not before

@@ -9,7 +9,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bad_input import refused
+from tests.support.bad_input import refused
 from cosim.cli import main
 from cosim.experiments.report import report_markdown
 from cosim.errors import ScenarioError

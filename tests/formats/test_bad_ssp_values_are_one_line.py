@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bad_input import refused
+from tests.support.bad_input import refused
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.formats.ssp import SspError, read_ssp, write_ssp
 

@@ -11,7 +11,7 @@ from cosim.master.signals import Chirp, Step
 from cosim.formats.signals_file import read_signals_file, write_signals_file
 from cosim.formats.ssp import SspError, read_ssp, write_ssp
 from cosim.master.system import Component, Connection, System
-from other_hosts import ecos_run
+from tests.support.other_hosts import ecos_run
 
 CTRL = {"q_des": 1.0, "law": 2, "k": 30.0, "b": 1.83, "wc": 120.0}
 PLANT = {"J": 0.187, "mgl": 0.4, "seed": 5}
@@ -50,6 +50,7 @@ def test_fmpys_reader_validates_and_reads_the_same_structure(system, tmp_path):
         assert b"<ssc:LinearTransformation factor=\"0.8\" offset=\"0.05\"" in archive.read("SystemStructure.ssd")
 
 
+@pytest.mark.hosts
 def test_ecos_runs_the_exported_ssp_and_agrees_with_jacobi(system, tmp_path):
     path = write_ssp(system, tmp_path / "loop.ssp", stop_time=1.0)
     master = simulate(system, SimulationConfig(stop_time=1.0, step=1e-3, algorithm="jacobi"))["plant.q"]

@@ -15,7 +15,7 @@ from cosim.master.execution import SimulationConfig, simulate
 from cosim.experiments.loader import DATA
 from cosim.experiments.step import controllers, step_system
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.hosts]
 
 
 @pytest.fixture(scope="module")

@@ -16,8 +16,9 @@ import pytest
 
 from cosim.formats.ssp import write_ssp
 from cosim.master.system import Component, Connection, System
-from other_hosts import ecos_run, libcosim_run
+from tests.support.other_hosts import ecos_run, libcosim_run
 
+pytestmark = pytest.mark.hosts
 H, STEPS = 1e-3, 400
 SIGNALS = ("q_des", "qd_des", "q", "qd")
 PARAMS = {"law": 1, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05, "wc": 120.0, "tau_max": 40.0}

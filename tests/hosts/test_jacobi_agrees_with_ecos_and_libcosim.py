@@ -11,8 +11,9 @@ import pytest
 
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.master.system import Component, Connection, System
-from other_hosts import ecos_run, libcosim_run
+from tests.support.other_hosts import ecos_run, libcosim_run
 
+pytestmark = pytest.mark.hosts
 H, STEPS = 1e-3, 1500
 CTRL = {"q_des": 1.0, "k": 81.81, "beta": 0.88, "delta": 0.05, "nu": 0.05, "wc": 120.0}
 PLANT = {"J": 0.187, "mgl": 0.5, "enc_res": 1e-4}

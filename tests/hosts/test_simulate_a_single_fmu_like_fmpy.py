@@ -12,7 +12,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from cli_run import build_plain_integrator, cli, fmpy_simulate
+from tests.support.cli_run import build_plain_integrator, cli, fmpy_simulate
 from cosim.formats.results import read_csv, read_npz
 
 H = "0.0009765625"  # 2**-10 s: every t_n and every h_n is exact in floating point

@@ -6,8 +6,9 @@ from cosim.analysis import match_pd, step_metrics
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.formats.ssp import write_ssp
-from other_hosts import ecos_run
+from tests.support.other_hosts import ecos_run
 
+pytestmark = pytest.mark.hosts
 H, STOP = 1e-3, 4.0
 
 

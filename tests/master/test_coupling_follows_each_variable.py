@@ -12,7 +12,7 @@ from cosim.master.execution import SimulationConfig, simulate
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.errors import ConfigurationError
 from cosim.master.system import Component, Connection, System
-from plain_fmus import build_plain_fmu
+from tests.support.plain_fmus import build_plain_fmu
 from cosim.fmus.plant_build import ARM_PLANT
 
 PLAIN_ARM = '''

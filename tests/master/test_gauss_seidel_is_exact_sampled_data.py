@@ -2,7 +2,7 @@
 the state at t_n, held over the step, integrated exactly on the free inertia (a parabola per step)."""
 import numpy as np
 
-from closed_loop import closed_loop
+from tests.support.closed_loop import closed_loop
 from cosim.master.execution import SimulationConfig, simulate
 
 K, BETA, DELTA, NU, J, H = 1288.0835, 0.5658, 0.003, 0.001, 300.0, 1e-3

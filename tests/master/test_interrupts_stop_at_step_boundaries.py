@@ -18,9 +18,9 @@ from cosim.platform.interrupts import Interrupted
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.formats.ssp import write_ssp
 from cosim.master.system import Component, System
-from plain_fmus import build_plain_fmu
+from tests.support.plain_fmus import build_plain_fmu
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 SLOW = '''
 import time

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from closed_loop import closed_loop
+from tests.support.closed_loop import closed_loop
 from cosim.master.execution import PartialResultError, SimulationConfig, simulate
 from cosim.master.fmi.fmi2_cs import FmuSlave
 from cosim.errors import SimulationError

@@ -6,7 +6,7 @@ import pytest
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.errors import ConfigurationError, SimulationError
 from cosim.master.system import Component, Connection, System
-from fmus.signal_source_fmu import signals
+from tests.support.fmus.signal_source_fmu import signals
 
 H = 0.01
 

@@ -4,7 +4,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from closed_loop import closed_loop
+from tests.support.closed_loop import closed_loop
 from cosim.master.execution import SimulationConfig, simulate
 
 

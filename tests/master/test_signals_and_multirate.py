@@ -7,7 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from closed_loop import closed_loop
+from tests.support.closed_loop import closed_loop
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.master.signals import Chirp, Constant, FromCallable, Ramp, Sine, Step, Table, signal_from_dict
 from cosim.master.system import Component, System

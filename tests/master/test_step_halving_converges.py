@@ -1,7 +1,7 @@
 """Halving the macro step changes the T.1 step response at m = 300 kg.m2 by less than 0.5 overshoot points."""
 import pytest
 
-from closed_loop import closed_loop
+from tests.support.closed_loop import closed_loop
 from cosim.analysis.matching import match_pd
 from cosim.master.execution import SimulationConfig, simulate
 

@@ -12,7 +12,7 @@ from cosim.master.execution import SimulationConfig, simulate
 from cosim.formats.results import read_csv
 from cosim.formats.ssp import write_ssp
 from cosim.master.system import Component, Connection, System
-from plain_fmus import build_plain_fmu
+from tests.support.plain_fmus import build_plain_fmu
 
 STOPPING = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real

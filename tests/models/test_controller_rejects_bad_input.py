@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from fmi_host import FMICallException, refused_at_initialization
+from tests.support.fmi_host import FMICallException, refused_at_initialization
 
 FATAL, DISCARD = 4, 2
 BAD = [

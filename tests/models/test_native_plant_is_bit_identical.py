@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from plant_runs import OUTPUTS, run_plant
+from tests.support.plant_runs import OUTPUTS, run_plant
 
 H = 1e-3
 CASES = {

@@ -7,10 +7,11 @@ import math
 
 import pytest
 
-from fmi_host import FMICallException, refused_at_initialization
-from test_controller_rejects_bad_input import BAD as CONTROLLER_BAD
-from test_plant_rejects_bad_input import BAD as PLANT_BAD
+from tests.support.fmi_host import FMICallException, refused_at_initialization
+from tests.models.test_controller_rejects_bad_input import BAD as CONTROLLER_BAD
+from tests.models.test_plant_rejects_bad_input import BAD as PLANT_BAD
 
+pytestmark = pytest.mark.gcc
 ERROR, FATAL, DISCARD = 3, 4, 2
 CASES = [("controller", *row) for row in CONTROLLER_BAD] + [("plant", *row) for row in PLANT_BAD]
 TWINS = {"controller": ("controller_fmu", "controller_native_fmu"), "plant": ("plant_fmu", "plant_native_fmu")}

@@ -1,7 +1,7 @@
 """ArmPlant's encoder: seeded noise, exact quantization levels, backward-difference velocity, ideal when off."""
 import numpy as np
 
-from plant_runs import run_plant
+from tests.support.plant_runs import run_plant
 
 SWING = dict(mgl=2.0, q0=1.0, sea_wn=0.0, sea_delay=0.0)
 

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from plant_runs import run_plant
+from tests.support.plant_runs import run_plant
 
 IDEAL = dict(sea_wn=0.0, sea_delay=0.0)
 

@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from plant_runs import run_plant
+from tests.support.plant_runs import run_plant
 
 ca = pytest.importorskip("casadi")
 pymoca_api = pytest.importorskip("pymoca.backends.casadi.api")
 
-MODEL_FOLDER = Path(__file__).resolve().parents[1] / "plants" / "ArmPlant"
+MODEL_FOLDER = Path(__file__).resolve().parents[2] / "plants" / "ArmPlant"
 H, STEPS = 1e-3, 1500
 PARAMS = dict(J=0.187, mgl=1.2, b_visc=0.02, sea_wn=188.5, sea_zeta=0.7, sea_delay=0.001, q0=0.3, qd0=-0.5)
 

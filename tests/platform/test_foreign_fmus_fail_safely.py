@@ -12,8 +12,8 @@ from cosim.formats.results import read_csv
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.formats.ssp import write_ssp
 from cosim.master.system import Component, Connection, System
-from fmus.signal_source_fmu import signals
-from plain_fmus import build_plain_fmu
+from tests.support.fmus.signal_source_fmu import signals
+from tests.support.plain_fmus import build_plain_fmu
 
 RAISING_PLANT = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 RUN = """
 import sys
@@ -72,6 +72,7 @@ def fmu_binary_errors(log: str) -> list[str]:
 
 
 @pytest.mark.slow
+@pytest.mark.valgrind
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed (tools/test.sh installs it)")
 def test_exit_touches_no_freed_memory_in_pythonfmu_binaries(controller_fmu, plant_fmu, tmp_path):
     logs = {}

@@ -17,8 +17,8 @@ from cosim.master.execution import PartialResultError, SimulationConfig, simulat
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.master.fmi.fmi2_cs import FmuSlave
 from cosim.master.system import Component, System
-from plain_fmus import build_plain_fmu
-from test_foreign_fmus_fail_safely import RAISING_PLANT
+from tests.support.plain_fmus import build_plain_fmu
+from tests.platform.test_foreign_fmus_fail_safely import RAISING_PLANT
 
 RAMP = '''
 import os
@@ -252,7 +252,7 @@ def test_pooled_instances_are_freed_at_interpreter_exit(ramp_fmu, tmp_path, hook
     """Every slave object the pooled instance created is released by the time the process ends (5 runs: 6 objects,
     one per fmi2Instantiate or fmi2Reset); without the exit hook the last one would stay."""
     log = tmp_path / "ramp.log"
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     done = subprocess.run([sys.executable, "-c", textwrap.dedent(EXIT_SCRIPT), str(ramp_fmu), hook],
                           capture_output=True, text=True, timeout=120, cwd=tmp_path,
                           env={**os.environ, "PLAIN_RAMP_LOG": str(log),

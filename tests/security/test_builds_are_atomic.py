@@ -52,6 +52,7 @@ def test_a_build_killed_half_way_leaves_no_truncated_fmu(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.gcc
 def test_concurrent_native_builds_into_one_folder_leave_valid_fmus(tmp_path):
     out = tmp_path / "fmu"
     for _ in range(2):

@@ -40,7 +40,7 @@ def build_plain_integrator(folder: Path) -> Path:
     return folder / "PlainIntegrator.fmu"
 
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def make_project(root: Path, controller_fmu: Path, plant_fmu: Path) -> Path:

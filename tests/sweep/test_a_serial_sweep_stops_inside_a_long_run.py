@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 LONG = {"name": "long", "kind": "sweep", "system": "standard_loop", "fmus": "python",
         "simulation": {"stop_time": 1000.0, "step": 0.001},  # 10^6 macro steps: tens of seconds per run

@@ -18,7 +18,7 @@ import pytest
 
 from cosim.sweep.cluster import WORKERS_PER_CORE
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SWEEP = """\
 kind: sweep
 name: tiny

@@ -18,7 +18,7 @@ from cosim.sweep.expressions import ExpressionError, evaluate, parse_expression
 from cosim.sweep.plan import make_plan
 from cosim.sweep.store import read_results
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 BASE = {
     "name": "values", "kind": "sweep", "system": "standard_loop",

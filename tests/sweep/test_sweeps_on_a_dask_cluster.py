@@ -20,7 +20,7 @@ from cosim.sweep.engine import run_sweep
 from cosim.sweep.store import read_results
 from cosim.master.system import Component, System
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 DETERMINISTIC = ("wall_time_s",)  # the one column that depends on the machine, not on the parameters
 
 LOOP40 = {  # the hardware-like loop of pythonfmu FMUs, PHD and PD, 40 runs of 1 s
@@ -159,6 +159,7 @@ def test_a_cluster_sweep_equals_the_serial_run_bit_for_bit(cluster, loop40, tmp_
     assert pd[-1] > pd[1] + 20
 
 
+@pytest.mark.gcc
 def test_native_fmus_give_the_same_table_on_the_cluster_as_serially(cluster, tmp_path):
     address, _, tmp = cluster
     path = sweep_file(tmp_path, {**LOOP40, "fmus": "native"})
