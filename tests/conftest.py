@@ -98,6 +98,15 @@ def stair_fmu(fmu_dir) -> Fmu:
     return Fmu(compile_c_test_fmu("stair_fmu", "StairFmu", fmu_dir))
 
 
+TWINS = {"python": ("controller_fmu", "plant_fmu"), "native": ("controller_native_fmu", "plant_native_fmu")}
+
+
+@pytest.fixture
+def twin_fmus(request, twin) -> tuple[Fmu, Fmu]:
+    """(controller, plant) of the twin a test is parametrized with: "python" (pythonfmu) or "native" (C, gcc)."""
+    return tuple(request.getfixturevalue(name) for name in TWINS[twin])
+
+
 _EXIT_STATUS = {}
 
 

@@ -1,7 +1,7 @@
 """The native twins are drop-in FMUs: their model descriptions equal the Python FMUs' in every variable and in
 the model structure, they carry their C sources (fmpy compiles them), and they run where Python is not: the
-`ecos` binary with no libpython preloaded, ecos's and libcosim's APIs, and fmpy's simulate_fmu, with the
-master's results."""
+`ecos` binary with no libpython preloaded and fmpy's simulate_fmu, with the master's results (ecos's and
+libcosim's APIs: test_jacobi_agrees_with_ecos_and_libcosim.py, for both twins)."""
 from __future__ import annotations
 
 import csv
@@ -19,7 +19,6 @@ from fmpy import simulate_fmu
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.formats.ssp import write_ssp
 from cosim.master.system import Component, Connection, System
-from tests.support.other_hosts import ecos_run, libcosim_run
 from tests.hosts.test_jacobi_agrees_with_ecos_and_libcosim import CTRL, H, LINKS, PLANT, STEPS
 
 PAIRS = [("controller_fmu", "controller_native_fmu"), ("plant_fmu", "plant_native_fmu")]
@@ -87,16 +86,6 @@ def native_master(controller_native_fmu, plant_native_fmu, controller_fmu, plant
     assert q.max() > 1.2
     assert q.tobytes() == master_q(controller_fmu, plant_fmu).tobytes()
     return q
-
-
-def test_ecos_and_libcosim_apis_equal_the_master_on_native_fmus(controller_native_fmu, plant_native_fmu,
-                                                               native_master):
-    fmus = {"ctrl": controller_native_fmu, "plant": plant_native_fmu}
-    values = {"ctrl": CTRL, "plant": PLANT}
-    ecos = ecos_run("plant.q", STEPS, H, fmus=fmus, connections=LINKS, values=values)
-    libcosim = libcosim_run("plant.q", STEPS, H, fmus=fmus, connections=LINKS, values=values)
-    assert np.max(np.abs(ecos - native_master)) < 1e-9
-    assert np.max(np.abs(libcosim - native_master[1:])) < 1e-9
 
 
 @pytest.mark.hosts

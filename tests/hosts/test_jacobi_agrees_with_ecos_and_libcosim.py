@@ -1,6 +1,6 @@
 """The master's Jacobi results equal ecos's and OSP libcosim's for the same closed loop (values read through
 their APIs, not ecos's 6-decimal CSV): the hardware-like T.4 loop with SEA lag, delay, filter and a quantizing
-encoder, under gravity.
+encoder, under gravity; with the pythonfmu FMUs and with their native twins.
 
 ecos and libcosim set connected inputs once, after every instance has left initialization mode, while the master
 initializes each instance after the sources its initial outputs depend on. The two agree when the plant's initial
@@ -20,8 +20,9 @@ PLANT = {"J": 0.187, "mgl": 0.5, "enc_res": 1e-4}
 LINKS = [("plant.q_meas", "ctrl.q"), ("plant.qd_meas", "ctrl.qd"), ("ctrl.tau", "plant.tau_cmd")]
 
 
-@pytest.fixture(scope="module")
-def master(controller_fmu, plant_fmu):
+@pytest.fixture
+def master(twin_fmus):
+    controller_fmu, plant_fmu = twin_fmus
     components = (Component("ctrl", controller_fmu.path, CTRL), Component("plant", plant_fmu.path, PLANT))
     system = System(components=components,
                     connections=tuple(Connection(a, b) for a, b in LINKS), record=("plant.q",))
@@ -35,10 +36,12 @@ def run_other(run, controller_fmu, plant_fmu):
                values={"ctrl": CTRL, "plant": PLANT})
 
 
-def test_ecos_equals_the_master(controller_fmu, plant_fmu, master):
-    assert np.max(np.abs(run_other(ecos_run, controller_fmu, plant_fmu) - master)) < 1e-9
+@pytest.mark.parametrize("twin", ["python", "native"])
+def test_ecos_equals_the_master(twin_fmus, master):
+    assert np.max(np.abs(run_other(ecos_run, *twin_fmus) - master)) < 1e-9
 
 
-def test_libcosim_equals_the_master(controller_fmu, plant_fmu, master):
+@pytest.mark.parametrize("twin", ["python", "native"])
+def test_libcosim_equals_the_master(twin_fmus, master):
     """libcosim's record starts at t = h."""
-    assert np.max(np.abs(run_other(libcosim_run, controller_fmu, plant_fmu) - master[1:])) < 1e-9
+    assert np.max(np.abs(run_other(libcosim_run, *twin_fmus) - master[1:])) < 1e-9

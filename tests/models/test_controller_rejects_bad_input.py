@@ -1,5 +1,6 @@
 """PHDController.fmu refuses bad parameters and inputs the FMI way: non-OK status, a message naming the variable,
-its value and the allowed range, a host that survives, an instance that can still be freed, new instances that run.
+its value and the allowed range, a host that survives, an instance that can still be freed, new instances that run. The native twin refuses a tunable parameter made bad during the run too (the tests of the
+C twins' other refusals: test_native_twins_refuse_like_python.py).
 """
 import math
 
@@ -7,7 +8,8 @@ import pytest
 
 from tests.support.fmi_host import FMICallException, refused_at_initialization
 
-FATAL, DISCARD = 4, 2
+ERROR, FATAL, DISCARD = 3, 4, 2
+REFUSED_DURING_RUN = {"python": FATAL, "native": ERROR}  # pythonfmu cannot return fmi2Error
 BAD = [
     ("k", -1.0, {}, "k = -1.0 is negative; it must be >= 0"),
     ("beta", 1.0, {}, "beta = 1.0 is outside the allowed range 0 <= beta < 1"),
@@ -44,15 +46,22 @@ def test_bad_parameter_is_refused_at_initialization(controller_fmu, name, value,
     assert ok_run(controller_fmu) == pytest.approx(52.79)
 
 
-def test_tunable_parameter_made_bad_during_the_run_is_refused_at_the_next_step(controller_fmu):
+@pytest.mark.parametrize("twin", ["python", "native"])
+def test_tunable_parameter_made_bad_during_the_run_is_refused_at_the_next_step(twin_fmus, twin):
+    controller_fmu = twin_fmus[0]
     c = controller_fmu.instance("tuned")
     c.initialize(q_des=1.0)
     c.step(0.0, 1e-3)
     c.set(beta=1.5)
     with pytest.raises(FMICallException) as caught:
         c.step(1e-3, 1e-3)
-    assert caught.value.status == FATAL
+    assert caught.value.status == REFUSED_DURING_RUN[twin]
     assert "beta = 1.5 is outside the allowed range 0 <= beta < 1" in c.texts()
+    if twin == "native":  # fmi2Error, not fmi2Fatal: the host may fix it and go on
+        assert "tuned: parameter beta = 1.5 is outside the allowed range 0 <= beta < 1" in c.texts()
+        c.set(beta=0.5)
+        c.step(1e-3, 1e-3)
+        assert c.get("tau") == pytest.approx(52.79)
     c.free()
     assert ok_run(controller_fmu) == pytest.approx(52.79)
 

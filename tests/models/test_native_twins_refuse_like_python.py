@@ -1,6 +1,7 @@
 """The C twins refuse what the Python FMUs refuse, with the same sentence: bad parameters at
-exitInitializationMode (as fmi2Error, which pythonfmu cannot return: it gives fmi2Fatal), bad parameters tuned
-during the run at the next doStep, and non-finite inputs with fmi2Discard plus a request to terminate."""
+exitInitializationMode (as fmi2Error, which pythonfmu cannot return: it gives fmi2Fatal), and non-finite inputs
+with fmi2Discard plus a request to terminate. Bad parameters tuned during the run are refused at the next doStep by
+both twins: test_controller_rejects_bad_input.py."""
 from __future__ import annotations
 
 import math
@@ -56,21 +57,6 @@ def test_non_finite_input_is_discarded_and_asks_to_terminate(request, model, nam
         texts.append(instance.texts())
         instance.free()
     assert f"input {name} = nan is not finite" in texts[1] and texts[1] == texts[0], texts
-
-
-def test_tunable_parameter_made_bad_is_refused_at_the_next_step(controller_native_fmu):
-    c = controller_native_fmu.instance("tuned")
-    c.initialize(q_des=1.0)
-    c.step(0.0, 1e-3)
-    c.set(beta=1.5)
-    with pytest.raises(FMICallException) as caught:
-        c.step(1e-3, 1e-3)
-    assert caught.value.status == ERROR
-    assert "tuned: parameter beta = 1.5 is outside the allowed range 0 <= beta < 1" in c.texts()
-    c.set(beta=0.5)
-    c.step(1e-3, 1e-3)  # the host may fix it and go on
-    assert c.get("tau") == pytest.approx(52.79)
-    c.free()
 
 
 def test_unknown_value_reference_and_wrong_guid_are_refused(controller_native_fmu):
