@@ -8,7 +8,7 @@ SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 # ecos (ecospy) links against oneTBB; gcc builds the C test FMUs and the native twins' linux64 binaries;
 # gcc-mingw-w64-x86-64 their win64 DLLs; valgrind sees pythonfmu's exit-time access to freed memory
-# (tests/test_pythonfmu_processes_exit_cleanly.py)
+# (tests/platform/test_pythonfmu_processes_exit_cleanly.py)
 DEBIAN_PACKAGES="libtbb12 gcc gcc-mingw-w64-x86-64 valgrind"
 WINE_PACKAGES="wine64"  # runs the win64 DLLs in the tests (~100 MB download; without recommends: no GUI stack)
 if ! dpkg -s $DEBIAN_PACKAGES $WINE_PACKAGES >/dev/null 2>&1; then
