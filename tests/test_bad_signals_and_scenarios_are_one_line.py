@@ -16,7 +16,7 @@ from cosim.errors import ScenarioError
 from cosim.experiments.loader import bundled_scenarios, load_scenario
 from cosim.experiments.start_values import check_scenario_start_values
 from cosim.formats.signals_file import read_signals_file
-from cosim.formats.signals_schema import SignalsFileError
+from cosim.formats.signals_file import SignalsFileError
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -25,7 +25,7 @@ def qualify(system: System, name: str, option: str) -> tuple[str, str]:
     if dot and component and variable and option == "--set":
         return component, variable  # cosim.cli.set_option names the unknown component, with a close candidate
     if dot and component and variable:
-        from cosim.master.start_values import did_you_mean
+        from cosim.platform.did_you_mean import did_you_mean
 
         raise ValueError(f"{option}: no component named {component!r}; the system has {sorted(components)}"
                          + did_you_mean(component, components))

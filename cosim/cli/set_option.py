@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Sequence
 
-from cosim.master.start_values import StartValueError, check_system, did_you_mean
+from cosim.master.start_values import StartValueError, check_system
+from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.system import System
 
 BOOLEANS = {"true": True, "false": False}

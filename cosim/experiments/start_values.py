@@ -5,7 +5,8 @@ a dry initialization of each mapping (`beta: 1.0` is inside the declared 0..1 bu
 from __future__ import annotations
 
 from cosim.master.dry_run import InitializationRefused, dry_initialize
-from cosim.master.start_values import StartValueError, coerce_start_value, did_you_mean, fmu_variables
+from cosim.master.start_values import StartValueError, coerce_start_value, fmu_variables
+from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.system import Component, System
 from cosim.errors import ScenarioError
 

@@ -6,10 +6,9 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-import yaml
-
 from cosim.master.system import Component, System
-from cosim.formats.system_file import EXPERIMENT_KEYS, Experiment, SystemFileError, read_system_file
+from cosim.formats.signals_file import signals_file_experiment
+from cosim.formats.system_file import Experiment, read_system_file
 
 DEFAULT_STEPS = 500  # a single FMU without a DefaultExperiment stepSize is run in this many steps
 
@@ -74,20 +73,6 @@ def refuse_an_fmu(path) -> None:
         names = set(archive.namelist())
     if "modelDescription.xml" in names and "SystemStructure.ssd" not in names:
         raise ValueError(f"{path} is an FMU, not an SSP; name it .fmu to simulate it alone")
-
-
-def signals_file_experiment(path) -> Experiment:
-    """The `experiment` mapping of a signals file (keys as in the system file), empty when absent."""
-    path = Path(path)
-    data = yaml.safe_load(path.read_text()) or {}
-    spec = data.get("experiment") or {} if isinstance(data, dict) else {}
-    if not isinstance(spec, dict) or not set(spec) <= EXPERIMENT_KEYS:
-        raise SystemFileError(f"{path}: experiment must be a mapping with keys from {sorted(EXPERIMENT_KEYS)}, "
-                              f"found {spec!r}")
-    for key, value in spec.items():
-        if key != "algorithm" and (isinstance(value, bool) or not isinstance(value, (int, float))):
-            raise SystemFileError(f"{path}: experiment.{key} = {value!r} is not allowed; it must be a number")
-    return Experiment(**spec)
 
 
 def _merge(base: Experiment, override: Experiment) -> Experiment:

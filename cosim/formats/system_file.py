@@ -1,4 +1,4 @@
-"""The system file (`system.yaml`): your own FMUs coupled without writing Python.
+"""The system file (`system.yaml`): your own FMUs coupled without writing Python; its schema and its reader.
 
     # phd-cosim system file
     components:                       # instance name -> FMU (path relative to this file) and start values
@@ -12,63 +12,94 @@
     record: [plant.q, "ctrl.*"]       # optional; glob patterns allowed; default every Real output
     experiment: {start_time: 0.0, stop_time: 2.0, step: 0.001, algorithm: gauss-seidel, output_interval: 0.001}
 
-Every key is checked: an unknown or misspelt one is refused in one line that names the file and the key.
+Every key is checked: an unknown or misspelt one is refused in one line that names the file and the key
+(`KEY = VALUE is not allowed; it must be ...`). Times are in s.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated, ClassVar, Optional, Union
 
 import yaml
+from pydantic import BeforeValidator, Field, PlainValidator
 
+from cosim.formats.experiment_block import Experiment, ExperimentSpec
+from cosim.formats.schema_errors import Wording, validated
+from cosim.formats.schema_types import Integer, Number, Schema, wrong
+from cosim.formats.signals_file import Signal
 from cosim.master.signals import signal_from_dict
 from cosim.master.system import Component, Connection, System
-
-TOP_KEYS = {"components", "connections", "signals", "record", "experiment"}
-COMPONENT_KEYS = {"fmu", "start", "step_multiple"}
-CONNECTION_KEYS = {"from", "to", "gain", "offset"}
-EXPERIMENT_KEYS = {"start_time", "stop_time", "step", "algorithm", "output_interval"}
 
 
 class SystemFileError(ValueError):
     """A system file that cannot be used; the message names the file and the key."""
 
 
-@dataclass(frozen=True)
-class Experiment:
-    """Defaults for a run [s]; None where the file does not say."""
-
-    start_time: float | None = None
-    stop_time: float | None = None
-    step: float | None = None
-    algorithm: str | None = None
-    output_interval: float | None = None
+def _value(key: str, value, allowed: str, choices=None) -> str:
+    if choices:
+        return f"{key} = {value!r} is not known; choose {' or '.join(repr(c) for c in choices)}"
+    if not key:
+        return f"expected {allowed}, found {type(value).__name__} {value!r}"
+    return f"{key} = {value!r} is not allowed; it must be {'a positive number' if allowed == '> 0' else allowed}"
 
 
-def _keys(where: str, data, allowed: set, required: set = frozenset()) -> dict:
-    if not isinstance(data, dict):
-        raise SystemFileError(f"{where}: expected a mapping with the keys {sorted(allowed)}, found "
-                              f"{type(data).__name__} {data!r}")
-    unknown = sorted(set(map(str, data)) - allowed)
-    if unknown:
-        raise SystemFileError(f"{where}: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
-    missing = sorted(required - set(data))
-    if missing:
-        raise SystemFileError(f"{where}: the key {missing[0]!r} is missing")
-    return data
+def _unknown(parent: str, key, allowed) -> str:
+    return f"{parent + ': ' if parent else ''}unknown key {key!r}; allowed: {sorted(map(str, allowed))}"
 
 
-def _number(where: str, value, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value or \
-            (positive and not value > 0):
-        raise SystemFileError(f"{where} = {value!r} is not allowed; it must be a {'positive ' * positive}number")
-    return float(value)
+SYSTEM_WORDING = Wording(value=_value, unknown=_unknown)
 
 
-def _name(where: str, value) -> str:
+def _name(value):
     if not isinstance(value, str) or value.count(".") < 1 or value.startswith("."):
-        raise SystemFileError(f"{where} = {value!r} is not allowed; it must be 'component.variable'")
+        raise wrong("'component.variable'", value)
     return value
+
+
+def _path(value):
+    if not isinstance(value, str):
+        raise wrong("a path", value)
+    return value
+
+
+def _start_value(value):
+    if not isinstance(value, (int, float, str)):  # bool is an int: true/false for a Boolean
+        raise wrong("a number, true/false or a string", value)
+    return value
+
+
+Name = Annotated[str, BeforeValidator(_name)]
+Positive = Annotated[Number, Field(gt=0)]
+StartValue = Annotated[Union[bool, int, float, str], PlainValidator(_start_value)]
+
+
+class _Part(Schema):
+    MISSING: ClassVar[str] = "the key {key!r} is missing"
+
+
+class ComponentSpec(_Part):
+    MAPPING: ClassVar[str] = "a mapping with the keys ['fmu', 'start', 'step_multiple']"
+    fmu: Annotated[str, BeforeValidator(_path)]
+    start: Optional[dict[str, StartValue]] = None
+    step_multiple: Annotated[Integer, Field(ge=1)] = 1
+
+
+class ConnectionSpec(_Part):
+    MAPPING: ClassVar[str] = "a mapping with the keys ['from', 'gain', 'offset', 'to']"
+    source: Name = Field(alias="from")
+    target: Name = Field(alias="to")
+    gain: Number = 1.0
+    offset: Number = 0.0
+
+
+class SystemSpec(_Part):
+    MAPPING: ClassVar[str] = "a mapping with the keys ['components', 'connections', 'experiment', 'record', " \
+                             "'signals']"
+    components: Annotated[dict[str, ComponentSpec], Field(min_length=1)]
+    connections: Optional[list[ConnectionSpec]] = None
+    signals: Optional[dict[Name, Signal]] = None
+    record: Optional[list[str]] = None
+    experiment: Optional[ExperimentSpec] = None
 
 
 def read_system_file(path) -> tuple[System, Experiment]:
@@ -80,62 +111,28 @@ def read_system_file(path) -> tuple[System, Experiment]:
         raise SystemFileError(f"{path}: not valid YAML: {' '.join(str(error).split())}") from None
     except (OSError, UnicodeDecodeError) as error:
         raise SystemFileError(f"{path}: cannot be read: {error}") from None
-    data = _keys(str(path), data, TOP_KEYS, {"components"})
-    components_data = data["components"]
-    if not isinstance(components_data, dict) or not components_data:
-        raise SystemFileError(f"{path}: components must be a non-empty mapping name -> {{fmu: ..., start: ...}}")
+    validated(SystemSpec, data, str(path), SystemFileError, SYSTEM_WORDING)
     components = []
-    for name, spec in components_data.items():
+    for name, spec in data["components"].items():
         where = f"{path}: components.{name}"
-        spec = _keys(where, spec, COMPONENT_KEYS, {"fmu"})
-        if not isinstance(spec["fmu"], str):
-            raise SystemFileError(f"{where}.fmu = {spec['fmu']!r} is not allowed; it must be a path")
         fmu = Path(spec["fmu"])
         fmu = fmu if fmu.is_absolute() else path.parent / fmu
         if not fmu.is_file():
             raise SystemFileError(f"{where}.fmu: {fmu} does not exist")
-        start = spec.get("start") or {}
-        if not isinstance(start, dict):
-            raise SystemFileError(f"{where}.start must be a mapping variable -> value, found {start!r}")
-        for variable, value in start.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-                raise SystemFileError(f"{where}.start.{variable} = {value!r} is not allowed; it must be a number, "
-                                      "true/false or a string")
         try:
-            components.append(Component(str(name), fmu, dict(start), spec.get("step_multiple", 1)))
+            components.append(Component(str(name), fmu, dict(spec.get("start") or {}), spec.get("step_multiple", 1)))
         except ValueError as error:
             raise SystemFileError(f"{where}: {error}") from None
-    connections = []
-    connections_data = data.get("connections") or []
-    if not isinstance(connections_data, list):
-        raise SystemFileError(f"{path}: connections must be a list of {{from: comp.output, to: comp.input}}")
-    for i, spec in enumerate(connections_data):
-        where = f"{path}: connections[{i}]"
-        spec = _keys(where, spec, CONNECTION_KEYS, {"from", "to"})
-        connections.append(Connection(_name(f"{where}.from", spec["from"]), _name(f"{where}.to", spec["to"]),
-                                      _number(f"{where}.gain", spec.get("gain", 1.0)),
-                                      _number(f"{where}.offset", spec.get("offset", 0.0))))
+    connections = [Connection(spec["from"], spec["to"], float(spec.get("gain", 1.0)), float(spec.get("offset", 0.0)))
+                   for spec in data.get("connections") or []]
     signals = {}
-    signals_data = data.get("signals") or {}
-    if not isinstance(signals_data, dict):
-        raise SystemFileError(f"{path}: signals must be a mapping comp.input -> {{kind: ..., ...}}")
-    for target, spec in signals_data.items():
-        where = f"{path}: signals.{target}"
-        if not isinstance(spec, dict):
-            raise SystemFileError(f"{where} must be a mapping with a 'kind'")
+    for target, spec in (data.get("signals") or {}).items():
         try:
-            signals[_name(where, target)] = signal_from_dict(spec, base_dir=path.parent)
+            signals[target] = signal_from_dict(spec, base_dir=path.parent)
         except (ValueError, OSError) as error:
-            raise SystemFileError(f"{where}: {error}") from None
-    record = data.get("record") or []
-    if not isinstance(record, list) or not all(isinstance(r, str) for r in record):
-        raise SystemFileError(f"{path}: record must be a list of 'component.variable' names or patterns")
-    experiment = _keys(f"{path}: experiment", data.get("experiment") or {}, EXPERIMENT_KEYS)
-    numbers = {key: _number(f"{path}: experiment.{key}", value, positive=key in ("step", "output_interval"))
-               for key, value in experiment.items() if key != "algorithm"}
-    algorithm = experiment.get("algorithm")
-    if algorithm is not None and algorithm not in ("gauss-seidel", "jacobi"):
-        raise SystemFileError(f"{path}: experiment.algorithm = {algorithm!r} is not known; choose 'gauss-seidel' "
-                              "or 'jacobi'")
-    return (System(components=tuple(components), connections=tuple(connections), record=tuple(record),
-                   signals=signals), Experiment(algorithm=algorithm, **numbers))
+            raise SystemFileError(f"{path}: signals.{target}: {error}") from None
+    experiment = data.get("experiment") or {}
+    numbers = {key: float(value) for key, value in experiment.items() if key != "algorithm"}
+    return (System(components=tuple(components), connections=tuple(connections), record=tuple(data.get("record")
+                                                                                                or ()),
+                   signals=signals), Experiment(algorithm=experiment.get("algorithm"), **numbers))

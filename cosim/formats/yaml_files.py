@@ -6,8 +6,6 @@ number is needed.
 """
 from __future__ import annotations
 
-import difflib
-import math
 import re
 from pathlib import Path
 
@@ -84,34 +82,3 @@ def load_yaml_file(path, error: type[Exception] = ValueError):
         raise error(f"{path}: not valid YAML: {one_line(problem)}") from None
     except RecursionError:
         raise error(f"{path}: not valid YAML here: nested too deeply") from None
-
-
-def did_you_mean(name, candidates) -> str:
-    close = difflib.get_close_matches(str(name), [str(c) for c in candidates], n=3, cutoff=0.6)
-    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
-
-
-def unknown_keys(data: dict, allowed, where: str) -> str | None:
-    """A message for the first key of `data` not in `allowed` (with close candidates), or None."""
-    for key in data:
-        if key not in allowed:
-            return (f"{where}{key}: unknown key{did_you_mean(key, allowed)} (allowed: "
-                    f"{', '.join(sorted(map(str, allowed)))})")
-    return None
-
-
-def is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def describe(value) -> str:
-    """How a wrong value is quoted in a message: its repr and, for text, that it is text."""
-    text = repr(value)
-    if len(text) > 60:
-        text = text[:57] + "..."
-    return f"{text} (text)" if isinstance(value, str) else f"{text} ({type(value).__name__})" \
-        if isinstance(value, (list, dict)) else text
-
-
-def finite(value) -> bool:
-    return is_number(value) and math.isfinite(value)

@@ -7,7 +7,6 @@ allowed; an unknown name lists the close candidates.
 """
 from __future__ import annotations
 
-import difflib
 import math
 from functools import lru_cache
 from pathlib import Path
@@ -15,6 +14,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from cosim.master.system import System, split_name
+from cosim.platform.did_you_mean import did_you_mean
 
 INT32_MIN, INT32_MAX = -2 ** 31, 2 ** 31 - 1
 SETTABLE = ("parameter", "input")
@@ -34,16 +34,6 @@ def fmu_variables(fmu) -> dict:
     path = Path(fmu).resolve()
     stat = path.stat()
     return _variables(str(path), stat.st_size, stat.st_mtime_ns)
-
-
-def did_you_mean(name: str, candidates) -> str:
-    """'; did you mean 'J'?' (close matches from difflib, case-insensitive too), or ''."""
-    candidates = list(candidates)
-    close = difflib.get_close_matches(name, candidates, n=3, cutoff=0.6)
-    lower = {c.lower(): c for c in candidates}
-    if name.lower() in lower and lower[name.lower()] not in close:
-        close.insert(0, lower[name.lower()])
-    return f"; did you mean {' or '.join(repr(c) for c in close[:3])}?" if close else ""
 
 
 def find_variable(variables: dict, component: str, name: str):
@@ -141,5 +131,5 @@ def check_system(system: System, signals_source: str | None = None) -> System:
     return replace(system, components=tuple(components))
 
 
-__all__ = ["StartValueError", "check_system", "coerce_start_value", "did_you_mean", "find_variable",
+__all__ = ["StartValueError", "check_system", "coerce_start_value", "find_variable",
            "fmu_variables"]

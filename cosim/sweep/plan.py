@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from cosim.fmus.choose import loop_fmus
-from cosim.master.start_values import did_you_mean
+from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.system import System
 from cosim.sweep.expressions import parse_expression, variables
 from cosim.sweep.metrics import recorded_for

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 
-from cosim.master.start_values import StartValueError, coerce_start_value, did_you_mean
+from cosim.master.start_values import StartValueError, coerce_start_value
+from cosim.platform.did_you_mean import did_you_mean
 from cosim.formats.ssp.namespaces import NS
 
 XS_BOOLEAN = {"true": True, "1": True, "false": False, "0": False}
