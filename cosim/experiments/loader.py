@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Callable
 
 from cosim.errors import ScenarioError
-from cosim.experiments.validation import check_scenario
+from cosim.experiments.scenario_file import check_scenario
 from cosim.formats.yaml_files import load_yaml_file
 from cosim.sweep.spec import check_sweep
 

@@ -55,8 +55,9 @@ ALLOWED = {
     "string_type": lambda ctx: "text", "bool_type": lambda ctx: "true or false",
     "greater_than": lambda ctx: f"> {ctx['gt']}", "greater_than_equal": lambda ctx: f">= {ctx['ge']}",
     "less_than": lambda ctx: f"< {ctx['lt']}", "less_than_equal": lambda ctx: f"at most {ctx['le']}",
-    "too_short": lambda ctx: "a non-empty list" if ctx.get("min_length") == 1 else
-    f"a list of at least {ctx.get('min_length')} entries",
+    "too_short": lambda ctx: ("a non-empty mapping" if ctx.get("field_type") == "Dictionary" else "a non-empty list")
+    if ctx.get("min_length") == 1 else f"at least {ctx.get('min_length')} entries",
+    "too_long": lambda ctx: f"at most {ctx.get('max_length')} entries",
     "literal_error": lambda ctx: f"one of {ctx.get('expected')}",
 }
 

@@ -38,9 +38,11 @@ def describe(value) -> str:
         if isinstance(value, (list, dict)) else text
 
 
-def wrong(allowed: str, value) -> PydanticCustomError:
-    """A value of the wrong type or range: the formatter words it as 'KEY: must be ALLOWED, found VALUE'."""
-    return PydanticCustomError("wrong_value", "must be {allowed}", {"allowed": allowed, "value": value})
+def wrong(allowed: str, value, key=None) -> PydanticCustomError:
+    """A value of the wrong type or range: the formatter words it as 'KEY: must be ALLOWED, found VALUE' (key: a
+    sub-key of where it was raised)."""
+    context = {"allowed": allowed, "value": value}
+    return PydanticCustomError("wrong_value", "must be {allowed}", context if key is None else {**context, "key": key})
 
 
 def refused(message: str, key=None) -> PydanticCustomError:
@@ -63,7 +65,9 @@ class Schema(BaseModel):
             raise wrong(cls.MAPPING, data)
         allowed = cls.keys()
         for key in data:
-            if key not in allowed:
+            if not isinstance(key, str):
+                raise refused(f"{describe(key)} is not a key (keys are text)")
+            if key not in allowed and cls.model_config.get("extra") == "forbid":
                 raise PydanticCustomError("unknown_key", "unknown key", {"key": key, "allowed": allowed})
         for name, field in cls.model_fields.items():
             key = field.alias or name
@@ -115,17 +119,12 @@ NonEmptyText = Annotated[str, BeforeValidator(_non_empty_text)]
 Flag = Annotated[bool, BeforeValidator(_flag)]
 
 
-def _numbers_mapping(value):
-    if not isinstance(value, dict):
-        raise wrong("a mapping", value)
-    for key, item in value.items():
-        if not is_number(item):
-            raise PydanticCustomError("wrong_value", "must be {allowed}", {"allowed": "a number", "value": item,
-                                                                           "key": key})
-    return value
+class StartValues(Schema):
+    """FMU variable -> finite number; the names and types are checked against the FMU (cosim.master.start_values).
+    A subclass declares the keys it needs (e.g. a PD case's k and b)."""
 
-
-StartValues = Annotated[dict, BeforeValidator(_numbers_mapping)]  # FMU variable -> number (names: checked with FMUs)
+    model_config = ConfigDict(extra="allow", strict=True, frozen=True)
+    __pydantic_extra__: dict[str, Number]
 
 
 def one_of(choices, allowed: str | None = None):
