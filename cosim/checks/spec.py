@@ -20,12 +20,16 @@ that case's runs) states one or more rules about one metric on the runs `where:`
 """
 from __future__ import annotations
 
-import difflib
-import math
 from dataclasses import dataclass, field
+from typing import Annotated, Optional
+
+from pydantic import Field, PlainValidator, TypeAdapter, model_validator
 
 from cosim.errors import ScenarioError
 from cosim.checks.catalog import HOST_KINDS, METRICS, PREDICTED, runs_of
+from cosim.formats.schema_errors import HOUSE, Wording, validated
+from cosim.formats.schema_types import Flag, Number, Schema, Text, finite, one_of, refused, wrong
+from cosim.platform.did_you_mean import did_you_mean
 
 RUN_RULES = ("bounds", "near", "converged", "hosts_agree", "stable")
 GROUP_RULES = ("spread", "spread_ratio", "monotonic")
@@ -55,12 +59,107 @@ class Expectation:
         return self.rule in GROUP_RULES
 
 
-def _suggest(word: str, allowed) -> str:
-    close = difflib.get_close_matches(str(word), [str(a) for a in allowed], n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+def _suggest(word, allowed) -> str:
+    return did_you_mean(word, allowed, n=1, parenthesized=True)
+
+
+EXPECT_WORDING = Wording(value=HOUSE.value, unknown=lambda parent, key, allowed: (
+    f"{parent + '.' if parent else ''}{key}: is not an expectation key{_suggest(key, allowed)}; allowed: "
+    f"{list(allowed)}"))
+
+
+def _run_reference(value) -> bool:
+    return isinstance(value, dict) and set(value) == {"run"}
+
+
+def _bound(value):
+    """min/max: a number or {run: NAME} (that run's same metric)."""
+    if isinstance(value, dict):
+        if not _run_reference(value):
+            raise refused(f"a run reference is {{run: NAME}}, found {value!r}")
+        return value
+    if not finite(value):
+        raise wrong("a number or {run: NAME}", value)
+    return value
+
+
+def _near(value):
+    """near: a number, 'predicted' (the paper's closed form) or {run: NAME}."""
+    if isinstance(value, str) and value != "predicted":
+        raise refused(f"must be a number, 'predicted' or {{run: NAME}}, found {value!r}"
+                      f"{_suggest(value, ['predicted'])}")
+    if isinstance(value, str) or isinstance(value, dict):
+        return _bound(value) if isinstance(value, dict) else value
+    if not finite(value):
+        raise wrong("a number, 'predicted' or {run: NAME}", value)
+    return value
+
+
+Bound = Annotated[object, PlainValidator(_bound)]
+Positive = Annotated[Number, Field(gt=0)]
+
+
+class Bounds(Schema):
+    """min and/or max, inclusive."""
+
+    MAPPING = "a mapping with min and/or max"
+    min: Number = None
+    max: Number = None
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not {"min", "max"} & self.model_fields_set:
+            raise refused(f"must be a mapping with min and/or max, found {self.model_dump(exclude_unset=True)!r}")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise refused(f"min = {self.min!r} is above max = {self.max!r}")
+        return self
+
+
+class SpreadRatio(Bounds):
+    """The spread of the first controller's runs over the second's, bounded."""
+
+    MAPPING = "{of: [A, B], min/max: number}"
+    of: Annotated[list[Text], Field(min_length=2, max_length=2)]
+
+
+class Entry(Schema):
+    """One `expect:` entry: one metric, the runs `where` selects, one or more rules (see the module)."""
+
+    MAPPING = "an expectation: a mapping of keys"
+    name: Text = None
+    where: Optional[dict[str, object]] = None
+    metric: Text = None
+    min: Bound = None
+    max: Bound = None
+    near: Annotated[object, PlainValidator(_near)] = None
+    tol: Positive = None
+    rtol: Positive = None
+    converged: Positive = None
+    hosts_agree: Positive = None
+    stable: Flag = None
+    spread: Bounds = None
+    spread_ratio: SpreadRatio = None
+    monotonic: one_of(("increasing", "decreasing"), "increasing or decreasing") = None
+    along: Text = None
+
+    @model_validator(mode="after")
+    def _rules_fit_together(self):
+        given = self.model_fields_set
+        if "near" in given and ("tol" in given) == ("rtol" in given):
+            raise refused("needs exactly one of tol (absolute) or rtol (relative)", key="near")
+        if "near" not in given and given & {"tol", "rtol"}:
+            raise refused("belongs to near:, which is missing", key="tol" if "tol" in given else "rtol")
+        if "along" in given and "monotonic" not in given:
+            raise refused("belongs to monotonic:, which is missing", key="along")
+        return self
+
+
+BLOCK = TypeAdapter(Optional[list[Entry]])
 
 
 class _Reader:
+    """The checks of an entry against its scenario's runs (metrics of the kind, run fields and names)."""
+
     def __init__(self, scenario: dict, source: str):
         self.scenario, self.source, self.kind = scenario, source, scenario["kind"]
         self.runs = runs_of(scenario)
@@ -69,135 +168,98 @@ class _Reader:
     def fail(self, key: str, message: str):
         raise ExpectationError(f"{self.source}: {key}: {message}")
 
-    def number(self, value, key: str, positive: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.fail(key, f"must be a finite number, found {value!r}")
-        if positive and value <= 0:
-            self.fail(key, f"must be > 0, found {value!r}")
-        return float(value)
-
-    def reference(self, value, key: str, allow_predicted: bool, metric: str):
+    def reference(self, value, key: str, metric: str):
         """A bound: a number, 'predicted' or {run: NAME}."""
-        if isinstance(value, str):
-            if value != "predicted" or not allow_predicted:
-                allowed = "a number, 'predicted' or {run: NAME}" if allow_predicted else "a number or {run: NAME}"
-                self.fail(key, f"must be {allowed}, found {value!r}{_suggest(value, ['predicted'])}")
+        if value == "predicted":
             if metric not in PREDICTED.get(self.kind, {}):
                 have = sorted(PREDICTED.get(self.kind, {})) or "none"
                 self.fail(key, f"metric {metric!r} of a {self.kind} scenario has no closed-form prediction; "
                                f"'predicted' exists for {have}")
             return "predicted"
         if isinstance(value, dict):
-            if set(value) != {"run"}:
-                self.fail(key, f"a run reference is {{run: NAME}}, found {value!r}")
             if value["run"] not in self.run_names:
                 self.fail(f"{key}.run", f"no run named {value['run']!r}{_suggest(value['run'], self.run_names)}; "
                                         f"the runs are {self.run_names}")
             return {"run": value["run"]}
-        return self.number(value, key)
+        return float(value)
 
     def where(self, value, key: str) -> dict:
-        if value is None:
-            return {}
-        if not isinstance(value, dict):
-            self.fail(key, f"must be a mapping of run fields to values, found {value!r}")
         fields = sorted({f for r in self.runs for f in r.fields})
         selected = {}
-        for name, wanted in value.items():
+        for name, wanted in (value or {}).items():
             if name not in fields:
                 self.fail(f"{key}.{name}", f"is not a field of a {self.kind} run{_suggest(name, fields)}; "
                                            f"the fields are {fields}")
             options = wanted if isinstance(wanted, list) else [wanted]
             present = [r.fields[name] for r in self.runs]
             for option in options:
-                if option not in present:
+                if not _in(option, present):
                     shown = sorted({str(p) for p in present})
                     self.fail(f"{key}.{name}", f"no run has {name} = {option!r}{_suggest(option, shown)}; "
                                                f"found {shown}")
             selected[name] = options
         return selected
 
-    def bounds(self, value, key: str) -> dict:
-        if not isinstance(value, dict) or not value or set(value) - {"min", "max"}:
-            self.fail(key, f"must be a mapping with min and/or max, found {value!r}")
-        out = {b: self.number(value[b], f"{key}.{b}") for b in ("min", "max") if b in value}
-        if "min" in out and "max" in out and out["min"] > out["max"]:
-            self.fail(key, f"min = {out['min']!r} is above max = {out['max']!r}")
-        return out
+    @staticmethod
+    def bounds(value: Bounds) -> dict:
+        return {b: float(getattr(value, b)) for b in ("min", "max") if getattr(value, b) is not None}
 
-    def entry(self, entry, key: str, implied_where: dict) -> list[Expectation]:
-        if not isinstance(entry, dict):
-            self.fail(key, f"an expectation is a mapping of keys, found {entry!r}")
-        for name in entry:
-            if name not in ENTRY_KEYS:
-                self.fail(f"{key}.{name}", f"is not an expectation key{_suggest(name, ENTRY_KEYS)}; "
-                                           f"allowed: {list(ENTRY_KEYS)}")
+    def entry(self, entry: Entry, key: str, implied_where: dict) -> list[Expectation]:
+        given = entry.model_fields_set
         metrics = METRICS[self.kind]
-        metric = entry.get("metric")
-        if metric is not None and (not isinstance(metric, str) or metric not in metrics):
+        metric = entry.metric
+        if metric is not None and metric not in metrics:
             self.fail(f"{key}.metric", f"{metric!r} is not a metric of a {self.kind} scenario"
                                        f"{_suggest(metric, metrics)}; the metrics are {sorted(metrics)}")
-        where = {**implied_where, **self.where(entry.get("where"), f"{key}.where")}
+        where = {**implied_where, **self.where(entry.where, f"{key}.where")}
         if not any(_selects(where, r.fields) for r in self.runs):
-            self.fail(f"{key}.where", f"{entry.get('where')!r} selects no run")
+            self.fail(f"{key}.where", f"{entry.where!r} selects no run")
         rules: list[tuple[str, dict]] = []
-        if "min" in entry or "max" in entry:
-            rules.append(("bounds", {b: self.reference(entry[b], f"{key}.{b}", False, metric)
-                                     for b in ("min", "max") if b in entry}))
-        if "near" in entry:
-            if ("tol" in entry) == ("rtol" in entry):
-                self.fail(f"{key}.near", "needs exactly one of tol (absolute) or rtol (relative)")
-            tolerance = "tol" if "tol" in entry else "rtol"
-            rules.append(("near", {"near": self.reference(entry["near"], f"{key}.near", True, metric),
-                                   tolerance: self.number(entry[tolerance], f"{key}.{tolerance}", positive=True)}))
-        elif "tol" in entry or "rtol" in entry:
-            self.fail(f"{key}.{'tol' if 'tol' in entry else 'rtol'}", "belongs to near:, which is missing")
+        if given & {"min", "max"}:
+            for b in ("min", "max"):
+                if getattr(entry, b) == "predicted":
+                    self.fail(f"{key}.{b}", "must be a number or {run: NAME}, found 'predicted'")
+            rules.append(("bounds", {b: self.reference(getattr(entry, b), f"{key}.{b}", metric)
+                                     for b in ("min", "max") if b in given}))
+        if "near" in given:
+            tolerance = "tol" if "tol" in given else "rtol"
+            rules.append(("near", {"near": self.reference(entry.near, f"{key}.near", metric),
+                                   tolerance: float(getattr(entry, tolerance))}))
         for rule in ("converged", "hosts_agree"):
-            if rule in entry:
-                rules.append((rule, {"tol": self.number(entry[rule], f"{key}.{rule}", positive=True)}))
-        if "hosts_agree" in entry and self.kind not in HOST_KINDS:
+            if rule in given:
+                rules.append((rule, {"tol": float(getattr(entry, rule))}))
+        if "hosts_agree" in given and self.kind not in HOST_KINDS:
             self.fail(f"{key}.hosts_agree", f"other hosts run {list(HOST_KINDS)} scenarios, not {self.kind}")
-        if "stable" in entry:
-            if not isinstance(entry["stable"], bool):
-                self.fail(f"{key}.stable", f"must be true or false, found {entry['stable']!r}")
+        if "stable" in given:
             if self.kind not in ("step", "system"):
                 self.fail(f"{key}.stable", f"applies to step and system runs, not to a {self.kind} scenario")
-            rules.append(("stable", {"stable": entry["stable"]}))
-        if "spread" in entry:
-            rules.append(("spread", self.bounds(entry["spread"], f"{key}.spread")))
-        if "spread_ratio" in entry:
-            rules.append(("spread_ratio", self.spread_ratio(entry["spread_ratio"], f"{key}.spread_ratio", where)))
-        if "monotonic" in entry:
-            if entry["monotonic"] not in ("increasing", "decreasing"):
-                self.fail(f"{key}.monotonic", f"must be increasing or decreasing, found {entry['monotonic']!r}"
-                                              f"{_suggest(entry['monotonic'], ['increasing', 'decreasing'])}")
-            along = entry.get("along", "inertia")
+            rules.append(("stable", {"stable": entry.stable}))
+        if "spread" in given:
+            rules.append(("spread", self.bounds(entry.spread)))
+        if "spread_ratio" in given:
+            controllers = sorted({r.fields.get("controller") for r in self.runs} - {None})
+            of = entry.spread_ratio.of
+            if not all(c in controllers for c in of):
+                self.fail(f"{key}.spread_ratio.of", f"must name two controllers of {controllers}, found {of!r}")
+            rules.append(("spread_ratio", {"of": list(of), **self.bounds(entry.spread_ratio)}))
+        if "monotonic" in given:
+            along = entry.along or "inertia"
             numeric = sorted({f for r in self.runs for f, v in r.fields.items() if isinstance(v, float)})
             if along not in numeric:
                 self.fail(f"{key}.along", f"must be a numeric run field {numeric}, found {along!r}")
-            rules.append(("monotonic", {"direction": entry["monotonic"], "along": along}))
-        elif "along" in entry:
-            self.fail(f"{key}.along", "belongs to monotonic:, which is missing")
+            rules.append(("monotonic", {"direction": entry.monotonic, "along": along}))
         if not rules:
             self.fail(key, "states no rule: give min/max, near, converged, hosts_agree, stable, spread, "
                            "spread_ratio or monotonic")
         if metric is None and any(rule not in ("stable", "hosts_agree") for rule, _ in rules):
             self.fail(f"{key}.metric", f"is missing; the metrics of a {self.kind} scenario are {sorted(metrics)}")
-        label = entry.get("name")
-        if label is not None and not isinstance(label, str):
-            self.fail(f"{key}.name", f"must be a string, found {label!r}")
-        return [Expectation(self.scenario["name"], self.source, key, label or _describe(rule, metric, params),
+        return [Expectation(self.scenario["name"], self.source, key, entry.name or _describe(rule, metric, params),
                             rule, metric, where, params) for rule, params in rules]
 
-    def spread_ratio(self, value, key: str, where: dict) -> dict:
-        if not isinstance(value, dict) or "of" not in value or set(value) - {"of", "min", "max"}:
-            self.fail(key, f"must be {{of: [A, B], min/max: number}}, found {value!r}")
-        of = value["of"]
-        controllers = sorted({r.fields.get("controller") for r in self.runs} - {None})
-        if not (isinstance(of, list) and len(of) == 2 and all(c in controllers for c in of)):
-            self.fail(f"{key}.of", f"must name two controllers of {controllers}, found {of!r}")
-        out = self.bounds({k: v for k, v in value.items() if k != "of"}, key)
-        return {"of": list(of), **out}
+
+def _in(option, present: list) -> bool:
+    """`option` equals a run's field (a list or mapping where a value belongs equals none)."""
+    return any(type(option) is type(p) or (finite(option) and finite(p)) for p in present if option == p)
 
 
 def _describe(rule: str, metric: str | None, params: dict) -> str:
@@ -236,11 +298,9 @@ def read_expectations(scenario: dict, source: str) -> list[Expectation]:
                    for i, case in enumerate(scenario["cases"]) if isinstance(case, dict)]
     out = []
     for key, block, implied in blocks:
-        if block is None:
-            continue
-        if not isinstance(block, list):
+        if block is not None and not isinstance(block, list):
             reader.fail(key, f"must be a list of expectations, found {type(block).__name__}")
-        for i, entry in enumerate(block):
+        for i, entry in enumerate(validated(BLOCK, block, source, ExpectationError, EXPECT_WORDING, at=key) or ()):
             out.extend(reader.entry(entry, f"{key}[{i}]", implied))
     return out
 

@@ -67,10 +67,11 @@ def _order(error: dict) -> int:
     return 0 if error["type"] in ("unknown_key", "extra_forbidden") else 1
 
 
-def first_problem(error: ValidationError, wording: Wording = HOUSE) -> str:
-    """The first problem of `error` as one line (without the file name)."""
+def first_problem(error: ValidationError, wording: Wording = HOUSE, at: str = "") -> str:
+    """The first problem of `error` as one line (without the file name); `at`: the key path of what was validated
+    inside its file (e.g. 'cases[0].expect')."""
     problem = sorted(error.errors(include_url=False), key=_order)[0]
-    kind, loc, ctx = problem["type"], problem["loc"], problem.get("ctx") or {}
+    kind, loc, ctx = problem["type"], ((at,) if at else ()) + tuple(problem["loc"]), problem.get("ctx") or {}
     if kind == "unknown_key":
         return wording.unknown(key_path(loc), ctx["key"], ctx["allowed"])
     if kind == "extra_forbidden":
@@ -92,10 +93,11 @@ def first_problem(error: ValidationError, wording: Wording = HOUSE) -> str:
     return f"{key}: {message}" if key else message
 
 
-def validated(model, data, source: str, error_type: type[Exception], wording: Wording = HOUSE, context=None):
+def validated(model, data, source: str, error_type: type[Exception], wording: Wording = HOUSE, context=None,
+              at: str = ""):
     """model.model_validate(data), or error_type('SOURCE: first problem') in one line."""
     validate = getattr(model, "model_validate", None) or model.validate_python  # a model or a TypeAdapter
     try:
         return validate(data, context=context)
     except ValidationError as error:
-        raise error_type(f"{source}: {first_problem(error, wording)}") from None
+        raise error_type(f"{source}: {first_problem(error, wording, at)}") from None
