@@ -11,6 +11,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -20,6 +21,13 @@ sys.path.insert(0, str(HERE))
 _BUILD_CACHE = tempfile.mkdtemp(prefix="phd-cosim-test-build-cache.")
 os.environ["PHD_COSIM_CACHE_DIR"] = _BUILD_CACHE
 atexit.register(shutil.rmtree, _BUILD_CACHE, True)
+
+# Hypothesis: "ci" (the default) draws the same examples on every run; HYPOTHESIS_PROFILE=long draws many new ones
+settings.register_profile("ci", derandomize=True, max_examples=100, deadline=None,
+                          suppress_health_check=[HealthCheck.function_scoped_fixture])
+settings.register_profile("long", derandomize=False, max_examples=3000, deadline=None,
+                          suppress_health_check=[HealthCheck.function_scoped_fixture])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 from fmi_host import Fmu  # noqa: E402
 from cosim.fmus.build import PLUMBING, build_controller, build_fmu  # noqa: E402

@@ -25,7 +25,7 @@ from pydantic import BeforeValidator, Field, PlainValidator
 
 from cosim.formats.experiment_block import Experiment, ExperimentSpec
 from cosim.formats.schema_errors import Wording, validated
-from cosim.formats.schema_types import Integer, Number, Schema, wrong
+from cosim.formats.schema_types import Integer, Number, Schema, finite, wrong
 from cosim.formats.signals_file import Signal
 from cosim.master.signals import signal_from_dict
 from cosim.master.system import Component, Connection, System
@@ -63,7 +63,8 @@ def _path(value):
 
 
 def _start_value(value):
-    if not isinstance(value, (int, float, str)):  # bool is an int: true/false for a Boolean
+    """A number (finite: the FMU's variable takes a float or a 32-bit int), true/false or a string."""
+    if not (isinstance(value, (bool, str)) or finite(value)):
         raise wrong("a number, true/false or a string", value)
     return value
 
