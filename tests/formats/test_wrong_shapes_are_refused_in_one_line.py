@@ -68,17 +68,18 @@ def replaced(data, path, value):
     return data
 
 
-def wrong_shapes(original, nullable: bool) -> list:
+def wrong_shapes(original, nullable: bool, list_or_mapping: bool = False) -> list:
     """The SHAPES that are not the shape of `original`: a number's place takes no text, list, mapping, null,
-    boolean or NaN (nor a huge number where a float stands: where an int stands, a count is bounded instead)."""
+    boolean or NaN (nor a huge number where a float stands: where an int stands, a count is bounded instead).
+    nullable: null means 'none' here; list_or_mapping: both are shapes of the value here (a sweep's axis)."""
     same = {bool: (BOOLEAN,), str: (TEXT,), list: (LIST,), dict: (MAPPING,), int: (HUGE,), float: ()}
     kind = type(original)
     shapes = [s for s in SHAPES if not any(s is t for t in same.get(kind, ()))]
-    return [s for s in shapes if not (s is None and nullable)]
+    return [s for s in shapes if not (s is None and nullable) and not (list_or_mapping and s in (LIST, MAPPING))]
 
 
-def is_nullable(path, patterns) -> bool:
-    """Keys where null means 'none' (an empty section): `*` matches any key or index."""
+def matches(path, patterns) -> bool:
+    """Does the key path match one of the patterns? `*` matches any key or index."""
     return any(len(p) == len(path) and all(a == "*" or a == b for a, b in zip(p, path)) for p in patterns)
 
 
@@ -90,10 +91,16 @@ def assert_refused(capsys, argv, path: Path) -> None:
     assert err.count("\n") == 1 and "Traceback" not in err and str(path) in err, err
 
 
+# a grid or zip axis is a list or {values|linspace|logspace: ...}; a sampled range [low, high] or {from, to, log}
+LIST_OR_MAPPING = [("parameters", "grid", "*"), ("parameters", "zip", "*"), ("parameters", "random", "ranges", "*"),
+                   ("parameters", "lhs", "ranges", "*")]
+
+
 def mutation(data, document, nullable=()):
-    """(path, wrong value) drawn over every key path of `document`."""
+    """(path, wrong value) drawn over every key path of `document`; nullable: the key paths where null means
+    'none'."""
     path = data.draw(st.sampled_from(list(paths(document))), label="path")
-    shapes = wrong_shapes(get(document, path), is_nullable(path, nullable))
+    shapes = wrong_shapes(get(document, path), matches(path, nullable), matches(path, LIST_OR_MAPPING))
     return path, data.draw(st.sampled_from(shapes), label="value")
 
 
@@ -161,7 +168,7 @@ SIGNALS = {"signals": {"plant.tau_dist": {"kind": "chirp", "amplitude": 1.0, "om
 
 @given(data=st.data())
 def test_a_signals_file_with_a_wrong_shape_anywhere_is_refused(loop, tmp_path, capsys, data):
-    path, value = mutation(data, SIGNALS, [("signals",), ("record",), ("experiment",)])
+    path, value = mutation(data, SIGNALS, [(), ("signals",), ("record",), ("experiment",)])  # () an empty file
     target = write(tmp_path / "s.yaml", replaced(SIGNALS, path, value))
     assert_refused(capsys, ["simulate", loop, "--signals", target, "--out", tmp_path / "r.csv"], target)
 
@@ -199,3 +206,5 @@ def test_wrong_shapes_leave_out_only_the_shape_in_place():
     assert wrong_shapes(3, False) == [LIST, MAPPING, NULL, BOOLEAN, TEXT, SHAPES[-1]]
     assert NULL not in wrong_shapes({"a": 1}, True) and MAPPING not in wrong_shapes({"a": 1}, False)
     assert TEXT not in wrong_shapes("gauss-seidel", False) and BOOLEAN not in wrong_shapes(False, False)
+    assert wrong_shapes({"linspace": {}}, False, list_or_mapping=True) == [NULL, BOOLEAN, TEXT, HUGE, SHAPES[-1]]
+    assert matches(("parameters", "grid", "plant.J"), LIST_OR_MAPPING) and not matches(("parameters",), LIST_OR_MAPPING)
