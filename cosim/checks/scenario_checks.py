@@ -3,15 +3,15 @@ and the schema of `kind: system` (an SSP whose step response is measured)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal, Optional
+from typing import Annotated, Literal
 
-from pydantic import BeforeValidator, Field, model_validator
+from pydantic import BeforeValidator, model_validator
 
 from cosim.errors import ScenarioError
 from cosim.experiments.loader import ScenarioKind, register_file_check, register_kind
 from cosim.experiments.scenario_file import Simulation, _Scenario
 from cosim.formats.schema_errors import validated
-from cosim.formats.schema_types import Number, Schema, refused, wrong
+from cosim.formats.schema_types import Number, Schema, wrong
 from cosim.formats.signals_file import Signal, qualified
 from cosim.checks.spec import read_expectations
 

@@ -4,7 +4,7 @@ in rad/s unless a key says Hz. The start-value mappings (plant, controller, case
 variables: their names and types are checked against the FMUs (cosim.experiments.start_values)."""
 from __future__ import annotations
 
-from typing import Annotated, ClassVar, Literal, Optional
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, PlainValidator, model_validator
 

@@ -32,6 +32,3 @@ class ExperimentSpec(Schema):
     step: Annotated[Number, Field(gt=0)] = None
     algorithm: one_of(ALGORITHM_NAMES) = None
     output_interval: Annotated[Number, Field(gt=0)] = None
-
-    def defaults(self) -> Experiment:
-        return Experiment(**self.model_dump(exclude_unset=True))
