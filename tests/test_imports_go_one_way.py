@@ -79,12 +79,9 @@ def test_an_import_inside_a_function_that_goes_up_breaks_the_contract(tmp_path):
         done.stdout[-2000:]
 
 
-def test_no_module_imports_another_round_a_cycle():
-    sys.path.insert(0, str(ROOT))
-    try:
-        assert import_cycles(*PACKAGES) == []
-    finally:
-        sys.path.remove(str(ROOT))
+def test_no_module_imports_another_round_a_cycle(monkeypatch):
+    monkeypatch.syspath_prepend(str(ROOT))
+    assert import_cycles(*PACKAGES) == []
 
 
 def test_a_cycle_held_together_by_an_import_inside_a_function_is_found(tmp_path, monkeypatch):
