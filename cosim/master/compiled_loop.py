@@ -1,6 +1,7 @@
-"""The master's macro-step loop compiled with numba: the same FMI calls as the Python loop, in the same order, with
-the same lazy reads of published outputs, made straight through the FMUs' fmi2GetReal / fmi2SetReal / fmi2DoStep
-function pointers, for native and pythonfmu FMUs alike. Results equal the Python loop's bit for bit.
+"""The master's macro-step loop compiled with numba: the same calls into the components as the Python loop, in the
+same order, with the same lazy reads of published outputs, made straight through the C functions each component
+offers (FmuInstance.native_calls, cosim.master.fmu_interface: for FMI 2.0 its get-Real, set-Real and do-step
+functions), for native and pythonfmu FMUs alike. Results equal the Python loop's bit for bit.
 
 Why numba and not a C loop compiled at run time: numba comes from the package registry as a wheel (no compiler
 needed on the user's machine), calls a function pointer in ~10 ns, and caches the compiled loop on disk; a C loop
@@ -8,23 +9,23 @@ would need gcc on every machine that runs a simulation.
 
 The run is cut into chunks (from 1024 steps, growing while a chunk takes under CHUNK_SECONDS / 2, ending where an
 observer is due): signals are evaluated for a chunk's grid points before it (cosim.master.signal_arrays: the floats the
-Python loop's scalar calls give), the progress bar and observers get control between chunks, and a signal or the
-timeout stops the run before the next step (the kernel reads StopFlag.mirror). What the compiled loop does not do
-(Integer/Boolean connections or recorded variables, discard retries, other algorithms) is left to the Python
-loop: `unsupported()` says why.
+Python loop's scalar calls give), the observers (the progress bar, the user's) get control between chunks, and a
+signal or the timeout stops the run before the next step (the kernel reads StopFlag.mirror). What the compiled
+loop does not do (Integer/Boolean connections or recorded variables, discard retries, other algorithms,
+components without native calls) is left to the Python loop: `unsupported()` says why.
 """
 from __future__ import annotations
 
-import ctypes
 import time
 from typing import Callable, Sequence
 
 import numpy as np
 
 from cosim.errors import SimulationError
+from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
+                                          GET_FAILED, OK_CODE, SET_FAILED, SIGNAL_SET_FAILED, STEP_FAILED, STOPPED,
+                                          KernelArrays, new_error_array)
 from cosim.master.signal_arrays import signal_on_grid
-
-OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED, STOPPED = range(7)
 
 
 def numba_available() -> bool:
@@ -60,6 +61,9 @@ def unsupported(coupling, algorithm, retry) -> str:
         return "Integer/Boolean connections need the Python loop"
     if any(i is None for i, _ in coupling.record_slots):
         return "recorded Integer/Boolean variables need the Python loop"
+    for slave in coupling.slaves:
+        if slave.native_calls() is None:
+            return f"component {slave.name!r} offers no native calls ({type(slave).__name__})"
     if not numba_available():
         return "numba is not installed"
     return ""
@@ -67,6 +71,7 @@ def unsupported(coupling, algorithm, retry) -> str:
 
 LOOPS = ("auto", "python", "compiled")
 CHUNK_SECONDS = 0.05  # aim: the bar, interrupts and the timeout get control about this often [s]
+FIRST_CHUNK = 1024    # steps of the first chunk
 MAX_CHUNK = 2 ** 20   # steps per chunk at most (the chunk's signal values and rows are held in memory)
 
 
@@ -81,12 +86,9 @@ def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry)
     return None if reason else CompiledLoop(coupling, algorithm, signals, recorder, every)
 
 
-def _address(function) -> int:
-    return ctypes.cast(function, ctypes.c_void_p).value
-
-
 class CompiledLoop:
-    """The arrays one run's compiled loop works on, built once from the Coupling, the signals and the recorder."""
+    """The arrays one run's compiled loop works on (KernelArrays), built once from the Coupling, the signals and
+    the recorder."""
 
     def __init__(self, coupling, algorithm, signals, recorder, every: int):
         from cosim.master.algorithms import Jacobi
@@ -94,107 +96,101 @@ class CompiledLoop:
         self.coupling, self.signals, self.recorder, self.every = coupling, signals, recorder, every
         slaves = coupling.slaves
         n = len(slaves)
-        self.jacobi = isinstance(algorithm, Jacobi)
-        self.comps = np.array([getattr(s.component, "value", s.component) or 0 for s in slaves], dtype=np.int64)
-        self.get_fn = np.array([_address(s.raw_get_real) for s in slaves], dtype=np.int64)
-        self.set_fn = np.array([_address(s.raw_set_real) for s in slaves], dtype=np.int64)
-        self.step_fn = np.array([_address(s._raw_do_step) for s in slaves], dtype=np.int64)
-        self.out_vr, self.out_start, self.out_len = _flatten([list(a.vrs) for a in coupling.outputs], np.uint32)
-        self.out_vals = np.zeros(max(1, len(self.out_vr)))
-        self.in_vr, self.in_start, self.in_len = _flatten([list(a.vrs) for a in coupling.inputs], np.uint32)
-        self.in_vals = np.zeros(max(1, len(self.in_vr)))
+        native = [s.native_calls() for s in slaves]
+        out_vr, out_start, out_len = _flatten([a.value_references for a in coupling.outputs], np.uint32)
+        in_vr, in_start, in_len = _flatten([a.value_references for a in coupling.inputs], np.uint32)
         wires = coupling.wiring
-        self.w_start, self.w_len = _offsets([len(w) for w in wires])
+        w_start, w_len = _offsets([len(w) for w in wires])
         flat = [wire for w in wires for wire in w]
-        self.w_j = np.array([w[0] for w in flat], dtype=np.int64)
-        self.w_src = np.array([w[1] for w in flat], dtype=np.int64)
-        self.w_slot = np.array([w[2] for w in flat], dtype=np.int64)
-        self.w_gain = np.array([float(w[3]) for w in flat], dtype=np.float64)
-        self.w_off = np.array([float(w[4]) for w in flat], dtype=np.float64)
-        self.order = np.array(coupling.step_order, dtype=np.int64)
-        self.settle = np.array(coupling.settle, dtype=np.int64)
-        self.multiples = np.array(coupling.multiples, dtype=np.int64)
-        self.single_rate = bool(np.all(self.multiples == 1))
-        groups = signals._groups if signals else []
-        self.sig_slave = np.array([i for i, _, _ in groups], dtype=np.int64)
-        self.sig_vr, self.sig_start, self.sig_len = _flatten([list(a.vrs) for _, a, _ in groups], np.uint32)
-        self.sig_functions = [f for _, _, functions in groups for f in functions]
-        self.sig_buffer = np.zeros(max(1, len(self.sig_vr)))
-        self.rec_comp = np.array([i for i, _ in coupling.record_slots], dtype=np.int64)
-        self.rec_slot = np.array([slot for _, slot in coupling.record_slots], dtype=np.int64)
-        self.fresh = np.zeros(n, dtype=np.int8)
-        self.slave_time = np.zeros(n)
-        self.due = np.ones(n, dtype=np.int64)  # which components step at the current macro step (all: single rate)
-        self.err = np.array([OK_CODE, 0, 0, 0, 0, -1], dtype=np.int64)  # code, step, component, status, index;
-        # [5]: the component in (or last in) fmi2DoStep
-        self.stop_now = np.zeros(1, dtype=np.int8)  # StopFlag.mirror: 1 stops before the next step
+        multiples = np.array(coupling.multiples, dtype=np.int64)
+        drives = signals.drives if signals else []
+        sig_vr, sig_start, sig_len = _flatten([a.value_references for _, a, _ in drives], np.uint32)
+        self.sig_functions = [f for _, _, functions in drives for f in functions]
+        self.arrays = KernelArrays(
+            h=0.0, jacobi=isinstance(algorithm, Jacobi),
+            order=np.array(coupling.step_order, dtype=np.int64), settle=np.array(coupling.settle, dtype=np.int64),
+            multiples=multiples, single_rate=bool(np.all(multiples == 1)),
+            comps=np.array([c.component for c in native], dtype=np.int64),
+            get_fn=np.array([c.get_real for c in native], dtype=np.int64),
+            set_fn=np.array([c.set_real for c in native], dtype=np.int64),
+            step_fn=np.array([c.do_step for c in native], dtype=np.int64),
+            out_vr=out_vr, out_start=out_start, out_len=out_len, out_vals=np.zeros(max(1, len(out_vr))),
+            fresh=np.zeros(n, dtype=np.int8),
+            in_vr=in_vr, in_start=in_start, in_len=in_len, in_vals=np.zeros(max(1, len(in_vr))),
+            w_start=w_start, w_len=w_len,
+            w_j=np.array([w[0] for w in flat], dtype=np.int64), w_src=np.array([w[1] for w in flat], dtype=np.int64),
+            w_slot=np.array([w[2] for w in flat], dtype=np.int64),
+            w_gain=np.array([float(w[3]) for w in flat], dtype=np.float64),
+            w_off=np.array([float(w[4]) for w in flat], dtype=np.float64),
+            sig_slave=np.array([i for i, _, _ in drives], dtype=np.int64), sig_start=sig_start, sig_len=sig_len,
+            sig_vr=sig_vr,
+            rec_comp=np.array([i for i, _ in coupling.record_slots], dtype=np.int64),
+            rec_slot=np.array([slot for _, slot in coupling.record_slots], dtype=np.int64),
+            every=every, slave_time=np.zeros(n),
+            due=np.ones(n, dtype=np.int64),  # which components step at the current macro step (all: single rate)
+            stop=np.zeros(1, dtype=np.int8),  # StopFlag.mirror: 1 stops before the next step
+            err=new_error_array())
 
     def _load_state(self) -> None:
         """Copy the Python loop's view (fresh published values, slave times) into the arrays."""
-        c = self.coupling
+        a, c = self.arrays, self.coupling
         for i, slave in enumerate(c.slaves):
-            self.fresh[i] = bool(c._fresh[i])
-            if c._fresh[i]:
-                s = self.out_start[i]
-                self.out_vals[s:s + self.out_len[i]] = c._values[i]
-            self.slave_time[i] = slave.time
+            values = c.cached(i)
+            a.fresh[i] = values is not None
+            if values is not None:
+                s = a.out_start[i]
+                a.out_vals[s:s + a.out_len[i]] = values
+            a.slave_time[i] = slave.time
 
     def _store_state(self) -> None:
-        c = self.coupling
+        a, c = self.arrays, self.coupling
         for i, slave in enumerate(c.slaves):
-            c._fresh[i] = bool(self.fresh[i])
-            if self.fresh[i]:
-                s = self.out_start[i]
-                c._values[i] = self.out_vals[s:s + self.out_len[i]].tolist()
-            slave.time = float(self.slave_time[i])
+            s = a.out_start[i]
+            c.cache(i, a.out_vals[s:s + a.out_len[i]].tolist() if a.fresh[i] else None)
+            slave.time = float(a.slave_time[i])
 
-    def run(self, grid, n_steps: int, h: float, bar, observers: Sequence, progress_chunk: int, stop=None,
-            stopped: Callable[[float], None] = lambda t: None) -> None:
-        """Take the macro steps 0 .. n_steps-1; rows go to the recorder, the bar and observers run between
-        chunks. Failures raise the SimulationError the Python loop would raise, after the rows so far are kept.
-        `stop` (a cosim.platform.interrupts.StopFlag) is seen before every step, as in the Python loop: the run then ends
-        with stopped(t) at that step boundary t [s], which raises.
+    def run(self, grid, n_steps: int, h: float, observers: Sequence, stop=None,
+            stopped: Callable[[float], None] = lambda t: None, watch=None) -> None:
+        """Take the macro steps 0 .. n_steps-1 of h [s]; rows go to the recorder, the observers (StepObserver:
+        the progress bar, the user's) run between chunks. Failures raise the SimulationError the Python loop would
+        raise, after the rows so far are kept. `stop` (a cosim.platform.interrupts.StopFlag) is seen before every
+        step, as in the Python loop: the run then ends with stopped(t) at that step boundary t [s], which raises.
+        `watch` (the run's StepWatch) names the component in (or last in) do_step while the kernel runs.
 
-        A chunk starts at progress_chunk + 1 steps and doubles while one takes less than CHUNK_SECONDS / 2 (the
-        bar and observers get control about every CHUNK_SECONDS), up to MAX_CHUNK steps; it ends early at the
-        first step an observer is due at. Where chunks end does not change any value."""
-        from cosim.master.fmi import fmi2_cs as slave_module
-
+        A chunk starts at FIRST_CHUNK steps and doubles while one takes less than CHUNK_SECONDS / 2 (the
+        observers get control about every CHUNK_SECONDS), up to MAX_CHUNK steps; it ends early at the first step
+        an exact observer is due at. Where chunks end does not change any value."""
+        a = self.arrays = self.arrays._replace(h=float(h))
         if stop is not None:
-            stop.mirror, self.stop_now[0] = self.stop_now, int(stop.stop)
-        slave_module.STEPPING[0] = _Stepping(self)
+            stop.mirror, a.stop[0] = a.stop, int(stop.stop)
+        if watch is not None:
+            watch.instance = _KernelStepping(self)
         kernel = _kernel()
         self._load_state()
         ticks = (grid.start_ticks, grid.step_ticks, grid.denominator) if exact_grid(grid, n_steps) else (0, 0, 0)
         no_times = np.zeros(1)
-        chunk = progress_chunk + 1
+        exact = [o for o in observers if o.exact]
+        chunk = FIRST_CHUNK
         n0 = 0
         while n0 < n_steps:
             started = time.perf_counter()
             n1 = min(n_steps, n0 + chunk)
-            for observer in observers:  # end the chunk after the first step an observer is due at
+            for observer in exact:  # end the chunk after the first step an observer is due at
                 n1 = min(n1, (n0 // observer.every + 1) * observer.every)
             times = grid_times(grid, n0, n1) if self.sig_functions or not ticks[2] else no_times
             sig_vals = self._signal_values(times[:-1])
-            rows = np.empty(((n1 - n0) // self.every + 1, 1 + len(self.rec_comp)))
-            done = kernel(n0, n1, times, *ticks, h, self.jacobi, self.order, self.settle, self.multiples, self.single_rate,
-                          self.comps, self.get_fn, self.set_fn, self.step_fn, self.out_vr, self.out_start,
-                          self.out_len, self.out_vals, self.fresh, self.in_vr, self.in_start, self.in_len,
-                          self.in_vals, self.w_start, self.w_len, self.w_j, self.w_src, self.w_slot, self.w_gain,
-                          self.w_off, self.sig_slave, self.sig_start, self.sig_len, self.sig_vr, sig_vals,
-                          self.rec_comp, self.rec_slot, self.every, rows, self.slave_time, self.due,
-                          self.stop_now, self.err)
+            rows = np.empty(((n1 - n0) // self.every + 1, 1 + len(a.rec_comp)))
+            done = kernel(a, n0, n1, times, *ticks, sig_vals, rows)
             self.recorder.extend_rows(rows[:done])
             self._store_state()
-            if self.err[0] == STOPPED:
-                stopped(grid(int(self.err[1])))
-                raise SimulationError(f"stopped at t = {grid(int(self.err[1]))!r} s")
-            if self.err[0] != OK_CODE:
+            if a.err[ERR_CODE] == STOPPED:
+                stopped(grid(int(a.err[ERR_STEP])))
+                raise SimulationError(f"stopped at t = {grid(int(a.err[ERR_STEP]))!r} s")
+            if a.err[ERR_CODE] != OK_CODE:
                 self._raise()
-            bar.update(n1 - n0)
             for observer in observers:
-                if n1 % observer.every == 0:
-                    observer.function(n1, grid(n1))
+                if not observer.exact or n1 % observer.every == 0:
+                    observer.observe(n1, grid(n1))
             if n1 - n0 == chunk and chunk < MAX_CHUNK and time.perf_counter() - started < CHUNK_SECONDS / 2:
                 chunk *= 2
             n0 = n1
@@ -206,35 +202,38 @@ class CompiledLoop:
         return np.column_stack([signal_on_grid(f, times) for f in self.sig_functions])
 
     def _raise(self) -> None:
-        code, _n, i, status, index = (int(v) for v in self.err[:5])
+        err = self.arrays.err
+        code, i, status, index = (int(err[slot]) for slot in (ERR_CODE, ERR_COMPONENT, ERR_STATUS, ERR_INDEX))
         slave = self.coupling.slaves[i]
         if code == GET_FAILED:
-            slave.fail("fmi2GetReal", status)
+            slave.native_failed("get_real", status)
         if code in (SET_FAILED, SIGNAL_SET_FAILED):
-            slave.fail("fmi2SetReal", status)
+            slave.native_failed("set_real", status)
         if code == STEP_FAILED:
-            slave.fail("fmi2DoStep", status)
+            slave.native_failed("do_step", status)
         name = self.coupling.outputs[i].names[index]
         raise SimulationError(f"{slave.name}.{name} is NaN at t = {slave.time!r} s")
 
 
-class _Stepping:
-    """What cosim.master.fmi.fmi2_cs.STEPPING[0] holds during a compiled run: the component in (or last in) fmi2DoStep, read
-    by a run's timeout from the kernel's arrays while the kernel runs."""
+class _KernelStepping:
+    """What the run's StepWatch holds during a compiled run: the component in (or last in) do_step, read by a run's
+    timeout from the kernel's arrays while the kernel runs."""
 
     def __init__(self, loop: CompiledLoop):
         self._loop = loop
 
-    def __bool__(self) -> bool:
-        return bool(self._loop.err[5] >= 0)
+    def _index(self) -> int:
+        return int(self._loop.arrays.err[ERR_STEPPING])
 
-    @property
-    def name(self) -> str:
-        return self._loop.coupling.slaves[int(self._loop.err[5])].name
+    def __bool__(self) -> bool:
+        return self._index() >= 0
 
     @property
     def time(self) -> float:
-        return float(self._loop.slave_time[int(self._loop.err[5])])
+        return float(self._loop.arrays.slave_time[self._index()])
+
+    def describe_stepping(self, t: float) -> str:
+        return self._loop.coupling.slaves[self._index()].describe_stepping(t)
 
 
 EXACT = 2 ** 53  # integers below this convert to float64 exactly

@@ -1,7 +1,7 @@
 """Connections compiled for one run: which outputs feed which inputs, in what order components go.
 
 Each component has one list of published variables: its connected Real outputs and its recorded variables, read
-in one fmi2GetReal. `Coupling.pull(i)` sets component i's connected inputs from its sources' published values,
+in one batched read. `Coupling.pull(i)` sets component i's connected inputs from its sources' published values,
 reading a source again only after it stepped (`mark_stepped`); the recorder reads the same values. Integer and
 Boolean outputs connect to inputs of the same type (no gain or offset). Orders come from the dependencies of each
 variable (cosim.master.dependencies): `step_order` for Gauss-Seidel, `init_groups` for initialization, `settle` for the
@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import warnings
 
-from cosim.master.dependencies import Wire, component_groups, feedthrough, settle_pulls, variable_cycles
+from cosim.master.dependencies import Wire, component_groups, settle_pulls, variable_cycles
 from cosim.errors import ConfigurationError, SimulationError
-from cosim.master.fmi.fmi2_cs import DiscreteAccess, FmuSlave
+from cosim.master.fmu_interface import FmuInstance
 from cosim.master.system import System, split_name
 
 DISCRETE = {"Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}  # FMI type -> accessor kind
@@ -25,12 +25,12 @@ class AlgebraicLoopWarning(UserWarning):
 
 
 class Coupling:
-    def __init__(self, system: System, slaves: list[FmuSlave], record: list[str]):
+    def __init__(self, system: System, slaves: list[FmuInstance], record: list[str]):
         self.slaves = slaves
         index = {s.name: i for i, s in enumerate(slaves)}
         published: list[list[str]] = [[] for _ in slaves]  # per component, its connected and recorded variables
         wiring: list[list[tuple]] = [[] for _ in slaves]   # per target, (input, source, output slot, gain, offset)
-        discrete: list[list[tuple]] = [[] for _ in slaves]  # per target, (reader of the source, writer of the input)
+        discrete: list[list[tuple]] = [[] for _ in slaves]  # per target, (source, its reader, writer of the input)
         self.wires: list[Wire] = []
         for c in system.connections:
             (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
@@ -52,9 +52,7 @@ class Coupling:
                 if (c.gain, c.offset) != (1.0, 0.0):
                     raise ConfigurationError(f"connection {c.source} -> {c.target}: gain = {c.gain!r}, offset = "
                                              f"{c.offset!r}; a {out.type} connection allows only gain 1, offset 0")
-                kind = DISCRETE[out.type]
-                discrete[index[tc]].append((DiscreteAccess(source, [out.valueReference], kind),
-                                            DiscreteAccess(target, [inp.valueReference], kind, write=True)))
+                discrete[index[tc]].append((index[sc], source.discretes_out([sv]), target.discretes_in([tv])))
             else:
                 article = "an" if out.type[0] in "AEIOU" else "a"
                 raise ConfigurationError(f"connection {c.source} -> {c.target}: {article} {out.type} output can only "
@@ -68,9 +66,7 @@ class Coupling:
             slave = slaves[index[component]]
             kind = slave.variable(variable).type
             if kind in ("Integer", "Enumeration", "Boolean"):
-                reader = DiscreteAccess(slave, [slave.variable(variable).valueReference],
-                                        "Boolean" if kind == "Boolean" else "Integer")
-                self.record_slots.append((None, reader))
+                self.record_slots.append((None, slave.discretes_out([variable])))
                 continue
             if kind != "Real":
                 raise ConfigurationError(f"recorded variable {qualified} is a {kind}; only numbers are recorded")
@@ -91,8 +87,8 @@ class Coupling:
 
     def _plan_orders(self) -> None:
         slaves, wires, n = self.slaves, self.wires, len(self.slaves)
-        stepping = [feedthrough(s.md, initialization=False) for s in slaves]
-        self.init_groups = component_groups(n, wires, [feedthrough(s.md, initialization=True) for s in slaves])
+        stepping = [s.direct_dependencies(initialization=False) for s in slaves]
+        self.init_groups = component_groups(n, wires, [s.direct_dependencies(initialization=True) for s in slaves])
         self.init_order = [c for group in self.init_groups for c in group]
         self.step_order = [c for group in component_groups(n, wires, stepping) for c in group]
         position = {c: p for p, c in enumerate(self.step_order)}
@@ -131,20 +127,31 @@ class Coupling:
             self._fresh[i] = True
         return self._values[i]
 
+    def cached(self, i: int) -> list | None:
+        """Component i's published values if they were read since it last stepped (or its inputs changed), else
+        None (for a loop that keeps them elsewhere: cosim.master.compiled_loop)."""
+        return self._values[i] if self._fresh[i] else None
+
+    def cache(self, i: int, values: list | None) -> None:
+        """Take `values`, read elsewhere, as component i's published values now; None: read them when needed."""
+        self._fresh[i] = values is not None
+        if values is not None:
+            self._values[i] = values
+
     def gather(self, i: int) -> None:
         """Compute component i's connected inputs (gain * source output + offset) without setting them."""
         target = self.inputs[i].values
         outputs_of = self.outputs_of
         for j, src, slot, gain, offset in self.wiring[i]:
             target[j] = gain * outputs_of(src)[slot] + offset
-        for reader, writer in self.discrete[i]:
+        for _, reader, writer in self.discrete[i]:
             writer.values[0] = reader.get()[0]
 
     def send(self, i: int) -> None:
         """Set component i's inputs computed by gather(i)."""
         if self.wiring[i]:
             self.inputs[i].set()
-        for _, writer in self.discrete[i]:
+        for _, _, writer in self.discrete[i]:
             writer.set()
         self._fresh[i] = False  # outputs with direct feedthrough have changed
 
@@ -168,8 +175,8 @@ class Coupling:
         for i in components:
             self._fresh[i] = False
             values.extend(self.outputs_of(i))
-            values.extend(reader.get()[0] for j in range(len(self.slaves)) for reader, _ in self.discrete[j]
-                          if reader.slave is self.slaves[i])
+            values.extend(reader.get()[0] for j in range(len(self.slaves)) for source, reader, _ in self.discrete[j]
+                          if source == i)
         return values
 
     def loop_variables(self, components) -> str:

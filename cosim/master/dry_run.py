@@ -1,11 +1,11 @@
 """A dry initialization: instantiate every component, set its start values, enter and leave initialization mode,
-free it. It lets the FMUs' own parameter checks (which run at fmi2ExitInitializationMode) refuse bad start values
+free it. It lets the FMUs' own parameter checks (which run when they leave initialization mode) refuse bad start values
 before a run starts or an SSP is written, with the FMU's reason as the message."""
 from __future__ import annotations
 
 import re
 
-from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.master.fmi import instantiate
 from cosim.errors import SimulationError
 from cosim.master.system import System
 
@@ -28,7 +28,7 @@ def dry_initialize(system: System, start_time: float = 0.0) -> None:
     """Initialize every component alone with its start values and free it; InitializationRefused on the first
     refusal. Connected inputs keep their declared start values (the run would set them from the connections)."""
     for component in system.components:
-        slave = FmuSlave(component.name, component.fmu)
+        slave = instantiate(component.name, component.fmu)
         try:
             slave.enter_initialization(start_time)
             slave.set_start_values(component.start_values)

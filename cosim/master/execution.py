@@ -3,23 +3,22 @@ grid t_n = start_time + n*step (exact, see cosim.master.time_grid), record, and 
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
 from cosim.platform import instance_pool
-from cosim.master.fmi import fmi2_cs as slave_module
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.compiled_loop import LOOPS, choose as choose_loop
 from cosim.master.coupling import Coupling
 from cosim.platform.interrupts import Interrupted, run_flag
 from cosim.master.manipulators import InputSignals
-from cosim.master.observers import Observer, Recorder
+from cosim.master.observers import ProgressBar, Recorder, StepObserver
 from cosim.master.rollback import DiscardRetry
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
-from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.master.fmi import instantiate
+from cosim.master.fmu_interface import FmuInstance, StepWatch
 from cosim.master.system import System
 from cosim.master.time_grid import TimeGrid
 
@@ -102,20 +101,22 @@ class PartialResultError(SimulationError):
         self.result = result
 
 
-def simulate(system: System, config: SimulationConfig, observers: Sequence[Observer] = ()) -> SimulationResult:
-    """Run `system` and return its recorded variables as a structured array with a `time` column [s].
+def simulate(system: System, config: SimulationConfig, observers: Sequence[StepObserver] = ()) -> SimulationResult:
+    """Run `system` and return its recorded variables as a structured array with a `time` column [s]. `observers`
+    (e.g. Observer(every, function)) are called after the recorder and the progress bar (cosim.master.observers).
 
     SIGINT/SIGTERM (cosim.platform.interrupts) and config.timeout stop the run between macro steps: Interrupted or
     RunTimeout carries the rows recorded so far."""
     n_steps = config.steps()
     reuse = instance_pool.reuse_enabled(config.reuse_instances)  # checks PHD_COSIM_REUSE_INSTANCES before any work
     algorithm = ALGORITHMS[config.algorithm]()
-    slaves: list[FmuSlave] = []
+    slaves: list[FmuInstance] = []
     recorder = None
-    with run_flag(config.timeout, _stepping) as stop:
+    watch = StepWatch()  # which component is stepping, for the timeout's message
+    with run_flag(config.timeout, watch.describe) as stop:
         try:
-            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse)
-            recorder = Recorder(coupling, names)
+            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse, watch)
+            recorder = Recorder(coupling, names, config.record_every)
             recorder.sample(config.start_time)
             retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
             for slave in slaves:  # noSetFMUStatePriorToCurrentPoint: true only when no rollback can follow
@@ -126,15 +127,16 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                     signals.apply(t, coupling)
                 algorithm.step(coupling, n, t, step)
 
-            grid, h, every, sample = TimeGrid(config.start_time, config.step), config.step, config.record_every, \
-                recorder.sample
+            grid, h = TimeGrid(config.start_time, config.step), config.step
             plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
             t_next = grid(0)
-            compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, every, retry)
-            with _progress_bar(config, n_steps) as bar:
+            compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, config.record_every, retry)
+            with ProgressBar(n_steps, config.progress) as bar:
+                watchers = [bar, *observers]  # the compiled loop records by itself
                 if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
-                    compiled.run(grid, n_steps, h, bar, observers, PROGRESS_CHUNK, stop,
-                                 stopped=lambda t: _stopped(stop, recorder, t))
+                    compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t),
+                                 watch=watch)
+                after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
                 for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
                     t, t_next = t_next, grid(n + 1)
                     if stop.stop:  # a signal or the timeout, seen between macro steps only
@@ -145,13 +147,10 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
                         retry.step(take, n, t, h)
                     else:
                         take(n, t, h)
-                    if (n + 1) % every == 0:
-                        sample(t_next)
-                    if n & PROGRESS_CHUNK == PROGRESS_CHUNK:
-                        bar.update(PROGRESS_CHUNK + 1)
-                    for observer in observers:
-                        if (n + 1) % observer.every == 0:
-                            observer.function(n + 1, t_next)
+                    done = n + 1
+                    for every, observe in after_step:
+                        if done % every == 0:
+                            observe(done, t_next)
             result = recorder.result().view(SimulationResult)
             result.events = retry.events if retry else []
             return result
@@ -164,7 +163,7 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[Obser
         except SimulationError as error:
             raise PartialResultError(str(error), _rows_so_far(recorder)) from error
         finally:
-            slave_module.STEPPING[0] = None
+            watch.instance = None
             for slave in slaves:
                 slave.free()
 
@@ -180,12 +179,6 @@ def _stopped(stop, recorder: Recorder, t: float) -> None:
     raise RunTimeout(f"{stop.reason}; stopped at t = {t!r} s", _rows_so_far(recorder))
 
 
-def _stepping() -> str:
-    slave = slave_module.STEPPING[0]
-    return f"component {slave.name!r} was stepping (fmi2DoStep at t = {slave.time!r} s)" if slave else \
-        "no component was stepping"
-
-
 def _rows_so_far(recorder) -> np.ndarray:
     """The recorded rows for an error report; never raises, so the original cause stays the message."""
     try:
@@ -194,13 +187,17 @@ def _rows_so_far(recorder) -> np.ndarray:
         return np.empty(0)
 
 
-def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuSlave], reuse: bool = True):
-    """Instantiate every component into `slaves` (so the caller frees them whatever happens), check the system
-    against the FMUs, and initialize: start values and signals at t0, then each instance leaves initialization
-    after the sources its initial outputs depend on. Returns (coupling, signals, recorded names)."""
+def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstance], reuse: bool = True,
+                watch: StepWatch | None = None):
+    """Instantiate every component into `slaves` (so the caller frees them whatever happens), each reporting its
+    steps to `watch`, check the system against the FMUs, and initialize: start values and signals at t0, then each
+    instance leaves initialization after the sources its initial outputs depend on. Returns (coupling, signals,
+    recorded names)."""
     for component in system.components:
-        slaves.append(FmuSlave(component.name, component.fmu, reuse))
-    names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.md.modelVariables
+        slaves.append(instantiate(component.name, component.fmu, reuse))
+        if watch is not None:
+            slaves[-1].watch = watch
+    names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.variables.values()
                                     if v.causality == "output" and v.type == "Real"]
     coupling = Coupling(system, slaves, names)
     for component in system.components:
@@ -243,13 +240,3 @@ def _solve_initial_loop(coupling: Coupling, group: list[int]) -> None:
                           f"{LOOP_SWEEPS} sweeps (relative {LOOP_RTOL:g}, absolute {LOOP_ATOL:g}): the last sweep "
                           f"changed a value by {change!r}")
 
-
-PROGRESS_CHUNK = 1023  # update the bar every 1024 steps
-
-
-def _progress_bar(config: SimulationConfig, n_steps: int):
-    """tqdm bar that appears only after a second, only on a terminal, only if config.progress."""
-    from tqdm import tqdm
-
-    return tqdm(total=n_steps, unit="step", delay=1.0, leave=False,
-                disable=not (config.progress and sys.stderr.isatty()))

@@ -1,16 +1,16 @@
-"""Retry a discarded macro step: every component's FMU state is saved before each step; when an FMU returns
-fmi2Discard, all are rolled back and the step is taken again as 2, 4, ... substeps, at most `depth` halvings."""
+"""Retry a discarded macro step: every component's state is saved before each step; when a component discards its
+step (DiscardError), all are rolled back and the step is taken again as 2, 4, ... substeps, at most `depth` halvings."""
 from __future__ import annotations
 
 from typing import Callable
 
 from cosim.master.coupling import Coupling
 from cosim.errors import ConfigurationError, DiscardError, SimulationError
-from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.master.fmu_interface import FmuInstance
 
 
 class DiscardRetry:
-    def __init__(self, slaves: list[FmuSlave], coupling: Coupling, depth: int):
+    def __init__(self, slaves: list[FmuInstance], coupling: Coupling, depth: int):
         for slave in slaves:
             if not slave.can_save_state:
                 raise ConfigurationError(f"discarded steps cannot be retried: component {slave.name!r} cannot get "

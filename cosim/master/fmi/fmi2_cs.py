@@ -1,4 +1,5 @@
-"""One FMI 2.0 co-simulation instance over fmpy's low-level API, with preallocated value-reference arrays.
+"""The FMI 2.0 co-simulation adapter of cosim.master.fmu_interface: one instance over fmpy's low-level API, with
+preallocated value-reference arrays, and its fmi2GetReal / fmi2SetReal / fmi2DoStep as NativeCalls.
 
 Errors become SimulationError naming the component, the FMI function, the status and the simulation time.
 """
@@ -13,7 +14,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
 from cosim.errors import ConfigurationError, DiscardError, SimulationError, TerminateRequest
+from cosim.master.dependencies import feedthrough
 from cosim.master.fmi.files import open_fmu
+from cosim.master.fmu_interface import Discretes, FmuInstance, NativeCalls, Reals, StepWatch
 from cosim.platform import instance_pool
 from cosim.platform.fmpy_fast_load import FMU2SlaveFastLoad
 from cosim.platform.fmpy_logging import forget_log, logging_callbacks
@@ -21,10 +24,10 @@ from cosim.platform.pythonfmu_exit import release_at_exit
 from cosim.platform.pythonfmu_guards import ABANDONED, drop_repeated_path, guards_itself, is_pythonfmu
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
-STEPPING: list = [None]  # the slave in (or last in) fmi2DoStep, for the message of a run's timeout
+NATIVE_NAMES = {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal", "do_step": "fmi2DoStep"}
 
 
-class FmuSlave:
+class FmuSlave(FmuInstance):
     """Instantiates `fmu_path` as `name`; `reals_out(names)` / `reals_in(names)` give fast batched accessors."""
 
     def __init__(self, name: str, fmu_path, reuse: bool = True):
@@ -58,6 +61,7 @@ class FmuSlave:
         self.failure = 0          # the worst status a call returned (3 Error, 4 Fatal)
         self.terminated = False   # the FMU asked to end the simulation (Discard with fmi2Terminated)
         self.no_prior_state = 1   # fmi2DoStep's noSetFMUStatePriorToCurrentPoint: 0 while a rollback may follow
+        self.watch = StepWatch()  # a run hands its own to each instance
         if self.pythonfmu:
             release_at_exit(dll)  # defuses pythonfmu 0.7.0's double release at process exit
         self.time = 0.0
@@ -76,14 +80,19 @@ class FmuSlave:
             if self.pythonfmu:
                 drop_repeated_path(os.path.join(self.unzipped, "resources"))
 
-    def variable(self, name: str, causality: str | None = None):
-        """The model variable `name`, checked to exist (and to have `causality`)."""
-        if name not in self.variables:
-            raise ConfigurationError(f"component {self.name!r} has no variable {name!r}")
-        v = self.variables[name]
-        if causality and v.causality != causality:
-            raise ConfigurationError(f"{self.name}.{name} has causality {v.causality}, not {causality}")
-        return v
+    def direct_dependencies(self, initialization: bool) -> dict[str, set[str]]:
+        return feedthrough(self.md, initialization)
+
+    def native_calls(self) -> NativeCalls:
+        """fmi2GetReal, fmi2SetReal and fmi2DoStep of the loaded binary (read when asked: tests wrap them)."""
+        return NativeCalls(getattr(self.component, "value", self.component) or 0, _address(self.raw_get_real),
+                           _address(self.raw_set_real), _address(self._raw_do_step))
+
+    def native_failed(self, call: str, status: int) -> None:
+        self.fail(NATIVE_NAMES[call], status)
+
+    def describe_stepping(self, t: float) -> str:
+        return f"component {self.name!r} was stepping (fmi2DoStep at t = {t!r} s)"
 
     def _call(self, what: str, function, *args):
         self.log.clear()
@@ -134,10 +143,24 @@ class FmuSlave:
     def reals_in(self, names) -> "RealAccess":
         return RealAccess(self, [self.variable(n, "input").valueReference for n in names], names)
 
+    def discretes_out(self, names) -> "DiscreteAccess":
+        return self._discretes(names, None, write=False)
+
+    def discretes_in(self, names) -> "DiscreteAccess":
+        return self._discretes(names, "input", write=True)
+
+    def _discretes(self, names, causality, write: bool) -> "DiscreteAccess":
+        variables = [self.variable(n, causality) for n in names]
+        kinds = {"Boolean" if v.type == "Boolean" else "Integer" for v in variables}
+        if len(kinds) > 1:
+            raise ConfigurationError(f"component {self.name!r}: {', '.join(names)} mix Boolean and Integer")
+        return DiscreteAccess(self, [v.valueReference for v in variables], kinds.pop() if kinds else "Integer",
+                              write)
+
     def do_step(self, t: float, h: float) -> None:
         """Step from t by h [s]; `time` is t while the call runs (errors name it) and t + h after it."""
         self.time = t
-        STEPPING[0] = self
+        self.watch.instance = self
         status = self._raw_do_step(self.component, t, h, self.no_prior_state)
         if status > 1:
             self.fail("fmi2DoStep", status)
@@ -216,7 +239,11 @@ class FmuSlave:
         return status <= 1
 
 
-class RealAccess:
+def _address(function) -> int:
+    return ctypes.cast(function, ctypes.c_void_p).value
+
+
+class RealAccess(Reals):
     """Get or set a fixed list of Real variables of one slave through preallocated ctypes arrays.
 
     `values` is the ctypes buffer, `bytes` the size of its first n values. The FMI call with all its arguments
@@ -225,6 +252,7 @@ class RealAccess:
     def __init__(self, slave: FmuSlave, vrs: list, names):
         self.slave, self.names, self.n = slave, list(names), len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
+        self.value_references = list(vrs)
         self.values = (fmi2Real * max(1, self.n))()
         self.bytes = ctypes.sizeof(fmi2Real) * self.n
         self._get = partial(slave.raw_get_real, slave.component, self.vrs, self.n, self.values)
@@ -247,7 +275,7 @@ class RealAccess:
                 self.slave.fail("fmi2SetReal", status)
 
 
-class DiscreteAccess:
+class DiscreteAccess(Discretes):
     """Get (or, with write=True, set) a fixed list of Integer or Boolean variables; values as Python ints."""
 
     def __init__(self, slave: FmuSlave, vrs: list, kind: str, write: bool = False):

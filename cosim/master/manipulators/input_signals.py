@@ -2,12 +2,12 @@
 from __future__ import annotations
 
 from cosim.errors import ConfigurationError
-from cosim.master.fmi.fmi2_cs import FmuSlave
+from cosim.master.fmu_interface import FmuInstance
 from cosim.master.system import split_name
 
 
 class InputSignals:
-    def __init__(self, slaves: list[FmuSlave], signals: dict, connected_inputs: set[str]):
+    def __init__(self, slaves: list[FmuInstance], signals: dict, connected_inputs: set[str]):
         by_name = {s.name: s for s in slaves}
         groups: dict[str, list] = {}
         for target, signal in signals.items():
@@ -21,6 +21,12 @@ class InputSignals:
         index = {s.name: i for i, s in enumerate(slaves)}
         self._groups = [(index[c], by_name[c].reals_in([v for v, _ in pairs]), [s for _, s in pairs])
                         for c, pairs in groups.items()]
+
+    @property
+    def drives(self) -> list[tuple]:
+        """Per driven component: (its index, the Reals writer of its driven inputs, their signals, functions of
+        t [s]), in the order apply() sets them."""
+        return list(self._groups)
 
     def __bool__(self) -> bool:
         return bool(self._groups)

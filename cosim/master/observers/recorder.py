@@ -6,15 +6,16 @@ from array import array
 import numpy as np
 
 from cosim.master.coupling import Coupling
+from cosim.master.observers.base import StepObserver
 
 
-class Recorder:
-    """Columns `component.variable` as given to the Coupling; rows appended by `sample(t)`, each labelled with the
-    time its values hold. Values come from the coupling's published values, fetched at most once per step, and
+class Recorder(StepObserver):
+    """Columns `component.variable` as given to the Coupling; rows appended by `sample(t)` (as an observer: after
+    every `every`-th macro step), each labelled with the time its values hold. Values come from the coupling's published values, fetched at most once per step, and
     are kept in a flat array of doubles (8 bytes a value, no per-row objects)."""
 
-    def __init__(self, coupling: Coupling, columns: list[str]):
-        self.columns = list(columns)
+    def __init__(self, coupling: Coupling, columns: list[str], every: int = 1):
+        self.columns, self.every = list(columns), every
         self._coupling = coupling
         self._slots = coupling.record_slots
         self._data = array("d")
@@ -26,6 +27,9 @@ class Recorder:
         data = self._data  # appended only once the row is complete: a failed read leaves no half row
         data.append(t)
         data.extend(row)
+
+    def observe(self, steps_done: int, t: float) -> None:
+        self.sample(t)
 
     def extend_rows(self, rows: np.ndarray) -> None:
         """Append complete rows (time, then the columns) recorded elsewhere (the compiled loop); the array is kept,
