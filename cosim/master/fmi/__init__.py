@@ -4,13 +4,12 @@ description. These are the only modules of the master that name an FMI function 
 from __future__ import annotations
 
 from cosim.errors import ConfigurationError
+from cosim.master.fmi.files import open_fmu  # registers the exit hooks (extracted files, pooled instances) at import
 
 
 def instantiate(name: str, fmu_path, reuse: bool = True):
     """An FmuInstance of the FMU file `fmu_path` named `name`, through the adapter for its FMI version and
     interface; ConfigurationError names the component when no adapter fits. reuse: see FmuSlave."""
-    from cosim.master.fmi.files import open_fmu
-
     md, _ = open_fmu(name, fmu_path)  # checked and parsed once per file (the adapter opens it again for free)
     version = str(md.fmiVersion)
     if version == "2.0" and md.coSimulation is not None:
