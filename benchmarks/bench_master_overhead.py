@@ -80,13 +80,11 @@ def run_floor(ctrl_fmu, plant_fmu, steps):
     fmi2DoStep(ctrl), fmi2GetReal(ctrl.tau), fmi2SetReal(plant.tau_cmd), fmi2DoStep(plant), fmi2GetReal of the
     plant's five published values (q_meas, qd_meas for the controller, q, qd, tau_act for the record), with the
     master's own value-reference lists (cosim.master.coupling.Coupling of the same system)."""
-    import ctypes
-
     from cosim.master.coupling import Coupling
-    from cosim.master.fmi.fmi2_cs import FmuSlave
+    from cosim.master.fmi import instantiate
 
     system = standard_closed_loop(ctrl_fmu, plant_fmu, CTRL, PLANT)
-    ctrl, plant = FmuSlave("ctrl", ctrl_fmu), FmuSlave("plant", plant_fmu)
+    ctrl, plant = instantiate("ctrl", ctrl_fmu), instantiate("plant", plant_fmu)
     try:
         coupling = Coupling(system, [ctrl, plant], list(system.record))
         assert coupling.step_order == [0, 1] and not coupling.settle  # the order the loop below hard-codes
@@ -96,15 +94,12 @@ def run_floor(ctrl_fmu, plant_fmu, steps):
         plant.exit_initialization()
         ctrl.exit_initialization()
 
-        def address(f):
-            return ctypes.cast(f, ctypes.c_void_p).value
-
-        fns = [np.array([address(s.raw_get_real), address(s.raw_set_real), address(s._raw_do_step)],
-                        dtype=np.int64) for s in (ctrl, plant)]
-        vrs = [np.array(list(access.vrs), dtype=np.uint32) for access in
+        native = [s.native_calls() for s in (ctrl, plant)]
+        fns = [np.array([c.get_real, c.set_real, c.do_step], dtype=np.int64) for c in native]
+        vrs = [np.array(access.value_references, dtype=np.uint32) for access in
                (coupling.inputs[0], coupling.outputs[0], coupling.inputs[1], coupling.outputs[1])]
         assert [len(v) for v in vrs] == [2, 1, 1, 5]
-        args = (H, int(ctrl.component), int(plant.component), fns[0], fns[1], *vrs, np.zeros(1), np.zeros(5))
+        args = (H, native[0].component, native[1].component, fns[0], fns[1], *vrs, np.zeros(1), np.zeros(5))
         kernel = _floor_kernel()
         kernel(1, *args)  # compile outside the timing
         start = time.perf_counter()

@@ -3,10 +3,11 @@
 cosim.master.manipulators.InputSignals.apply and cosim.master.observers.Recorder.sample call for call, through the
 components' NativeCalls (cosim.master.fmu_interface). Imported only when the compiled loop runs (it needs numba).
 
-The run's fixed arrays come as one record (cosim.master.compiled_layout.KernelArrays, `a` below). Compiled without
-numba's reference counting (_nrt=False): every array is owned by the caller and nothing is allocated here, and the
-counting of the array views passed between these functions cost about 1 us per macro step (20x the loop's own
-work with trivial FMUs)."""
+The run's fixed arrays come as one record (cosim.master.compiled_layout.KernelArrays), unpacked once per chunk
+into the helpers' arguments: passing the record itself to the inlined helpers made the first compilation take
+about 1.7 s of CPU more (4.9 s instead of 3.2 s). Compiled without numba's reference counting (_nrt=False): every
+array is owned by the caller and nothing is allocated here, and the counting of the array views passed between
+these functions cost about 1 us per macro step (20x the loop's own work with trivial FMUs)."""
 from __future__ import annotations
 
 from llvmlite import ir
@@ -50,68 +51,36 @@ def _fail(err, code, n, i, status, index):
 
 
 @njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
-def _outputs_of(i, n, a):
+def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
     """Coupling.outputs_of: read component i's published values unless they are fresh; refuse a NaN."""
-    if a.fresh[i]:
+    if fresh[i]:
         return True
-    count = a.out_len[i]
+    count = out_len[i]
     if count:
-        s = a.out_start[i]
-        status = _call_real_access(a.get_fn[i], a.comps[i], a.out_vr.ctypes.data + 4 * s, count,
-                                   a.out_vals.ctypes.data + 8 * s)
+        s = out_start[i]
+        status = _call_real_access(get_fn[i], comps[i], out_vr.ctypes.data + 4 * s, count, out_vals.ctypes.data + 8 * s)
         if status > 1:
-            return _fail(a.err, GET_FAILED, n, i, status, 0)
+            return _fail(err, GET_FAILED, n, i, status, 0)
         for k in range(count):
-            if a.out_vals[s + k] != a.out_vals[s + k]:
-                return _fail(a.err, NAN_OUTPUT, n, i, 0, k)
-    a.fresh[i] = 1
+            if out_vals[s + k] != out_vals[s + k]:
+                return _fail(err, NAN_OUTPUT, n, i, 0, k)
+    fresh[i] = 1
     return True
 
 
 @njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
-def _gather(i, n, a):
-    """Compute component i's connected inputs (gain * source output + offset) into in_vals (Coupling.gather)."""
-    for w in range(a.w_start[i], a.w_start[i] + a.w_len[i]):
-        src = a.w_src[w]
-        if not _outputs_of(src, n, a):
-            return False
-        a.in_vals[a.in_start[i] + a.w_j[w]] = a.w_gain[w] * a.out_vals[a.out_start[src] + a.w_slot[w]] + a.w_off[w]
-    return True
-
-
-@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
-def _send(i, n, a):
-    """Set component i's inputs from in_vals (Coupling.send)."""
-    if a.w_len[i]:
-        status = _call_real_access(a.set_fn[i], a.comps[i], a.in_vr.ctypes.data + 4 * a.in_start[i], a.in_len[i],
-                                   a.in_vals.ctypes.data + 8 * a.in_start[i])
-        if status > 1:
-            return _fail(a.err, SET_FAILED, n, i, status, 0)
-    a.fresh[i] = 0
-    return True
-
-
-@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
-def _pull(i, n, a):
-    """Coupling.pull: set component i's connected inputs to gain * source output + offset."""
-    if a.w_len[i] == 0:
-        return True
-    return _gather(i, n, a) and _send(i, n, a)
-
-
-@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
-def _step(i, n, t, a):
+def _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
     """do_step of component i from t [s] by its step_multiple * h [s] (FmuInstance.do_step + mark_stepped):
     slave_time[i] is t while it runs (errors name it) and t + step after; err[ERR_STEPPING] = i (the timeout
     names it)."""
-    a.err[ERR_STEPPING] = i
-    a.slave_time[i] = t
-    step = a.multiples[i] * a.h
-    status = _call_do_step(a.step_fn[i], a.comps[i], t, step, 1)
+    err[ERR_STEPPING] = i
+    slave_time[i] = t
+    step = multiples[i] * h
+    status = _call_do_step(step_fn[i], comps[i], t, step, 1)
     if status > 1:
-        return _fail(a.err, STEP_FAILED, n, i, status, 0)
-    a.slave_time[i] = t + step
-    a.fresh[i] = 0
+        return _fail(err, STEP_FAILED, n, i, status, 0)
+    slave_time[i] = t + step
+    fresh[i] = 0
     return True
 
 
@@ -129,62 +98,103 @@ def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
     """Macro steps n0 .. n1-1 of the run whose arrays are `a` (KernelArrays) at t_n = (tick0 + n*tick_step) /
     denominator, or, with denominator 0, at times[n - n0] (times[-1] the end); sig_vals[k] the signals' values at
     step n0 + k; returns the rows recorded into `rows`. Before each step, a.stop[0] = 1 (a signal or the timeout,
-    see cosim.platform.interrupts.StopFlag.mirror) ends the chunk there with the code STOPPED. On a failure a.err
-    holds the code, step, component, status and index (compiled_layout.ERR_*) and the rows so far are returned."""
-    n_slaves = a.comps.shape[0]
-    n_signals = a.sig_slave.shape[0]
+    see cosim.platform.interrupts.StopFlag.mirror) ends the chunk there with the code STOPPED. single_rate: every
+    multiple is 1 and `due` is all ones (the multiples are then not looked at). On a failure a.err holds the code,
+    step, component, status and index (compiled_layout.ERR_*) and the rows so far are returned."""
+    h, jacobi, order, settle, multiples, single_rate, comps, get_fn, set_fn, step_fn = (
+        a.h, a.jacobi, a.order, a.settle, a.multiples, a.single_rate, a.comps, a.get_fn, a.set_fn, a.step_fn)
+    out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals = (
+        a.out_vr, a.out_start, a.out_len, a.out_vals, a.fresh, a.in_vr, a.in_start, a.in_len, a.in_vals)
+    w_start, w_len, w_j, w_src, w_slot, w_gain, w_off = a.w_start, a.w_len, a.w_j, a.w_src, a.w_slot, a.w_gain, a.w_off
+    sig_slave, sig_start, sig_len, sig_vr, rec_comp, rec_slot, every = (
+        a.sig_slave, a.sig_start, a.sig_len, a.sig_vr, a.rec_comp, a.rec_slot, a.every)
+    slave_time, due, stop, err = a.slave_time, a.due, a.stop, a.err
+    n_slaves = comps.shape[0]
+    n_signals = sig_slave.shape[0]
     done = 0
-    every = a.every
     record_at = (n0 // every + 1) * every - 1  # the next n with (n + 1) % every == 0: Recorder.sample(t_next)
     for n in range(n0, n1):
-        if a.stop[0]:
-            _fail(a.err, STOPPED, n, 0, 0, 0)
+        if stop[0]:
+            _fail(err, STOPPED, n, 0, 0, 0)
             return done
         k = n - n0
         t = _grid(n, n0, times, tick0, tick_step, denominator)
         for g in range(n_signals):  # signals (InputSignals.apply): set the driven inputs to their values at t
-            i = a.sig_slave[g]
-            s = a.sig_start[g]
-            status = _call_real_access(a.set_fn[i], a.comps[i], a.sig_vr.ctypes.data + 4 * s, a.sig_len[g],
+            i = sig_slave[g]
+            s = sig_start[g]
+            status = _call_real_access(set_fn[i], comps[i], sig_vr.ctypes.data + 4 * s, sig_len[g],
                                        sig_vals.ctypes.data + 8 * (k * sig_vals.shape[1] + s))
             if status > 1:
-                _fail(a.err, SIGNAL_SET_FAILED, n, i, status, 0)
+                _fail(err, SIGNAL_SET_FAILED, n, i, status, 0)
                 return done
-            a.fresh[i] = 0
+            fresh[i] = 0
         everyone = True
-        if not a.single_rate:
+        if not single_rate:
             for i in range(n_slaves):
-                a.due[i] = 1 if n % a.multiples[i] == 0 else 0
-                everyone = everyone and a.due[i] == 1
-        if a.jacobi:
+                due[i] = 1 if n % multiples[i] == 0 else 0
+                everyone = everyone and due[i] == 1
+        if jacobi:
             for i in range(n_slaves):  # gather: every connected output is read before any input is set
-                if a.due[i] and not _gather(i, n, a):
-                    return done
+                if due[i]:
+                    for w in range(w_start[i], w_start[i] + w_len[i]):
+                        src = w_src[w]
+                        if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+                            return done
+                        in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
             for i in range(n_slaves):  # send
-                if a.due[i] and not _send(i, n, a):
-                    return done
+                if due[i]:
+                    if w_len[i]:
+                        status = _call_real_access(set_fn[i], comps[i], in_vr.ctypes.data + 4 * in_start[i], in_len[i],
+                                                   in_vals.ctypes.data + 8 * in_start[i])
+                        if status > 1:
+                            _fail(err, SET_FAILED, n, i, status, 0)
+                            return done
+                    fresh[i] = 0
             for i in range(n_slaves):
-                if a.due[i] and not _step(i, n, t, a):
+                if due[i] and not _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
                     return done
         else:
-            for p in range(a.order.shape[0]):
-                i = a.order[p]
-                if a.due[i]:
-                    if not _pull(i, n, a):
+            for p in range(order.shape[0]):
+                i = order[p]
+                if due[i]:
+                    if not _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr,
+                                 in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
                         return done
-                    if not _step(i, n, t, a):
+                    if not _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
                         return done
             if everyone:
-                for p in range(a.settle.shape[0]):
-                    if not _pull(a.settle[p], n, a):
+                for p in range(settle.shape[0]):
+                    if not _pull(settle[p], n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh,
+                                 in_vr, in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain,
+                                 w_off, err):
                         return done
         if n == record_at:
             record_at += every
-            for c in range(a.rec_comp.shape[0]):
-                if not _outputs_of(a.rec_comp[c], n, a):
+            for c in range(rec_comp.shape[0]):
+                i = rec_comp[c]
+                if not _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
                     return done
             rows[done, 0] = _grid(n + 1, n0, times, tick0, tick_step, denominator)
-            for c in range(a.rec_comp.shape[0]):
-                rows[done, c + 1] = a.out_vals[a.out_start[a.rec_comp[c]] + a.rec_slot[c]]
+            for c in range(rec_comp.shape[0]):
+                rows[done, c + 1] = out_vals[out_start[rec_comp[c]] + rec_slot[c]]
             done += 1
     return done
+
+
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
+def _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len,
+          in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
+    """Coupling.pull: set component i's connected inputs to gain * source output + offset."""
+    if w_len[i] == 0:
+        return True
+    for w in range(w_start[i], w_start[i] + w_len[i]):
+        src = w_src[w]
+        if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+            return False
+        in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
+    status = _call_real_access(set_fn[i], comps[i], in_vr.ctypes.data + 4 * in_start[i], in_len[i],
+                               in_vals.ctypes.data + 8 * in_start[i])
+    if status > 1:
+        return _fail(err, SET_FAILED, n, i, status, 0)
+    fresh[i] = 0
+    return True

@@ -2,8 +2,8 @@
 that importing the compiled loop stays cheap): the outcome codes, the slots of the error array, and the record of
 the arrays one run's kernel works on.
 
-numba freezes these integers into the cached kernel: after changing one, clear numba's cache of
-compiled_kernel (its __pycache__/*.nbi, *.nbc) or touch compiled_kernel.py.
+numba freezes these integers into the kernel it caches on disk and does not notice a change here: after changing
+one, delete the cache of compiled_kernel (__pycache__/compiled_kernel.*.nbi and .nbc beside it).
 """
 from __future__ import annotations
 
