@@ -139,6 +139,12 @@ class FmuInstance(ABC):
     def can_save_state(self) -> bool:
         """Whether get_state / set_state / free_state work (discarded steps can be retried)."""
 
+    @property
+    def can_reset(self) -> bool:
+        """Whether free() resets a healthy instance and keeps it for a later run of the same file and name instead
+        of freeing it (repeated runs then instantiate nothing)."""
+        return False
+
     def native_calls(self) -> NativeCalls | None:
         """The C functions a compiled loop may call for this component, or None (it then runs the Python loop)."""
         return None
@@ -176,8 +182,9 @@ class FmuInstance(ABC):
     # stepping
     @abstractmethod
     def do_step(self, t: float, h: float) -> None:
-        """Advance from t by h [s], h > 0, with the inputs as last set; sets watch.instance to self. Raises
-        DiscardError, TerminateRequest or SimulationError (see the module's docstring)."""
+        """Advance from t by h [s], h > 0, with the inputs as last set; sets watch.instance to self. The outcome
+        other than success is raised: DiscardError (retry it smaller, after set_state), TerminateRequest (the
+        component's event that ends the run: its rows so far are the result) or SimulationError."""
 
     def describe_stepping(self, t: float) -> str:
         """How a run's timeout names this component stepping from t [s]."""

@@ -181,6 +181,11 @@ class FmuSlave(FmuInstance):
             return default
 
     @property
+    def can_reset(self) -> bool:
+        """pythonfmu instances with reuse on (cosim.platform.instance_pool): fmi2Reset instead of freeing."""
+        return self.reuse
+
+    @property
     def can_save_state(self) -> bool:
         return bool(self.md.coSimulation.canGetAndSetFMUstate)
 
