@@ -1,22 +1,26 @@
-"""numba kernel of cosim.master.compiled_loop: one chunk of macro steps, mirroring cosim.master.coupling.Coupling (outputs_of,
-pull, gather, send), cosim.master.algorithms (Gauss-Seidel, Jacobi), cosim.master.manipulators.InputSignals.apply and
-cosim.master.observers.Recorder.sample call for call. Imported only when the compiled loop runs (it needs numba).
+"""numba kernel of cosim.master.compiled_loop: one chunk of macro steps, mirroring cosim.master.coupling.Coupling
+(outputs_of, pull, gather, send), cosim.master.algorithms (Gauss-Seidel, Jacobi),
+cosim.master.manipulators.InputSignals.apply and cosim.master.observers.Recorder.sample call for call, through the
+components' NativeCalls (cosim.master.fmu_interface). Imported only when the compiled loop runs (it needs numba).
 
-Compiled without numba's reference counting (_nrt=False): every array is owned by the caller and nothing is
-allocated here, and the counting of the array views passed between these functions cost about 1 us per macro
-step (20x the loop's own work with trivial FMUs)."""
+The run's fixed arrays come as one record (cosim.master.compiled_layout.KernelArrays), unpacked once per chunk
+into the helpers' arguments: passing the record itself to the inlined helpers made the first compilation take
+about 1.7 s of CPU more (4.9 s instead of 3.2 s). Compiled without numba's reference counting (_nrt=False): every
+array is owned by the caller and nothing is allocated here, and the counting of the array views passed between
+these functions cost about 1 us per macro step (20x the loop's own work with trivial FMUs)."""
 from __future__ import annotations
 
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED, STOPPED = range(7)
+from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
+                                          GET_FAILED, NAN_OUTPUT, SET_FAILED, SIGNAL_SET_FAILED, STEP_FAILED, STOPPED)
 
 
 @intrinsic
 def _call_real_access(typingctx, function, component, vrs, n, values):
-    """fmi2GetReal / fmi2SetReal(component, vrs, n, values) through the function's address (all 64-bit args)."""
+    """NativeCalls.get_real / set_real(component, vrs, n, values) through the function's address (64-bit args)."""
     signature = types.int32(types.int64, types.int64, types.int64, types.int64, types.int64)
 
     def codegen(context, builder, sig, args):
@@ -29,7 +33,7 @@ def _call_real_access(typingctx, function, component, vrs, n, values):
 
 @intrinsic
 def _call_do_step(typingctx, function, component, t, h, no_set_prior):
-    """fmi2DoStep(component, t, h, noSetFMUStatePriorToCurrentPoint) through the function's address."""
+    """NativeCalls.do_step(component, t, h, no state restore before t) through the function's address."""
     signature = types.int32(types.int64, types.int64, types.float64, types.float64, types.int32)
 
     def codegen(context, builder, sig, args):
@@ -42,7 +46,7 @@ def _call_do_step(typingctx, function, component, t, h, no_set_prior):
 
 @njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
 def _fail(err, code, n, i, status, index):
-    err[0], err[1], err[2], err[3], err[4] = code, n, i, status, index
+    err[ERR_CODE], err[ERR_STEP], err[ERR_COMPONENT], err[ERR_STATUS], err[ERR_INDEX] = code, n, i, status, index
     return False
 
 
@@ -66,9 +70,10 @@ def _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh
 
 @njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
 def _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
-    """fmi2DoStep of component i from t [s] by its step_multiple * h [s] (FmuSlave.do_step + mark_stepped):
-    slave_time[i] is t while it runs (errors name it) and t + step after; err[5] = i (the timeout names it)."""
-    err[5] = i
+    """do_step of component i from t [s] by its step_multiple * h [s] (FmuInstance.do_step + mark_stepped):
+    slave_time[i] is t while it runs (errors name it) and t + step after; err[ERR_STEPPING] = i (the timeout
+    names it)."""
+    err[ERR_STEPPING] = i
     slave_time[i] = t
     step = multiples[i] * h
     status = _call_do_step(step_fn[i], comps[i], t, step, 1)
@@ -89,17 +94,21 @@ def _grid(n, n0, times, tick0, tick_step, denominator):
 
 
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy")
-def run_chunk(n0, n1, times, tick0, tick_step, denominator, h, jacobi, order, settle, multiples, single_rate, comps, get_fn, set_fn, step_fn,
-              out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals,
-              w_start, w_len, w_j, w_src, w_slot, w_gain, w_off,
-              sig_slave, sig_start, sig_len, sig_vr, sig_vals, rec_comp, rec_slot, every, rows, slave_time, due, stop,
-              err):
-    """Macro steps n0 .. n1-1 at t_n = (tick0 + n*tick_step) / denominator, or, with denominator 0, at
-    times[n - n0] (times[-1] the end); returns the rows recorded. Before each step, stop[0] = 1 (a signal or the
-    timeout, see cosim.platform.interrupts.StopFlag.mirror) ends the chunk there with err = (STOPPED, n, ...).
-    single_rate: every multiple is 1 and `due` is all ones (the multiples are then not looked at). On a failure
-    err holds (code, step, component, status, index) and the rows so far are returned; err[5] is the component
-    in or last in fmi2DoStep."""
+def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
+    """Macro steps n0 .. n1-1 of the run whose arrays are `a` (KernelArrays) at t_n = (tick0 + n*tick_step) /
+    denominator, or, with denominator 0, at times[n - n0] (times[-1] the end); sig_vals[k] the signals' values at
+    step n0 + k; returns the rows recorded into `rows`. Before each step, a.stop[0] = 1 (a signal or the timeout,
+    see cosim.platform.interrupts.StopFlag.mirror) ends the chunk there with the code STOPPED. single_rate: every
+    multiple is 1 and `due` is all ones (the multiples are then not looked at). On a failure a.err holds the code,
+    step, component, status and index (compiled_layout.ERR_*) and the rows so far are returned."""
+    h, jacobi, order, settle, multiples, single_rate, comps, get_fn, set_fn, step_fn = (
+        a.h, a.jacobi, a.order, a.settle, a.multiples, a.single_rate, a.comps, a.get_fn, a.set_fn, a.step_fn)
+    out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals = (
+        a.out_vr, a.out_start, a.out_len, a.out_vals, a.fresh, a.in_vr, a.in_start, a.in_len, a.in_vals)
+    w_start, w_len, w_j, w_src, w_slot, w_gain, w_off = a.w_start, a.w_len, a.w_j, a.w_src, a.w_slot, a.w_gain, a.w_off
+    sig_slave, sig_start, sig_len, sig_vr, rec_comp, rec_slot, every = (
+        a.sig_slave, a.sig_start, a.sig_len, a.sig_vr, a.rec_comp, a.rec_slot, a.every)
+    slave_time, due, stop, err = a.slave_time, a.due, a.stop, a.err
     n_slaves = comps.shape[0]
     n_signals = sig_slave.shape[0]
     done = 0
