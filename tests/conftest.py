@@ -14,6 +14,7 @@ import pytest
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+pytest_plugins = ["time_limits"]  # every test has a time limit; the processes it leaves running are stopped
 
 # The native twins' build cache (cosim/fmus/build_cache.py) of this test session, also for the CLI subprocesses:
 # the tests never read or fill the user's own cache.
