@@ -62,7 +62,7 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
     if not path.is_file() and (DATA / f"{scenario}.yaml").is_file():
         path = DATA / f"{scenario}.yaml"
     from cosim.sweep.cluster import (ClusterInputError, ClusterUnusableError, check_workers, scheduler_address,
-                                     wait_seconds)
+                                     stall_seconds, wait_seconds)
     from cosim.sweep.engine import _check_serial
 
     try:  # the options, before any work: one line, exit 2
@@ -71,6 +71,7 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
         else:
             remote = scheduler_address(scheduler) is not None
             check_workers(workers, remote, dashboard)
+            stall_seconds()
             if remote:
                 wait_seconds()
     except ClusterInputError as error:

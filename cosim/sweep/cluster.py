@@ -16,6 +16,8 @@ SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
 CONNECT_SECONDS = 5.0  # each stage: the TCP connection, the scheduler's handshake, dask's Client
 WAIT_ENV = "PHD_COSIM_SWEEP_WAIT_SECONDS"  # how long --scheduler waits for its workers (s), default 60
 WAIT_SECONDS = 60.0
+STALL_VARIABLE = "PHD_COSIM_SWEEP_STALL_SECONDS"  # how long a sweep waits for any task to finish (s), default 120
+STALL_SECONDS = 120.0  # (or 10 times the longest task in flight): then the sweep fails, its rows kept
 # A local worker is a process (65 MB RSS idle, more with FMUs loaded) running CPU-bound runs: beyond a few per
 # core they only add memory and context switches, and a mistyped count would fork thousands.
 WORKERS_PER_CORE = 4
@@ -30,6 +32,10 @@ class ClusterInputError(ValueError):
 
 class ClusterUnusableError(RuntimeError):
     """The scheduler cannot be reached, is not a dask scheduler, or lacks workers (run failed, exit 1)."""
+
+
+class SweepStalledError(ClusterUnusableError):
+    """The cluster finished no task for too long (its workers died, or hang): the rows done are kept (exit 1)."""
 
 
 def scheduler_address(option: str | None) -> tuple[str, str] | None:
@@ -93,6 +99,20 @@ def wait_seconds() -> float:
         value = math.nan
     if not (math.isfinite(value) and value > 0):
         raise ClusterInputError(f"{WAIT_ENV}={text!r}: must be a number of seconds > 0")
+    return value
+
+
+def stall_seconds() -> float:
+    """$PHD_COSIM_SWEEP_STALL_SECONDS (> 0, finite), default STALL_SECONDS."""
+    text = os.environ.get(STALL_VARIABLE)
+    if text is None or not text.strip():
+        return STALL_SECONDS
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise ClusterInputError(f"{STALL_VARIABLE}={text!r}: must be a number of seconds > 0")
     return value
 
 

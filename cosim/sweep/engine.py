@@ -11,6 +11,7 @@ import os
 import signal
 import sys
 import time
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -111,24 +112,34 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     seconds per run, fixed batch size or None); without a fixed size each batch is sized from the runs not yet
     submitted and the measured seconds per run (see batching); returns the median runs per batch. A batch that fails
     as a whole (a worker died on every retry) is split into single runs, and a single run that still fails
-    becomes a row with its error. The plan and the FMUs' bytes are scattered to every worker once (workers on
-    other machines get the FMUs this way), and scattered again if every worker holding them died."""
+    becomes a row with its error. The plan and the FMUs' bytes reach the workers as the results of two tasks of
+    this sweep (workers on other machines get the FMUs this way): when every worker holding them dies, the
+    scheduler computes them again from its own copy. Scattered data would be lost for good there, and scattering
+    to every worker does not keep the copies: the active memory manager drops all but one. When no task finishes
+    for stall_seconds() (and 10 times the longest task in flight), SweepStalledError ends the sweep."""
     from distributed import as_completed
 
+    from cosim.sweep.cluster import stall_seconds
+
     payload = {key: Path(path).read_bytes() for key, path in files.items()}
-    shared: dict = {}
+    inputs: dict = {}
+    tag = uuid.uuid4().hex  # keys of this sweep only: no other sweep, nor a worker's memory of one, shares them
 
     def share() -> None:
+        import dask
+
         for name, data in (("plan", plan), ("files", payload)):
-            if name not in shared or shared[name].status != "finished":
-                client.wait_for_workers(1, timeout=120)  # crashed workers are being restarted
-                shared[name] = client.scatter([data], broadcast=True)[0]  # one future (a dict would give many)
+            if name not in inputs or inputs[name].status in ("error", "cancelled"):
+                with dask.config.set({"distributed.admin.large-graph-warning-threshold": "4GiB"}):  # sent once
+                    inputs[name] = client.submit(_input_of_the_sweep, data, pure=False,
+                                                 key=f"sweep-{name}-{tag}-{time.time_ns()}")
 
     share()
     window = max(4, 3 * len(client.scheduler_info()["workers"]))
     estimate, fixed = sizing
     per_run = MeasuredRunTime(estimate)
     sizes: list[int] = []
+    floor = stall_seconds()
 
     def next_size(left: int) -> int:
         sizes.append(batch_size(left, workers, float(per_run), fixed))
@@ -140,13 +151,23 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     suspect = [None]          # (first, stop) of the suspect running now (at most one at a time)
 
     def submit(first: int, stop: int, tries: int):
-        future = client.submit(run_batch, shared["plan"], shared["files"], first, _slice(columns, first, stop),
+        future = client.submit(run_batch, inputs["plan"], inputs["files"], first, _slice(columns, first, stop),
                                retries=tries, pure=False, key=f"sweep-runs-{first}-{stop}-{time.time_ns()}")
         ranges[future.key] = (first, stop, tries)
         return future
 
     running = as_completed([submit(*r, retries) for r in _take(pending, window)], with_results=False)
-    for future in running:
+    progress_at = time.monotonic()
+    while not running.is_empty():
+        if not running.has_ready():
+            longest = max(((stop - first) * float(per_run) for first, stop, _ in ranges.values()), default=0.0)
+            limit = max(floor, 10 * longest)
+            if time.monotonic() - progress_at > limit:
+                raise _stalled(client, store, limit)
+            time.sleep(0.02)
+            continue
+        future = next(running)
+        progress_at = time.monotonic()
         first, stop, tries = ranges.pop(future.key)
         status, result, error, again = future.status, None, None, False
         try:
@@ -160,7 +181,7 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
             per_run.add(result["wall_time_s"])
             store.add(result)
             bar.update(stop - first)
-        elif status != "error" and lost.get((first, stop), 0) < 3:  # lost with its scattered inputs
+        elif status != "error" and lost.get((first, stop), 0) < 3:  # lost with its inputs
             lost[(first, stop)] = lost.get((first, stop), 0) + 1
             share()
             running.add(submit(first, stop, tries))
@@ -186,6 +207,26 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
         for r in _take(pending, 1):
             running.add(submit(*r, retries))
     return int(np.median(sizes)) if sizes else 0
+
+
+def _input_of_the_sweep(data):
+    """The plan or the FMUs' bytes as a task's result: a task the scheduler can run again when it is lost."""
+    return data
+
+
+def _stalled(client, store, limit: float):
+    """The one-line error of a cluster that finished no task for `limit` seconds, with the rows kept so far."""
+    from cosim.sweep.cluster import STALL_VARIABLE, SweepStalledError
+
+    store.flush()
+    kept, runs = int(store.done().sum()), store.manifest["runs"]
+    try:
+        connected = len(client.scheduler_info(n_workers=-1)["workers"])
+    except Exception:  # noqa: BLE001 - the scheduler itself may be gone
+        connected = "?"
+    return SweepStalledError(f"the dask cluster finished no task for {limit:g} s ({connected} workers connected): "
+                             f"{kept} of {runs} rows are kept in {store.out}; --resume continues the sweep "
+                             f"({STALL_VARIABLE} sets the wait)")
 
 
 def _take(iterator, count: int) -> list:
