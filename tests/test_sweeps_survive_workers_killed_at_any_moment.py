@@ -88,7 +88,7 @@ def sweep_tasks(client) -> dict:
 
 def kill_workers(client, addresses) -> list[int]:
     """SIGKILL the worker processes at these addresses by PID (their nannies start new ones)."""
-    pids = client.run(os.getpid)
+    pids = client.run(os.getpid, on_error="ignore")  # a worker killed a moment ago does not answer
     killed = [pids[a] for a in addresses if a in pids]
     for pid in killed:
         os.kill(pid, signal.SIGKILL)
@@ -121,7 +121,11 @@ MOMENTS = {
     "while results are gathered": lambda client, before, out: _parts(out) and _holders(client, ("memory",)),
     # batches have come back: kill every worker
     "every worker at once": lambda client, before, out: _parts(out) and list(client.scheduler_info()["workers"]),
+    # a third worker joined, which does not come back: once the inputs are held, kill it and its nanny, and the
+    # other workers that hold them (the moment at which a sweep once waited for ever, its inputs scattered)
+    "once held, with a worker that does not come back": lambda client, before, out: _holders(client, ("memory",)),
 }
+DOOMED = "once held, with a worker that does not come back"
 
 
 def _clients(client) -> int:
@@ -150,21 +154,26 @@ def test_workers_killed_at_a_moment_give_the_table_or_a_bounded_failure_that_res
     address, tmp = nanny_cluster
     path, serial = loop40
     out = tmp_path / "out"
+    doomed = start_worker(tmp / "scheduler.json", tmp, "doomed") if moment == DOOMED else None
     with Client(address, timeout="30s") as client:
-        client.wait_for_workers(2, timeout=120)
+        client.wait_for_workers(3 if doomed else 2, timeout=120)
         before = _clients(client)
         run = sweep(path, out, address, tmp)
         try:
             targets = wait_for(lambda: MOMENTS[moment](client, before, out))
             assert targets, f"the moment {moment!r} was never seen"
+            if doomed:
+                os.killpg(doomed.pid, signal.SIGKILL)  # the worker and its nanny, by the leader's PID
             killed = kill_workers(client, targets)
-            assert killed, targets
+            assert killed or doomed, targets
             code, err = finish(run, 300)
         finally:
             if run.poll() is None:
                 os.killpg(run.pid, signal.SIGKILL)
                 run.wait()
-    print(f"{moment}: killed {len(killed)} worker(s), the sweep exited {code}")
+            if doomed:
+                stop(doomed)
+    print(f"{moment}: killed {len(killed) + bool(doomed)} worker(s), the sweep exited {code}")
     if code != 0:  # the bounded failure: one line, the rows done kept
         line = err.strip()
         match = KEPT.match(line)
