@@ -222,7 +222,7 @@ def test_a_cluster_left_without_workers_fails_within_the_stall_time_and_resume_c
                     run.wait()
         match = KEPT.match(err.strip())
         assert code == 1 and match, err
-        assert STALL <= waited < STALL + 60, waited  # bounded: the stall time and the client's exit
+        assert waited < STALL + 60, waited  # bounded: the stall time (counted from the last batch) and the exit
         kept = read_results_of_parts(out)
         assert int(match.group(1)) == len(kept) == len(set(kept)) and 0 < len(kept) < 40, (err, kept)
         processes.append(start_worker(scheduler_file, tmp_path, "again"))

@@ -142,7 +142,7 @@ def pytest_runtest_setup(item):
     item.stash[_BEFORE_CALL] = item.stash[_BEFORE_SETUP] if failed else _descendants()
 
 
-@pytest.hookimpl(hookwrapper=True)
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)  # outermost: the stops below come after pytest-timeout's alarm
 def pytest_runtest_protocol(item, nextitem):
     limit = limit_of(item)
     backstop = None
