@@ -230,3 +230,9 @@ def test_a_local_cluster_without_dashboard_serves_no_http_route_and_listens_on_l
         dashboard = client.scheduler_info()["services"]["dashboard"]
         assert _http_status("127.0.0.1", dashboard, "/health") == 200
     assert f"dask dashboard: http://127.0.0.1:{dashboard}/status" in capsys.readouterr().err  # where it is
+
+
+def test_a_bad_stall_time_is_refused_in_one_line_before_any_work(tmp_path):
+    code, _, err = cli(tmp_path, "sweep", "tiny.yaml", "--out", "out", env={"PHD_COSIM_SWEEP_STALL_SECONDS": "soon"})
+    assert code == 2 and "PHD_COSIM_SWEEP_STALL_SECONDS='soon': must be a number of seconds > 0" in one_line(err), err
+    assert not (tmp_path / "out").exists()
