@@ -50,7 +50,7 @@ def _fmus(fmu_dir: str | None, build_dir: str) -> dict:
 
 
 def _write(path: str, text) -> None:
-    from cosim.platform.output_files import atomic_path
+    from cosim.platform.tool_files import atomic_path
 
     target = Path(path)
     if str(target).startswith("/dev/") or not target.parent.exists():  # a special file: write straight through

@@ -11,7 +11,8 @@ from cosim.platform.interrupts import EXIT_CODES, Interrupted, on_hard_stop, rec
 
 
 def _remove_own_parts(folder: str) -> None:
-    """Remove the .part temporaries this process left in `folder` (cosim.platform.output_files names them with its pid)."""
+    """Remove the .part temporaries this process left in `folder` (cosim.platform.tool_files names them with its
+    pid)."""
     import glob
 
     for path in glob.glob(os.path.join(glob.escape(folder), f".*.phd-cosim.{os.getpid()}.*.part")):

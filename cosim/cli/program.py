@@ -100,7 +100,7 @@ def _with_sets(system, items: Sequence[str]):
 def _export_ssp(args: argparse.Namespace) -> int:
     from cosim.fmus.standard_loop import standard_closed_loop
     from cosim.formats.ssp import write_ssp
-    from cosim.platform.temporary_folders import temporary_folder
+    from cosim.platform.tool_files import temporary_folder
     from cosim.fmus.build import build_controller
     from cosim.fmus.plant_build import build_plant
 

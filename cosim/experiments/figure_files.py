@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.platform.output_files import output_file
+from cosim.platform.tool_files import output_file
 
 
 def pyplot():

@@ -12,7 +12,7 @@ from cosim.experiments.figures import figures_for
 from cosim.experiments.loader import bundled_scenarios
 from cosim.experiments.run import run_scenario
 from cosim.fmus.choose import FMU_KINDS, build_fmus
-from cosim.platform.output_files import atomic_path
+from cosim.platform.tool_files import atomic_path
 from cosim.platform.process_pool import run_jobs
 
 ARRAYS = ("traces", "loops", "maps", "figure_files")  # figure data and file names, not written to results.json

@@ -22,7 +22,7 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
     or the first FMU's copy would serve all of them. The FMU can save and restore its whole state and declares
     needsExecutionTool = false (it runs on the host's own Python); returns the path of `<modelIdentifier>.fmu`.
 
-    The FMU is built in a temporary folder and then renamed into `out_dir` (cosim.platform.output_files.atomic_path), so
+    The FMU is built in a temporary folder and then renamed into `out_dir` (cosim.platform.tool_files.atomic_path), so
     concurrent builds into one folder, or a build that is killed, never leave a truncated or mixed FMU there.
 
     The script is bundled as `<stem>_slave.py` under a thin entry module `<stem>.py` (thin_entry_module): then
@@ -31,8 +31,8 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
     """
     from pythonfmu import FmuBuilder  # build-time only
 
-    from cosim.platform.output_files import atomic_path
-    from cosim.platform.temporary_folders import temporary_folder
+    from cosim.platform.tool_files import atomic_path
+    from cosim.platform.tool_files import temporary_folder
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -9,7 +9,7 @@ Folder: $PHD_COSIM_CACHE_DIR, else $XDG_CACHE_HOME/phd-cosim, else ~/.cache/phd-
 turns the cache off. The cache holds binaries this process will load, so it is used only when every folder from
 the cache root down is a real folder (no symbolic link) owned by this user and writable by no one else; else the
 FMU is built as if there were no cache. Entries are written to a temporary beside their final name and renamed
-(cosim.platform.output_files.atomic_path): concurrent processes and killed builds never leave a partial FMU, and since the
+(cosim.platform.tool_files.atomic_path): concurrent processes and killed builds never leave a partial FMU, and since the
 builds are reproducible two processes racing for one key write the same bytes.
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ import stat
 from pathlib import Path
 from typing import Callable, Iterable
 
-from cosim.platform.output_files import atomic_path
+from cosim.platform.tool_files import atomic_path
 
 from cosim.fmus.source_trees import BUILDERS, FMU_SRC, PLANTS, SIGNALS_MODULE
 
@@ -105,7 +105,7 @@ def cached_fmu(name: str, key_material: bytes, out_dir, build: Callable[[Path], 
     except OSError:
         hit = False
     if not hit:
-        from cosim.platform.temporary_folders import temporary_folder
+        from cosim.platform.tool_files import temporary_folder
 
         with temporary_folder("cache") as staging:
             built = build(Path(staging))

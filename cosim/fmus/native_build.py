@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Callable, Sequence
 from xml.etree import ElementTree
 
-from cosim.platform.output_files import atomic_path
-from cosim.platform.temporary_folders import temporary_folder
+from cosim.platform.tool_files import atomic_path
+from cosim.platform.tool_files import temporary_folder
 from cosim.fmus.source_trees import FMU_SRC
 
 COMMON = FMU_SRC / "native" / "common"

@@ -1,5 +1,5 @@
 """Write result tables: full-precision CSV (values round-trip exactly) and .npz with metadata, atomically (see
-cosim.platform.output_files: `-` is standard output, devices and FIFOs are written through, symbolic links followed)."""
+cosim.platform.tool_files: `-` is standard output, devices and FIFOs are written through, symbolic links followed)."""
 from __future__ import annotations
 
 import json
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.platform.output_files import STDOUT, atomic_path, output_file
+from cosim.platform.tool_files import STDOUT, atomic_path, output_file
 
 
 CSV_CHUNK_ROWS = 4096

@@ -25,13 +25,13 @@ import yaml
 from pydantic import BeforeValidator, Discriminator, Field, PlainValidator, Tag, model_validator
 
 from cosim.formats.schema_errors import validated
-from cosim.formats.schema_types import (NonEmptyText, Number, Schema, describe, finite, is_number, one_of,
-                                        refused, wrong)
+from cosim.formats.schema_types import (NonEmptyText, Number, Schema, describe, finite, is_number, one_of, refused,
+                                        wrong)
 from cosim.formats.experiment_block import Experiment, ExperimentSpec
 from cosim.formats.yaml_files import load_yaml_file
 from cosim.master.signals import signal_from_dict, signal_to_dict
 from cosim.platform.did_you_mean import did_you_mean
-from cosim.platform.output_files import output_file
+from cosim.platform.tool_files import output_file
 
 MAX_TABLE_POINTS = 10_000_000
 

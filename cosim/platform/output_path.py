@@ -5,7 +5,7 @@ import os
 from pathlib import Path
 
 RESULT_SUFFIXES = (".csv", ".npz")
-# cosim.platform.output_files writes NAME through '.NAME.phd-cosim.<pid>.<8 hex>.part' beside it; pids have up to 7 digits
+# cosim.platform.tool_files writes NAME through '.NAME.phd-cosim.<pid>.<8 hex>.part' beside it; pids have up to 7 digits
 TEMPORARY_EXTRA = len(".") + len(".phd-cosim.") + 7 + len(".abcdef12.part")
 
 

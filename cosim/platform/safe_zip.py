@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import unquote
 
-from cosim.platform.temporary_folders import new_temporary_folder
+from cosim.platform.tool_files import new_temporary_folder
 
 CHUNK = 1 << 20  # bytes read at a time while inflating
 # what inflating a damaged member raises: bad CRC or header, truncated data, corrupt deflate data, encryption

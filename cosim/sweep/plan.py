@@ -76,7 +76,7 @@ def make_plan(spec: dict, fmu_dir, fmus: dict | None = None, reuse: bool = False
     fmu_dir = Path(fmu_dir)
     if reuse and fmu_dir.is_dir():
         return _make_plan(spec, fmu_dir, fmus, reuse)
-    from cosim.platform.temporary_folders import temporary_folder
+    from cosim.platform.tool_files import temporary_folder
 
     with temporary_folder("sweepfmus") as staging:
         plan, files, columns = _make_plan(spec, Path(staging), fmus, reuse)

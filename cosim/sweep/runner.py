@@ -12,7 +12,7 @@ import numpy as np
 
 from cosim.master.execution import PartialResultError, SimulationConfig, simulate
 from cosim.master.signals import Step
-from cosim.platform.temporary_folders import new_temporary_folder
+from cosim.platform.tool_files import new_temporary_folder
 from cosim.sweep.expressions import evaluate, parse_expression
 from cosim.sweep.metrics import compute_metrics
 from cosim.sweep.plan import SweepPlan

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.platform.output_files import atomic_path
+from cosim.platform.tool_files import atomic_path
 
 TEXT_COLUMNS = ("status", "error")
 FLUSH_ROWS = 2000  # rows buffered in the client before they go to a part file ...

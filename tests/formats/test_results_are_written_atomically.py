@@ -3,7 +3,7 @@ keeps an earlier complete file intact."""
 import numpy as np
 import pytest
 
-from cosim.platform.output_files import atomic_path
+from cosim.platform.tool_files import atomic_path
 from cosim.formats.results import read_csv, write_csv
 
 

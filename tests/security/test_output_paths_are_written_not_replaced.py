@@ -12,7 +12,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from cosim.platform.output_files import atomic_path, output_file, remove_stale_parts
+from cosim.platform.tool_files import atomic_path, output_file, remove_stale_parts
 from cosim.formats.results import read_csv, read_npz, write_csv, write_result
 from conftest import ROOT, cli_process, write_zip
 
@@ -129,7 +129,7 @@ def test_an_exception_or_systemexit_while_writing_leaves_no_part(tmp_path):
 
 WRITER = """
 import sys, time
-from cosim.platform.output_files import output_file
+from cosim.platform.tool_files import output_file
 with output_file(sys.argv[1], "w") as f:
     f.write("time,a.y\\n0.0,1.0\\n")
     f.flush()

@@ -12,7 +12,7 @@ from conftest import ROOT, cli_process, write_zip
 
 HOLDER = """
 import sys, time
-from cosim.platform.temporary_folders import new_temporary_folder
+from cosim.platform.tool_files import new_temporary_folder
 print(new_temporary_folder("ssp"), flush=True)
 time.sleep(600)
 """
@@ -57,7 +57,7 @@ def test_the_folders_of_a_killed_process_are_removed_by_the_next_one(tmp_path):
         os.kill(killed.pid, signal.SIGKILL)
         killed.wait(timeout=60)
         assert os.path.isdir(killed_folder)
-        nxt = subprocess.run([sys.executable, "-c", "from cosim.platform.temporary_folders import temporary_folder\n"
+        nxt = subprocess.run([sys.executable, "-c", "from cosim.platform.tool_files import temporary_folder\n"
                               "with temporary_folder('ssp') as f: print(f)"], capture_output=True, text=True,
                              env={**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(tmp_path)})
         assert nxt.returncode == 0, nxt.stderr

@@ -5,7 +5,7 @@ import argparse
 import json
 import sys
 
-from cosim.platform.temporary_folders import temporary_folder
+from cosim.platform.tool_files import temporary_folder
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 

@@ -41,7 +41,7 @@ def read_result(path) -> tuple:
 def csv_units(result, csv_path, sources) -> dict:
     """Units of a CSV's columns from the FMUs its header names: --units-from files, else COMPONENT.fmu."""
     from cosim.formats.sources import open_source
-    from cosim.platform.temporary_folders import temporary_folder
+    from cosim.platform.tool_files import temporary_folder
     from cosim.formats.units import units_of
 
     fmus = {}

@@ -11,7 +11,7 @@ from xml.etree.ElementTree import Element, SubElement, indent, register_namespac
 
 from fmpy import read_model_description
 
-from cosim.platform.output_files import output_file
+from cosim.platform.tool_files import output_file
 from cosim.master.system import System, split_name
 from cosim.formats.ssp.namespaces import FMU_ANNOTATION, PHD, SSC, SSD, SSV
 
@@ -24,7 +24,7 @@ TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolea
 
 def write_ssp(system: System, path, name: str = "system", start_time: float = 0.0,
               stop_time: float | None = None) -> Path:
-    """Write `system` to `path` (.ssp) atomically (cosim.platform.output_files) and return the path."""
+    """Write `system` to `path` (.ssp) atomically (cosim.platform.tool_files) and return the path."""
     path = Path(path)
     resources: dict[Path, str] = {}  # FMU file -> archive name, one copy per distinct file
     root = Element(f"{{{SSD}}}SystemStructureDescription", version="1.0", name=name)

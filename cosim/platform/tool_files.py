@@ -1,4 +1,6 @@
-"""Write an output file the way users expect of a command-line tool, whatever the path names.
+"""The files and folders this tool makes, and what dead processes of it left behind.
+
+Output files are written the way users expect of a command-line tool, whatever the path names:
 
 - `-` is standard output.
 - A symbolic link is followed: its target is written (atomically, if it is a regular file or does not exist yet).
@@ -11,14 +13,22 @@
 Temporaries are named `.<name>.phd-cosim.<pid>.<random>.part`. A process killed outright (SIGKILL) cannot remove
 its own, so every write first removes the ones in its folder whose process is gone: they never pile up, and a
 concurrent writer's temporary (its process alive) is never touched.
+
+Temporary folders (extracted FMUs, SSP contents, build staging) are named
+`phd-cosim-<what>.<pid>.<random>` in the system's temporary folder and removed on every exit that runs Python's
+cleanup. A process killed outright (SIGKILL) cannot remove its own, so the first folder a process makes removes
+those of this tool whose process is gone (and that belong to this user); a running process's are never touched.
 """
 from __future__ import annotations
 
+import atexit
 import os
 import re
 import secrets
+import shutil
 import stat
 import sys
+import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Iterator
@@ -122,4 +132,62 @@ def output_file(path, mode: str = "w") -> Iterator[IO]:
         yield f
 
 
-__all__ = ["STDOUT", "atomic_path", "output_file", "part_name", "remove_stale_parts", "resolve_output"]
+
+_PATTERN = re.compile(r"^phd-cosim-[a-z]+\.(\d+)\.[A-Za-z0-9_]+$")
+_swept = False
+_LIVE: set[str] = set()  # this process's folders not yet removed
+
+
+@atexit.register
+def remove_all() -> None:
+    """Remove every folder this process made and still has: the last guard when a signal's exception (SIGTERM,
+    Ctrl-C) struck between making a folder and the block that removes it, or in the middle of removing it."""
+    for folder in list(_LIVE):
+        shutil.rmtree(folder, ignore_errors=True)
+        _LIVE.discard(folder)
+
+
+def remove_stale_folders(parent=None) -> list[Path]:
+    """Remove this tool's temporary folders under `parent` (default: the system's) left by dead processes."""
+    removed = []
+    parent = parent or tempfile.gettempdir()
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        match = _PATTERN.match(entry.name)
+        try:
+            ours = entry.is_dir(follow_symlinks=False) and entry.stat(follow_symlinks=False).st_uid == os.getuid()
+        except OSError:
+            continue
+        if match and ours and not process_alive(int(match[1])):
+            shutil.rmtree(entry.path, ignore_errors=True)
+            removed.append(Path(entry.path))
+    return removed
+
+
+def new_temporary_folder(what: str) -> str:
+    """A new folder `phd-cosim-<what>.<pid>.<random>`; the caller removes it (see temporary_folder)."""
+    global _swept
+    if not _swept:
+        _swept = True
+        remove_stale_folders()
+    folder = tempfile.mkdtemp(prefix=f"phd-cosim-{what}.{os.getpid()}.")
+    _LIVE.add(folder)
+    return folder
+
+
+@contextmanager
+def temporary_folder(what: str) -> Iterator[str]:
+    """A new temporary folder, removed with everything in it when the block ends, however it ends."""
+    folder = new_temporary_folder(what)
+    try:
+        yield folder
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+        _LIVE.discard(folder)
+
+
+__all__ = ["STDOUT", "atomic_path", "new_temporary_folder", "output_file", "part_name", "remove_all",
+           "remove_stale_folders", "remove_stale_parts", "resolve_output", "temporary_folder"]
