@@ -90,29 +90,26 @@ def check_workers(workers: int | None, remote: bool, dashboard: bool = False) ->
 
 def wait_seconds() -> float:
     """$PHD_COSIM_SWEEP_WAIT_SECONDS (> 0, finite), default WAIT_SECONDS."""
-    text = os.environ.get(WAIT_ENV)
-    if text is None or not text.strip():
-        return WAIT_SECONDS
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise ClusterInputError(f"{WAIT_ENV}={text!r}: must be a number of seconds > 0")
-    return value
+    return _seconds_from(WAIT_ENV, WAIT_SECONDS)
 
 
 def stall_seconds() -> float:
     """$PHD_COSIM_SWEEP_STALL_SECONDS (> 0, finite), default STALL_SECONDS."""
-    text = os.environ.get(STALL_VARIABLE)
+    return _seconds_from(STALL_VARIABLE, STALL_SECONDS)
+
+
+def _seconds_from(variable: str, default: float) -> float:
+    """The environment variable's number of seconds (> 0, finite), `default` when unset or blank; ClusterInputError
+    names the variable and its text otherwise."""
+    text = os.environ.get(variable)
     if text is None or not text.strip():
-        return STALL_SECONDS
+        return default
     try:
         value = float(text)
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise ClusterInputError(f"{STALL_VARIABLE}={text!r}: must be a number of seconds > 0")
+        raise ClusterInputError(f"{variable}={text!r}: must be a number of seconds > 0")
     return value
 
 
