@@ -84,7 +84,7 @@ def test_output_path_is_checked_before_the_run(loop, tmp_path, capsys):
 
 
 def test_simulate_an_fmu_named_ssp_says_that_it_is_an_fmu(loop, tmp_path, capsys):
-    fmu = tmp_path / "PHDController.ssp"  # an .fmu runs alone (tests/test_simulate_a_single_fmu_like_fmpy.py)
+    fmu = tmp_path / "PHDController.ssp"  # an .fmu runs alone (tests/hosts/test_simulate_a_single_fmu_like_fmpy.py)
     with zipfile.ZipFile(loop) as archive:
         fmu.write_bytes(archive.read("resources/PHDController.fmu"))
     refused(capsys, ["simulate", fmu, "--step", "1e-3", "--out", tmp_path / "r.csv"], "is an FMU, not an SSP")

@@ -1,4 +1,4 @@
-"""Drive one binary of a native FMU with tests/native_host/fmi2_host.c, compiled for its platform: linux64
+"""Drive one binary of a native FMU with tests/support/native_host/fmi2_host.c, compiled for its platform: linux64
 natively, win64 with mingw and run under wine. Both get the same script, so their outputs can be compared."""
 from __future__ import annotations
 
