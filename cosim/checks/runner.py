@@ -12,8 +12,11 @@ from pathlib import Path
 from cosim.checks.catalog import HOST_KINDS, runs_of
 from cosim.checks.evaluate import Verdict, evaluate
 from cosim.checks.execute import Job, run_job
-from cosim.checks.hosts import HOSTS
+from cosim.checks.hosts import HOSTS, HostError
 from cosim.checks.spec import Expectation, read_expectations, selects
+from cosim.errors import ConfigurationError, SimulationError
+from cosim.experiments.loader import load_scenario
+from cosim.formats.ssp import SspError
 from cosim.platform.process_pool import run_jobs
 
 
@@ -69,8 +72,6 @@ def _ids(e: Expectation, scenario: dict) -> list[str]:
 
 def load_checks(paths, pattern: str | None = None) -> list[CheckedScenario]:
     """Every scenario file with expectations (selected by -k); ScenarioError for the first bad file."""
-    from cosim.experiments.loader import load_scenario
-
     match = matcher(pattern)
     out = []
     for path in scenario_files(paths):
@@ -118,10 +119,6 @@ class CheckRunError(RuntimeError):
 
 
 def _timed(job: Job, fmus: dict):
-    from cosim.errors import ConfigurationError, SimulationError
-    from cosim.formats.ssp import SspError
-    from cosim.checks.hosts import HostError
-
     start = time.perf_counter()
     try:
         records, result = run_job(job, fmus)

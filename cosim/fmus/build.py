@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 from cosim.fmus.source_trees import FMU_SRC, SIGNALS_MODULE
+from cosim.platform.tool_files import atomic_path, temporary_folder
 
 PLUMBING = FMU_SRC / "fmi2_plumbing.py"
 
@@ -30,9 +31,6 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
     per instance instead of a copy of the slave class (about 29 kB).
     """
     from pythonfmu import FmuBuilder  # build-time only
-
-    from cosim.platform.tool_files import atomic_path
-    from cosim.platform.tool_files import temporary_folder
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

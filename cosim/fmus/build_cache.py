@@ -21,9 +21,8 @@ import stat
 from pathlib import Path
 from typing import Callable, Iterable
 
-from cosim.platform.tool_files import atomic_path
-
 from cosim.fmus.source_trees import BUILDERS, FMU_SRC, PLANTS, SIGNALS_MODULE
+from cosim.platform.tool_files import atomic_path, temporary_folder
 
 SOURCE_TREES = (FMU_SRC, PLANTS, BUILDERS, SIGNALS_MODULE)
 FORMAT = b"phd-cosim fmu cache 1\n"
@@ -105,8 +104,6 @@ def cached_fmu(name: str, key_material: bytes, out_dir, build: Callable[[Path], 
     except OSError:
         hit = False
     if not hit:
-        from cosim.platform.tool_files import temporary_folder
-
         with temporary_folder("cache") as staging:
             built = build(Path(staging))
             with atomic_path(entry) as partial:

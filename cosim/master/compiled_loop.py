@@ -22,6 +22,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from cosim.errors import SimulationError
+from cosim.master.algorithms import GaussSeidel, Jacobi
 from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
                                           GET_FAILED, OK_CODE, SET_FAILED, SIGNAL_SET_FAILED, STEP_FAILED, STOPPED,
                                           KernelArrays, new_error_array)
@@ -51,8 +52,6 @@ def _kernel():
 
 def unsupported(coupling, algorithm, retry) -> str:
     """'' when the compiled loop can run this system, else why not (one sentence)."""
-    from cosim.master.algorithms import GaussSeidel, Jacobi
-
     if retry is not None:
         return "discard retries need the Python loop"
     if type(algorithm) not in (GaussSeidel, Jacobi) or getattr(algorithm, "order", None) is not None:
@@ -91,8 +90,6 @@ class CompiledLoop:
     the recorder."""
 
     def __init__(self, coupling, algorithm, signals, recorder, every: int):
-        from cosim.master.algorithms import Jacobi
-
         self.coupling, self.signals, self.recorder, self.every = coupling, signals, recorder, every
         slaves = coupling.slaves
         n = len(slaves)

@@ -16,7 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.platform import interrupts
 from cosim.sweep.batching import MeasuredRunTime, batch_size, batches, estimated_run_seconds
+from cosim.sweep.cluster import (STALL_VARIABLE, ClusterInputError, SweepStalledError, check_workers, connect,
+                                 scheduler_address, stall_seconds)
 from cosim.sweep.plan import SweepPlan, make_plan
 from cosim.sweep.runner import run_batch
 from cosim.sweep.store import ResultStore
@@ -74,8 +77,6 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
 
 def _check_serial(scheduler, workers, dashboard) -> None:
     """--serial runs in this process: a cluster option with it is a contradiction, refused (ClusterInputError)."""
-    from cosim.sweep.cluster import ClusterInputError
-
     given = [name for name, value in (("--scheduler", scheduler), ("--workers", workers),
                                       ("--dashboard", dashboard or None)) if value is not None]
     if given:
@@ -87,8 +88,6 @@ def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
     """Batches in this process. SIGINT / SIGTERM stop the run in progress at its next macro step (cosim.platform.interrupts:
     a signal landing inside a pythonfmu FMU would otherwise turn into that run's fmi2Fatal) and end the sweep with
     the finished runs kept: KeyboardInterrupt / SystemExit(143). A second Ctrl-C within a second stops at once."""
-    from cosim.platform import interrupts
-
     with interrupts.stop_on_signals():
         for first, stop in batches(todo, size):
             batch = run_batch(plan, files, first, _slice(columns, first, stop),
@@ -118,8 +117,6 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     to every worker does not keep the copies: the active memory manager drops all but one. When no task finishes
     for stall_seconds() (and 10 times the longest task in flight), SweepStalledError ends the sweep."""
     from distributed import as_completed
-
-    from cosim.sweep.cluster import stall_seconds
 
     payload = {key: Path(path).read_bytes() for key, path in files.items()}
     inputs: dict = {}
@@ -216,8 +213,6 @@ def _input_of_the_sweep(data):
 
 def _stalled(client, store, limit: float):
     """The one-line error of a cluster that finished no task for `limit` seconds, with the rows kept so far."""
-    from cosim.sweep.cluster import STALL_VARIABLE, SweepStalledError
-
     store.flush()
     kept, runs = int(store.done().sum()), store.manifest["runs"]
     try:
@@ -259,8 +254,6 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
     run without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no routes."""
     import dask
     from distributed import Client, LocalCluster
-
-    from cosim.sweep.cluster import check_workers, connect, scheduler_address
 
     found = scheduler_address(scheduler)
     check_workers(workers, remote=found is not None, dashboard=dashboard)
