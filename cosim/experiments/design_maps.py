@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.experiments.figure_files import pyplot, save as save_figure
+from cosim.experiments.figure_files import pyplot
 
 
 def _edges(centers: np.ndarray, log: bool = False) -> np.ndarray:

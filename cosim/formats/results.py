@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.platform.tool_files import STDOUT, atomic_path, output_file
+from cosim.platform.tool_files import STDOUT, output_file
 
 
 CSV_CHUNK_ROWS = 4096

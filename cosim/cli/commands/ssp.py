@@ -19,7 +19,6 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from cosim.formats.signals_file import signals_file_for, write_signals_file
     from cosim.formats.ssp import write_ssp
-    from cosim.platform.output_path import check_output_file
     from cosim.cli.run_options import check_names
     from cosim.formats.system_file import read_system_file
 
