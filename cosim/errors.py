@@ -17,10 +17,12 @@ class TerminateRequest(SimulationError):
         super().__init__(f"{component} asked to terminate the simulation at t = {end_time!r} s (fmi2Terminated "
                          f"after the step from t = {t!r} s)" + (f": {message}" if message else ""))
         self.component, self.time, self.end_time, self.message = component, t, end_time, message
+        self.last_row = ""  # why the run's last row is not at end_time, when it is not
 
     def event(self) -> dict:
-        return {"event": "terminated", "component": self.component, "time": self.end_time, "step_start": self.time,
-                "message": self.message}
+        event = {"event": "terminated", "component": self.component, "time": self.end_time, "step_start": self.time,
+                 "message": self.message}
+        return {**event, "last_row": self.last_row} if self.last_row else event
 
 
 class ConfigurationError(SimulationError, ValueError):

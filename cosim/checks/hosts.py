@@ -27,7 +27,8 @@ def run_in_host(host: str, system, stop_time: float, step: float, variables, alg
         from cosim.master.execution import SimulationConfig, simulate
 
         r = simulate(system, SimulationConfig(stop_time=stop_time, step=step, algorithm=algorithm, progress=False))
-        return np.asarray(r["time"]), {v: np.asarray(r[v]) for v in variables}
+        # as numbers, as the other hosts give them (an Integer or Boolean column too)
+        return np.asarray(r["time"]), {v: np.asarray(r[v], dtype=np.float64) for v in variables}
     if system.signals:
         if signal_source is None:
             raise HostError(f"host {host}: the signals on {sorted(system.signals)} need SignalSource.fmu")

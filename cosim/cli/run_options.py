@@ -103,9 +103,11 @@ def _float(path, line: int, column: int, cell: str) -> float:
 
 
 def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
-    """Recorded names from names or glob patterns (`plant.*`, `*.tau`), over every numeric variable of every
-    component, in the FMUs' order; a pattern that matches nothing is refused (a plain name is kept as it is, for
-    the FMU checks to name). Empty patterns: empty (default)."""
+    """Recorded names from names or glob patterns (`plant.*`, `*.tau`), over every numeric variable (Real,
+    Integer, Enumeration, Boolean) of every component, in the FMUs' order, each name once; patterns never match a
+    variable named `time` (as fmpy: the result's time column is the simulation time; name it in full to record
+    it). A pattern that matches nothing is refused (a plain name is kept as it is, for the FMU checks to name).
+    Empty patterns: empty (default)."""
     from cosim.master.fmi.files import open_fmu
 
     if not patterns:
@@ -114,7 +116,7 @@ def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
     for c in system.components:
         md, _ = open_fmu(c.name, c.fmu)
         available += [f"{c.name}.{v.name}" for v in md.modelVariables
-                      if v.type in ("Real", "Integer", "Enumeration", "Boolean")]
+                      if v.type in ("Real", "Integer", "Enumeration", "Boolean") and v.name != "time"]
     chosen: list[str] = []
     for pattern in patterns:
         qualified = pattern if len(system.components) > 1 or pattern.startswith(system.components[0].name + ".") \

@@ -140,6 +140,6 @@ def format_system(info: dict) -> str:
     lines.append("  signals")
     lines += [f"    {target}: " + ", ".join(f"{k} = {v}" for k, v in spec.items())
               for target, spec in info["signals"].items()] or ["    none"]
-    lines.append(f"  record       {', '.join(info['record']) or 'every Real output'}")
+    lines.append(f"  record       {', '.join(info['record']) or 'every output'}")
     lines.append("  experiment   " + (", ".join(f"{k} = {v}" for k, v in info["experiment"].items()) or "none"))
     return "\n".join(lines)

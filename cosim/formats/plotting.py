@@ -41,6 +41,8 @@ def plot_result(result: np.ndarray, units: dict, path=None, variables: Sequence[
     if path is not None and Path(path).suffix.lower() not in FORMATS:
         raise ValueError(f"figure {path}: the suffix must be one of {', '.join(FORMATS)}")
     names = choose(result, variables)
+    if not names:
+        raise ValueError(f"{path or 'the result'}: the result has no columns besides time; nothing to plot")
     groups: dict[str, list[str]] = {}
     for name in names:
         groups.setdefault(units.get(name, ""), []).append(name)
@@ -59,7 +61,8 @@ def plot_result(result: np.ndarray, units: dict, path=None, variables: Sequence[
     t = result["time"]
     for ax, (unit, columns) in zip(axes, groups.items()):
         for name in columns:
-            ax.plot(t, result[name], label=name)
+            discrete = result.dtype[name].kind in "biu"  # Integers, Enumerations, Booleans: held between points
+            ax.plot(t, result[name].astype(np.float64), label=name, drawstyle="steps-post" if discrete else "default")
         ax.set_ylabel(f"[{unit}]" if unit else "(no unit)")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")

@@ -1,8 +1,11 @@
-"""Write result tables: full-precision CSV (values round-trip exactly) and .npz with metadata, atomically (see
+"""Write result tables: full-precision CSV (values and their types round-trip exactly: float64 Reals, int32 Integers
+and Enumerations, bool Booleans) and .npz with metadata, atomically (see
 cosim.platform.tool_files: `-` is standard output, devices and FIFOs are written through, symbolic links followed)."""
 from __future__ import annotations
 
+import csv
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,23 +14,84 @@ from cosim.platform.tool_files import STDOUT, output_file
 
 
 CSV_CHUNK_ROWS = 4096
+INT32 = (-2 ** 31, 2 ** 31 - 1)
+NEEDS_QUOTES = re.compile(r'[,"\r\n]')
+INTEGER_TEXT = re.compile(r"[+-]?[0-9]+")
+BOOLEAN_TEXT = {"True": True, "False": False}
 
 
 def write_csv(result: np.ndarray, path) -> Path:
-    """First column `time`, then one column per `component.variable`; shortest round-trip float text."""
+    """First column `time`, then one column per `component.variable`; Reals in shortest round-trip float text
+    (always with a `.` or an exponent, or nan/inf), Integers and Enumerations as integers (`9`), Booleans `True` /
+    `False` (fmpy's text). A name holding `,`, `"` or a line break is quoted as in the csv module (`"a,b"`; a
+    quote inside doubled), the others are not."""
     with output_file(path, "w") as f:
-        f.write(",".join(result.dtype.names) + "\n")
-        for start in range(0, len(result), CSV_CHUNK_ROWS):  # Python floats for one chunk at a time, not all rows
+        f.write(",".join(_quoted(n) for n in result.dtype.names) + "\n")
+        for start in range(0, len(result), CSV_CHUNK_ROWS):  # Python values for one chunk at a time, not all rows
+            # tolist gives Python floats, ints and bools: repr writes 9.0, 9 and True
             f.write("".join(",".join(map(repr, row)) + "\n" for row in result[start:start + CSV_CHUNK_ROWS].tolist()))
     return Path(path)
 
 
+def _quoted(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"' if NEEDS_QUOTES.search(name) else name
+
+
 def read_csv(path) -> np.ndarray:
-    """A table written by write_csv, as the same structured array."""
-    with open(path) as f:
-        names = f.readline().strip().split(",")
-        rows = [tuple(float(x) for x in line.split(",")) for line in f if line.strip()]
-    return np.array(rows, dtype=[(n, np.float64) for n in names])
+    """A table written by write_csv, as the same structured array: the header is read as by the csv module; `time`
+    is float64; another column is bool when every cell is `True` or `False`, int32 when every cell is an integer
+    (digits, no `.` or exponent: write_csv writes a Real as `9.0`) within 32 bits, float64 otherwise (and when the
+    table has no rows). ValueError names the file and the line of a row that does not fit."""
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        names = next(reader, None)
+        if not names or names[0] != "time":
+            raise ValueError(f"{path}: the first column must be 'time', not {names[0] if names else None!r}")
+        if len(set(names)) != len(names):
+            twice = next(n for n in names if names.count(n) > 1)
+            raise ValueError(f"{path}: the header names the column {twice!r} twice")
+        rows = []
+        for row in reader:
+            if not row or (len(row) == 1 and not row[0].strip()):
+                continue
+            if len(row) != len(names):
+                raise ValueError(f"{path}: line {reader.line_num} has {len(row)} cells, the header {len(names)}")
+            rows.append(row)
+    columns = list(zip(*rows)) if rows else [() for _ in names]
+    table = np.empty(len(rows), dtype=[(n, _column_type(n, cells)) for n, cells in zip(names, columns)])
+    for name, cells in zip(names, columns):
+        table[name] = _parse(path, name, cells, table.dtype[name])
+    return table
+
+
+def _column_type(name: str, cells) -> np.dtype:
+    if name == "time" or not cells:
+        return np.dtype(np.float64)
+    if all(c in BOOLEAN_TEXT for c in cells):
+        return np.dtype(np.bool_)
+    if all(INTEGER_TEXT.fullmatch(c) and INT32[0] <= int(c) <= INT32[1] for c in cells):
+        return np.dtype(np.int32)
+    return np.dtype(np.float64)
+
+
+def _parse(path, name: str, cells, dtype: np.dtype) -> list:
+    if dtype == np.bool_:
+        return [BOOLEAN_TEXT[c] for c in cells]
+    if dtype == np.int32:
+        return [int(c) for c in cells]
+    try:
+        return [float(c) for c in cells]
+    except ValueError:
+        bad = next(c for c in cells if not _is_float(c))
+        raise ValueError(f"{path}: column {name!r}: {bad!r} is not a number") from None
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def write_npz(result: np.ndarray, path, metadata: dict) -> Path:
@@ -38,6 +102,7 @@ def write_npz(result: np.ndarray, path, metadata: dict) -> Path:
 
 
 def read_npz(path) -> tuple[np.ndarray, dict]:
+    """(structured array, metadata) of a file written by write_npz: the fields keep their types."""
     with np.load(path, allow_pickle=False) as data:
         return data["result"], json.loads(str(data["metadata"]))
 

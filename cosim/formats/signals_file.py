@@ -7,7 +7,7 @@ Format (YAML), for `system.ssp` by default `system.signals.yaml`:
     signals:                      # input 'component.variable' -> signal (see cosim.master.signals for the kinds)
       ctrl.q_des: {kind: step, time: 0.5, after: 1.0}
       plant.tau_dist: {kind: chirp, amplitude: 4.0, omega0: 4.0, omega1: 40.0, duration: 10.0}
-    record: [plant.q, ctrl.tau]   # optional; default every Real output
+    record: [plant.q, ctrl.tau]   # optional; default every output
     experiment: {step: 0.001}     # optional; what SSP 1.0 cannot say (keys as in the system file)
 
 Every signal kind's fields are typed and ranged (a discriminated union on `kind`), unknown keys are refused with

@@ -9,7 +9,7 @@
       - {from: ctrl.tau, to: plant.tau_cmd, gain: 1.0, offset: 0.0}
     signals:                          # unconnected input -> signal (the kinds of the signals file)
       ctrl.q_des: {kind: step, time: 0.0, after: 1.0}
-    record: [plant.q, "ctrl.*"]       # optional; glob patterns allowed; default every Real output
+    record: [plant.q, "ctrl.*"]       # optional; glob patterns allowed; default every output
     experiment: {start_time: 0.0, stop_time: 2.0, step: 0.001, algorithm: gauss-seidel, output_interval: 0.001}
 
 Every key is checked: an unknown or misspelt one is refused in one line that names the file and the key

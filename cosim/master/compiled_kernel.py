@@ -15,12 +15,14 @@ from numba import njit, types
 from numba.extending import intrinsic
 
 from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
-                                          GET_FAILED, NAN_OUTPUT, SET_FAILED, SIGNAL_SET_FAILED, STEP_FAILED, STOPPED)
+                                          GET_DISCRETE_FAILED, GET_FAILED, NAN_OUTPUT, SET_FAILED, SIGNAL_SET_FAILED,
+                                          STEP_FAILED, STOPPED)
 
 
 @intrinsic
 def _call_real_access(typingctx, function, component, vrs, n, values):
-    """NativeCalls.get_real / set_real(component, vrs, n, values) through the function's address (64-bit args)."""
+    """NativeCalls.get_real / set_real / get_integer / get_boolean(component, vrs, n, values) through the function's
+    address (64-bit args: the values' address whatever their type)."""
     signature = types.int32(types.int64, types.int64, types.int64, types.int64, types.int64)
 
     def codegen(context, builder, sig, args):
@@ -109,6 +111,8 @@ def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
     sig_slave, sig_start, sig_len, sig_vr, rec_comp, rec_slot, every = (
         a.sig_slave, a.sig_start, a.sig_len, a.sig_vr, a.rec_comp, a.rec_slot, a.every)
     slave_time, due, stop, err = a.slave_time, a.due, a.stop, a.err
+    drec_comp, drec_fn, drec_start, drec_len, drec_vr, drec_vals = (
+        a.drec_comp, a.drec_fn, a.drec_start, a.drec_len, a.drec_vr, a.drec_vals)
     n_slaves = comps.shape[0]
     n_signals = sig_slave.shape[0]
     done = 0
@@ -168,15 +172,24 @@ def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
                                  in_vr, in_start, in_len, in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain,
                                  w_off, err):
                         return done
-        if n == record_at:
+        if n == record_at:  # Recorder.sample: the Integers and Booleans, then the Reals
             record_at += every
+            for g in range(drec_comp.shape[0]):
+                i = drec_comp[g]
+                s = drec_start[g]
+                status = _call_real_access(drec_fn[g], comps[i], drec_vr.ctypes.data + 4 * s, drec_len[g],
+                                           drec_vals.ctypes.data + 4 * s)
+                if status > 1:
+                    _fail(err, GET_DISCRETE_FAILED, n, i, status, g)
+                    return done
             for c in range(rec_comp.shape[0]):
                 i = rec_comp[c]
-                if not _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+                if i >= 0 and not _outputs_of(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
                     return done
             rows[done, 0] = _grid(n + 1, n0, times, tick0, tick_step, denominator)
             for c in range(rec_comp.shape[0]):
-                rows[done, c + 1] = out_vals[out_start[rec_comp[c]] + rec_slot[c]]
+                i = rec_comp[c]
+                rows[done, c + 1] = out_vals[out_start[i] + rec_slot[c]] if i >= 0 else float(drec_vals[rec_slot[c]])
             done += 1
     return done
 

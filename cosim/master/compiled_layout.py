@@ -12,9 +12,10 @@ from typing import NamedTuple
 import numpy as np
 
 # err[ERR_CODE]: how the chunk ended
-OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED, STOPPED = range(7)
+OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED, STOPPED, GET_DISCRETE_FAILED = range(8)
 # the slots of the error array: the code, the macro step n, the component, the status the call returned, the index
-# of the NaN output among the component's published values, and the component in (or last in) do_step (-1: none)
+# of the NaN output among the component's published values (GET_DISCRETE_FAILED: of the record group), and the
+# component in (or last in) do_step (-1: none)
 ERR_CODE, ERR_STEP, ERR_COMPONENT, ERR_STATUS, ERR_INDEX, ERR_STEPPING = range(6)
 ERR_SLOTS = 6
 
@@ -60,8 +61,14 @@ class KernelArrays(NamedTuple):
     sig_start: np.ndarray   # its columns in the chunk's signal values, and its value references in sig_vr
     sig_len: np.ndarray
     sig_vr: np.ndarray
-    rec_comp: np.ndarray    # per recorded column: component and slot among its published values
-    rec_slot: np.ndarray
+    rec_comp: np.ndarray    # per recorded column: component and slot among its published values, or, for an
+    rec_slot: np.ndarray    # Integer or Boolean, -1 and its slot in drec_vals
+    drec_comp: np.ndarray   # per record group (Coupling.record_groups): component, get_integer or get_boolean,
+    drec_fn: np.ndarray     # and its value references in drec_vr (int32 values in drec_vals) at [start, start+len)
+    drec_start: np.ndarray
+    drec_len: np.ndarray
+    drec_vr: np.ndarray
+    drec_vals: np.ndarray
     every: int              # record every n-th macro step
     slave_time: np.ndarray  # per component, its time [s]: t while it steps from t, then t + step
     due: np.ndarray         # per component: 1 when it steps at the current macro step

@@ -10,8 +10,9 @@ would need gcc on every machine that runs a simulation.
 The run is cut into chunks (from 1024 steps, growing while a chunk takes under CHUNK_SECONDS / 2, ending where an
 observer is due): signals are evaluated for a chunk's grid points before it (cosim.master.signal_arrays: the floats the
 Python loop's scalar calls give), the observers (the progress bar, the user's) get control between chunks, and a
-signal or the timeout stops the run before the next step (the kernel reads StopFlag.mirror). What the compiled
-loop does not do (Integer/Boolean connections or recorded variables, discard retries, other algorithms,
+signal or the timeout stops the run before the next step (the kernel reads StopFlag.mirror). Recorded Integers
+and Booleans are read with the components' get_integer / get_boolean into float64 rows (exact) as the Recorder
+does. What the compiled loop does not do (Integer/Boolean connections, discard retries, other algorithms,
 components without native calls) is left to the Python loop: `unsupported()` says why.
 """
 from __future__ import annotations
@@ -24,8 +25,8 @@ import numpy as np
 from cosim.errors import SimulationError
 from cosim.master.algorithms import GaussSeidel, Jacobi
 from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
-                                          GET_FAILED, OK_CODE, SET_FAILED, SIGNAL_SET_FAILED, STEP_FAILED, STOPPED,
-                                          KernelArrays, new_error_array)
+                                          GET_DISCRETE_FAILED, GET_FAILED, OK_CODE, SET_FAILED, SIGNAL_SET_FAILED,
+                                          STEP_FAILED, STOPPED, KernelArrays, new_error_array)
 from cosim.master.signal_arrays import signal_on_grid
 
 
@@ -58,11 +59,12 @@ def unsupported(coupling, algorithm, retry) -> str:
         return f"algorithm {type(algorithm).__name__} has no compiled form"
     if any(coupling.discrete):
         return "Integer/Boolean connections need the Python loop"
-    if any(i is None for i, _ in coupling.record_slots):
-        return "recorded Integer/Boolean variables need the Python loop"
     for slave in coupling.slaves:
         if slave.native_calls() is None:
             return f"component {slave.name!r} offers no native calls ({type(slave).__name__})"
+    for i, reader in getattr(coupling, "record_groups", ()):
+        if not _discrete_getter(coupling.slaves[i].native_calls(), reader.kind):
+            return f"component {coupling.slaves[i].name!r} offers no native get of its recorded {reader.kind}s"
     if not numba_available():
         return "numba is not installed"
     return ""
@@ -102,6 +104,8 @@ class CompiledLoop:
         multiples = np.array(coupling.multiples, dtype=np.int64)
         drives = signals.drives if signals else []
         sig_vr, sig_start, sig_len = _flatten([a.value_references for _, a, _ in drives], np.uint32)
+        groups = coupling.record_groups
+        drec_vr, drec_start, drec_len = _flatten([r.value_references for _, r in groups], np.uint32)
         self.sig_functions = [f for _, _, functions in drives for f in functions]
         self.arrays = KernelArrays(
             h=0.0, jacobi=isinstance(algorithm, Jacobi),
@@ -121,8 +125,12 @@ class CompiledLoop:
             w_off=np.array([float(w[4]) for w in flat], dtype=np.float64),
             sig_slave=np.array([i for i, _, _ in drives], dtype=np.int64), sig_start=sig_start, sig_len=sig_len,
             sig_vr=sig_vr,
-            rec_comp=np.array([i for i, _ in coupling.record_slots], dtype=np.int64),
+            rec_comp=np.array([-1 if i is None else i for i, _ in coupling.record_slots], dtype=np.int64),
             rec_slot=np.array([slot for _, slot in coupling.record_slots], dtype=np.int64),
+            drec_comp=np.array([i for i, _ in groups], dtype=np.int64),
+            drec_fn=np.array([_discrete_getter(native[i], r.kind) for i, r in groups], dtype=np.int64),
+            drec_start=drec_start, drec_len=drec_len, drec_vr=drec_vr,
+            drec_vals=np.zeros(max(1, len(drec_vr)), dtype=np.int32),
             every=every, slave_time=np.zeros(n),
             due=np.ones(n, dtype=np.int64),  # which components step at the current macro step (all: single rate)
             stop=np.zeros(1, dtype=np.int8),  # StopFlag.mirror: 1 stops before the next step
@@ -208,6 +216,8 @@ class CompiledLoop:
             slave.native_failed("set_real", status)
         if code == STEP_FAILED:
             slave.native_failed("do_step", status)
+        if code == GET_DISCRETE_FAILED:
+            slave.native_failed(f"get_{self.coupling.record_groups[index][1].kind.lower()}", status)
         name = self.coupling.outputs[i].names[index]
         raise SimulationError(f"{slave.name}.{name} is NaN at t = {slave.time!r} s")
 
@@ -250,6 +260,11 @@ def grid_times(grid, n0: int, n1: int) -> np.ndarray:
         return np.array([grid(n) for n in range(n0, n1 + 1)], dtype=np.float64)
     ticks = grid.start_ticks + np.arange(n0, n1 + 1, dtype=np.int64) * grid.step_ticks
     return ticks.astype(np.float64) / float(grid.denominator)
+
+
+def _discrete_getter(native, kind: str) -> int:
+    """The address of the NativeCalls getter of a record group's kind ('Integer' or 'Boolean'; 0: none)."""
+    return native.get_integer if kind == "Integer" else native.get_boolean
 
 
 def _offsets(lengths: list[int]) -> tuple[np.ndarray, np.ndarray]:

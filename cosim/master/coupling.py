@@ -1,7 +1,8 @@
 """Connections compiled for one run: which outputs feed which inputs, in what order components go.
 
-Each component has one list of published variables: its connected Real outputs and its recorded variables, read
-in one batched read. `Coupling.pull(i)` sets component i's connected inputs from its sources' published values,
+Each component has one list of published variables: its connected Real outputs and its recorded Reals, read
+in one batched read; its recorded Integers (Enumerations) and Booleans are read by one reader per kind
+(`record_groups`), and `record_types` gives each recorded column its dtype (float64, int32, bool, as fmpy). `Coupling.pull(i)` sets component i's connected inputs from its sources' published values,
 reading a source again only after it stepped (`mark_stepped`); the recorder reads the same values. Integer and
 Boolean outputs connect to inputs of the same type (no gain or offset). Orders come from the dependencies of each
 variable (cosim.master.dependencies): `step_order` for Gauss-Seidel, `init_groups` for initialization, `settle` for the
@@ -12,12 +13,27 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
+
 from cosim.master.dependencies import Wire, component_groups, settle_pulls, variable_cycles
 from cosim.errors import ConfigurationError, SimulationError
 from cosim.master.fmu_interface import FmuInstance
 from cosim.master.system import System, split_name
 
 DISCRETE = {"Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}  # FMI type -> accessor kind
+# FMI type -> the dtype of its recorded column (fmpy's: Enumerations are Integers, Booleans numpy bools)
+RECORD_DTYPES = {"Real": np.dtype(np.float64), "Integer": np.dtype(np.int32), "Enumeration": np.dtype(np.int32),
+                 "Boolean": np.dtype(np.bool_)}
+
+FMPY_ORDER = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}
+
+
+def default_record(component: str, variables) -> list[str]:
+    """`component.variable` for every output of a recordable type among `variables` (model description order), as
+    fmpy records by default: the Reals, then the Integers and Enumerations, then the Booleans, each group in the
+    given order; a variable named `time` is left out (the result's time column is the simulation time)."""
+    outputs = [v for v in variables if v.causality == "output" and v.type in FMPY_ORDER and v.name != "time"]
+    return [f"{component}.{v.name}" for v in sorted(outputs, key=lambda v: FMPY_ORDER[v.type])]
 
 
 class AlgebraicLoopWarning(UserWarning):
@@ -58,22 +74,37 @@ class Coupling:
                 raise ConfigurationError(f"connection {c.source} -> {c.target}: {article} {out.type} output can only "
                                          f"feed an input of the same type, not {inp.type}")
             self.wires.append(Wire(index[sc], sv, index[tc], tv, f"{c.source} -> {c.target}"))
-        self.record_slots = []  # per recorded column: (component, slot in its published Reals) or (None, reader)
+        self.record_slots = []  # per recorded column: (component, slot in its published Reals) or (None, position)
+        self.record_types = []  # per recorded column: its numpy dtype (RECORD_DTYPES)
+        grouped: dict[tuple[int, str], list[str]] = {}  # (component, accessor kind) -> its recorded discretes
         for qualified in record:
             component, variable = split_name(qualified)
             if component not in index:
                 raise ConfigurationError(f"recorded variable {qualified}: no component named {component!r}")
+            if record.count(qualified) > 1:
+                raise ConfigurationError(f"recorded variable {qualified} is named {record.count(qualified)} times; "
+                                         "each column once")
             slave = slaves[index[component]]
             kind = slave.variable(variable).type
-            if kind in ("Integer", "Enumeration", "Boolean"):
-                self.record_slots.append((None, slave.discretes_out([variable])))
-                continue
-            if kind != "Real":
+            if kind not in RECORD_DTYPES:
                 raise ConfigurationError(f"recorded variable {qualified} is a {kind}; only numbers are recorded")
+            self.record_types.append(RECORD_DTYPES[kind])
+            if kind in DISCRETE:
+                grouped.setdefault((index[component], DISCRETE[kind]), []).append(variable)
+                self.record_slots.append((None, (index[component], DISCRETE[kind], variable)))
+                continue
             names = published[index[component]]
             if variable not in names:
                 names.append(variable)
             self.record_slots.append((index[component], names.index(variable)))
+        # the recorded Integers (Enumerations) and Booleans: one reader per component and kind, read at every row;
+        # a discrete column's slot is its position in the readers' values one after another
+        self.record_groups = [(i, slaves[i].discretes_out(names)) for (i, _), names in grouped.items()]
+        position, start = {}, 0
+        for (i, kind), names in grouped.items():
+            position.update({(i, kind, v): start + k for k, v in enumerate(names)})
+            start += len(names)
+        self.record_slots = [(i, slot if i is not None else position[slot]) for i, slot in self.record_slots]
         self.outputs = [s.reals_out(names) for s, names in zip(slaves, published)]
         self.inputs = [s.reals_in([w[0] for w in wires]) for s, wires in zip(slaves, wiring)]
         self.wiring = [[(j, *w[1:]) for j, w in enumerate(wires)] for wires in wiring]

@@ -11,7 +11,7 @@ import numpy as np
 from cosim.platform import instance_pool
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.compiled_loop import LOOPS, choose as choose_loop
-from cosim.master.coupling import Coupling
+from cosim.master.coupling import Coupling, default_record
 from cosim.platform.interrupts import Interrupted, run_flag
 from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder, StepObserver
@@ -154,7 +154,9 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
             result = recorder.result().view(SimulationResult)
             result.events = retry.events if retry else []
             return result
-        except TerminateRequest as request:  # the model's normal end: the rows so far are the result
+        except TerminateRequest as request:  # the model's normal end: the rows so far and the values at its end
+            if recorder is not None:
+                _record_end(recorder, recorder.coupling, request)
             result = recorder.result().view(SimulationResult)
             result.events = (retry.events if retry else []) + [request.event()]
             return result
@@ -166,6 +168,24 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
             watch.instance = None
             for slave in slaves:
                 slave.free()
+
+
+def _record_end(recorder: Recorder, coupling: Coupling, request: TerminateRequest) -> None:
+    """The last row of a run an FMU ended, as fmpy records it: every recorded variable read after the request
+    (FMI 2.0 allows reading after fmi2Discard), labelled with the FMU's fmi2LastSuccessfulTime (request.end_time
+    [s]). The terminating component's values are those at that time; in a system, a component that stepped before
+    it in that macro step holds its values at the step's end, one that had not yet stepped those at its start.
+    No row when that time is not after the last row's (the FMU made no progress), or when the values cannot be
+    read (request.last_row then says why; the rows so far stay the result)."""
+    last = recorder.last_time()
+    if last is not None and not request.end_time > last:
+        return
+    for i in range(len(coupling.slaves)):
+        coupling.mark_stepped(i)  # read everything again: the terminating component's values changed
+    try:
+        recorder.sample(request.end_time)
+    except SimulationError as error:
+        request.last_row = f"the values at t = {request.end_time!r} s could not be read: {error}"
 
 
 class RunTimeout(PartialResultError):
@@ -197,8 +217,7 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstanc
         slaves.append(instantiate(component.name, component.fmu, reuse))
         if watch is not None:
             slaves[-1].watch = watch
-    names = list(system.record) or [f"{s.name}.{v.name}" for s in slaves for v in s.variables.values()
-                                    if v.causality == "output" and v.type == "Real"]
+    names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
     coupling = Coupling(system, slaves, names)
     for component in system.components:
         if n_steps % component.step_multiple:

@@ -33,7 +33,10 @@ class NativeCalls(NamedTuple):
     """Addresses (ints) of C functions a compiled loop may call directly, with `component` their first argument.
 
     get_real / set_real: int32 f(void *component, const uint32 *value_references, size_t n, double *values);
-    do_step: int32 f(void *component, double t, double h, int32 no_state_restore_before_t), t and h [s].
+    do_step: int32 f(void *component, double t, double h, int32 no_state_restore_before_t), t and h [s];
+    get_integer / get_boolean: int32 f(void *component, const uint32 *value_references, size_t n, int32 *values)
+    (Integer and Enumeration; Boolean as 0 or not 0), 0 when the component has none (its recorded Integers and
+    Booleans then need the Python loop).
     A returned status > 1 is a failure; FmuInstance.native_failed turns it into the error the Python path
     raises. An adapter whose component has no such functions offers none (native_calls() is None)."""
 
@@ -41,6 +44,8 @@ class NativeCalls(NamedTuple):
     get_real: int
     set_real: int
     do_step: int
+    get_integer: int = 0
+    get_boolean: int = 0
 
 
 class Reals(ABC):
@@ -65,10 +70,13 @@ class Reals(ABC):
 
 class Discretes(ABC):
     """Batched access to a fixed list of Integer/Enumeration or Boolean variables (values as Python ints; Boolean
-    0 or 1); `values` a buffer of at least n ints."""
+    0 or 1); `values` a buffer of at least n ints, `kind` 'Integer' (Integer and Enumeration) or 'Boolean',
+    `value_references` the variables' references (for NativeCalls)."""
 
     n: int
     values: object
+    kind: str
+    value_references: list[int]
 
     @abstractmethod
     def get(self) -> list[int]:
@@ -191,8 +199,8 @@ class FmuInstance(ABC):
         return f"component {self.name!r} was stepping (do_step at t = {t!r} s)"
 
     def native_failed(self, call: str, status: int) -> None:
-        """Raise what the Python path raises when the NativeCalls function `call` ('get_real', 'set_real' or
-        'do_step') returned `status` (> 1)."""
+        """Raise what the Python path raises when the NativeCalls function `call` ('get_real', 'set_real',
+        'do_step', 'get_integer' or 'get_boolean') returned `status` (> 1)."""
         raise SimulationError(f"{self.name}: {call} returned status {status} at t = {self.time!r} s")
 
     # state

@@ -34,7 +34,10 @@ def recorded_for(metrics, observe: dict) -> set[str]:
 def compute_metrics(record: np.ndarray, metrics, observe: dict, target: float, step_time: float,
                     settle: dict) -> dict[str, float]:
     """{metric: value} of one run (float; `stable` is 1.0 or 0.0; NaN where a metric does not exist)."""
-    t, q = record["time"], record[observe["response"]]
+    def column(name: str) -> np.ndarray:  # an Integer or Boolean column as numbers (a Real's is not copied)
+        return np.asarray(record[name], dtype=np.float64)
+
+    t, q = record["time"], column(observe["response"])
     after = t >= step_time
     values: dict[str, float] = {}
     step = None
@@ -45,10 +48,10 @@ def compute_metrics(record: np.ndarray, metrics, observe: dict, target: float, s
         if name == "stable":
             values[name] = 1.0 if settles(t, q, target, settle["band"], settle["window"]) else 0.0
         elif name == "max_abs_torque":
-            values[name] = float(np.max(np.abs(record[observe["torque"]])))
+            values[name] = float(np.max(np.abs(column(observe["torque"]))))
         elif name == "energy_J":
             with np.errstate(over="ignore", invalid="ignore"):  # a diverged run's energy is inf or NaN, no warning
-                power = np.abs(record[observe["actuator_torque"]] * record[observe["velocity"]])
+                power = np.abs(column(observe["actuator_torque"]) * column(observe["velocity"]))
                 values[name] = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
         elif name == "final_error":
             values[name] = float(abs(q[-1] - target))

@@ -1,6 +1,7 @@
 """An FMU that asks to terminate (fmi2Discard with fmi2Terminated, like the Reference-FMUs' Stair at its end)
-ends the run cleanly: the rows so far are the result, the event is recorded with the time the FMU reports
-(fmi2LastSuccessfulTime), the CLI exits 0 with a note or 1 with --strict. Checked against fmpy.simulate_fmu."""
+ends the run cleanly: the rows so far and, as fmpy records it, a last row with the values read after the request
+labelled with the time the FMU reports (fmi2LastSuccessfulTime) are the result, the event is recorded with that
+time, the CLI exits 0 with a note or 1 with --strict. Checked against fmpy.simulate_fmu."""
 import subprocess
 import sys
 
@@ -42,9 +43,9 @@ def test_a_stair_that_ends_at_9_s_gives_fmpys_rows_and_its_end_time(stair_fmu):
                              start_values={"stop_time": 9.0}, output=["counter"])
     assert reference["time"][-1] == 9.0  # fmpy ends there, recording the FMU's last successful time
     # fmpy accumulates t += h, the master computes n*h: the same grid to the last bits
-    assert np.allclose(r["time"], reference["time"][:-1], rtol=0, atol=1e-12)
-    assert np.array_equal(r["stair.counter"], reference["counter"][:-1])
-    assert np.array_equal(r["stair.counter"], np.arange(45))
+    assert np.allclose(r["time"], reference["time"], rtol=0, atol=1e-12) and r["time"][-1] == 9.0
+    assert np.array_equal(r["stair.counter"], reference["counter"])
+    assert np.array_equal(r["stair.counter"], np.arange(46))  # the step to 9 s counts: 45 at 9.0 s, 44 at 8.8 s
     (event,) = r.events
     assert event["event"] == "terminated" and event["component"] == "stair"
     assert event["time"] == 9.0 and event["step_start"] == pytest.approx(8.8)
@@ -55,7 +56,11 @@ def test_a_terminating_component_ends_a_coupled_run_without_retries(stair_fmu):
     system = System(components=(Component("a", stair_fmu.path, {"stop_time": 0.05}), Component("b", stair_fmu.path)),
                     connections=(Connection("a.y", "b.u"),), record=("a.counter", "b.counter"))
     r = simulate(system, SimulationConfig(stop_time=0.1, step=0.01, discard_retries=3))
-    assert np.array_equal(r["a.counter"], np.arange(5)) and [e["event"] for e in r.events] == ["terminated"]
+    # a stops the run in the step from 0.04 s: the last row at 0.05 s has its count after that step (5) and b's
+    # before it (b steps after a: 4)
+    assert list(r["time"]) == [0.0, 0.01, 0.02, 0.03, 0.04, 0.05]
+    assert np.array_equal(r["a.counter"], np.arange(6)) and [e["event"] for e in r.events] == ["terminated"]
+    assert np.array_equal(r["b.counter"], [0, 1, 2, 3, 4, 4])
     assert r.events[0]["time"] == 0.05
 
 

@@ -66,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
         result, units = read_result(args.result)
         if len(result) == 0:
             raise ValueError(f"{args.result}: the result has no rows")
+        if len(result.dtype.names) <= 1:
+            raise ValueError(f"{args.result}: the result has no columns besides time; nothing to plot")
         if not units:
             units = csv_units(result, args.result, args.units_from)
         figure = plot_result(result, units, out, args.variables, show=args.show)

@@ -37,7 +37,8 @@ def register(sub) -> None:
                    help="of --input between rows: auto = linear for continuous Real inputs, hold for discrete "
                    "ones (fmpy's rule; default)")
     p.add_argument("--record", "--output-variables", dest="record", nargs="+", default=[], metavar="VAR",
-                   help="variables to record, glob patterns allowed ('plant.*'); default: every Real output")
+                   help="variables to record, glob patterns allowed ('plant.*'); default: every output (Real, "
+                   "Integer, Enumeration, Boolean), as fmpy")
     p.add_argument("--output-interval", type=finite(positive=True), metavar="S",
                    help="record every S seconds, a whole multiple of the step (default: every step)")
     p.add_argument("--out", "--output-file", dest="out", default="results.csv",
@@ -102,9 +103,11 @@ def run(args: argparse.Namespace) -> int:
     ended = [e for e in result.events if e.get("event") == "terminated"]
     if ended:  # the model's normal end: a note, or a failure with --strict
         e = ended[0]
+        last = float(result["time"][-1])
         print(f"phd-cosim simulate: {'error' if args.strict else 'note'}: {e['component']} asked to terminate the "
               f"simulation at t = {e['time']!r} s" + (f" ({e['message']})" if e["message"] else "") +
-              f"; {len(result)} rows written to {args.out}", file=sys.stderr)
+              f"; {len(result)} rows written to {args.out}, the last at t = {last!r} s" +
+              (f" ({e['last_row']})" if e.get("last_row") else ""), file=sys.stderr)
         if args.strict:
             return EXIT_FAILED
     if not args.quiet:
@@ -174,8 +177,9 @@ def prepare(args: argparse.Namespace, fmu_dir):
 def _default_record(system) -> list[str]:
     from cosim.master.fmi.files import open_fmu
 
-    return [f"{c.name}.{v.name}" for c in system.components for v in open_fmu(c.name, c.fmu)[0].modelVariables
-            if v.causality == "output" and v.type == "Real"]
+    from cosim.master.coupling import default_record
+
+    return [n for c in system.components for n in default_record(c.name, open_fmu(c.name, c.fmu)[0].modelVariables)]
 
 
 def _in_file(path, error) -> str:
@@ -192,5 +196,8 @@ def _plot(args, result, units: dict) -> Path:
     from cosim.formats.plotting import plot_result
 
     figure = Path(args.out).with_suffix(".png")
+    if len(result.dtype.names) <= 1:
+        print(f"phd-cosim simulate: note: {args.out} has no columns besides time; no figure", file=sys.stderr)
+        return None
     plot_result(result, units, figure, show=args.show)
     return figure

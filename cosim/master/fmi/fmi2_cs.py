@@ -24,7 +24,8 @@ from cosim.platform.pythonfmu_exit import release_at_exit
 from cosim.platform.pythonfmu_guards import ABANDONED, drop_repeated_path, guards_itself, is_pythonfmu
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
-NATIVE_NAMES = {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal", "do_step": "fmi2DoStep"}
+NATIVE_NAMES = {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal", "do_step": "fmi2DoStep",
+                "get_integer": "fmi2GetInteger", "get_boolean": "fmi2GetBoolean"}
 
 
 class FmuSlave(FmuInstance):
@@ -54,6 +55,10 @@ class FmuSlave(FmuInstance):
                                      ctypes.POINTER(fmi2Real)], ctypes.c_int
         self._raw_do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
         self._raw_do_step.restype = ctypes.c_int
+        self.raw_get_integer, self.raw_get_boolean = dll.fmi2GetInteger, dll.fmi2GetBoolean
+        for f in (self.raw_get_integer, self.raw_get_boolean):
+            f.argtypes, f.restype = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
+                                     ctypes.POINTER(ctypes.c_int)], ctypes.c_int
         self.freed = False
         self.in_doubt = False     # a call ended in a Python exception: the instance's state is unknown
         self.initialized = False  # left initialization mode: fmi2Terminate is allowed
@@ -84,9 +89,11 @@ class FmuSlave(FmuInstance):
         return feedthrough(self.md, initialization)
 
     def native_calls(self) -> NativeCalls:
-        """fmi2GetReal, fmi2SetReal and fmi2DoStep of the loaded binary (read when asked: tests wrap them)."""
+        """fmi2GetReal, fmi2SetReal, fmi2DoStep, fmi2GetInteger and fmi2GetBoolean of the loaded binary (read when
+        asked: tests wrap them)."""
         return NativeCalls(getattr(self.component, "value", self.component) or 0, _address(self.raw_get_real),
-                           _address(self.raw_set_real), _address(self._raw_do_step))
+                           _address(self.raw_set_real), _address(self._raw_do_step), _address(self.raw_get_integer),
+                           _address(self.raw_get_boolean))
 
     def native_failed(self, call: str, status: int) -> None:
         self.fail(NATIVE_NAMES[call], status)
@@ -291,6 +298,7 @@ class DiscreteAccess(Discretes):
         function.restype = ctypes.c_int
         self.slave, self.kind, self.n = slave, kind, len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
+        self.value_references = list(vrs)
         self.values = (ctypes.c_int * max(1, self.n))()
         self._call = partial(function, slave.component, self.vrs, self.n, self.values)
 

@@ -1,4 +1,5 @@
-"""Record variables into a float64 numpy structured array with a `time` column (FMPy's result format)."""
+"""Record variables into a numpy structured array with a `time` column (FMPy's result format): float64 for Reals,
+int32 for Integers and Enumerations, bool for Booleans."""
 from __future__ import annotations
 
 from array import array
@@ -11,19 +12,24 @@ from cosim.master.observers.base import StepObserver
 
 class Recorder(StepObserver):
     """Columns `component.variable` as given to the Coupling; rows appended by `sample(t)` (as an observer: after
-    every `every`-th macro step), each labelled with the time its values hold. Values come from the coupling's published values, fetched at most once per step, and
-    are kept in a flat array of doubles (8 bytes a value, no per-row objects)."""
+    every `every`-th macro step), each labelled with the time its values hold. Reals come from the coupling's
+    published values, fetched at most once per step; Integers and Booleans from its record_groups, read at each row
+    (first, then the Reals). Rows are kept in a flat array of doubles (8 bytes a value, no per-row objects; an int32
+    or a bool is exact in a double) and typed by result()."""
 
     def __init__(self, coupling: Coupling, columns: list[str], every: int = 1):
         self.columns, self.every = list(columns), every
-        self._coupling = coupling
+        self.coupling = self._coupling = coupling
         self._slots = coupling.record_slots
+        self._groups = [reader for _, reader in coupling.record_groups]
+        self.dtype = np.dtype([("time", np.float64)] + list(zip(self.columns, coupling.record_types)))
         self._data = array("d")
         self._blocks: list[np.ndarray] = []  # rows recorded before _data's, in order (the compiled loop's)
 
     def sample(self, t: float) -> None:
         values_of = self._coupling.outputs_of
-        row = [values_of(i)[slot] if i is not None else slot.get()[0] for i, slot in self._slots]
+        discrete = [value for reader in self._groups for value in reader.get()] if self._groups else ()
+        row = [values_of(i)[slot] if i is not None else discrete[slot] for i, slot in self._slots]
         data = self._data  # appended only once the row is complete: a failed read leaves no half row
         data.append(t)
         data.extend(row)
@@ -31,9 +37,15 @@ class Recorder(StepObserver):
     def observe(self, steps_done: int, t: float) -> None:
         self.sample(t)
 
+    def last_time(self) -> float | None:
+        """The time of the last row recorded [s], None before the first."""
+        if len(self._data) >= 1 + len(self.columns):
+            return self._data[-1 - len(self.columns)]
+        return float(self._blocks[-1][-1, 0]) if self._blocks and len(self._blocks[-1]) else None
+
     def extend_rows(self, rows: np.ndarray) -> None:
-        """Append complete rows (time, then the columns) recorded elsewhere (the compiled loop); the array is kept,
-        not copied, and must not be changed afterwards."""
+        """Append complete rows (time, then the columns, as float64) recorded elsewhere (the compiled loop); the
+        array is kept, not copied, and must not be changed afterwards."""
         if len(self._data):
             self._blocks.append(np.frombuffer(self._data, dtype=np.float64).reshape(-1, 1 + len(self.columns)).copy())
             self._data = array("d")
@@ -41,9 +53,15 @@ class Recorder(StepObserver):
             self._blocks.append(np.asarray(rows, dtype=np.float64))
 
     def result(self) -> np.ndarray:
-        """The rows recorded so far as a structured array (float64 fields: time, then the columns)."""
-        dtype = np.dtype([("time", np.float64)] + [(name, np.float64) for name in self.columns])
-        complete = len(self._data) // len(dtype.names) * len(dtype.names)
+        """The rows recorded so far as a structured array (`dtype`: time, then the columns in their types)."""
+        width = 1 + len(self.columns)
+        complete = len(self._data) // width * width
         tail = np.frombuffer(self._data, dtype=np.float64, count=complete) if complete else np.empty(0)
         table = np.concatenate([b.reshape(-1) for b in self._blocks] + [tail]) if self._blocks else tail.copy()
-        return table.view(dtype).reshape(-1)
+        if all(self.dtype[k] == np.float64 for k in range(width)):
+            return table.view(self.dtype).reshape(-1)
+        rows = table.reshape(-1, width)
+        typed = np.empty(len(rows), dtype=self.dtype)
+        for k, name in enumerate(self.dtype.names):
+            typed[name] = rows[:, k]  # exact: each value was an int32 or 0/1 (a Boolean: any non-zero is true)
+        return typed

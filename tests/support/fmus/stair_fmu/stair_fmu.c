@@ -1,7 +1,8 @@
 /* StairFmu: a Reference-FMUs-like FMI 2.0 co-simulation FMU in C for tests of terminate requests and discarded
    steps. counter (Integer output) counts the steps taken; y = u held over each step (no direct feedthrough).
-   A step that reaches or would pass `stop_time` advances to stop_time, then returns fmi2Discard with fmi2Terminated = true and
-   fmi2LastSuccessfulTime = stop_time (the model's normal end, like the Reference-FMUs' Stair). From step
+   A step that reaches or would pass `stop_time` advances to stop_time (counted, y = u), then returns fmi2Discard with
+   fmi2Terminated = true and fmi2LastSuccessfulTime = stop_time (the model's normal end, like the Reference-FMUs'
+   Stair); the values at stop_time can still be read. From step
    `discard_from` on, a step longer than `max_step` returns fmi2Discard without asking to terminate (state
    unchanged: it can be retried in smaller steps). The state can be saved and restored.
    no_set_prior (Real output) is the noSetFMUStatePriorToCurrentPoint of the last fmi2DoStep call.
@@ -121,7 +122,9 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
                        "StairFmu %s: step %g s is longer than max_step %g s", in->name, h, s->max_step);
         return fmi2Discard;
     }
-    if (t + h >= s->stop_time - 1e-9) { /* reaching stop_time is the end */
+    if (t + h >= s->stop_time - 1e-9) { /* reaching stop_time is the end: this last step still counts */
+        s->y = s->u;
+        s->counter++;
         s->time = s->stop_time;
         s->terminated = 1;
         in->cb->logger(in->cb->componentEnvironment, in->name, fmi2Discard, "logStatusDiscard",
