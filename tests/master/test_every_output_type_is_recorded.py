@@ -3,12 +3,14 @@ Integer and Enumeration, bool Boolean), in fmpy's column order, with fmpy's valu
 typed array bit for bit; and an FMU that ends the run leaves fmpy's last row, at its fmi2LastSuccessfulTime."""
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
 from cosim.master.compiled_loop import numba_available
-from cosim.master.execution import SimulationConfig, simulate
+from cosim.master.execution import PartialResultError, SimulationConfig, simulate
 from cosim.master.system import Component, Connection, System
 from tests.support.typed_fmu import COLUMNS, build_typed_fmu, expected
 
@@ -99,3 +101,37 @@ def test_a_record_naming_a_column_twice_is_refused(typed_fmu):
     system = System(components=(Component("typed", typed_fmu),), record=("typed.y", "typed.count", "typed.y"))
     with pytest.raises(ConfigurationError, match="recorded variable typed.y is named 2 times"):
         run(system, "python", stop_time=1.0, step=0.5)
+
+
+GET_INT = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
+                           ctypes.POINTER(ctypes.c_int))
+
+
+def test_a_failing_integer_read_gives_the_same_error_and_rows_in_both_loops(stair_fmu, monkeypatch):
+    """fmi2GetInteger returns fmi2Error from its 8th call on (a C callback in place of the binary's function,
+    called by both loops): the same one-line error, and the 7 rows read before it."""
+    if not numba_available():
+        pytest.skip("numba is not installed")
+    import cosim.master.fmi.fmi2_cs as slave_module
+
+    real_init = slave_module.FmuSlave.__init__
+    calls = []
+
+    def failing_init(self, name, fmu_path, *args, **kwargs):
+        real_init(self, name, fmu_path, *args, **kwargs)
+        get = self.raw_get_integer
+        self._failing = GET_INT(lambda c, vr, n, v: 3 if calls.append(1) or len(calls) >= 8 else get(c, vr, n, v))
+        self.raw_get_integer = self._failing
+
+    monkeypatch.setattr(slave_module.FmuSlave, "__init__", failing_init)
+    system = System(components=(Component("stair", stair_fmu.path),), record=("stair.counter", "stair.y"))
+    errors = {}
+    for loop in LOOPS:
+        calls.clear()
+        with pytest.raises(PartialResultError) as caught:
+            run(system, loop, stop_time=1.0, step=0.1)
+        errors[loop] = caught.value
+    assert str(errors["python"]) == "stair: fmi2GetInteger returned Error at t = 0.7 s"
+    assert str(errors["compiled"]) == str(errors["python"])
+    assert len(errors["python"].result) == 7 and errors["python"].result.dtype["stair.counter"] == np.int32
+    assert errors["compiled"].result.tobytes() == errors["python"].result.tobytes()

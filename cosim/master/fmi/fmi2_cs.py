@@ -292,10 +292,13 @@ class DiscreteAccess(Discretes):
 
     def __init__(self, slave: FmuSlave, vrs: list, kind: str, write: bool = False):
         self.what = f"fmi2{'Set' if write else 'Get'}{kind}"
-        function = getattr(slave.fmu.dll, self.what)
-        function.argtypes = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
-                             ctypes.POINTER(ctypes.c_int)]
-        function.restype = ctypes.c_int
+        if write:
+            function = getattr(slave.fmu.dll, self.what)
+            function.argtypes = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
+                                 ctypes.POINTER(ctypes.c_int)]
+            function.restype = ctypes.c_int
+        else:  # the functions the compiled loop calls too (NativeCalls.get_integer / get_boolean)
+            function = slave.raw_get_integer if kind == "Integer" else slave.raw_get_boolean
         self.slave, self.kind, self.n = slave, kind, len(vrs)
         self.vrs = (fmi2ValueReference * self.n)(*vrs)
         self.value_references = list(vrs)
