@@ -1,13 +1,13 @@
 """Connections compiled for one run: which outputs feed which inputs, in what order components go.
 
-Each component has one list of published variables: its connected Real outputs and its recorded Reals, read
-in one batched read; its recorded Integers (Enumerations) and Booleans are read by one reader per kind
-(`record_groups`), and `record_types` gives each recorded column its dtype (float64, int32, bool, as fmpy). `Coupling.pull(i)` sets component i's connected inputs from its sources' published values,
-reading a source again only after it stepped (`mark_stepped`); the recorder reads the same values. Integer and
-Boolean outputs connect to inputs of the same type (no gain or offset). Orders come from the dependencies of each
-variable (cosim.master.dependencies): `step_order` for Gauss-Seidel, `init_groups` for initialization, `settle` for the
-inputs set again after a macro step, `broken` for the connections of a real algebraic loop that take the value
-of the previous communication point.
+Each component has one list of published variables: its connected Real outputs and its recorded Reals, read in one
+batched read; its recorded Integers (Enumerations) and Booleans are read by one reader per kind (`record_groups`),
+and `record_types` gives each recorded column its dtype (float64, int32, bool, as fmpy). `Coupling.pull(i)` sets
+component i's connected inputs from its sources' published values, reading a source again only after it stepped
+(`mark_stepped`); the recorder reads the same values. Integer and Boolean outputs connect to inputs of the same type
+(no gain or offset). Orders come from the dependencies of each variable (cosim.master.dependencies): `step_order`
+for Gauss-Seidel, `init_groups` for initialization, `settle` for the inputs set again after a macro step, `broken`
+for the connections of a real algebraic loop that take the value of the previous communication point.
 """
 from __future__ import annotations
 

@@ -171,11 +171,12 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
 
 
 def _record_end(recorder: Recorder, coupling: Coupling, request: TerminateRequest) -> None:
-    """The last row of a run an FMU ended, as fmpy records it: every recorded variable read after the request
-    (the standard allows reading then), labelled with the last time the FMU reached (request.end_time [s]). The terminating component's values are those at that time; in a system, a component that stepped before
-    it in that macro step holds its values at the step's end, one that had not yet stepped those at its start.
-    No row when that time is not after the last row's (the FMU made no progress), or when the values cannot be
-    read (request.last_row then says why; the rows so far stay the result)."""
+    """The last row of a run an FMU ended, as fmpy records it: every recorded variable read after the request (the
+    standard allows reading then), labelled with the last time the FMU reached (request.end_time [s]). The
+    terminating component's values are those at that time; in a system, a component that stepped before it in that
+    macro step holds its values at the step's end, one that had not yet stepped those at its start. No row when that
+    time is not after the last row's (the FMU made no progress), or when the values cannot be read (request.last_row
+    then says why; the rows so far stay the result)."""
     last = recorder.last_time()
     if last is not None and not request.end_time > last:
         return

@@ -43,7 +43,8 @@ class Connection:
 @dataclass(frozen=True)
 class System:
     """Components, connections output -> input, external signals on inputs ('comp.input' -> signal, see
-    cosim.master.signals) and the variables to record (empty: every output of type Real, Integer, Enumeration or Boolean)."""
+    cosim.master.signals) and the variables to record (empty: every output of type Real, Integer, Enumeration or
+    Boolean)."""
 
     components: tuple
     connections: tuple = ()

@@ -128,7 +128,7 @@ def _eval(node, record):
         name = f"{node.value.id}.{node.attr}"
         if name not in record.dtype.names:
             raise ExpressionError(f"{name} was not recorded")
-        return np.asarray(record[name], dtype=np.float64)  # an Integer or Boolean column computes as numbers (no wrap-around)
+        return np.asarray(record[name], dtype=np.float64)  # an Integer or Boolean column as numbers (no wrap-around)
     if isinstance(node, ast.Name):
         return record["time"]
     if isinstance(node, ast.BinOp):
