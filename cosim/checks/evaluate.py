@@ -6,9 +6,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from cosim.checks.execute import HOST_ALGORITHM
 from cosim.checks.spec import Expectation, selects
 
 PASS, FAIL, SKIP = "PASS", "FAIL", "SKIP"
+AGREE = f"max |q - q_master({HOST_ALGORITHM})|"  # what hosts_agree measures: the master on the hosts' data flow
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ class _Evaluator:
         elif ok:
             status, message = PASS, ""
         else:
-            what = {"stable": "settles", "hosts_agree": "max |q - q_master_jacobi|"}.get(e.rule, e.metric)
+            what = {"stable": "settles", "hosts_agree": AGREE}.get(e.rule, e.metric)
             message = f"{what} = {_g(value)}, allowed {bound}" + (f" ({why})" if why else "")
             status = FAIL
         return Verdict(e.scenario, e.source, run, host, e.name, e.rule, e.metric,
@@ -104,7 +106,7 @@ class _Evaluator:
             if not reference or record.trace is None:
                 return self.verdict(e, record.run, host, None, f"< {p['tol']:g}", False, "no reference run")
             difference = _trace_difference(reference[0].trace, record.trace)
-            return self.verdict(e, record.run, host, difference, f"max |q - q_master_jacobi| < {p['tol']:g}",
+            return self.verdict(e, record.run, host, difference, f"{AGREE} < {p['tol']:g}",
                                 difference < p["tol"])
         if value is None:
             return self.verdict(e, record.run, host, None, "a value", False, "the run gave no value")

@@ -33,7 +33,8 @@ class RunRecord:
 @dataclass(frozen=True)
 class Job:
     """path: the scenario file; variant 'base' or 'halved' (every step size / sampling interval halved); host as in
-    hosts.HOSTS, or 'reference' (the master with Jacobi steps, what ecos and libcosim are compared with); runs:
+    hosts.HOSTS, or 'reference' (the master with HOST_ALGORITHM, the data flow of ecos and libcosim, what they are
+    compared with); runs:
     the run names to make (None: the whole scenario through its own runner)."""
 
     path: str
@@ -76,8 +77,11 @@ def run_job(job: Job, fmus: dict) -> tuple[list[RunRecord], dict | None]:
     return [r for r in records if r.run in {w.name for w in wanted}], result
 
 
+HOST_ALGORITHM = "jacobi-exchange-after-step"  # ecos's and libcosim's fixed-step data flow, bit for bit
+
+
 def _algorithm(scenario: dict, host: str) -> str:
-    return "jacobi" if host == "reference" else scenario["simulation"].get("algorithm", "gauss-seidel")
+    return HOST_ALGORITHM if host == "reference" else scenario["simulation"].get("algorithm", "gauss-seidel")
 
 
 def _step_record(scenario: dict, fmus: dict, run: Run, host: str) -> RunRecord:

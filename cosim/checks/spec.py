@@ -12,7 +12,8 @@ that case's runs) states one or more rules about one metric on the runs `where:`
       max: 60.0
       converged: 0.05                # halving the step changes the metric by less than this
       hosts_agree: 1.0e-9            # the response in every other host of `check --host` agrees with the
-                                     # master's on Jacobi steps (max |q_host - q_master|; needs no metric)
+                                     # master's on their data flow, jacobi-exchange-after-step
+                                     # (max |q_host - q_master|; needs no metric)
       stable: true                   # step/system runs: the response settles (or, with false, does not)
       spread: {max: 1.5}             # group: max - min of the metric over the selected runs
       spread_ratio: {of: [PHD, PD], max: 0.5}   # group: spread of the first controller's runs / the second's

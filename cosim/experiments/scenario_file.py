@@ -12,7 +12,7 @@ from cosim.errors import ScenarioError
 from cosim.formats.schema_errors import validated
 from cosim.formats.schema_types import (Flag, Integer, NonEmptyText, Number, Schema, StartValues, finite, one_of,
                                         refused, wrong)
-from cosim.master.algorithms import ALGORITHMS
+from cosim.master.algorithms import ALGORITHM_NAMES
 from cosim.platform.did_you_mean import did_you_mean
 
 MAX_STEPS = 10_000_000     # macro steps of one run: its recorded rows must fit in memory
@@ -34,7 +34,7 @@ class Simulation(Schema):
 
     step: Positive
     stop_time: Positive
-    algorithm: one_of(ALGORITHMS, f"one of {sorted(ALGORITHMS)}") = "gauss-seidel"
+    algorithm: one_of(ALGORITHM_NAMES) = "gauss-seidel"
 
     @model_validator(mode="after")
     def _bounded_steps(self):

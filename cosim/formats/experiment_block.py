@@ -7,8 +7,8 @@ from typing import Annotated, ClassVar
 from pydantic import Field
 
 from cosim.formats.schema_types import Number, Schema, one_of
+from cosim.master.algorithms import ALGORITHM_NAMES
 
-ALGORITHM_NAMES = ("gauss-seidel", "jacobi")  # cosim.master.algorithms.ALGORITHMS, in the order messages name them
 
 
 @dataclass(frozen=True)
@@ -23,7 +23,7 @@ class Experiment:
 
 
 class ExperimentSpec(Schema):
-    """start_time, stop_time [s]; step, output_interval > 0 [s]; algorithm gauss-seidel or jacobi."""
+    """start_time, stop_time [s]; step, output_interval > 0 [s]; algorithm one of ALGORITHM_NAMES."""
 
     MAPPING: ClassVar[str] = "a mapping with the keys ['algorithm', 'output_interval', 'start_time', 'step', " \
                              "'stop_time']"

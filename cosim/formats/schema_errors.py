@@ -30,8 +30,9 @@ def key_path(loc) -> str:
 
 
 def _house_value(key: str, value, allowed: str, choices=None) -> str:
-    return f"{key}: must be {allowed}, found {describe(value)}" if key else f"must be {allowed}, found " \
-                                                                           f"{describe(value)}"
+    hint = did_you_mean(value, choices) if choices and isinstance(value, str) else ""  # a misspelt word
+    return f"{key}: must be {allowed}, found {describe(value)}{hint}" if key else \
+        f"must be {allowed}, found {describe(value)}{hint}"
 
 
 def _house_unknown(parent: str, key, allowed) -> str:

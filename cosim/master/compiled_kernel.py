@@ -1,5 +1,5 @@
 """numba kernel of cosim.master.compiled_loop: one chunk of macro steps, mirroring cosim.master.coupling.Coupling
-(outputs_of, pull, gather, send), cosim.master.algorithms (Gauss-Seidel, Jacobi),
+(outputs_of, pull, gather, send), cosim.master.algorithms (Gauss-Seidel, both Jacobis),
 cosim.master.manipulators.InputSignals.apply and cosim.master.observers.Recorder.sample call for call, through the
 components' NativeCalls (cosim.master.fmu_interface). Imported only when the compiled loop runs (it needs numba).
 
@@ -93,16 +93,56 @@ def _grid(n, n0, times, tick0, tick_step, denominator):
     return times[n - n0]
 
 
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
+def _set_signals(k, n, n_signals, sig_slave, sig_start, sig_len, sig_vr, sig_vals, comps, set_fn, fresh, err):
+    """InputSignals.apply: set the driven inputs to their values in row k of sig_vals."""
+    for g in range(n_signals):
+        i = sig_slave[g]
+        s = sig_start[g]
+        status = _call_real_access(set_fn[i], comps[i], sig_vr.ctypes.data + 4 * s, sig_len[g],
+                                   sig_vals.ctypes.data + 8 * (k * sig_vals.shape[1] + s))
+        if status > 1:
+            return _fail(err, SIGNAL_SET_FAILED, n, i, status, 0)
+        fresh[i] = 0
+    return True
+
+
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
+def _gather(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, in_start, in_vals, w_start, w_len, w_j,
+            w_src, w_slot, w_gain, w_off, err):
+    """Coupling.gather: compute component i's connected inputs without setting them."""
+    for w in range(w_start[i], w_start[i] + w_len[i]):
+        src = w_src[w]
+        if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+            return False
+        in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
+    return True
+
+
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
+def _send(i, n, comps, set_fn, in_vr, in_start, in_len, in_vals, w_len, fresh, err):
+    """Coupling.send: set component i's inputs computed by _gather."""
+    if w_len[i]:
+        status = _call_real_access(set_fn[i], comps[i], in_vr.ctypes.data + 4 * in_start[i], in_len[i],
+                                   in_vals.ctypes.data + 8 * in_start[i])
+        if status > 1:
+            return _fail(err, SET_FAILED, n, i, status, 0)
+    fresh[i] = 0
+    return True
+
+
 @njit(cache=True, _nrt=False, nogil=True, error_model="numpy")
 def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
     """Macro steps n0 .. n1-1 of the run whose arrays are `a` (KernelArrays) at t_n = (tick0 + n*tick_step) /
     denominator, or, with denominator 0, at times[n - n0] (times[-1] the end); sig_vals[k] the signals' values at
-    step n0 + k; returns the rows recorded into `rows`. Before each step, a.stop[0] = 1 (a signal or the timeout,
-    see cosim.platform.interrupts.StopFlag.mirror) ends the chunk there with the code STOPPED. single_rate: every
+    step n0 + k (at t_{n+1} for exchange_after, else at t_n); returns the rows recorded into `rows`. Before each
+    step, a.stop[0] = 1 (a signal or the timeout, see cosim.platform.interrupts.StopFlag.mirror) ends the chunk
+    there with the code STOPPED. single_rate: every
     multiple is 1 and `due` is all ones (the multiples are then not looked at). On a failure a.err holds the code,
     step, component, status and index (compiled_layout.ERR_*) and the rows so far are returned."""
-    h, jacobi, order, settle, multiples, single_rate, comps, get_fn, set_fn, step_fn = (
-        a.h, a.jacobi, a.order, a.settle, a.multiples, a.single_rate, a.comps, a.get_fn, a.set_fn, a.step_fn)
+    h, jacobi, exchange_after, order, settle, multiples, single_rate, comps, get_fn, set_fn, step_fn = (
+        a.h, a.jacobi, a.exchange_after, a.order, a.settle, a.multiples, a.single_rate, a.comps, a.get_fn, a.set_fn,
+        a.step_fn)
     out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len, in_vals = (
         a.out_vr, a.out_start, a.out_len, a.out_vals, a.fresh, a.in_vr, a.in_start, a.in_len, a.in_vals)
     w_start, w_len, w_j, w_src, w_slot, w_gain, w_off = a.w_start, a.w_len, a.w_j, a.w_src, a.w_slot, a.w_gain, a.w_off
@@ -119,37 +159,36 @@ def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
             return done
         k = n - n0
         t = _grid(n, n0, times, tick0, tick_step, denominator)
-        for g in range(n_signals):  # signals (InputSignals.apply): set the driven inputs to their values at t
-            i = sig_slave[g]
-            s = sig_start[g]
-            status = _call_real_access(set_fn[i], comps[i], sig_vr.ctypes.data + 4 * s, sig_len[g],
-                                       sig_vals.ctypes.data + 8 * (k * sig_vals.shape[1] + s))
-            if status > 1:
-                _fail(err, SIGNAL_SET_FAILED, n, i, status, 0)
-                return done
-            fresh[i] = 0
+        if not exchange_after and not _set_signals(k, n, n_signals, sig_slave, sig_start, sig_len, sig_vr, sig_vals,
+                                                   comps, set_fn, fresh, err):
+            return done
         everyone = True
         if not single_rate:
             for i in range(n_slaves):
                 due[i] = 1 if n % multiples[i] == 0 else 0
                 everyone = everyone and due[i] == 1
-        if jacobi:
+        if exchange_after:  # jacobi-exchange-after-step: step, exchange every input, then the signals at t_{n+1}
+            for i in range(n_slaves):
+                if due[i] and not _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
+                    return done
             for i in range(n_slaves):  # gather: every connected output is read before any input is set
-                if due[i]:
-                    for w in range(w_start[i], w_start[i] + w_len[i]):
-                        src = w_src[w]
-                        if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
-                            return done
-                        in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
+                if not _gather(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, in_start, in_vals,
+                               w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
+                    return done
             for i in range(n_slaves):  # send
-                if due[i]:
-                    if w_len[i]:
-                        status = _call_real_access(set_fn[i], comps[i], in_vr.ctypes.data + 4 * in_start[i], in_len[i],
-                                                   in_vals.ctypes.data + 8 * in_start[i])
-                        if status > 1:
-                            _fail(err, SET_FAILED, n, i, status, 0)
-                            return done
-                    fresh[i] = 0
+                if not _send(i, n, comps, set_fn, in_vr, in_start, in_len, in_vals, w_len, fresh, err):
+                    return done
+            if not _set_signals(k, n, n_signals, sig_slave, sig_start, sig_len, sig_vr, sig_vals, comps, set_fn,
+                                fresh, err):
+                return done
+        elif jacobi:
+            for i in range(n_slaves):  # gather: every connected output is read before any input is set
+                if due[i] and not _gather(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, in_start,
+                                          in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
+                    return done
+            for i in range(n_slaves):  # send
+                if due[i] and not _send(i, n, comps, set_fn, in_vr, in_start, in_len, in_vals, w_len, fresh, err):
+                    return done
             for i in range(n_slaves):
                 if due[i] and not _step(i, n, t, h, multiples, comps, step_fn, slave_time, fresh, err):
                     return done

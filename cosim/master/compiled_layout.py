@@ -31,7 +31,8 @@ class KernelArrays(NamedTuple):
     another, component i's at [start[i], start[i] + len[i])."""
 
     h: float                # macro step [s]
-    jacobi: bool            # Jacobi (else Gauss-Seidel)
+    jacobi: bool            # jacobi-exchange-before-step (else Gauss-Seidel, unless exchange_after)
+    exchange_after: bool    # jacobi-exchange-after-step: step, then exchange every input, then the signals
     order: np.ndarray       # Gauss-Seidel's step order (component indices)
     settle: np.ndarray      # components whose inputs are set again after a full macro step
     multiples: np.ndarray   # step_multiple per component

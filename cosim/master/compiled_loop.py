@@ -22,7 +22,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from cosim.errors import SimulationError
-from cosim.master.algorithms import GaussSeidel, Jacobi
+from cosim.master.algorithms import GaussSeidel, Jacobi, JacobiExchangeAfterStep
 from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
                                           GET_FAILED, OK_CODE, SET_FAILED, SIGNAL_SET_FAILED, STEP_FAILED, STOPPED,
                                           KernelArrays, new_error_array)
@@ -54,7 +54,7 @@ def unsupported(coupling, algorithm, retry) -> str:
     """'' when the compiled loop can run this system, else why not (one sentence)."""
     if retry is not None:
         return "discard retries need the Python loop"
-    if type(algorithm) not in (GaussSeidel, Jacobi) or getattr(algorithm, "order", None) is not None:
+    if type(algorithm) not in (GaussSeidel, Jacobi, JacobiExchangeAfterStep) or getattr(algorithm, "order", None) is not None:
         return f"algorithm {type(algorithm).__name__} has no compiled form"
     if any(coupling.discrete):
         return "Integer/Boolean connections need the Python loop"
@@ -105,6 +105,7 @@ class CompiledLoop:
         self.sig_functions = [f for _, _, functions in drives for f in functions]
         self.arrays = KernelArrays(
             h=0.0, jacobi=isinstance(algorithm, Jacobi),
+            exchange_after=bool(algorithm.exchanges_after_step),
             order=np.array(coupling.step_order, dtype=np.int64), settle=np.array(coupling.settle, dtype=np.int64),
             multiples=multiples, single_rate=bool(np.all(multiples == 1)),
             comps=np.array([c.component for c in native], dtype=np.int64),
@@ -175,7 +176,7 @@ class CompiledLoop:
             for observer in exact:  # end the chunk after the first step an observer is due at
                 n1 = min(n1, (n0 // observer.every + 1) * observer.every)
             times = grid_times(grid, n0, n1) if self.sig_functions or not ticks[2] else no_times
-            sig_vals = self._signal_values(times[:-1])
+            sig_vals = self._signal_values(times[1:] if a.exchange_after else times[:-1])  # when set
             rows = np.empty(((n1 - n0) // self.every + 1, 1 + len(a.rec_comp)))
             done = kernel(a, n0, n1, times, *ticks, sig_vals, rows)
             self.recorder.extend_rows(rows[:done])

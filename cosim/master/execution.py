@@ -9,7 +9,8 @@ from typing import Sequence
 import numpy as np
 
 from cosim.platform import instance_pool
-from cosim.master.algorithms import ALGORITHMS
+from cosim.platform.did_you_mean import did_you_mean
+from cosim.master.algorithms import ALGORITHM_NAMES, ALGORITHMS
 from cosim.master.compiled_loop import LOOPS, choose as choose_loop
 from cosim.master.coupling import Coupling
 from cosim.platform.interrupts import Interrupted, run_flag
@@ -25,7 +26,9 @@ from cosim.master.time_grid import TimeGrid
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """stop_time, start_time, step [s]; algorithm 'gauss-seidel' or 'jacobi'; record every n-th macro step;
+    """stop_time, start_time, step [s]; algorithm: a name of cosim.master.algorithms.ALGORITHMS ('gauss-seidel',
+    'jacobi-exchange-after-step' as ecos and libcosim, 'jacobi-exchange-before-step' alias 'jacobi'); record every
+    n-th macro step;
     progress: show a progress bar on runs longer than a second when stderr is a terminal; discard_retries: when
     an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
     (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
@@ -60,7 +63,9 @@ class SimulationConfig:
             raise ValueError(f"stop_time = {self.stop_time!r} s is not allowed; it must be after start_time = "
                              f"{self.start_time!r} s")
         if self.algorithm not in ALGORITHMS:
-            raise ValueError(f"algorithm = {self.algorithm!r} is not known; choose one of {sorted(ALGORITHMS)}")
+            raise ValueError(f"algorithm = {self.algorithm!r} is not known"
+                             f"{did_you_mean(self.algorithm, ALGORITHMS, parenthesized=True)}; "
+                             f"choose one of {', '.join(ALGORITHM_NAMES)}")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
             raise ValueError(f"record_every = {self.record_every!r} is not allowed; it must be an integer >= 1")
         if self.loop not in LOOPS:
@@ -115,17 +120,22 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
     watch = StepWatch()  # which component is stepping, for the timeout's message
     with run_flag(config.timeout, watch.describe) as stop:
         try:
-            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse, watch)
+            coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse, watch,
+                                                   algorithm)
             recorder = Recorder(coupling, names, config.record_every)
             recorder.sample(config.start_time)
             retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
             for slave in slaves:  # noSetFMUStatePriorToCurrentPoint: true only when no rollback can follow
                 slave.no_prior_state = 0 if retry else 1
 
-            def take(n: int, t: float, step: float) -> None:
-                if signals:
+            signals_after = algorithm.exchanges_after_step  # signals set with the inputs: after the step
+
+            def take(n: int, t: float, step: float, t_end: float) -> None:
+                if signals and not signals_after:
                     signals.apply(t, coupling)
                 algorithm.step(coupling, n, t, step)
+                if signals and signals_after:
+                    signals.apply(t_end, coupling)
 
             grid, h = TimeGrid(config.start_time, config.step), config.step
             plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
@@ -144,9 +154,9 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
                     if plain:
                         plain(coupling, n, t, h)
                     elif retry:
-                        retry.step(take, n, t, h)
+                        retry.step(take, n, t, h, t_next)
                     else:
-                        take(n, t, h)
+                        take(n, t, h, t_next)
                     done = n + 1
                     for every, observe in after_step:
                         if done % every == 0:
@@ -188,11 +198,11 @@ def _rows_so_far(recorder) -> np.ndarray:
 
 
 def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstance], reuse: bool = True,
-                watch: StepWatch | None = None):
+                watch: StepWatch | None = None, algorithm=None):
     """Instantiate every component into `slaves` (so the caller frees them whatever happens), each reporting its
-    steps to `watch`, check the system against the FMUs, and initialize: start values and signals at t0, then each
-    instance leaves initialization after the sources its initial outputs depend on. Returns (coupling, signals,
-    recorded names)."""
+    steps to `watch`, check the system against the FMUs, and initialize: start values and signals at t0, then the
+    algorithm propagates the initial values and lets each instance leave initialization (cosim.master.initialization;
+    None: Gauss-Seidel's way). Returns (coupling, signals, recorded names)."""
     for component in system.components:
         slaves.append(instantiate(component.name, component.fmu, reuse))
         if watch is not None:
@@ -209,34 +219,5 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstanc
         slave.enter_initialization(t0)
         slave.set_start_values(component.start_values)
     signals.apply(t0, coupling)
-    for group in coupling.init_groups:
-        if len(group) > 1 or any(w.source == w.target == group[0] for w in coupling.wires):
-            _solve_initial_loop(coupling, group)
-        for i in group:
-            coupling.pull(i)
-            slaves[i].exit_initialization()
-            coupling.mark_stepped(i)
+    (algorithm or ALGORITHMS["gauss-seidel"]()).initialize(coupling)
     return coupling, signals, names
-
-
-LOOP_RTOL, LOOP_ATOL, LOOP_SWEEPS = 1e-12, 1e-14, 100  # fixed-point iteration of initial loops
-
-
-def _solve_initial_loop(coupling: Coupling, group: list[int]) -> None:
-    """Fixed-point iteration in initialization mode over a strongly connected group of components: set their
-    inputs, get their outputs, until no value changes by more than LOOP_RTOL relative or LOOP_ATOL absolute,
-    at most LOOP_SWEEPS sweeps; SimulationError names the connections of the loop and the last change."""
-    previous = coupling.published_values(group)
-    change = float("nan")
-    for _ in range(LOOP_SWEEPS):
-        for i in group:
-            coupling.pull(i)
-        values = coupling.published_values(group)
-        changes = [abs(a - b) for a, b in zip(values, previous)]
-        if all(d <= max(LOOP_ATOL, LOOP_RTOL * abs(a)) for d, a in zip(changes, values)):
-            return
-        change, previous = max(changes), values
-    raise SimulationError(f"initialization of the loop {coupling.loop_variables(group)} did not converge in "
-                          f"{LOOP_SWEEPS} sweeps (relative {LOOP_RTOL:g}, absolute {LOOP_ATOL:g}): the last sweep "
-                          f"changed a value by {change!r}")
-

@@ -20,12 +20,14 @@ class DiscardRetry:
         self.slaves, self.coupling, self.depth = slaves, coupling, depth
         self.events: list[dict] = []  # one per retried macro step
 
-    def step(self, take: Callable[[int, float, float], None], n: int, t: float, h: float) -> None:
-        """take(n, t, h) advances every component; on Discard retry it in 2**level equal substeps."""
+    def step(self, take: Callable[[int, float, float, float], None], n: int, t: float, h: float,
+             t_end: float) -> None:
+        """take(n, t, h, t_end) advances every component from t to t_end = t + h [s] (t_end: the grid's time, for
+        what is set after the step); on Discard retry it in 2**level equal substeps."""
         states = [s.get_state() for s in self.slaves]
         try:
             try:
-                take(n, t, h)
+                take(n, t, h, t_end)
                 return
             except DiscardError as error:
                 first = error
@@ -34,7 +36,8 @@ class DiscardRetry:
                 self._restore(states)
                 try:
                     for j in range(pieces):
-                        take(n, t + j * h / pieces, h / pieces)
+                        end = t_end if j == pieces - 1 else t + (j + 1) * h / pieces
+                        take(n, t + j * h / pieces, h / pieces, end)
                 except DiscardError:
                     continue
                 self.events.append({"event": "retried", "time": t, "step": h, "substeps": pieces,

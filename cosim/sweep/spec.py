@@ -16,7 +16,7 @@ from cosim.errors import ScenarioError
 from cosim.formats.schema_errors import validated
 from cosim.formats.schema_types import (Flag, Integer, Number, Schema, StartValues, Text, describe, finite, one_of,
                                         refused, wrong)
-from cosim.master.algorithms import ALGORITHMS
+from cosim.master.algorithms import ALGORITHM_NAMES
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.sweep.expressions import ExpressionError, parse_expression
 from cosim.sweep.metrics import METRICS
@@ -64,7 +64,7 @@ class StepInput(Schema):
 class SweepSimulation(Schema):
     stop_time: Positive
     step: Positive
-    algorithm: one_of(ALGORITHMS, f"one of {sorted(ALGORITHMS)}") = "gauss-seidel"
+    algorithm: one_of(ALGORITHM_NAMES) = "gauss-seidel"
 
     @model_validator(mode="after")
     def _whole_bounded_steps(self):

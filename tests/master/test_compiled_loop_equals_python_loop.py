@@ -36,7 +36,7 @@ def both_loops(system: System, **config) -> tuple[np.ndarray, np.ndarray]:
     return runs[0], runs[1]
 
 
-@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi", "jacobi-exchange-after-step"])
 @pytest.mark.parametrize("ctrl_multiple,every", [(1, 1), (2, 3)], ids=["single_rate", "multi_rate_every_3"])
 def test_closed_loop_results_are_identical(controller_native_fmu, plant_native_fmu, algorithm, ctrl_multiple,
                                            every):
@@ -59,7 +59,7 @@ def amplified_system(ctrl_fmu, plant_fmu, status_fmu, fail_at: int = 10**6) -> S
 
 def test_three_components_with_gain_and_offset_are_identical(controller_native_fmu, plant_native_fmu, status_fmu):
     system = amplified_system(controller_native_fmu, plant_native_fmu, status_fmu)
-    for algorithm in ("gauss-seidel", "jacobi"):
+    for algorithm in ("gauss-seidel", "jacobi", "jacobi-exchange-after-step"):
         python, compiled = both_loops(system, stop_time=1.0, step=1e-3, algorithm=algorithm)
         assert python.tobytes() == compiled.tobytes(), algorithm
 
@@ -164,7 +164,7 @@ def count_fmi_calls(monkeypatch) -> list:
     return calls
 
 
-@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi", "jacobi-exchange-after-step"])
 def test_both_loops_make_the_same_fmi_calls(controller_native_fmu, plant_native_fmu, algorithm, monkeypatch):
     calls = count_fmi_calls(monkeypatch)
     made = {}

@@ -14,6 +14,7 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 def register(sub) -> None:
     from cosim.cli.options import finite, integer
+    from cosim.master.algorithms import ALGORITHM_NAMES
 
     p = sub.add_parser("simulate", help="run a single FMU, an SSP or a system file (.yaml) on this master",
                        description="Run X.fmu (one component named after its model identifier), X.ssp (with "
@@ -24,8 +25,9 @@ def register(sub) -> None:
     p.add_argument("--step", type=finite(positive=True),
                    help="macro (communication) step [s]; must divide the run (default: the file's default "
                    "experiment; an FMU without stepSize: the run in 500 steps)")
-    p.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"], help="coupling (default: the file's, or "
-                   "gauss-seidel)")
+    p.add_argument("--algorithm", choices=ALGORITHM_NAMES, help="coupling (default: the file's, or gauss-seidel); "
+                   "jacobi-exchange-after-step is ecos's and libcosim's data flow, jacobi (= "
+                   "jacobi-exchange-before-step) this master's earlier Jacobi")
     p.add_argument("--set", action="append", default=[], metavar="[COMP.]VAR=VALUE",
                    help="override a start value (repeatable); a single FMU's component name may be left out")
     p.add_argument("--start-values", nargs="+", default=[], metavar="NAME VALUE",

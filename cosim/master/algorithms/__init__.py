@@ -1,8 +1,14 @@
-"""Macro-step algorithms: how one communication step of all components is taken."""
+"""Macro-step algorithms: how one communication step of all components is taken, and what each records. Their
+data flow, with the chain source -> gain -> gain as example, is in README.md ("The co-simulation master")."""
 from cosim.master.algorithms.base import Algorithm
 from cosim.master.algorithms.gauss_seidel import GaussSeidel
-from cosim.master.algorithms.jacobi import Jacobi
+from cosim.master.algorithms.jacobi import Jacobi, JacobiExchangeBeforeStep
+from cosim.master.algorithms.jacobi_exchange_after_step import JacobiExchangeAfterStep
 
-ALGORITHMS = {"jacobi": Jacobi, "gauss-seidel": GaussSeidel}
+ALGORITHMS = {"gauss-seidel": GaussSeidel, "jacobi-exchange-after-step": JacobiExchangeAfterStep,
+              "jacobi-exchange-before-step": JacobiExchangeBeforeStep,
+              "jacobi": JacobiExchangeBeforeStep}  # its name before the exchange-after-step variant came: kept
+ALGORITHM_NAMES = tuple(ALGORITHMS)  # in the order messages name them
 
-__all__ = ["ALGORITHMS", "Algorithm", "GaussSeidel", "Jacobi"]
+__all__ = ["ALGORITHMS", "ALGORITHM_NAMES", "Algorithm", "GaussSeidel", "Jacobi", "JacobiExchangeAfterStep",
+           "JacobiExchangeBeforeStep"]
