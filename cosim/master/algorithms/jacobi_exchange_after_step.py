@@ -1,4 +1,5 @@
-"""jacobi-exchange-after-step, the fixed-step algorithm of ecos and OSP libcosim (equal to both bit for bit): all
+"""jacobi-exchange-after-step, the fixed-step algorithm of ecos (equal to it bit for bit) and OSP libcosim (which
+feeds the FMUs the same values, but shows an output read right after doStep, before the exchange): all
 due components step from t_n with the inputs they hold; then every connected output is read (at t_{n+1}) before
 any input is set, and every input is set; signals are set for t_{n+1} after that. Rows are recorded after the
 exchange, so an output with direct feedthrough shows the input it will step with: a chain source -> gain -> gain
