@@ -3,7 +3,8 @@ ecos (PyPI `ecospy`) or OSP libcosim (PyPI `libcosimpy`). Values are read throug
 not through their CSV writers (ecos's keeps 6 decimals). ecos and libcosim feed the FMUs as the master's
 `jacobi-exchange-after-step` does (README, "The co-simulation master"): all step, then every output is read before
 any input is set; ecos's values are read after that exchange, libcosim's before it (an output with direct
-feedthrough shows one row later there). libcosim initializes on its first step, so its record starts at t = step. Signals cannot be expressed in SSP: for ecos and libcosim each one becomes a SignalSource.fmu instance
+feedthrough shows one row later there). libcosim initializes on its first step, so its record starts at t = step.
+Signals cannot be expressed in SSP: for ecos and libcosim each one becomes a SignalSource.fmu instance
 (cosim.fmus.signal_sources).
 """
 from __future__ import annotations

@@ -54,7 +54,8 @@ def unsupported(coupling, algorithm, retry) -> str:
     """'' when the compiled loop can run this system, else why not (one sentence)."""
     if retry is not None:
         return "discard retries need the Python loop"
-    if type(algorithm) not in (GaussSeidel, Jacobi, JacobiExchangeAfterStep) or getattr(algorithm, "order", None) is not None:
+    compiled = (GaussSeidel, Jacobi, JacobiExchangeAfterStep)
+    if type(algorithm) not in compiled or getattr(algorithm, "order", None) is not None:
         return f"algorithm {type(algorithm).__name__} has no compiled form"
     if any(coupling.discrete):
         return "Integer/Boolean connections need the Python loop"

@@ -2,8 +2,8 @@
 source -> gain -> gain (tests/support/chain.py) every recorded output and input, and on controller -> gain FMU ->
 ArmPlant (the controller's first torque is computed on leaving initialization) the angle and the torque. OSP
 libcosim (libcosimpy) feeds the FMUs the same values (the loop's angle and torque are equal bit for bit) but
-records a feedthrough output before the exchange (its closed form on the chain below). The step 2**-9 s is exact in binary and in libcosim's nanoseconds, so that the three hosts
-pass the same t and h to every doStep (with 1 ms, ecos accumulates t and libcosim computes h as a difference of
+records a feedthrough output before the exchange (its closed form on the chain below). The step 2**-9 s is exact
+in binary and in libcosim's nanoseconds, so that the three hosts pass the same t and h to every doStep (with 1 ms, ecos accumulates t and libcosim computes h as a difference of
 times, which moves the plant's angle by ~1e-15 rad). Must-fail: jacobi-exchange-before-step (alias jacobi) differs
 from ecos by its closed form on the chain and by more than 1e-3 rad on the loop."""
 import numpy as np
