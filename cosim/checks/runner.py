@@ -14,9 +14,11 @@ from cosim.checks.evaluate import Verdict, evaluate
 from cosim.checks.execute import Job, run_job
 from cosim.checks.hosts import HOSTS, HostError
 from cosim.checks.spec import Expectation, read_expectations, selects
-from cosim.errors import ConfigurationError, SimulationError
+from cosim.errors import ConfigurationError, ScenarioError, SimulationError
 from cosim.experiments.loader import load_scenario
+from cosim.formats.file_kinds import other_file_kind
 from cosim.formats.ssp import SspError
+from cosim.formats.yaml_files import load_yaml_file
 from cosim.platform.process_pool import run_jobs
 
 
@@ -40,15 +42,21 @@ class CheckReport:
 def scenario_files(paths) -> list[Path]:
     """The .yaml/.yml files named or found (recursively) in the folders named, sorted within each folder;
     a path that does not exist raises FileNotFoundError."""
-    files = []
+    return [path for path, _ in _files(paths)]
+
+
+def _files(paths) -> list[tuple[Path, bool]]:
+    """(file, found by searching a folder) for each file named or found, once each."""
+    files: dict[Path, bool] = {}
     for p in map(Path, paths):
         if p.is_dir():
-            files += sorted(f for f in p.rglob("*") if f.suffix in (".yaml", ".yml") and f.is_file())
+            for f in sorted(f for f in p.rglob("*") if f.suffix in (".yaml", ".yml") and f.is_file()):
+                files.setdefault(f, True)
         elif p.is_file():
-            files.append(p)
+            files[p] = False
         else:
             raise FileNotFoundError(f"{p}: no such file or folder")
-    return list(dict.fromkeys(files))
+    return list(files.items())
 
 
 def matcher(pattern: str | None):
@@ -70,11 +78,19 @@ def _ids(e: Expectation, scenario: dict) -> list[str]:
     return [f"{e.scenario} :: {r.name} :: {e.name}" for r in runs]
 
 
-def load_checks(paths, pattern: str | None = None) -> list[CheckedScenario]:
-    """Every scenario file with expectations (selected by -k); ScenarioError for the first bad file."""
+def load_checks(paths, pattern: str | None = None, skipped: list | None = None) -> list[CheckedScenario]:
+    """Every scenario file with expectations (selected by -k); ScenarioError for the first bad file. In a folder,
+    the signals files and system files beside the scenarios are passed over (a line for each goes to `skipped`);
+    a file named on its own is always read as a scenario."""
     match = matcher(pattern)
     out = []
-    for path in scenario_files(paths):
+    for path, searched in _files(paths):
+        if searched:
+            kind = other_file_kind(load_yaml_file(path, ScenarioError))
+            if kind is not None:
+                if skipped is not None:
+                    skipped.append(f"{path}: skipped, {kind} (not a scenario)")
+                continue
         scenario = load_scenario(path)
         if scenario["kind"] == "sweep":  # design maps: no expect: entries (a sweep file refuses the key)
             continue

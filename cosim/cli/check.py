@@ -74,7 +74,8 @@ def run_check(args: argparse.Namespace) -> int:
         if path and not (Path(path).parent.is_dir() or Path(path).parent == Path("")):
             return _fail(f"--{option} {path}: the folder {Path(path).parent} does not exist", EXIT_BAD_INPUT)
     try:
-        checked = load_checks(args.paths, args.pattern)
+        skipped: list[str] = []
+        checked = load_checks(args.paths, args.pattern, skipped)
     except (ScenarioError, FileNotFoundError) as error:
         return _fail(str(error), EXIT_BAD_INPUT)
     if not checked:
@@ -93,7 +94,7 @@ def run_check(args: argparse.Namespace) -> int:
             return _fail(str(error), EXIT_BAD_INPUT)
     verdicts = report.verdicts
     print(table(verdicts))
-    for note in report.notes:
+    for note in skipped + report.notes:
         print(f"note: {note}")
     print(summary_line(verdicts, report.seconds))
     seconds = {str(c.path): c.seconds for c in report.scenarios}

@@ -111,6 +111,8 @@ def _export_ssp(args: argparse.Namespace) -> int:
     try:
         parse_sets(args.set)
         check_output_file(args.out, suffixes=(".ssp",))
+        if args.signals_beside and not args.signals:
+            raise ValueError("--signals-beside needs --signals FILE (the signals to keep beside the SSP)")
     except ValueError as error:
         print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -118,12 +120,21 @@ def _export_ssp(args: argparse.Namespace) -> int:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
         try:
             system = _with_sets(system, args.set)
-            if args.signals:  # each signal becomes a SignalSource.fmu instance inside the SSP
+            beside = None
+            if args.signals and args.signals_beside:  # the signals file copied beside the SSP, read by simulate
+                from cosim.fmus.signal_sources import signals_file_signals
+
+                beside = signals_file_signals(system, args.signals)
+            elif args.signals:  # each signal becomes a SignalSource.fmu instance inside the SSP
                 from cosim.fmus.signal_sources import signals_file_as_sources
 
                 system = signals_file_as_sources(system, args.signals, build)
             dry_initialize(system)  # the FMUs' own checks: no SSP that cannot run is written
             print(write_ssp(system, args.out, name="phd_closed_loop", stop_time=args.stop_time))
+            if beside is not None:
+                from cosim.formats.signals_file import signals_file_for, write_signals_file
+
+                print(write_signals_file(signals_file_for(args.out), *beside))
         except ValueError as error:
             print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -209,6 +220,7 @@ def make_parser() -> argparse.ArgumentParser:
                         help="DefaultExperiment stop time [s] (2)")
     export.add_argument("--signals", metavar="FILE",
                         help="signals file: each signal goes into the SSP as a SignalSource.fmu instance")
+    export.add_argument("--signals-beside", action="store_true", help=ssp_command.BESIDE_HELP)
     export.set_defaults(run=_export_ssp)
 
     simulate_command.register(sub)

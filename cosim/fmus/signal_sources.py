@@ -51,16 +51,14 @@ def with_signal_sources(system: System, signal_source_fmu) -> System:
     return replace(system, components=tuple(components), connections=tuple(connections), signals={})
 
 
-def signals_file_as_sources(system: System, signals_path, build_dir) -> System:
-    """The System with the signals of a signals file on its inputs, each as a SignalSource instance (built into
-    build_dir); ValueError names the file and the input for a signal on an unknown component or one the FMU cannot
-    carry."""
-    from cosim.fmus.build import build_signal_source
-
-    from cosim.formats.signals_file import read_signals_file
+def signals_file_signals(system: System, signals_path) -> tuple[dict, tuple, dict]:
+    """(signals, record, experiment) of a signals file, each signal on a component of `system`; ValueError names the
+    file and the input otherwise."""
+    from cosim.formats.signals_file import read_signals_file, signals_file_experiment
 
     try:
-        signals, _ = read_signals_file(signals_path)
+        signals, record = read_signals_file(signals_path)
+        experiment = signals_file_experiment(signals_path)
     except OSError as error:
         raise ValueError(f"{signals_path}: cannot be read: {error.strerror or error}") from None
     known = {c.name for c in system.components}
@@ -68,6 +66,18 @@ def signals_file_as_sources(system: System, signals_path, build_dir) -> System:
         if split_name(target)[0] not in known:
             raise ValueError(f"{signals_path}: signals: {target}: no component named {split_name(target)[0]!r}; "
                              f"the system has {sorted(known)}")
+    rest = {k: getattr(experiment, k) for k in ("step", "algorithm", "output_interval")
+            if getattr(experiment, k, None) is not None}
+    return signals, record, rest
+
+
+def signals_file_as_sources(system: System, signals_path, build_dir) -> System:
+    """The System with the signals of a signals file on its inputs, each as a SignalSource instance (built into
+    build_dir); ValueError names the file and the input for a signal on an unknown component or one the FMU cannot
+    carry."""
+    from cosim.fmus.build import build_signal_source
+
+    signals, _, _ = signals_file_signals(system, signals_path)
     try:
         return with_signal_sources(replace(system, signals={**system.signals, **signals}),
                                    build_signal_source(build_dir))

@@ -152,7 +152,7 @@ class FmuInstance(ABC):
     # initialization
     @abstractmethod
     def set_start_values(self, values: dict) -> None:
-        """Set variables by name before or during initialization: Real, Integer/Enumeration, Boolean."""
+        """Set variables by name before or during initialization: Real, Integer/Enumeration, Boolean, String."""
 
     @abstractmethod
     def enter_initialization(self, start_time: float) -> None:

@@ -1,8 +1,8 @@
 """Start values, signals and recorded names checked against the FMUs' model descriptions before any run.
 
 A start value is allowed on a parameter or an unconnected input, of the variable's type: a finite number for a
-Real, a whole number within the 32-bit range for an Integer, true/false (or 1/0) for a Boolean, inside the declared
-min/max. Each refusal is one line naming where the value came from, component.variable, the value and what is
+Real, a whole number within the 32-bit range for an Integer, true/false (or 1/0) for a Boolean, text for a String,
+inside the declared min/max. Each refusal is one line naming where the value came from, component.variable, the value and what is
 allowed; an unknown name lists the close candidates.
 """
 from __future__ import annotations
@@ -72,8 +72,13 @@ def coerce_start_value(component: str, v, value):
         if not (isinstance(value, bool) or (isinstance(value, (int, float)) and value in (0, 1))):
             raise StartValueError(f"{name} = {value!r} is not allowed; it is a Boolean and needs true or false")
         value = bool(value)
+    elif v.type == "String":
+        if not isinstance(value, str):
+            raise StartValueError(f"{name} = {value!r} is not allowed; it is a String and needs text")
+        return value
     else:
-        raise StartValueError(f"{name} is a {v.type}; only Real, Integer and Boolean variables can be set here")
+        raise StartValueError(f"{name} is a {v.type}; only Real, Integer, Boolean and String variables can be set "
+                              "here")
     low, high = _bounds(v)
     if v.type != "Boolean" and ((low is not None and value < low) or (high is not None and value > high)):
         allowed = f"{low:g} .. {high:g}" if low is not None and high is not None else \

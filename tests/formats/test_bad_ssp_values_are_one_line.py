@@ -54,7 +54,10 @@ SSV_CASES = [  # (member, old, new, texts the message names)
     ("resources/plant.ssv", J, parameter("q", "Real", "1"), ["plant.q is an output"]),
     ("resources/plant.ssv", J, parameter("tau_cmd", "Real", "1"), ["plant.tau_cmd: the input is connected to ctrl.tau"]),
     ("resources/plant.ssv", J, J + b"\n    " + parameter("J", "Real", "0.3"), ["parameter 'J' is given twice"]),
-    ("resources/ctrl.ssv", LAW, parameter("law", "String", "PD"), ["String values are not supported"]),
+    ("resources/ctrl.ssv", LAW, parameter("law", "String", "PD"), ["a String value (PD) cannot set ctrl.law, which is "
+                                                                   "an Integer"]),
+    ("resources/ctrl.ssv", LAW, parameter("law", "Enumeration", "PD"), ["an Enumeration value (PD) cannot set ctrl.law"]),
+    ("resources/ctrl.ssv", LAW, parameter("law", "Binary", "00"), ["Binary values are not supported"]),
     ("SystemStructure.ssd", b'endConnector="tau_cmd"', b'endConnector="tau_cmdx"',
      ["SystemStructure.ssd (line", "declares no connector 'tau_cmdx'", "did you mean 'tau_cmd'"]),
     ("SystemStructure.ssd", b'stopTime="0.01"', b'stopTime="NaN"', ["stopTime = 'NaN' is not allowed"]),

@@ -1,5 +1,8 @@
-"""`phd-cosim ssp system.yaml --out X.ssp`: a system file as SSP 1.0 (FMUs inside), its signals, record and step
-in X.signals.yaml beside it."""
+"""`phd-cosim ssp system.yaml --out X.ssp`: a system file as a self-contained SSP 1.0: the FMUs inside, and each
+signal of the system file as an instance of SignalSource.fmu connected to the input it drives, so that ecos,
+OMSimulator or FMPy run the same experiment. What SSP cannot say (the variables to record, the step size, the
+algorithm) goes to X.signals.yaml beside it. `--signals-beside` keeps the signals in X.signals.yaml instead (as
+before; needed for CSV tables, which SignalSource.fmu cannot carry)."""
 from __future__ import annotations
 
 import argparse
@@ -7,20 +10,24 @@ import sys
 from pathlib import Path
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
+BESIDE_HELP = "keep the signals in X.signals.yaml beside the SSP instead of putting them into it as SignalSource.fmu"
 
 
 def register(sub) -> None:
-    p = sub.add_parser("ssp", help="write a system file as an SSP (FMUs inside) and its signals file beside it")
+    p = sub.add_parser("ssp", help="write a system file as a self-contained SSP (FMUs and signals inside)")
     p.add_argument("system", help="a system file (.yaml)")
     p.add_argument("--out", required=True, help="the SSP to write, e.g. loop.ssp")
+    p.add_argument("--signals-beside", action="store_true", help=BESIDE_HELP)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from cosim.cli.run_options import check_names
     from cosim.formats.signals_file import signals_file_for, write_signals_file
     from cosim.formats.ssp import write_ssp
-    from cosim.cli.run_options import check_names
     from cosim.formats.system_file import read_system_file
+    from cosim.master.dry_run import dry_initialize
+    from cosim.platform.tool_files import temporary_folder
 
     out = Path(args.out)
     try:
@@ -31,15 +38,46 @@ def run(args: argparse.Namespace) -> int:
             check_names(system)
         except ValueError as error:
             raise ValueError(f"{args.system}: {error}") from None
-        out.parent.mkdir(parents=True, exist_ok=True)
-        ssp = write_ssp(system, out, name=Path(args.system).stem, start_time=experiment.start_time or 0.0,
-                        stop_time=experiment.stop_time)
         rest = {k: getattr(experiment, k) for k in ("step", "algorithm", "output_interval")
                 if getattr(experiment, k) is not None}
-        signals = write_signals_file(signals_file_for(ssp), system.signals, system.record, rest) \
-            if system.signals or system.record or rest else None
+        side = {} if args.signals_beside else None
+        with temporary_folder("ssp") as build:
+            if system.signals and not args.signals_beside:
+                system = _with_sources(system, args.system, build)
+            elif system.signals:
+                side, system = system.signals, _without_signals(system)
+            dry_initialize(system)  # the FMUs' own checks: no SSP that cannot run is written
+            out.parent.mkdir(parents=True, exist_ok=True)
+            ssp = write_ssp(system, out, name=Path(args.system).stem, start_time=experiment.start_time or 0.0,
+                            stop_time=experiment.stop_time)
+        signals = write_signals_file(signals_file_for(ssp), side or {}, system.record, rest) \
+            if side or system.record or rest else None
     except (ValueError, OSError) as error:
         print(f"phd-cosim ssp: {' '.join(str(error).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(ssp if signals is None else f"{ssp}\n{signals}")
     return EXIT_OK
+
+
+def _with_sources(system, source: str, build: str):
+    """The system with each signal as a SignalSource.fmu instance; ValueError names the file, the input and the
+    way out for a signal the FMU cannot carry."""
+    from cosim.fmus.build import build_signal_source
+    from cosim.fmus.signal_sources import signal_parameters, with_signal_sources
+
+    for target, signal in system.signals.items():
+        try:
+            signal_parameters(target, signal)
+        except ValueError as error:
+            raise ValueError(f"{source}: signals: {error}; give --signals-beside to keep the signals in the signals "
+                             "file beside the SSP") from None
+    return with_signal_sources(system, build_signal_source(build))
+
+
+def _without_signals(system):
+    from dataclasses import replace
+
+    return replace(system, signals={})
+
+
+__all__ = ["BESIDE_HELP", "register", "run"]

@@ -2,7 +2,8 @@
 the member (SSD or SSV file) and its line, the parameter or connector, the value and what is allowed.
 
 - ssv:Real is an xs:double that must be finite, ssv:Integer an xs:int, ssv:Boolean an xs:boolean ("true", "false",
-  "1", "0"); the kind must fit the variable (an Integer value may set a Real, nothing else crosses types);
+  "1", "0"), ssv:String any text, ssv:Enumeration the name of an item of the variable's enumeration type; the kind
+  must fit the variable (an Integer value may set a Real or an Enumeration, nothing else crosses types);
 - the variable must exist, take start values (parameter or input), and lie in its declared min/max;
 - a parameter given twice in one parameter set is refused (which one wins would be a guess);
 - a connection must name connectors its elements declare; nested systems are refused, not dropped.
@@ -17,11 +18,16 @@ from cosim.formats.ssp.namespaces import NS
 
 XS_BOOLEAN = {"true": True, "1": True, "false": False, "0": False}
 KINDS = ("Real", "Integer", "Boolean", "Enumeration", "String", "Binary")
-FITS = {"Real": ("Real",), "Integer": ("Integer", "Enumeration", "Real"), "Boolean": ("Boolean",)}
+FITS = {"Real": ("Real",), "Integer": ("Integer", "Enumeration", "Real"), "Boolean": ("Boolean",),
+        "String": ("String",), "Enumeration": ("Enumeration",)}
 
 
 class SspError(ValueError):
     """The SSP archive cannot be used; the message names the file and what is wrong."""
+
+
+def _article(word: str) -> str:
+    return "an" if word[0] in "AEIOU" else "a"
 
 
 def _at(where: str, element) -> str:
@@ -57,9 +63,23 @@ def _typed(parameter, where: str) -> tuple[str, str, object]:
                 raise SspError(f"{_at(where, typed)}: parameter {name!r}: Boolean value {text!r} is not "
                                     "allowed; use true, false, 1 or 0")
             return kind, text, XS_BOOLEAN[text]
+        if kind == "String":
+            return kind, typed.get("value") or "", typed.get("value") or ""
+        if kind == "Enumeration":
+            return kind, text, text  # an item name: resolved against the variable's type in add_parameters
         raise SspError(f"{_at(where, typed)}: parameter {name!r}: {kind} values are not supported; use Real, "
-                            "Integer or Boolean")
-    raise SspError(f"{_at(where, parameter)}: parameter {name!r} has no Real, Integer or Boolean value")
+                            "Integer, Boolean, String or Enumeration")
+    raise SspError(f"{_at(where, parameter)}: parameter {name!r} has no Real, Integer, Boolean, String or "
+                   "Enumeration value")
+
+
+def _enumeration_item(v, text: str, raw: str, where: str) -> int:
+    """The value of the item named `text` of Enumeration variable `v`."""
+    items = {item.name: int(item.value) for item in getattr(v.declaredType, "items", None) or ()}
+    if text not in items:
+        raise SspError(f"{where}: parameter {raw!r}: Enumeration value {text!r} is no item of "
+                       f"{getattr(v.declaredType, 'name', '?')}; allowed: {sorted(items)}" + did_you_mean(text, items))
+    return items[text]
 
 
 def add_parameters(values: dict, parameter_set, prefix: str, variables: dict, component: str, where: str,
@@ -80,8 +100,10 @@ def add_parameters(values: dict, parameter_set, prefix: str, variables: dict, co
                                 f"{name!r}" + did_you_mean(name, variables))
         v = variables[name]
         if v.type not in FITS[kind]:
-            raise SspError(f"{_at(where, p)}: parameter {raw!r}: a {kind} value ({text}) cannot set "
-                                f"{component}.{name}, which is {'an' if v.type[0] in 'AEIOU' else 'a'} {v.type}")
+            raise SspError(f"{_at(where, p)}: parameter {raw!r}: {_article(kind)} {kind} value ({text}) cannot set "
+                                f"{component}.{name}, which is {_article(v.type)} {v.type}")
+        if kind == "Enumeration":
+            value = _enumeration_item(v, value, raw, _at(where, p))
         try:
             values[name] = coerce_start_value(component, v, value)
         except StartValueError as error:

@@ -1,6 +1,9 @@
 """Write a System as an SSP 1.0 archive: SystemStructure.ssd, the FMUs under resources/, one SSV per component
 with its start values (parameters and inputs), connections with ssc:LinearTransformation when gain/offset apply.
 
+Connectors are declared only for the variables in use: the ends of connections and the variables given a value.
+Each connector's type is spelled as SSP 1.0 does (ssc:Real, ssc:Integer, ssc:Boolean, ssc:String, ssc:Enumeration
+naming an entry of the SSD's ssc:Enumerations); SSV values likewise (an Enumeration by its item name).
 Every SSV holds a ParameterSet named PARAMETER_SET, so that tools which apply parameter sets by name (ecos:
 `--parameterSet initialValues`) apply all components' values at once."""
 from __future__ import annotations
@@ -19,7 +22,8 @@ for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("phd", PHD)):
     register_namespace(_prefix, _uri)
 
 PARAMETER_SET = "initialValues"
-TYPES = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
+TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")  # FMI 2.0 types, spelled the same in SSP 1.0
+CONNECTOR_KINDS = ("input", "output", "parameter", "calculatedParameter")  # FMI causalities SSP 1.0 names alike
 
 
 def write_ssp(system: System, path, name: str = "system", start_time: float = 0.0,
@@ -30,7 +34,7 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
     root = Element(f"{{{SSD}}}SystemStructureDescription", version="1.0", name=name)
     ssd_system = SubElement(root, f"{{{SSD}}}System", name=name)
     elements = SubElement(ssd_system, f"{{{SSD}}}Elements")
-    parameter_sets = {}
+    parameter_sets, enumerations = {}, {}
     for component in system.components:
         fmu = component.fmu.resolve()
         if fmu not in resources:
@@ -39,12 +43,15 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
         md = read_model_description(str(fmu))
         element = SubElement(elements, f"{{{SSD}}}Component", name=component.name, source=resources[fmu],
                              type="application/x-fmu-sharedlibrary")
-        connectors = SubElement(element, f"{{{SSD}}}Connectors")
         variables = {v.name: v for v in md.modelVariables}
+        connectors = SubElement(element, f"{{{SSD}}}Connectors")
+        connected = _connected(system, component.name)
+        used = connected | set(component.start_values)
         for v in md.modelVariables:
-            if v.causality in ("input", "output", "parameter") and v.type in TYPES:
-                connector = SubElement(connectors, f"{{{SSD}}}Connector", name=v.name, kind=v.causality)
-                SubElement(connector, f"{{{SSC}}}{TYPES[v.type]}")
+            if v.name in used:
+                _connector(connectors, component.name, v, v.name in connected, enumerations)
+        if len(connectors) == 0:
+            element.remove(connectors)
         if component.start_values:
             source = f"resources/{component.name}.ssv"
             bindings = SubElement(element, f"{{{SSD}}}ParameterBindings")
@@ -62,6 +69,8 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
             SubElement(link, f"{{{SSC}}}LinearTransformation", factor=repr(float(c.gain)), offset=repr(float(c.offset)))
     if len(connections) == 0:
         ssd_system.remove(connections)
+    if enumerations:
+        _enumerations(root, enumerations)
     experiment = {"startTime": repr(float(start_time))}
     if stop_time is not None:
         experiment["stopTime"] = repr(float(stop_time))
@@ -76,21 +85,72 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
     return path
 
 
+def _connected(system: System, component: str) -> set[str]:
+    """The component's variables that are an end of a connection."""
+    ends = {split_name(name) for c in system.connections for name in (c.source, c.target)}
+    return {variable for owner, variable in ends if owner == component}
+
+
+def _connector(connectors: Element, component: str, v, connected: bool, enumerations: dict) -> None:
+    """One ssd:Connector for FMU variable `v`; an input that is given a value but not connected is, for the
+    system, a parameter (an SSP tool sets it once, and does not look for the connection that feeds it)."""
+    if v.type not in TYPES:
+        raise ValueError(f"component {component}: {v.name} is of type {v.type}, which SSP 1.0 cannot connect")
+    if v.causality not in CONNECTOR_KINDS:
+        raise ValueError(f"component {component}: {v.name} is a {v.causality} variable; SSP connectors are inputs, "
+                         "outputs and parameters")
+    kind = "parameter" if v.causality == "input" and not connected else v.causality
+    connector = SubElement(connectors, f"{{{SSD}}}Connector", name=v.name, kind=kind)
+    if v.type == "Enumeration":
+        declared = v.declaredType
+        enumerations[declared.name] = declared
+        SubElement(connector, f"{{{SSC}}}Enumeration", name=declared.name)
+    else:
+        SubElement(connector, f"{{{SSC}}}{v.type}")
+
+
+def _enumerations(root: Element, enumerations: dict) -> None:
+    """ssc:Enumerations after the ssd:System, one ssc:Enumeration per FMI enumeration type used."""
+    block = Element(f"{{{SSC}}}Enumerations")
+    for name, declared in enumerations.items():
+        enumeration = SubElement(block, f"{{{SSC}}}Enumeration", name=name)
+        for item in declared.items:
+            SubElement(enumeration, f"{{{SSC}}}Item", name=item.name, value=str(int(item.value)))
+    root.insert(1, block)
+
+
 def _parameter_set(name: str, values: dict, variables: dict) -> Element:
     root = Element(f"{{{SSV}}}ParameterSet", version="1.0", name=PARAMETER_SET)
     parameters = SubElement(root, f"{{{SSV}}}Parameters")
     for variable, value in values.items():
         if variable not in variables:
             raise ValueError(f"component {name}: start value for unknown variable {variable!r}")
-        kind = TYPES.get(variables[variable].type)
-        if kind is None:
-            raise ValueError(f"component {name}: {variable} is a {variables[variable].type}; SSV values here are "
-                             "numbers only")
-        text = repr(float(value)) if kind == "Real" else (str(bool(value)).lower() if kind == "Boolean"
-                                                          else str(int(value)))
+        v = variables[variable]
+        attributes = {"value": _value_text(name, v, value)}
+        if v.type == "Enumeration":
+            attributes["name"] = v.declaredType.name
+        elif v.type not in TYPES:
+            raise ValueError(f"component {name}: {variable} is of type {v.type}, which SSP 1.0 cannot set")
         parameter = SubElement(parameters, f"{{{SSV}}}Parameter", name=variable)
-        SubElement(parameter, f"{{{SSV}}}{kind}", value=text)
+        SubElement(parameter, f"{{{SSV}}}{v.type}", attributes)
     return root
+
+
+def _value_text(component: str, v, value) -> str:
+    """The SSV text of `value` for variable `v`: xs:double, xs:int, xs:boolean, the text, or the item name."""
+    if v.type == "Real":
+        return repr(float(value))
+    if v.type == "Boolean":
+        return str(bool(value)).lower()
+    if v.type == "String":
+        return str(value)
+    if v.type == "Enumeration":
+        names = {int(item.value): item.name for item in v.declaredType.items}
+        if int(value) not in names:
+            raise ValueError(f"component {component}: {v.name} = {value!r} is no item of enumeration "
+                             f"{v.declaredType.name} (items {names})")
+        return names[int(value)]
+    return str(int(value))
 
 
 def _xml(element: Element) -> bytes:

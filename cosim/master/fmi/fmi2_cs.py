@@ -125,8 +125,10 @@ class FmuSlave(FmuInstance):
                 self._call(f"fmi2SetInteger({name})", self.fmu.setInteger, [v.valueReference], [int(value)])
             elif v.type == "Boolean":
                 self._call(f"fmi2SetBoolean({name})", self.fmu.setBoolean, [v.valueReference], [bool(value)])
+            elif v.type == "String":
+                self._call(f"fmi2SetString({name})", self.fmu.setString, [v.valueReference], [str(value)])
             else:
-                raise ConfigurationError(f"{self.name}.{name} is a {v.type}; only numbers can be set")
+                raise ConfigurationError(f"{self.name}.{name} is a {v.type}; only numbers and text can be set")
 
     def enter_initialization(self, start_time: float) -> None:
         self.time = start_time
