@@ -16,10 +16,14 @@ cases:
     pd: {k: 40.0, b: 2.4}          # yours: N.m/rad, N.m.s/rad
     phd: {match_pd: true, delta: 0.01, nu: 0.01}
     expect:
+      # eq. (6) with beta from eq. (12): 31.3 % on every load; delta, nu and the sampling, which eq. (6) leaves out,
+      # add less than a point here
       - {name: PHD overshoot is eq. (6), metric: overshoot_pct, where: {controller: PHD}, near: predicted, tol: 2.0}
       - {name: PHD overshoot is step-converged, metric: overshoot_pct, where: {controller: PHD}, converged: 0.1}
       - {name: PHD overshoot is the same on every load, metric: overshoot_pct, where: {controller: PHD},
          spread: {max: 2.0}}
       - {name: PHD spreads less than PD, metric: overshoot_pct, spread_ratio: {of: [PHD, PD], max: 0.2}}
       - {name: PHD settles, where: {controller: PHD}, stable: true}
+      # at the step PHD's torque is its spring's, k_PHD * 0.5 rad = 42.4 N.m (eq. 20 at zero velocity; k_PHD from
+      # eq. 13): yours is the motor's peak
       - {name: torque stays within the motor's peak, metric: max_torque, where: {controller: PHD}, max: 50.0}

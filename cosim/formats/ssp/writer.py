@@ -3,7 +3,7 @@ with its start values (parameters and inputs), connections with ssc:LinearTransf
 
 Connectors are declared only for the variables in use: the ends of connections and the variables given a value.
 Each connector's type is spelled as SSP 1.0 does (ssc:Real, ssc:Integer, ssc:Boolean, ssc:String, ssc:Enumeration
-naming an entry of the SSD's ssc:Enumerations); SSV values likewise (an Enumeration by its item name).
+naming an entry of the SSD's ssd:Enumerations); SSV values likewise (an Enumeration by its item name).
 Every SSV holds a ParameterSet named PARAMETER_SET, so that tools which apply parameter sets by name (ecos:
 `--parameterSet initialValues`) apply all components' values at once."""
 from __future__ import annotations
@@ -110,8 +110,8 @@ def _connector(connectors: Element, component: str, v, connected: bool, enumerat
 
 
 def _enumerations(root: Element, enumerations: dict) -> None:
-    """ssc:Enumerations after the ssd:System, one ssc:Enumeration per FMI enumeration type used."""
-    block = Element(f"{{{SSC}}}Enumerations")
+    """ssd:Enumerations after the ssd:System, one ssc:Enumeration per FMI enumeration type used."""
+    block = Element(f"{{{SSD}}}Enumerations")
     for name, declared in enumerations.items():
         enumeration = SubElement(block, f"{{{SSC}}}Enumeration", name=name)
         for item in declared.items:
