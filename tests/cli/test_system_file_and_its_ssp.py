@@ -102,3 +102,37 @@ def test_the_good_base_file_runs(project, tmp_path):
     path.write_text(BASE)
     assert cli("simulate", path, "--out", tmp_path / "r.csv", "--quiet").returncode == 0
     assert cli("ssp", path, "--out", tmp_path / "x.ssp").returncode == 0
+
+
+def test_a_signal_that_signal_source_cannot_carry_needs_signals_beside(project, tmp_path):
+    """A CSV table stays in the signals file only when asked: without --signals-beside the SSP would run without
+    it in other tools, so it is refused in one line naming the input and the option."""
+    (project / "examples" / "table.csv").write_text("time,v\n0,0\n1,1\n")
+    path = project / "examples" / "with_table.yaml"
+    path.write_text(BASE + "signals:\n  ctrl.q_des: {kind: table, csv: table.csv}\n")
+    run = cli("ssp", path, "--out", tmp_path / "x.ssp")
+    assert run.returncode == 2 and run.stderr.count("\n") == 1 and not (tmp_path / "x.ssp").exists(), run.stderr
+    assert "ctrl.q_des: kind 'table' cannot be carried by SignalSource.fmu" in run.stderr
+    assert "--signals-beside" in run.stderr and str(path) in run.stderr
+    run = cli("ssp", path, "--out", tmp_path / "x.ssp", "--signals-beside")
+    assert run.returncode == 0 and "kind: table" in (tmp_path / "x.signals.yaml").read_text(), run.stderr
+    run = cli("simulate", tmp_path / "x.ssp", "--out", tmp_path / "r.csv", "--quiet", "--record", "ctrl.q_des")
+    assert run.returncode == 0, run.stderr
+
+
+def test_the_ssp_of_a_system_file_with_signals_holds_them_as_signal_sources(project, tmp_path):
+    path = project / "examples" / "with_step.yaml"
+    path.write_text(BASE + "signals:\n  ctrl.q_des: {kind: step, time: 0.05, after: 0.3}\n")
+    run = cli("ssp", path, "--out", tmp_path / "x.ssp")
+    assert run.returncode == 0, run.stderr
+    from cosim.formats.ssp import read_ssp
+
+    system = read_ssp(tmp_path / "x.ssp", tmp_path / "fmus")
+    assert [c.name for c in system.components] == ["ctrl", "plant", "signal_ctrl_q_des"]
+    assert ("signal_ctrl_q_des.y", "ctrl.q_des") in [(c.source, c.target) for c in system.connections]
+    assert "signals: {}" in (tmp_path / "x.signals.yaml").read_text()   # the step stays beside
+
+
+def test_export_ssp_signals_beside_needs_a_signals_file(tmp_path):
+    run = cli("export-ssp", "--out", tmp_path / "x.ssp", "--signals-beside")
+    assert run.returncode == 2 and "--signals-beside needs --signals FILE" in run.stderr and run.stderr.count("\n") == 1
