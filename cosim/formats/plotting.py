@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -35,12 +35,22 @@ def choose(result: np.ndarray, patterns: Sequence[str] = ()) -> list[str]:
     return chosen
 
 
-def plot_result(result: np.ndarray, units: dict, path=None, variables: Sequence[str] = (),
-                show: bool = False) -> Path | None:
-    """Write the figure to `path` (if given) and open a window if `show` and a display exist."""
+def plot_result(result: np.ndarray, units=None, path=None, variables: Sequence[str] = (), show: bool = False,
+                discrete: Iterable[str] | None = None):
+    """Draw `result` (time [s] on x, one axis per unit) and write the figure to `path` (if given; returns the
+    path) or return the matplotlib Figure (path None: a notebook shows it); open a window if `show` and a display
+    exist. Discrete variables are drawn as steps (drawstyle 'steps-post', each value held until the next sample):
+    every column that is not floating point (Integer, Enumeration, Boolean fields), and the names in `discrete`.
+
+    `units`: None (the result's own `units` and `discrete`, as cosim.simulate attaches them), a dict
+    {column: unit}, an .fmu, .ssp or system file (str or Path) whose FMUs give units and discreteness (like
+    `phd-cosim plot --units-from`), an fmpy ModelDescription, or a list of files and model descriptions."""
     if path is not None and Path(path).suffix.lower() not in FORMATS:
         raise ValueError(f"figure {path}: the suffix must be one of {', '.join(FORMATS)}")
     names = choose(result, variables)
+    units, found_discrete = resolve_units(result, units)
+    steps = set(found_discrete if discrete is None else discrete) | {
+        name for name in names if result.dtype[name].kind not in "fc"}
     groups: dict[str, list[str]] = {}
     for name in names:
         groups.setdefault(units.get(name, ""), []).append(name)
@@ -59,7 +69,8 @@ def plot_result(result: np.ndarray, units: dict, path=None, variables: Sequence[
     t = result["time"]
     for ax, (unit, columns) in zip(axes, groups.items()):
         for name in columns:
-            ax.plot(t, result[name], label=name)
+            ax.plot(t, np.asarray(result[name], dtype=np.float64), label=name,
+                    drawstyle="steps-post" if name in steps else "default")
         ax.set_ylabel(f"[{unit}]" if unit else "(no unit)")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
@@ -74,4 +85,50 @@ def plot_result(result: np.ndarray, units: dict, path=None, variables: Sequence[
         plt.show()
     elif show:
         print("phd-cosim plot: no display, so no window (the figure is in the file)", file=sys.stderr)
-    return Path(path) if path is not None else None
+    return Path(path) if path is not None else figure
+
+
+def resolve_units(result: np.ndarray, units) -> tuple[dict, list]:
+    """({column: unit}, discrete columns) from plot_result's `units` argument (see there); ValueError names a
+    value that is none of the kinds allowed."""
+    if units is None:
+        own = getattr(result, "units", None)
+        if not own:
+            import warnings
+
+            warnings.warn("plot_result: the result carries no units, so every variable goes on one axis; give "
+                          "units= a dict, an .fmu, .ssp or system file, or a model description", stacklevel=3)
+        return dict(own or {}), list(getattr(result, "discrete", ()) or ())
+    if isinstance(units, dict):
+        return dict(units), list(getattr(result, "discrete", ()) or ())
+    found_units: dict = {}
+    found_discrete: list = []
+    for source in (units if isinstance(units, (list, tuple)) else [units]):
+        if hasattr(source, "modelVariables"):  # an fmpy ModelDescription: qualified and bare names (fmpy's results)
+            from cosim.formats.units import model_description_facts
+
+            identifier = (source.coSimulation or source.modelExchange).modelIdentifier
+            for prefix in (identifier, None):
+                more_units, more_discrete = model_description_facts(source, prefix)
+                found_units.update(more_units)
+                found_discrete += more_discrete
+        elif isinstance(source, (str, os.PathLike)):
+            more_units, more_discrete = file_units(result.dtype.names, source)
+            found_units.update(more_units)
+            found_discrete += more_discrete
+        else:
+            raise ValueError(f"plot_result: units={source!r} is not allowed; give a dict {{column: unit}}, an .fmu, "
+                             ".ssp or system file, an fmpy ModelDescription, or a list of files and descriptions")
+    return found_units, found_discrete
+
+
+def file_units(names: Sequence[str], source) -> tuple[dict, list]:
+    """(units, discrete names) of the columns `names` from the FMUs of an .fmu, .ssp or system file."""
+    from cosim.formats.sources import open_source
+    from cosim.formats.units import discrete_names, units_of
+    from cosim.platform.tool_files import temporary_folder
+
+    with temporary_folder("plot") as fmu_dir:
+        system, _, _, _ = open_source(source, fmu_dir)
+        fmus = {c.name: c.fmu for c in system.components}
+        return units_of(fmus, names), discrete_names(fmus, names)

@@ -44,6 +44,26 @@ def single_fmu(path) -> tuple[System, Experiment]:
     return System(components=(Component(name, Path(path), {}),)), Experiment(start, stop, step)
 
 
+def system_experiment(system: System) -> Experiment:
+    """The defaults of a System built in Python: one component's as for a single FMU (single_fmu); for several,
+    each of start, stop and step that every FMU declaring it in its DefaultExperiment agrees on (None where they
+    differ or none declares it), start 0 when none does."""
+    from cosim.master.fmi.files import open_fmu
+
+    if len(system.components) == 1:
+        return single_fmu(system.components[0].fmu)[1]
+    declared: dict[str, set] = {"startTime": set(), "stopTime": set(), "stepSize": set()}
+    for c in system.components:
+        experiment = open_fmu(c.name, c.fmu)[0].defaultExperiment
+        for key, values in declared.items():
+            value = getattr(experiment, key, None) if experiment is not None else None
+            if value not in (None, ""):
+                values.add(float(value))
+    agreed = {key: next(iter(values)) if len(values) == 1 else None for key, values in declared.items()}
+    start = agreed["startTime"] if declared["startTime"] else 0.0
+    return Experiment(start, agreed["stopTime"], agreed["stepSize"])
+
+
 def ssp_system(path, fmu_dir, signals_path=None, allow_outside_paths: bool = False):
     """(System, Experiment, signals file or None) of the SSP with the signals file (given, or X.signals.yaml beside
     X.ssp when present) applied; its optional `experiment` key holds what SSP 1.0 cannot say (the step)."""

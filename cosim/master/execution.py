@@ -87,10 +87,14 @@ class SimulationConfig:
 
 class SimulationResult(np.ndarray):
     """The recorded rows (a numpy structured array with a `time` column [s]); `events` lists what the master did
-    besides plain steps (retried steps: time, step, substeps, reason)."""
+    besides plain steps (retried steps: time, step, substeps, reason). `units` ({column: unit}) and `discrete`
+    (the columns whose variables change only at events) are filled by the front ends that read the FMUs'
+    model descriptions (cosim.simulate); every view keeps them: rows sliced, a column, a selection of columns."""
 
     def __array_finalize__(self, obj):
         self.events = getattr(obj, "events", [])
+        self.units = getattr(obj, "units", {})
+        self.discrete = getattr(obj, "discrete", ())
 
 
 class PartialResultError(SimulationError):

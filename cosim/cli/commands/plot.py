@@ -23,7 +23,7 @@ def register(sub) -> None:
 
 
 def read_result(path) -> tuple:
-    """(structured array, units) of a .csv or .npz result; ValueError names the file."""
+    """(structured array, units, discrete names) of a .csv or .npz result; ValueError names the file."""
     from cosim.formats.results import read_csv, read_npz
 
     path = Path(path)
@@ -32,17 +32,18 @@ def read_result(path) -> tuple:
     try:
         if path.suffix.lower() == ".npz":
             result, metadata = read_npz(path)
-            return result, dict(metadata.get("units") or {})
-        return read_csv(path), {}
+            return result, dict(metadata.get("units") or {}), list(metadata.get("discrete") or ())
+        return read_csv(path), {}, []
     except (ValueError, KeyError, OSError, json.JSONDecodeError) as error:
         raise ValueError(f"{path}: not a result file of phd-cosim: {' '.join(str(error).split())}") from None
 
 
-def csv_units(result, csv_path, sources) -> dict:
-    """Units of a CSV's columns from the FMUs its header names: --units-from files, else COMPONENT.fmu."""
+def csv_units(result, csv_path, sources) -> tuple[dict, list, list]:
+    """(units, discrete names, components without an FMU) of a CSV's columns from the FMUs its header names:
+    --units-from files, else COMPONENT.fmu beside the CSV or in the current folder."""
     from cosim.formats.sources import open_source
     from cosim.platform.tool_files import temporary_folder
-    from cosim.formats.units import units_of
+    from cosim.formats.units import discrete_names, units_of
 
     fmus = {}
     with temporary_folder("plot") as fmu_dir:
@@ -55,7 +56,16 @@ def csv_units(result, csv_path, sources) -> dict:
                 if (folder / f"{component}.fmu").is_file():
                     fmus[component] = folder / f"{component}.fmu"
                     break
-        return units_of(fmus, result.dtype.names)
+        names = result.dtype.names
+        return units_of(fmus, names), discrete_names(fmus, names), sorted(components - set(fmus))
+
+
+def unknown_units_hint(csv_path, missing: list) -> str:
+    """The one note `plot` prints when a CSV's components have no FMU to take units from."""
+    fmus = ", ".join(f"{c}.fmu" for c in missing)
+    return (f"phd-cosim plot: note: no units for {', '.join(missing)} ({fmus} is neither beside {Path(csv_path).name} "
+            "nor in the current folder), so they are drawn on an axis without a unit; give --units-from "
+            "X.fmu|X.ssp|system.yaml")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,12 +73,14 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
     try:
-        result, units = read_result(args.result)
+        result, units, discrete = read_result(args.result)
         if len(result) == 0:
             raise ValueError(f"{args.result}: the result has no rows")
         if not units:
-            units = csv_units(result, args.result, args.units_from)
-        figure = plot_result(result, units, out, args.variables, show=args.show)
+            units, discrete, missing = csv_units(result, args.result, args.units_from)
+            if missing:
+                print(unknown_units_hint(args.result, missing), file=sys.stderr)
+        figure = plot_result(result, units, out, args.variables, show=args.show, discrete=discrete)
     except ValueError as error:
         print(f"phd-cosim plot: {' '.join(str(error).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT

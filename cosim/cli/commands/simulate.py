@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         except (SimulationError, ValueError) as error:  # the system does not fit its FMUs
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         write_result(result, args.out, {**metadata, "events": result.events})
-        figure = _plot(args, result, metadata["units"]) if args.plot else None
+        figure = _plot(args, result, metadata["units"], metadata["discrete"]) if args.plot else None
     ended = [e for e in result.events if e.get("event") == "terminated"]
     if ended:  # the model's normal end: a note, or a failure with --strict
         e = ended[0]
@@ -121,19 +121,30 @@ def run(args: argparse.Namespace) -> int:
 
 def prepare(args: argparse.Namespace, fmu_dir):
     """(System, SimulationConfig, metadata) from the arguments, every option checked before any step."""
+    from cosim.formats.sources import open_source
+
+    system, experiment, kind, signals_source = open_source(args.system, fmu_dir, args.signals,
+                                                           args.allow_outside_paths)
+    system, config, metadata = prepare_system(system, experiment, args, signals_source)
+    metadata["source"] = {"file": Path(args.system).name, "kind": kind}
+    return system, config, metadata
+
+
+def prepare_system(system, experiment, args: argparse.Namespace, signals_source=None):
+    """(System, SimulationConfig, metadata) of an opened system and its experiment's defaults with the options of
+    `args` (this command's: set, start_values, input, interpolation, record, start_time, stop_time, step,
+    output_interval, algorithm, quiet, discard_retries, timeout) applied and checked against the FMUs; metadata
+    holds the recorded variables' units and the names of the discrete ones (drawn as steps)."""
     from cosim.master.execution import SimulationConfig
     from cosim.formats.metadata import run_metadata
     from cosim.cli.run_options import expand_record, input_table_signals, qualified_sets
-    from cosim.formats.sources import open_source
     from cosim.master.time_grid import whole_multiple
-    from cosim.formats.units import units_of
+    from cosim.formats.units import discrete_names, units_of
 
     from cosim.master.dry_run import dry_initialize
     from cosim.cli.set_option import apply_sets
     from cosim.master.start_values import check_system
 
-    system, experiment, kind, signals_source = open_source(args.system, fmu_dir, args.signals,
-                                                           args.allow_outside_paths)
     system = apply_sets(system, qualified_sets(system, args.set, args.start_values))
     if args.input:
         system = replace(system, signals={**system.signals, **input_table_signals(system, args.input,
@@ -167,7 +178,7 @@ def prepare(args: argparse.Namespace, fmu_dir):
     fmus = {c.name: c.fmu for c in system.components}
     names = list(record) or _default_record(system)
     metadata["units"] = units_of(fmus, ["time", *names])
-    metadata["source"] = {"file": Path(args.system).name, "kind": kind}
+    metadata["discrete"] = discrete_names(fmus, names)
     return system, config, metadata
 
 
@@ -188,9 +199,9 @@ def _first(*values):
     return next((v for v in values if v is not None), None)
 
 
-def _plot(args, result, units: dict) -> Path:
+def _plot(args, result, units: dict, discrete=()) -> Path:
     from cosim.formats.plotting import plot_result
 
     figure = Path(args.out).with_suffix(".png")
-    plot_result(result, units, figure, show=args.show)
+    plot_result(result, units, figure, show=args.show, discrete=discrete)
     return figure
