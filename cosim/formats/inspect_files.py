@@ -59,6 +59,8 @@ def fmu_info(path) -> dict:
         "capabilities": {name: bool(getattr(cs, name, False)) for name in CAPABILITIES} if cs else {},
         "defaultExperiment": {key: float(getattr(experiment, key)) if getattr(experiment, key) is not None else None
                               for key in ("startTime", "stopTime", "stepSize", "tolerance")} if experiment else None,
+        # as fmpy counts them: FMI 2.0's <ModelStructure><Derivatives>, and the attribute numberOfEventIndicators
+        "numberOfContinuousStates": md.numberOfContinuousStates, "numberOfEventIndicators": md.numberOfEventIndicators,
         "variables": [{
             "name": v.name, "valueReference": v.valueReference, "causality": v.causality,
             "variability": v.variability, "initial": v.initial, "type": v.type, "unit": _attribute(v, "unit"),
@@ -101,6 +103,29 @@ def _plain(to_dict, signal) -> dict:
         return {"kind": "callable"}
 
 
+def fmi_text(value) -> str:
+    """A value as a model description spells it: Booleans true/false, Reals in the shortest %g form, None empty."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def columns(header: list[str], rows: list[list[str]], right: set[int] = frozenset(), indent: str = "  ") -> list[str]:
+    """Header and rows as lines of columns each as wide as its widest cell (long names widen their column, the
+    others stay aligned); columns whose index is in `right` are right-aligned; the last column is left as it is."""
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header) - 1)]
+
+    def line(cells: list[str]) -> str:
+        parts = [cell.rjust(w) if i in right else cell.ljust(w) for i, (cell, w) in enumerate(zip(cells, widths))]
+        return (indent + " ".join(parts) + "  " + cells[-1]).rstrip()
+
+    return [line(header)] + [line(r) for r in rows]
+
+
 def format_fmu(info: dict) -> str:
     """The text `phd-cosim info X.fmu` prints."""
     experiment = info["defaultExperiment"] or {}
@@ -112,22 +137,22 @@ def format_fmu(info: dict) -> str:
              f"  capabilities {', '.join(k for k, v in info['capabilities'].items() if v) or 'none'}",
              "  experiment   " + (", ".join(f"{k} = {v:g}" for k, v in experiment.items() if v is not None)
                                   or "none"),
-             f"  description  {info['description'] or ''}", "",
-             f"  {'variable':<18} {'causality':<17} {'variability':<11} {'type':<8} {'unit':<10} "
-             f"{'start':>10} {'min':>8} {'max':>8}  description"]
-    show = (lambda v: "" if v is None else f"{v:g}" if isinstance(v, float) else str(v))
-    for v in info["variables"]:
-        lines.append(f"  {v['name']:<18} {v['causality'] or '':<17} {v['variability'] or '':<11} {v['type']:<8} "
-                     f"{v['unit'] or '':<10} {show(v['start']):>10} {show(v['min']):>8} {show(v['max']):>8}  "
-                     f"{v['description'] or ''}")
-    return "\n".join(lines)
+             f"  continuous states {info['numberOfContinuousStates']}, event indicators "
+             f"{info['numberOfEventIndicators']}, variables {len(info['variables'])}",
+             f"  description  {info['description'] or ''}", ""]
+    header = ["variable", "vr", "causality", "variability", "type", "unit", "start", "min", "max", "description"]
+    rows = [[v["name"], str(v["valueReference"]), v["causality"] or "", v["variability"] or "", v["type"],
+             v["unit"] or "", fmi_text(v["start"]), fmi_text(v["min"]), fmi_text(v["max"]), v["description"] or ""]
+            for v in info["variables"]]
+    return "\n".join(lines + columns(header, rows, right={1, 6, 7, 8}))
 
 
 def format_system(info: dict) -> str:
     """The text `phd-cosim info X.ssp|system.yaml` prints."""
     lines = [f"{info['file']}: {'SSP' if info['kind'] == 'ssp' else 'system file'} with "
              f"{len(info['components'])} components", "  components"]
-    lines += [f"    {c['name']:<12} {c['fmu']} ({c['modelIdentifier']}, FMI {c['fmiVersion']}, GUID {c['guid']})"
+    width = max([12] + [len(c["name"]) for c in info["components"]])
+    lines += [f"    {c['name']:<{width}} {c['fmu']} ({c['modelIdentifier']}, FMI {c['fmiVersion']}, GUID {c['guid']})"
               + (f", every {c['step_multiple']} steps" if c["step_multiple"] != 1 else "")
               for c in info["components"]]
     lines.append("  connections")
@@ -135,10 +160,10 @@ def format_system(info: dict) -> str:
                                                  if (c["gain"], c["offset"]) != (1.0, 0.0) else "")
               for c in info["connections"]] or ["    none"]
     lines.append("  parameter sets (start values)")
-    lines += [f"    {name}: " + ", ".join(f"{k} = {v}" for k, v in values.items())
+    lines += [f"    {name}: " + ", ".join(f"{k} = {fmi_text(v)}" for k, v in values.items())
               for name, values in info["parameterSets"].items()] or ["    none"]
     lines.append("  signals")
-    lines += [f"    {target}: " + ", ".join(f"{k} = {v}" for k, v in spec.items())
+    lines += [f"    {target}: " + ", ".join(f"{k} = {fmi_text(v) if isinstance(v, bool) else v}" for k, v in spec.items())
               for target, spec in info["signals"].items()] or ["    none"]
     lines.append(f"  record       {', '.join(info['record']) or 'every Real output'}")
     lines.append("  experiment   " + (", ".join(f"{k} = {v}" for k, v in info["experiment"].items()) or "none"))
