@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import tempfile
 from dataclasses import replace
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -72,12 +71,13 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
         if config is not None and all(v is None for v in overrides.values()):  # as the master runs it
             config = _settings(config, discard_retries, timeout, progress)
             config.steps()  # the config's own one-line messages before any FMU is opened
-            result = run_system(source, config, observers)
-            return _with_facts(result, *_facts(source, result.dtype.names[1:]))
+            return _run(source, config, observers, lambda names: _facts(source, names))
     elif not isinstance(source, (str, os.PathLike)):
         raise ConfigurationError(f"source = {_short(source)} is not allowed; give an .fmu, .ssp or system file "
                                  "(.yaml) path, or a cosim.System")
-    with tempfile.TemporaryDirectory(prefix="phd-cosim-api.") as folder:
+    from cosim.platform.tool_files import temporary_folder
+
+    with temporary_folder("api") as folder:  # an SSP's FMUs, an input array's CSV; removed however the run ends
         args = _arguments(source, config, folder, **overrides, interpolation=interpolation,
                           allow_outside_paths=allow_outside_paths)
         try:
@@ -90,8 +90,23 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
                                      discard_retries=config.discard_retries, timeout=config.timeout,
                                      progress=config.progress) if config else replace(prepared, progress=False),
                              discard_retries, timeout, progress)
-        result = run_system(system, prepared, observers)
-        return _with_facts(result, metadata["units"], metadata["discrete"])
+        return _run(system, prepared, observers, lambda names: (metadata["units"], metadata["discrete"]))
+
+
+def _run(system: System, config: SimulationConfig, observers, facts) -> SimulationResult:
+    """The master's run with the units and discrete names (`facts(names)`) attached, also to the rows that a
+    failed or interrupted run carries (`.result`)."""
+    from cosim.master.execution import PartialResultError
+    from cosim.platform.interrupts import Interrupted
+
+    try:
+        result = run_system(system, config, observers)
+    except (PartialResultError, Interrupted) as stop:
+        rows = getattr(stop, "result", None)
+        if isinstance(rows, np.ndarray) and rows.dtype.names:
+            stop.result = _with_facts(rows.view(SimulationResult), *facts(rows.dtype.names[1:]))
+        raise
+    return _with_facts(result, *facts(result.dtype.names[1:]))
 
 
 def _prepare(command, source, args, folder):

@@ -128,3 +128,12 @@ def test_a_source_that_is_no_file_or_system_is_refused(tmp_path):
             source.write_text("")
         with pytest.raises(ConfigurationError, match=words):
             cosim.simulate(source)
+
+
+def test_the_rows_of_a_stopped_run_carry_the_units_too(plant_fmu):
+    from cosim.master.execution import RunTimeout
+
+    with pytest.raises(RunTimeout) as caught:  # 10**6 steps of the Python plant take far longer than 0.2 s
+        cosim.simulate(plant_fmu.path, stop_time=1000.0, step_size=1e-3, output="q", timeout=0.2)
+    rows = caught.value.result
+    assert 0 < len(rows) < 10**6 and rows.units == {"time": "s", "ArmPlant.q": "rad"}
