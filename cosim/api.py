@@ -41,8 +41,9 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
     """Run an .fmu, an .ssp (with X.signals.yaml beside it, if any) or a system file (str or Path), or a System,
     and return the recorded rows with their units.
 
-    Every setting is optional: the file's experiment (an FMU's DefaultExperiment: its stepSize, else the run in
-    500 steps; a system file's `experiment:`), else `config`, gives the rest. As in fmpy.simulate_fmu:
+    Every setting is optional: what the keywords leave out comes from `config` when given, else from the file's
+    experiment (an FMU's DefaultExperiment: its stepSize, else the run in 500 steps; a system file's `experiment:`;
+    a System's FMUs' DefaultExperiments where they agree). As in fmpy.simulate_fmu:
     start_time, stop_time [s]; step_size [s] (the communication step; it must divide the run); output_interval [s]
     (a whole multiple of the step); start_values {name: number or bool} ('k' for a single FMU, else 'ctrl.k');
     input (a CSV file, or a structured array: column `time` [s] first, then one per input; linear between rows for
@@ -69,8 +70,7 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
         if signals is not None:
             raise ConfigurationError("signals = a file is not allowed with a System; give the System its signals")
         if config is not None and all(v is None for v in overrides.values()):  # as the master runs it
-            config = _settings(config, discard_retries, timeout, progress)
-            config.steps()  # the config's own one-line messages before any FMU is opened
+            config = _settings(config, discard_retries, timeout, progress)  # checked before any FMU is opened
             return _run(source, config, observers, lambda names: _facts(source, names))
     elif not isinstance(source, (str, os.PathLike)):
         raise ConfigurationError(f"source = {_short(source)} is not allowed; give an .fmu, .ssp or system file "
@@ -82,9 +82,7 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
                           allow_outside_paths=allow_outside_paths)
         try:
             system, prepared, metadata = _prepare(command, source, args, folder)
-        except ValueError as error:  # SspError, StartValueError, ConfigurationError, SystemFileError
-            raise ConfigurationError(python_spelling(error, source)) from None
-        except OSError as error:
+        except (ValueError, OSError) as error:  # SspError, StartValueError, ConfigurationError, SystemFileError
             raise ConfigurationError(python_spelling(error, source)) from None
         prepared = _settings(replace(prepared, loop=config.loop, reuse_instances=config.reuse_instances,
                                      discard_retries=config.discard_retries, timeout=config.timeout,

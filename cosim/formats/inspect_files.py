@@ -163,7 +163,8 @@ def format_system(info: dict) -> str:
     lines += [f"    {name}: " + ", ".join(f"{k} = {fmi_text(v)}" for k, v in values.items())
               for name, values in info["parameterSets"].items()] or ["    none"]
     lines.append("  signals")
-    lines += [f"    {target}: " + ", ".join(f"{k} = {fmi_text(v) if isinstance(v, bool) else v}" for k, v in spec.items())
+    lines += [f"    {target}: " + ", ".join(f"{k} = {fmi_text(v) if isinstance(v, bool) else v}"
+                                        for k, v in spec.items())
               for target, spec in info["signals"].items()] or ["    none"]
     lines.append(f"  record       {', '.join(info['record']) or 'every Real output'}")
     lines.append("  experiment   " + (", ".join(f"{k} = {v}" for k, v in info["experiment"].items()) or "none"))
