@@ -30,7 +30,7 @@ def build_fmu(script: Path, project_files: Sequence[Path], out_dir: str | os.Pat
     pythonfmu 0.7.0's fmi2Instantiate, which runs the entry module's source again per instance, leaks about 0.5 kB
     per instance instead of a copy of the slave class (about 29 kB).
     """
-    from pythonfmu import FmuBuilder  # build-time only
+    FmuBuilder = installed_builder()
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -89,3 +89,19 @@ def build_signal_source(out_dir: str | os.PathLike = "build/fmu") -> Path:
     return build_fmu(FMU_SRC / "signal_source.py", [], out_dir,
                      private={PLUMBING: "SignalSource_fmi2_plumbing",
                               SIGNALS_MODULE: "SignalSource_signals"})
+
+
+def installed_builder():
+    """pythonfmu's FmuBuilder, copying binaries from the installed package. A pythonfmu FMU that ran in this process
+    puts the copy of pythonfmu in its resources folder (no binaries in it) first on sys.path; if that copy is the
+    one imported, the builder would write FMUs without binaries. Build-time only import."""
+    import importlib.metadata
+
+    from pythonfmu import builder
+
+    if not (builder.HERE / "resources" / "binaries").is_dir():
+        installed = Path(importlib.metadata.distribution("pythonfmu").locate_file("pythonfmu"))
+        if not (installed / "resources" / "binaries").is_dir():
+            raise RuntimeError(f"pythonfmu at {installed} has no resources/binaries folder; reinstall pythonfmu")
+        builder.HERE = installed  # the module-level folder its binaries and helper modules are copied from
+    return builder.FmuBuilder
