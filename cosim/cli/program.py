@@ -17,7 +17,8 @@ from cosim.cli.commands import ssp as ssp_command
 from cosim.cli.commands.version import version_text
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-INTERRUPTIBLE = ("simulate", "run", "paper", "check", "export-ssp", "ssp")  # run FMU code: SIGINT/SIGTERM only set
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a command whose reader went away (`| head`)
+INTERRUPTIBLE = ("simulate", "run", "paper", "sweep", "check", "export-ssp", "ssp")  # run FMU code: SIGINT/SIGTERM only set
 # a flag (never an exception inside an FMU), runs stop at a step boundary, exit 130 / 143
 
 
@@ -284,8 +285,21 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     As a program (`phd-cosim ...`, argv None) the process then exits normally: the exit functions remove the
     temporary folders and defuse pythonfmu 0.7.0's exit-time double release (cosim.platform.pythonfmu_exit); the
-    output streams are flushed here, so a reader that went away (`| head`) costs no traceback at exit."""
-    code = _main(argv)
+    output streams are flushed here, so a reader that went away (`| head`) costs no traceback at exit.
+
+    A reader of standard output (or error) that went away while the command wrote (`phd-cosim info X.fmu | head
+    -5`) ends the command quietly with EXIT_BROKEN_PIPE (141, as a command killed by SIGPIPE): the Python
+    documentation's way (signal module, "Note on SIGPIPE"): the stream is pointed at /dev/null with dup2, so
+    the interpreter's flush at exit has nothing to fail on, while SIGPIPE keeps Python's disposition (ignored:
+    a dask connection that breaks is an error to handle, not a silent death). Not 0: the output is incomplete
+    (`simulate --out -`); not 1, the project's "the run failed"."""
+    try:
+        code = _main(argv)
+        if argv is None:
+            sys.stdout.flush()  # inside the try: a reader gone shows here, not at the interpreter's exit
+    except BrokenPipeError:
+        _flush_or_detach(sys.stdout, sys.stderr)
+        return EXIT_BROKEN_PIPE
     if argv is None:
         _flush_or_detach(sys.stdout, sys.stderr)
     return code
@@ -329,6 +343,8 @@ def _main(argv: Sequence[str] | None) -> int:
     except _Terminated:
         print(f"phd-cosim {args.command}: interrupted by SIGTERM", file=sys.stderr)
         return 143
+    except BrokenPipeError:
+        raise  # the reader of our output went away: quiet, see main()
     except Exception as error:  # noqa: BLE001 - the last line of defence of a command-line tool
         if os.environ.get("PHD_COSIM_TRACEBACK"):
             raise

@@ -5,7 +5,7 @@ too few workers), 2 bad input, 130 interrupted, 143 terminated; --resume continu
 from __future__ import annotations
 
 import argparse
-import signal
+import shlex
 import sys
 from pathlib import Path
 
@@ -40,10 +40,6 @@ def is_sweep_file(path) -> bool:
 def sweep_command(args: argparse.Namespace) -> int:
     return run_sweep_file(args.scenario, args.out, scheduler=args.scheduler, workers=args.workers,
                           resume=args.resume, serial=args.serial, dashboard=args.dashboard, quiet=args.quiet)
-
-
-def _terminated(signum, frame):
-    raise SystemExit(143)
 
 
 def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None, workers: int | None = None,
@@ -89,20 +85,26 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
         check_output_folder(folder)
     except ValueError as error:
         return fail(error)
-    from cosim.sweep.engine import run_sweep
+    from cosim.sweep.engine import SweepInterrupted, run_sweep
 
-    previous = signal.signal(signal.SIGTERM, _terminated)
     try:
         summary = run_sweep(spec, folder, scheduler=scheduler, workers=workers, resume=resume, serial=serial,
                             progress=not quiet, dashboard=dashboard)
+    except SweepInterrupted as stop:  # one line (cosim.cli.exit_policy), exit 130 / 143: what is kept, and how on
+        options = [("--scheduler", scheduler), ("--workers", workers)]
+        again = ["phd-cosim", command, scenario, "--out", str(folder), "--resume",
+                 *(["--serial"] if serial else []),
+                 *[str(part) for flag, value in options if value is not None for part in (flag, value)]]
+        stop.resume = f"`{shlex.join(again)}` runs the other {stop.runs - stop.kept}"
+        raise
     except (SweepOutputError, ValueError) as error:
         return fail(error)
     except ClusterUnusableError as error:  # reached or not, the cluster cannot run the sweep
         return fail(error, EXIT_FAILED)
+    except BrokenPipeError:
+        raise  # our standard output's reader went away (cosim.cli.program): not the cluster
     except OSError as error:  # the connection to the cluster broke during the sweep
         return fail(f"the dask cluster failed during the sweep: {error}", EXIT_FAILED)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
     figure = ""
     if spec.get("figure"):
         from cosim.experiments.design_maps import design_map

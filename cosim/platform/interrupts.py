@@ -171,11 +171,39 @@ def stop_on_signals(hard_stop: bool = True) -> Iterator[None]:
             os.close(pipe[1])  # the watcher reads end-of-file and ends
 
 
+BLOCKED_IN_CHILDREN = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextmanager
+def children_start_deaf(signals=BLOCKED_IN_CHILDREN) -> Iterator[None]:
+    """Block `signals` in the calling thread while worker processes (and the threads that will start more of them)
+    are started: a blocked signal mask is inherited through fork and exec, so a terminal Ctrl-C (SIGINT to the
+    whole foreground process group) cannot reach a child before it installs its own handlers, nor print a
+    KeyboardInterrupt traceback from its imports. Signals sent meanwhile stay pending and reach this thread's
+    handlers when the block ends. The multiprocessing resource tracker starts its own child the same way, but then
+    unblocks SIGINT and SIGTERM in the calling thread whatever the mask was (CPython 3.11): it is started here
+    first, so that no queue or lock made inside the block starts it and lifts the block."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, signals)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 def ignore_interrupts_in_worker() -> None:
-    """Initializer of worker processes: SIGINT is ignored (the parent decides), SIGTERM stops the current run at
-    its next step boundary (the parent sends it to stop the workers)."""
+    """Initializer of worker processes (started under children_start_deaf): SIGINT is ignored (the parent
+    decides), SIGTERM stops the current run at its next step boundary (the parent sends it to stop the workers);
+    then both are unblocked."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _handler)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, BLOCKED_IN_CHILDREN)
 
 
 @contextmanager
@@ -214,5 +242,5 @@ def _installed_by_cli() -> bool:
     return signal.getsignal(signal.SIGTERM) is _handler
 
 
-__all__ = ["EXIT_CODES", "HARD_STOP_WINDOW", "Interrupted", "StopFlag", "forget", "hold_signals", "ignore_interrupts_in_worker", "release_signals",
+__all__ = ["BLOCKED_IN_CHILDREN", "EXIT_CODES", "HARD_STOP_WINDOW", "Interrupted", "StopFlag", "children_start_deaf", "forget", "hold_signals", "ignore_interrupts_in_worker", "release_signals",
            "on_hard_stop", "received", "remove_on_hard_stop", "run_flag", "stop_on_signals"]

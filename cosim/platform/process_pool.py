@@ -1,7 +1,8 @@
 """Independent jobs (scenarios, check runs) on worker processes, the one way this package runs them in parallel.
 
-Workers are spawned (never forked: FMU binaries and threads do not survive a fork), ignore SIGINT (the parent
-decides) and stop their run at the next step boundary on SIGTERM (cosim.platform.interrupts). A signal received by
+Workers are spawned (never forked: FMU binaries and threads do not survive a fork) with SIGINT and SIGTERM
+blocked until their initializer has set their handlers (a terminal Ctrl-C reaches the whole process group, the
+workers too), ignore SIGINT (the parent decides) and stop their run at the next step boundary on SIGTERM (cosim.platform.interrupts). A signal received by
 the parent stops the workers and raises Interrupted; the first job that raises stops the rest."""
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import time
 from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from typing import Callable, Sequence
 
-from cosim.platform.interrupts import Interrupted, ignore_interrupts_in_worker, received
+from cosim.platform.interrupts import Interrupted, children_start_deaf, ignore_interrupts_in_worker, received
 
 STOP_WAIT = 30.0  # seconds the workers get to stop their runs and leave after SIGTERM
 POLL = 0.1        # seconds between looks at the jobs, the signals and the progress
@@ -36,7 +37,8 @@ def run_jobs(function: Callable, items: Sequence, workers: int, order: Sequence[
     order = list(order) if order is not None else list(range(len(items)))
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=ignore_interrupts_in_worker) as pool:
-        futures = {i: pool.submit(function, items[i]) for i in order}
+        with children_start_deaf():  # the workers are spawned by submit (and its manager thread)
+            futures = {i: pool.submit(function, items[i]) for i in order}
         while wait(futures.values(), timeout=POLL, return_when=FIRST_EXCEPTION).not_done:
             progress(sum(f.done() for f in futures.values()))
             if received() is not None:

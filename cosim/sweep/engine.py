@@ -29,6 +29,20 @@ ALONE_RETRIES = 1  # a single run blamed for worker deaths is submitted again th
 # row: dask blames every task queued on a dying worker, so a run queued behind the crashing one was blamed too
 
 
+class SweepInterrupted(interrupts.Interrupted):
+    """SIGINT or SIGTERM ended the sweep at a run boundary: `kept` of `runs` rows are in `out`, for --resume.
+    `resume` (set by a front end) says how to continue."""
+
+    def __init__(self, signum: int, kept: int, runs: int, out):
+        super().__init__(signum)
+        self.kept, self.runs, self.out, self.resume = kept, runs, out, ""
+
+    def __str__(self) -> str:
+        name = signal.Signals(self.signum).name
+        return (f"interrupted by {name}: {self.kept} of {self.runs} rows are kept in {self.out}"
+                + (f"; {self.resume}" if self.resume else ""))
+
+
 def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:
     """What identifies the sweep's results: the spec (without its path) and the FMUs' hashes."""
     content = json.dumps({k: v for k, v in spec.items() if k != "source"}, sort_keys=True, default=str)
@@ -49,8 +63,11 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
     started = time.perf_counter()
     if serial:
         _check_serial(scheduler, workers, dashboard)
-    # the cluster first: an address that is wrong or unusable is reported before anything is written to `out`
-    with contextlib.nullcontext() if serial else _client(scheduler, workers, dashboard) as client:
+    # the cluster first: an address that is wrong or unusable is reported before anything is written to `out`.
+    # SIGINT / SIGTERM only set a flag from here on (never an exception inside dask or an FMU): the runs in
+    # progress end, the sweep stops at the next run boundary and raises SweepInterrupted with the rows kept.
+    with interrupts.stop_on_signals(), \
+            contextlib.nullcontext() if serial else _client(scheduler, workers, dashboard) as client:
         plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)
         runs = len(next(iter(columns.values())))
         store = ResultStore(out, manifest_of(spec, plan, files, runs), resume)
@@ -70,6 +87,9 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
                                         bar)
             finally:
                 store.flush()  # whatever finished is kept for --resume
+        signum = interrupts.received()
+        if signum is not None:  # raised inside the cluster's block: it is closed on the way out
+            raise SweepInterrupted(signum, int(store.done().sum()), runs, out)
     summary = store.finish()
     return {**summary, "ran": ran, "skipped": runs - ran, "seconds": time.perf_counter() - started,
             "batch_size": size, "workers": used, "out": str(out), "fmus": store.manifest["fmus"]}
@@ -85,21 +105,17 @@ def _check_serial(scheduler, workers, dashboard) -> None:
 
 
 def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
-    """Batches in this process. SIGINT / SIGTERM stop the run in progress at its next macro step (cosim.platform.interrupts:
-    a signal landing inside a pythonfmu FMU would otherwise turn into that run's fmi2Fatal) and end the sweep with
-    the finished runs kept: KeyboardInterrupt / SystemExit(143). A second Ctrl-C within a second stops at once."""
-    with interrupts.stop_on_signals():
-        for first, stop in batches(todo, size):
-            batch = run_batch(plan, files, first, _slice(columns, first, stop),
-                              should_stop=lambda: interrupts.received() is not None)
-            if batch is not None:
-                store.add(batch)
-                bar.update(len(batch["index"]))
-            if interrupts.received() is not None:
-                break
-    signum = interrupts.received()
-    if signum is not None:
-        raise KeyboardInterrupt if signum == signal.SIGINT else SystemExit(143)
+    """Batches in this process. SIGINT / SIGTERM (a flag, see run_sweep) stop the run in progress at its next macro
+    step (a signal landing inside a pythonfmu FMU would otherwise turn into that run's fmi2Fatal) and end the loop
+    with the finished runs kept. A second Ctrl-C within a second stops at once."""
+    for first, stop in batches(todo, size):
+        batch = run_batch(plan, files, first, _slice(columns, first, stop),
+                          should_stop=lambda: interrupts.received() is not None)
+        if batch is not None:
+            store.add(batch)
+            bar.update(len(batch["index"]))
+        if interrupts.received() is not None:
+            break
 
 
 def _slice(columns: dict, first: int, stop: int) -> dict:
@@ -156,6 +172,9 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     running = as_completed([submit(*r, retries) for r in _take(pending, window)], with_results=False)
     progress_at = time.monotonic()
     while not running.is_empty():
+        if interrupts.received() is not None:  # the tasks in flight are dropped with the cluster (or cancelled)
+            client.cancel(list(running.futures))
+            break
         if not running.has_ready():
             longest = max(((stop - first) * float(per_run) for first, stop, _ in ranges.values()), default=0.0)
             limit = max(floor, 10 * longest)
@@ -249,8 +268,9 @@ def _failed_row(plan: SweepPlan, columns: dict, index: int, error) -> dict:
 def _client(scheduler: str | None, workers: int | None, dashboard: bool):
     """A dask Client: to `scheduler` (or DASK_SCHEDULER_ADDRESS; see cluster.connect: every stage bounded in time,
     `workers` = the workers to wait for), else to a LocalCluster on 127.0.0.1 with `workers` (default: the cores)
-    single-threaded worker processes, logging errors only (Ctrl-C would make each print a warning per cancelled
-    task). Without `dashboard` no HTTP route is served: the scheduler and workers cannot
+    single-threaded worker processes, logging nothing below CRITICAL: every run's error is in its row and a
+    cluster that cannot run the sweep is one line, while a cluster closed with runs in flight (Ctrl-C) has its
+    workers log a traceback each for heartbeats the closing scheduler no longer answers. Without `dashboard` no HTTP route is served: the scheduler and workers cannot
     run without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no routes."""
     import dask
     from distributed import Client, LocalCluster
@@ -262,11 +282,18 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
             yield client
         return
     quiet = {} if dashboard else {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}
-    with dask.config.set(quiet), \
-            LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                         host="127.0.0.1", dashboard_address="127.0.0.1:8787" if dashboard else "127.0.0.1:0",
-                         scheduler_kwargs={"dashboard": dashboard},
-                         silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(dask.config.set(quiet))
+        # SIGINT blocked while the cluster starts its event-loop thread: every worker process its nannies spawn
+        # from that thread (now or after a worker died) inherits the block, so a terminal Ctrl-C (sent to the
+        # whole process group) never reaches a worker; this process alone decides, and closes the cluster.
+        # SIGTERM is left alone: the nannies stop stuck workers with it.
+        with interrupts.children_start_deaf((signal.SIGINT,)):
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address="127.0.0.1:8787" if dashboard else "127.0.0.1:0",
+                scheduler_kwargs={"dashboard": dashboard}, silence_logs=logging.CRITICAL))
+            client = stack.enter_context(Client(cluster))
         if dashboard:
             print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
         yield client
