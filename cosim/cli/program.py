@@ -193,7 +193,7 @@ def make_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=version_text())
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
-    build = sub.add_parser("build", help="build PHDController.fmu and ArmPlant.fmu")
+    build = sub.add_parser("build", help="build PHDController.fmu, ArmPlant.fmu and SignalSource.fmu")
     build.add_argument("--out", default="build/fmu", help="output folder (default: build/fmu)")
     build.add_argument("--native", action="store_true",
                        help="build the C twins PHDController_native.fmu and ArmPlant_native.fmu instead (gcc)")

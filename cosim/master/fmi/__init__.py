@@ -3,8 +3,11 @@ checked once (files), FMI 2.0 co-simulation (fmi2_cs), and `instantiate`, which 
 description. These are the only modules of the master that name an FMI function or import fmpy's fmi2 module."""
 from __future__ import annotations
 
+from pathlib import Path
+
 from cosim.errors import ConfigurationError
-from cosim.master.fmi.files import open_fmu  # registers the exit hooks (extracted files, pooled instances) at import
+# importing open_fmu registers the exit hooks (extracted files, pooled instances)
+from cosim.master.fmi.files import SUPPORTED, open_fmu, unsupported_kind
 
 
 def instantiate(name: str, fmu_path, reuse: bool = True):
@@ -16,8 +19,7 @@ def instantiate(name: str, fmu_path, reuse: bool = True):
         from cosim.master.fmi.fmi2_cs import FmuSlave
 
         return FmuSlave(name, fmu_path, reuse)
-    raise ConfigurationError(f"component {name!r}: FMI {version} FMUs are not supported (the master has an "
-                             "adapter for FMI 2.0 co-simulation only)")
+    raise ConfigurationError(f"component {name!r}: {Path(fmu_path).name} is {unsupported_kind(md)}; {SUPPORTED}")
 
 
 __all__ = ["instantiate"]

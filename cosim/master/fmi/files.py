@@ -29,6 +29,25 @@ on_hard_stop(_remove_extracted)
 atexit.register(instance_pool.free_pooled_instances)  # runs before _remove_extracted (last registered, first run)
 
 
+SUPPORTED = "this master runs FMI 2.0 co-simulation FMUs only"
+
+
+def unsupported_kind(md) -> str | None:
+    """What an FMU whose model description is `md` is, when the master has no adapter for it ("an FMI 3.0 FMU",
+    "an FMI 1.0 co-simulation FMU", "an FMI 2.0 model-exchange FMU ..."); None for FMI 2.0 co-simulation."""
+    version = str(md.fmiVersion)
+    interfaces = [kind for kind, part in (("co-simulation", md.coSimulation), ("model-exchange", md.modelExchange))
+                  if part is not None]
+    kind = " and ".join(interfaces) or "no-interface"
+    if version == "3.0":
+        return f"an FMI 3.0 {kind} FMU (FMI 3.0 is not supported yet)"
+    if version != "2.0":
+        return f"an FMI {version} {kind} FMU"
+    if md.coSimulation is None:
+        return f"an FMI 2.0 {kind} FMU (it has no co-simulation interface)"
+    return None
+
+
 _OPENED: dict[tuple, tuple] = {}  # file identity -> (model description, folder): a sweep's runs check and parse once
 
 
@@ -64,8 +83,9 @@ def _open_fmu(name: str, path: Path) -> tuple:
     except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
         raise ConfigurationError(f"component {name!r}: {path.name} has no valid modelDescription.xml: "
                                  f"{' '.join(str(error).split())}") from None
-    if md.coSimulation is None:
-        raise ConfigurationError(f"component {name!r}: {path.name} is not a co-simulation FMU")
+    unsupported = unsupported_kind(md)
+    if unsupported:  # before the binary: an FMI 3.0 FMU names its platforms differently (x86_64-linux)
+        raise ConfigurationError(f"component {name!r}: {path.name} is {unsupported}; {SUPPORTED}")
     with zipfile.ZipFile(path) as archive:
         platforms = sorted({n.split("/")[1] for n in archive.namelist()
                             if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")})
