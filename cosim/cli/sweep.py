@@ -95,7 +95,7 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
         again = ["phd-cosim", command, scenario, "--out", str(folder), "--resume",
                  *(["--serial"] if serial else []),
                  *[str(part) for flag, value in options if value is not None for part in (flag, value)]]
-        stop.resume = f"`{shlex.join(again)}` runs the other {stop.runs - stop.kept}"
+        stop.note = f"`{shlex.join(again)}` runs the other {stop.runs - stop.kept}"
         raise
     except (SweepOutputError, ValueError) as error:
         return fail(error)

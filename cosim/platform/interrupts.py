@@ -28,6 +28,7 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int, result=None, time: float | None = None):
         super().__init__(signum, result, time)
         self.signum, self.result, self.time = signum, result, time
+        self.note = ""  # what a front end adds to the one line (e.g. where the rows so far were written)
 
     @property
     def exit_code(self) -> int:
@@ -35,7 +36,8 @@ class Interrupted(KeyboardInterrupt):
 
     def __str__(self) -> str:
         name = signal.Signals(self.signum).name
-        return f"interrupted by {name}" + (f" at t = {self.time!r} s" if self.time is not None else "")
+        return (f"interrupted by {name}" + (f" at t = {self.time!r} s" if self.time is not None else "")
+                + (f"; {self.note}" if self.note else ""))
 
 
 class StopFlag:

@@ -30,17 +30,17 @@ ALONE_RETRIES = 1  # a single run blamed for worker deaths is submitted again th
 
 
 class SweepInterrupted(interrupts.Interrupted):
-    """SIGINT or SIGTERM ended the sweep at a run boundary: `kept` of `runs` rows are in `out`, for --resume.
-    `resume` (set by a front end) says how to continue."""
+    """SIGINT or SIGTERM ended the sweep at a run boundary: `kept` of `runs` rows are in `out`, for --resume
+    (a front end's `note` says how to continue)."""
 
     def __init__(self, signum: int, kept: int, runs: int, out):
         super().__init__(signum)
-        self.kept, self.runs, self.out, self.resume = kept, runs, out, ""
+        self.kept, self.runs, self.out = kept, runs, out
 
     def __str__(self) -> str:
         name = signal.Signals(self.signum).name
         return (f"interrupted by {name}: {self.kept} of {self.runs} rows are kept in {self.out}"
-                + (f"; {self.resume}" if self.resume else ""))
+                + (f"; {self.note}" if self.note else ""))
 
 
 def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:

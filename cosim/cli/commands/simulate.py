@@ -88,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
         except Interrupted as stop:
             if stop.result is not None and len(stop.result):
                 write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
-                print(f"{len(stop.result)} rows recorded before the interrupt written to {args.out}", file=sys.stderr)
-            raise
+                stop.note = f"the {len(stop.result)} rows recorded before it are written to {args.out}"
+            raise  # one line (cosim.cli.exit_policy), exit 130 / 143
         except PartialResultError as error:
             if len(error.result):
                 write_result(error.result, args.out, {**metadata, "error": str(error)})
