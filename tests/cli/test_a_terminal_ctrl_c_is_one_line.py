@@ -1,12 +1,13 @@
 """A terminal's Ctrl-C (SIGINT to the whole process group, worker processes included) into the long commands:
 exit 130, one line on stderr, no traceback, no process left behind; also while the process pool's workers are
 still starting (it was BrokenProcessPool and exit 1: a worker killed by the SIGINT before its initializer ran)."""
-import shutil
 from pathlib import Path
 
 import pytest
 
-from tests.support.terminal_interrupt import after, ctrl_c, has_children
+import yaml
+
+from tests.support.terminal_interrupt import after, children_for, ctrl_c, has_children
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -21,7 +22,7 @@ def one_line(stopped, command: str) -> None:
 @pytest.mark.parametrize("moment", ["workers starting", "running"])
 def test_paper(tmp_path, moment):
     # has_children(3): the resource tracker and two pool workers spawned, their initializers not yet run
-    when = has_children(3) if moment == "workers starting" else after(6.0)
+    when = has_children(3) if moment == "workers starting" else children_for(3, 3.0)
     stopped = ctrl_c(["paper", "--out", tmp_path / "paper", "--workers", "2", "--quiet"], tmp_path, when)
     one_line(stopped, "paper")
     assert len(stopped.children) >= 2, stopped.children
@@ -31,8 +32,10 @@ def test_paper(tmp_path, moment):
 @pytest.mark.parametrize("moment", ["workers starting", "running"])
 def test_check_with_its_process_pool(tmp_path, moment):
     scenario = tmp_path / "phd_on_my_inertias.yaml"
-    shutil.copy(ROOT / "examples" / "ci" / "phd_on_my_inertias.yaml", scenario)
-    when = has_children(3) if moment == "workers starting" else after(6.0)
+    data = yaml.safe_load((ROOT / "examples" / "ci" / "phd_on_my_inertias.yaml").read_text())
+    data["simulation"]["stop_time"] = 60.0  # runs of seconds each, so that the signal lands while they run
+    scenario.write_text(yaml.safe_dump(data))
+    when = has_children(3) if moment == "workers starting" else children_for(3, 2.0)
     stopped = ctrl_c(["check", scenario, "--workers", "2"], tmp_path, when)
     one_line(stopped, "check")
     assert len(stopped.children) >= 2, stopped.children

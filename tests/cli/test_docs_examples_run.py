@@ -113,7 +113,8 @@ def project(tmp_path_factory, controller_fmu, plant_fmu):
 @pytest.mark.slow
 def test_every_example_of_the_docs_runs(project):
     ran = {page: run_page((ROOT / page).read_text(), project) for page in PAGES}  # in order: cli.md first
-    assert ran["docs/cli.md"]["shell"] >= 19 and ran["docs/cli.md"]["prompt"] == 1 and ran["docs/cli.md"]["skipped"] == 1
+    cli = ran["docs/cli.md"]
+    assert cli["shell"] >= 19 and cli["prompt"] == 1 and cli["skipped"] == 3  # not run: paper, sweep, check
     assert ran["docs/signals-file.md"]["yaml"] == 2 and ran["docs/system-file.md"]["yaml"] == 1
     assert ran["docs/scenario-file.md"]["yaml"] == 4
     assert ran["README.md"]["prompt"] == 1 and ran["README.md"]["python"] >= 2 and ran["README.md"]["shell"] >= 2

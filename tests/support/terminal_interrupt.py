@@ -87,3 +87,14 @@ def has_children(count: int):
 def after(seconds: float):
     start = time.monotonic()
     return lambda process: time.monotonic() - start >= seconds
+
+
+def children_for(count: int, seconds: float):
+    """when(): the command has had `count` descendant processes for `seconds` (its workers are running)."""
+    since = []
+
+    def when(process) -> bool:
+        if not since and len(descendants(process.pid)) >= count:
+            since.append(time.monotonic())
+        return bool(since) and time.monotonic() - since[0] >= seconds
+    return when
