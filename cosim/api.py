@@ -48,9 +48,11 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
     (a whole multiple of the step); start_values {name: number or bool} ('k' for a single FMU, else 'ctrl.k');
     input (a CSV file, or a structured array: column `time` [s] first, then one per input; linear between rows for
     continuous Real inputs, held for discrete ones unless `interpolation` is 'hold' or 'linear'); output (names or
-    glob patterns to record; default every Real output); timeout [s] (wall clock). Besides: algorithm
-    ('gauss-seidel' or 'jacobi'), signals (a signals file), discard_retries (0-20), progress (a progress bar on
-    stderr; default off), allow_outside_paths (CSV tables of the signals file outside its folder).
+    glob patterns to record; default every output of type Real, Integer, Enumeration and Boolean, as fmpy);
+    timeout [s] (wall clock). Besides: algorithm ('gauss-seidel', 'jacobi-exchange-after-step' as ecos and
+    libcosim, 'jacobi-exchange-before-step' alias 'jacobi'), signals (a signals file), discard_retries (0-20),
+    progress (a progress bar on stderr; default off), allow_outside_paths (CSV tables of the signals file outside
+    its folder).
 
     `simulate(system, config)` runs the System as cosim.master.execution.simulate does, then attaches the units.
     A bad argument raises ConfigurationError (a ValueError) in one line naming the argument, the value and what is
