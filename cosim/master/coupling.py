@@ -41,8 +41,10 @@ class AlgebraicLoopWarning(UserWarning):
 
 
 class Coupling:
-    def __init__(self, system: System, slaves: list[FmuInstance], record: list[str]):
+    def __init__(self, system: System, slaves: list[FmuInstance], record: list[str],
+                 algorithm: str = "gauss-seidel"):
         self.slaves = slaves
+        self.algorithm = algorithm  # named in the algebraic-loop warning
         index = {s.name: i for i, s in enumerate(slaves)}
         published: list[list[str]] = [[] for _ in slaves]  # per component, its connected and recorded variables
         wiring: list[list[tuple]] = [[] for _ in slaves]   # per target, (input, source, output slot, gain, offset)
@@ -131,9 +133,11 @@ class Coupling:
         for loop in loops:
             names = ", ".join(f"{slaves[c].name}.{v}" for c, v in loop)
             cut = [w.label for w in self.broken if (w.source, w.output) in loop]
+            how = (f"Gauss-Seidel breaks it at {', '.join(cut)} (that input takes the value of the previous "
+                   "communication point)" if self.algorithm == "gauss-seidel" else
+                   f"{self.algorithm} does not solve it (every input takes the value of the previous communication point)")
             warnings.warn(AlgebraicLoopWarning(
-                f"algebraic loop between communication points through {names}: Gauss-Seidel breaks it at "
-                f"{', '.join(cut)} (that input takes the value of the previous communication point)"), stacklevel=3)
+                f"algebraic loop between communication points through {names}: {how}"), stacklevel=3)
 
     def due(self, n: int) -> list[int]:
         """Components that step at macro step n."""

@@ -232,7 +232,7 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstanc
         if watch is not None:
             slaves[-1].watch = watch
     names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
-    coupling = Coupling(system, slaves, names)
+    coupling = Coupling(system, slaves, names, getattr(algorithm, "name", "gauss-seidel"))
     for component in system.components:
         if n_steps % component.step_multiple:
             raise ConfigurationError(f"component {component.name}: step_multiple = {component.step_multiple} does "

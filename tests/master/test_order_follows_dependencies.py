@@ -51,6 +51,20 @@ def test_algebraic_loop_is_broken_at_a_named_connection_with_a_warning(gain_fmu)
     assert np.allclose(r["a.y"], ya, rtol=0, atol=1e-12) and np.allclose(r["b.y"], yb, rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("algorithm", ["jacobi-exchange-after-step", "jacobi-exchange-before-step"])
+def test_under_jacobi_the_loop_warning_names_the_algorithm_not_gauss_seidel(gain_fmu, algorithm):
+    """Under a Jacobi algorithm every input lags one communication step: the warning says so, naming the algorithm
+    that runs (not Gauss-Seidel and a cut connection)."""
+    from cosim.master.coupling import AlgebraicLoopWarning
+
+    system = System(components=(Component("a", gain_fmu.path, {"k": 0.5}), Component("b", gain_fmu.path, {"k": 0.5})),
+                    connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u", offset=1.0)))
+    with pytest.warns(AlgebraicLoopWarning) as caught:
+        simulate(system, SimulationConfig(stop_time=0.01, step=H, algorithm=algorithm))
+    message = str(caught[0].message)
+    assert f"{algorithm} does not solve it" in message and "Gauss-Seidel" not in message, message
+
+
 def test_an_initial_loop_that_does_not_converge_is_one_line_naming_the_loop(gain_fmu):
     system = System(components=(Component("a", gain_fmu.path, {"k": 3.0}), Component("b", gain_fmu.path, {"k": 3.0})),
                     connections=(Connection("a.y", "b.u"), Connection("b.y", "a.u", offset=1.0)))
