@@ -96,10 +96,23 @@ class SimulationResult(np.ndarray):
     (the columns whose variables change only at events) are filled by the front ends that read the FMUs'
     model descriptions (cosim.simulate); every view keeps them: rows sliced, a column, a selection of columns."""
 
+    _ATTRIBUTES = ("events", "units", "discrete")
+
     def __array_finalize__(self, obj):
         self.events = getattr(obj, "events", [])
         self.units = getattr(obj, "units", {})
         self.discrete = getattr(obj, "discrete", ())
+
+    def __reduce__(self):
+        """Pickled (multiprocessing, dask, a notebook's cache) with its events, units and discrete columns."""
+        rebuild, arguments, state = super().__reduce__()
+        return rebuild, arguments, (state, {name: getattr(self, name) for name in self._ATTRIBUTES})
+
+    def __setstate__(self, state):
+        array_state, attributes = state
+        super().__setstate__(array_state)
+        for name, value in attributes.items():
+            setattr(self, name, value)
 
 
 class PartialResultError(SimulationError):
