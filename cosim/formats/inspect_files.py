@@ -1,6 +1,7 @@
 """What an FMU, an SSP or a system file contains, as plain data (for `phd-cosim info`)."""
 from __future__ import annotations
 
+import unicodedata
 import zipfile
 from pathlib import Path
 
@@ -114,16 +115,29 @@ def fmi_text(value) -> str:
     return str(value)
 
 
+def shown(text: str) -> str:
+    """`text` as a terminal shows it safely: control characters (line breaks, escape sequences) as \\n, \\x1b."""
+    return "".join(c if c.isprintable() or c == " " else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
+def display_width(text: str) -> int:
+    """Terminal columns `text` takes: East Asian wide and full-width characters 2, combining marks 0, others 1."""
+    return sum(0 if unicodedata.combining(c) else 2 if unicodedata.east_asian_width(c) in "WF" else 1 for c in text)
+
+
 def columns(header: list[str], rows: list[list[str]], right: set[int] = frozenset(), indent: str = "  ") -> list[str]:
-    """Header and rows as lines of columns each as wide as its widest cell (long names widen their column, the
-    others stay aligned); columns whose index is in `right` are right-aligned; the last column is left as it is."""
-    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header) - 1)]
+    """Header and rows as lines of columns each as wide as its widest cell in terminal columns (long and wide names
+    widen their column, the others stay aligned); columns whose index is in `right` are right-aligned; the last
+    column is left as it is. Control characters in cells are shown escaped."""
+    table = [[shown(cell) for cell in r] for r in [header, *rows]]
+    widths = [max(display_width(r[i]) for r in table) for i in range(len(header) - 1)]
 
     def line(cells: list[str]) -> str:
-        parts = [cell.rjust(w) if i in right else cell.ljust(w) for i, (cell, w) in enumerate(zip(cells, widths))]
+        parts = [" " * (w - display_width(cell)) + cell if i in right else cell + " " * (w - display_width(cell))
+                 for i, (cell, w) in enumerate(zip(cells, widths))]
         return (indent + " ".join(parts) + "  " + cells[-1]).rstrip()
 
-    return [line(header)] + [line(r) for r in rows]
+    return [line(r) for r in table]
 
 
 def format_fmu(info: dict) -> str:
@@ -151,8 +165,9 @@ def format_system(info: dict) -> str:
     """The text `phd-cosim info X.ssp|system.yaml` prints."""
     lines = [f"{info['file']}: {'SSP' if info['kind'] == 'ssp' else 'system file'} with "
              f"{len(info['components'])} components", "  components"]
-    width = max([12] + [len(c["name"]) for c in info["components"]])
-    lines += [f"    {c['name']:<{width}} {c['fmu']} ({c['modelIdentifier']}, FMI {c['fmiVersion']}, GUID {c['guid']})"
+    width = max([12] + [display_width(shown(c["name"])) for c in info["components"]])
+    padded = {c["name"]: shown(c["name"]) + " " * (width - display_width(shown(c["name"]))) for c in info["components"]}
+    lines += [f"    {padded[c['name']]} {c['fmu']} ({c['modelIdentifier']}, FMI {c['fmiVersion']}, GUID {c['guid']})"
               + (f", every {c['step_multiple']} steps" if c["step_multiple"] != 1 else "")
               for c in info["components"]]
     lines.append("  connections")
