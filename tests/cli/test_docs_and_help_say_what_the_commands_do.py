@@ -89,3 +89,29 @@ def test_an_fmi2_co_simulation_fmu_passes_the_kind_check(tmp_path, plant_fmu):
     """The refusal is of the kind, not of any FMU: an FMI 2.0 co-simulation FMU runs."""
     done = cli("simulate", plant_fmu.path, "--stop-time", "0.01", "--out", tmp_path / "r.csv", "--quiet")
     assert done.returncode == 0, done.stderr
+
+
+def documented_options(doc: str, command: str) -> set[str]:
+    """The options docs/cli.md names in `command`'s section (its `## ` heading names the command)."""
+    sections = re.split(r"^## ", doc, flags=re.M)[1:]
+    text = " ".join(s for s in sections if command in re.split(r"\W+and\W+| ", s.splitlines()[0]))
+    return set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]*)", text))
+
+
+def undocumented(doc: str) -> dict[str, list[str]]:
+    """Per subcommand, the options of its parser (every spelling, aliases too) that its section does not name."""
+    missing = {}
+    for name, sub in subcommands().items():
+        options = {o for a in sub._actions for o in a.option_strings if o.startswith("--") and o != "--help"}
+        if options - documented_options(doc, name):
+            missing[name] = sorted(options - documented_options(doc, name))
+    return missing
+
+
+def test_docs_cli_names_every_option_of_every_subcommand():
+    assert undocumented(DOC) == {}, f"options missing from their command's section of docs/cli.md: {undocumented(DOC)}"
+
+
+def test_an_option_the_docs_lack_would_be_found():
+    """The check above can fail: the docs without `--timeout` lack it for simulate."""
+    assert "--timeout" in undocumented(DOC.replace("--timeout", "--time-out")).get("simulate", [])
