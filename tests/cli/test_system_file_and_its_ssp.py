@@ -136,3 +136,18 @@ def test_the_ssp_of_a_system_file_with_signals_holds_them_as_signal_sources(proj
 def test_export_ssp_signals_beside_needs_a_signals_file(tmp_path):
     run = cli("export-ssp", "--out", tmp_path / "x.ssp", "--signals-beside")
     assert run.returncode == 2 and "--signals-beside needs --signals FILE" in run.stderr and run.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("record", ["", "record: [plant.q, ctrl.tau]\n"])
+def test_the_ssp_of_a_system_file_records_what_the_system_file_records(project, tmp_path, record):
+    """Without `record:` the system file records every output of its components; its SSP holds one more component
+    per signal (SignalSource), whose `y` must not become a column: both CSVs are the same bytes."""
+    path = project / "examples" / "step_default_record.yaml"
+    path.write_text(BASE + record + "signals:\n  ctrl.q_des: {kind: step, time: 0.05, after: 0.3}\n")
+    assert cli("simulate", path, "--out", tmp_path / "file.csv", "--quiet").returncode == 0
+    assert cli("ssp", path, "--out", tmp_path / "x.ssp").returncode == 0
+    run = cli("simulate", tmp_path / "x.ssp", "--out", tmp_path / "ssp.csv", "--quiet")
+    assert run.returncode == 0, run.stderr
+    header = (tmp_path / "ssp.csv").read_text().splitlines()[0]
+    assert "signal_ctrl_q_des" not in header and ("plant.qd_meas" in header) == (record == ""), header
+    assert (tmp_path / "ssp.csv").read_bytes() == (tmp_path / "file.csv").read_bytes()

@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
         side = {} if args.signals_beside else None
         with temporary_folder("ssp") as build:
             if system.signals and not args.signals_beside:
-                system = _with_sources(system, args.system, build)
+                system = _with_sources(_recording_its_own_outputs(system), args.system, build)
             elif system.signals:
                 side, system = system.signals, _without_signals(system)
             dry_initialize(system)  # the FMUs' own checks: no SSP that cannot run is written
@@ -81,3 +81,18 @@ def _without_signals(system):
 
 
 __all__ = ["BESIDE_HELP", "register", "run"]
+
+
+def _recording_its_own_outputs(system):
+    """The system with its default record written out (every output of its own components, as the master records
+    them), so that the SignalSource instances added for its signals are not recorded when the SSP runs: the SSP's
+    result has the system file's columns. A system with a `record:` keeps it."""
+    from dataclasses import replace
+
+    from cosim.master.coupling import default_record
+    from cosim.master.fmi.files import open_fmu
+
+    if system.record:
+        return system
+    return replace(system, record=tuple(name for c in system.components
+                                        for name in default_record(c.name, open_fmu(c.name, c.fmu)[0].modelVariables)))
