@@ -49,10 +49,11 @@ def test_units_survive_slicing_rows_a_column_and_a_selection(plant_fmu):
 
 
 def test_without_settings_the_fmus_default_experiment_runs(stair_fmu):
-    """StairFmu's XML: DefaultExperiment startTime 0, stopTime 10, stepSize 0.2; no_set_prior is a discrete Real."""
+    """StairFmu's XML: DefaultExperiment startTime 0, stopTime 10, stepSize 0.2; no_set_prior is a discrete Real,
+    counter an Integer output (recorded after the Reals, as fmpy)."""
     result = cosim.simulate(stair_fmu.path)
     assert result["time"].tolist() == [float(Fraction(n, 5)) for n in range(51)]
-    assert result.discrete == ("StairFmu.no_set_prior",)
+    assert result.discrete == ("StairFmu.no_set_prior", "StairFmu.counter")
 
 
 @pytest.fixture(scope="module")

@@ -26,7 +26,8 @@ def test_an_fmi2_co_simulation_fmu_gets_the_fmi2_adapter(controller_native_fmu):
 
 @pytest.mark.parametrize("version", ["3.0", "1.0"])
 def test_a_version_without_an_adapter_is_refused(version, monkeypatch, controller_native_fmu):
-    monkeypatch.setattr(fmi, "open_fmu", lambda name, path: (SimpleNamespace(fmiVersion=version,
-                                                                             coSimulation=object()), "folder"))
-    with pytest.raises(ConfigurationError, match=rf"component 'c': FMI {version} FMUs are not supported"):
+    monkeypatch.setattr(fmi, "open_fmu", lambda name, path: (SimpleNamespace(
+        fmiVersion=version, coSimulation=object(), modelExchange=None), "folder"))
+    with pytest.raises(ConfigurationError, match=rf"component 'c': PHDController_native.fmu is an FMI {version} "
+                                                 "co-simulation FMU"):
         fmi.instantiate("c", controller_native_fmu.path)
