@@ -46,6 +46,10 @@ def _bounds(v) -> tuple[float | None, float | None]:
     declared = getattr(v, "declaredType", None)
     low = v.min if v.min is not None else getattr(declared, "min", None)
     high = v.max if v.max is not None else getattr(declared, "max", None)
+    items = [int(item.value) for item in getattr(declared, "items", None) or ()]
+    if v.type == "Enumeration" and items:  # FMI 2.0: min and max default to the smallest and largest item
+        low = min(items) if low is None else low
+        high = max(items) if high is None else high
     return (None if low is None else float(low)), (None if high is None else float(high))
 
 
