@@ -13,7 +13,8 @@ BOOLEANS = {"true": True, "false": False}
 
 
 def parse_sets(items: Sequence[str]) -> dict[str, dict]:
-    """['comp.var=value', ...] -> {comp: {var: int, float or bool}}; ValueError names the bad item."""
+    """['comp.var=value', ...] -> {comp: {var: int, float, bool or text}}; ValueError names a malformed item. Text
+    that is no number stays text: the variable's type decides (cosim.master.start_values.coerce_start_value)."""
     values: dict[str, dict] = {}
     for item in items:
         target, equals, text = item.partition("=")
@@ -29,7 +30,7 @@ def parse_sets(items: Sequence[str]) -> dict[str, dict]:
                     raise ValueError(text)
                 number = int(text) if text.lstrip("+-").isdigit() else float(text)
             except ValueError:
-                raise ValueError(f"--set {item!r}: {text!r} is not a number (or true/false)") from None
+                number = text  # a String's text or an Enumeration's item name; a number type refuses it, by name
         values.setdefault(component, {})[variable] = number
     return values
 

@@ -53,13 +53,29 @@ def _bounds(v) -> tuple[float | None, float | None]:
     return (None if low is None else float(low)), (None if high is None else float(high))
 
 
+def enumeration_item(name: str, v, text: str) -> int:
+    """The value of the item named `text` of Enumeration variable `v` (as SSP files and `--set mode=Auto` name
+    them); StartValueError lists the items otherwise."""
+    items = {item.name: int(item.value) for item in getattr(getattr(v, "declaredType", None), "items", None) or ()}
+    if text not in items:
+        raise StartValueError(f"{name} = {text!r} is not allowed; it is an Enumeration of the items "
+                              f"{', '.join(f'{k} ({n})' for k, n in items.items()) or 'none'}"
+                              + did_you_mean(text, list(items)))
+    return items[text]
+
+
 def coerce_start_value(component: str, v, value):
-    """`value` as the Python type of variable `v` (float, int or bool), or StartValueError saying why not."""
+    """`value` as the Python type of variable `v` (float, int, bool or str; an Enumeration also by item name), or
+    StartValueError saying why not."""
     name = f"{component}.{v.name}"
     if v.causality not in SETTABLE or v.variability == "constant":
         what = "a constant" if v.variability == "constant" else f"an {v.causality}" if v.causality[0] in "aeiou" \
             else f"a {v.causality}"
         raise StartValueError(f"{name} is {what}; only parameters and inputs take start values (found {value!r})")
+    if isinstance(value, str) and v.type in ("Real", "Integer", "Boolean"):
+        raise StartValueError(f"{name} = {value!r} is not a number (or true/false); it is a {v.type}")
+    if isinstance(value, str) and v.type == "Enumeration":
+        value = enumeration_item(name, v, value)
     if v.type == "Real":
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise StartValueError(f"{name} = {value!r} is not allowed; it is a Real and needs a finite number")
