@@ -37,7 +37,10 @@ def run_in_host(host: str, system, stop_time: float, step: float, variables, alg
             raise HostError(f"host {host}: the signals on {sorted(system.signals)} need SignalSource.fmu")
         from cosim.fmus.signal_sources import with_signal_sources
 
-        system = with_signal_sources(system, signal_source)
+        try:
+            system = with_signal_sources(system, signal_source)
+        except ValueError as error:  # a signal SignalSource.fmu cannot carry (on an Integer/Boolean input)
+            raise HostError(f"host {host}: {error}") from None
     if host == "ecos":
         return _ecos(system, stop_time, step, n_steps, variables)
     if host == "libcosim":

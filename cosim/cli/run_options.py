@@ -8,7 +8,8 @@ import fnmatch
 from pathlib import Path
 from typing import Sequence
 
-from cosim.master.signals import Table
+from cosim.master.discrete_signals import DISCRETE_TYPES, allowed_values, article, fits
+from cosim.master.signals import BOOLEAN_CELLS, Table
 from cosim.master.system import System
 
 INTERPOLATIONS = ("auto", "hold", "linear")
@@ -51,7 +52,8 @@ def qualified_sets(system: System, sets: Sequence[str], pairs: Sequence[str] = (
 def input_table_signals(system: System, path, interpolation: str = "auto") -> dict:
     """Signals from a CSV table: first column time [s] (non-decreasing; a repeated time is a jump), then one
     column per input. 'auto' interpolates continuous Real inputs linearly and holds discrete ones (fmpy's rule);
-    before the first row the first value, after the last the last."""
+    before the first row the first value, after the last the last. Integer/Enumeration and Boolean columns are
+    always held and must hold whole numbers / 0 and 1 (`True`/`False` cells, as result CSVs write them, are 1/0)."""
     from cosim.master.fmi.files import open_fmu
 
     path = Path(path)
@@ -79,11 +81,25 @@ def input_table_signals(system: System, path, interpolation: str = "auto") -> di
         if not found or found[0].causality != "input":
             inputs = [v.name for v in md.modelVariables if v.causality == "input"]
             raise ValueError(f"--input {path}: column {name!r} is not an input of {component}; its inputs: {inputs}")
+        v = found[0]
         mode = interpolation
         if mode == "auto":
-            mode = "linear" if found[0].type == "Real" and found[0].variability == "continuous" else "hold"
+            mode = "linear" if v.type == "Real" and v.variability == "continuous" else "hold"
+        if v.type in DISCRETE_TYPES:
+            _check_discrete_column(path, name, v.type, mode, times, values)
         signals[f"{component}.{variable}"] = Table(tuple(times), tuple(values), mode)
     return signals
+
+
+def _check_discrete_column(path, name: str, kind: str, mode: str, times, values) -> None:
+    """An Integer/Enumeration/Boolean column is held, and holds only values its input takes (ValueError)."""
+    if mode != "hold":
+        raise ValueError(f"--input {path}: column {name!r} drives {article(kind)} input, which is held between "
+                         f"rows; --interpolation {mode} applies to Real inputs only (use auto or hold)")
+    for line, value in enumerate(values, start=2):
+        if not fits(kind, value):
+            raise ValueError(f"--input {path}: column {name!r}, row {line - 1} (t = {times[line - 2]!r} s): "
+                             f"{value!r} is not allowed; {article(kind)} input takes {allowed_values(kind)}")
 
 
 def _width(path, line: int, row: list, width: int) -> bool:
@@ -93,6 +109,9 @@ def _width(path, line: int, row: list, width: int) -> bool:
 
 
 def _float(path, line: int, column: int, cell: str) -> float:
+    """The number in a cell; `True`/`False` (as result CSVs write Booleans) are 1.0/0.0."""
+    if cell.strip() in BOOLEAN_CELLS:
+        return BOOLEAN_CELLS[cell.strip()]
     try:
         value = float(cell)
     except ValueError:

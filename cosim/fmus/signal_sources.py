@@ -33,10 +33,30 @@ def signal_parameters(target: str, signal) -> dict:
             **({"sweep": data["sweep"]} if "sweep" in data else {})}
 
 
+def check_real_target(system: System, target: str) -> None:
+    """ValueError (naming the input and the way out) when `target` is not a Real input: SignalSource.fmu's output
+    `y` is a Real, and FMI connects only variables of one type (an SSP host refuses a Real -> Integer wire)."""
+    from cosim.master.discrete_signals import article
+    from cosim.master.start_values import fmu_variables
+
+    component, variable = split_name(target)
+    fmus = {c.name: c.fmu for c in system.components}
+    if component not in fmus:
+        return  # named by the checks of the system itself
+    v = fmu_variables(fmus[component]).get(variable)
+    if v is not None and v.type != "Real":
+        raise ValueError(f"signal on {target}: it drives {article(v.type)} input, but SignalSource.fmu has a Real "
+                         "output, which an SSP host cannot connect to it; keep the signal in the signals file beside "
+                         "the SSP (--signals-beside), which this tool's simulate reads")
+
+
 def with_signal_sources(system: System, signal_source_fmu) -> System:
-    """The System with every signal replaced by a SignalSource instance named signal_<component>_<input>."""
+    """The System with every signal replaced by a SignalSource instance named signal_<component>_<input>;
+    ValueError for a signal on an input that is not a Real (check_real_target)."""
     components, connections = list(system.components), list(system.connections)
     taken = {c.name for c in components}
+    for target in system.signals:
+        check_real_target(system, target)
     for target, signal in system.signals.items():
         component, variable = split_name(target)
         name = "signal_" + "".join(ch if ch.isalnum() else "_" for ch in f"{component}_{variable}")

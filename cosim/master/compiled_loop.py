@@ -12,8 +12,9 @@ observer is due): signals are evaluated for a chunk's grid points before it (cos
 Python loop's scalar calls give), the observers (the progress bar, the user's) get control between chunks, and a
 signal or the timeout stops the run before the next step (the kernel reads StopFlag.mirror). Recorded Integers
 and Booleans are read with the components' get_integer / get_boolean into float64 rows (exact) as the Recorder
-does. What the compiled loop does not do (Integer/Boolean connections, discard retries, other algorithms,
-components without native calls) is left to the Python loop: `unsupported()` says why.
+does. What the compiled loop does not do (Integer/Boolean connections, signals on Integer/Boolean inputs,
+discard retries, other algorithms, components without native calls) is left to the Python loop: `unsupported()`
+says why.
 """
 from __future__ import annotations
 
@@ -51,10 +52,12 @@ def _kernel():
     return _KERNEL
 
 
-def unsupported(coupling, algorithm, retry) -> str:
-    """'' when the compiled loop can run this system, else why not (one sentence)."""
+def unsupported(coupling, algorithm, retry, signals=None) -> str:
+    """'' when the compiled loop can run this system (with these InputSignals), else why not (one sentence)."""
     if retry is not None:
         return "discard retries need the Python loop"
+    if signals and signals.drives_discrete:
+        return "signals on Integer/Boolean inputs need the Python loop"
     compiled = (GaussSeidel, Jacobi, JacobiExchangeAfterStep)
     if type(algorithm) not in compiled or getattr(algorithm, "order", None) is not None:
         return f"algorithm {type(algorithm).__name__} has no compiled form"
@@ -82,7 +85,7 @@ def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry)
     when `unsupported` finds nothing ('compiled' without numba is refused: it was asked for explicitly)."""
     if mode == "python":
         return None
-    reason = unsupported(coupling, algorithm, retry)
+    reason = unsupported(coupling, algorithm, retry, signals)
     if reason == "numba is not installed" and mode == "compiled":
         raise ValueError("loop = 'compiled' needs numba: pip install numba (or use loop = 'auto' or 'python')")
     return None if reason else CompiledLoop(coupling, algorithm, signals, recorder, every)

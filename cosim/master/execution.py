@@ -241,6 +241,6 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstanc
     for slave, component in zip(slaves, system.components):
         slave.enter_initialization(t0)
         slave.set_start_values(component.start_values)
-    signals.apply(t0, coupling)
+    signals.apply(t0, coupling, initial=True)
     (algorithm or ALGORITHMS["gauss-seidel"]()).initialize(coupling)
     return coupling, signals, names

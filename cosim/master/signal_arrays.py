@@ -74,6 +74,7 @@ def _table(s: Table, t):  # searchsorted(side='right') is bisect_right
         t0, t1, v0, v1 = times[j], times[j + 1], values[j], values[j + 1]
         w0 = (t1 - t[between]) / (t1 - t0)
         out[between] = w0 * v0 + (1 - w0) * v1
+    out[t <= times[0]] = values[0]  # at or before the first time its first row, as the scalar call
     return out
 
 

@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import csv
 import math
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 EPS = 1e-12
+BOOLEAN_CELLS = {"True": 1.0, "False": 0.0, "true": 1.0, "false": 0.0}  # a CSV cell's Boolean, as a number
 
 
 def _reached(t: float, instant: float) -> bool:
@@ -127,20 +128,37 @@ class Table:
 
     @classmethod
     def from_csv(cls, path, column: str | None = None, interpolation: str = "hold") -> "Table":
-        """First column time [s]; `column` (default: the second) the values."""
+        """First column time [s]; `column` (default: the second) the values (`True`/`False` cells: 1.0/0.0)."""
         with Path(path).open(newline="") as f:
             rows = list(csv.reader(f))
         return cls(*_csv_columns(path, rows, column), interpolation)
 
     def __call__(self, t: float) -> float:
-        i = bisect_right(self.times, t + EPS * max(1.0, abs(t))) - 1
-        if i < 0:
+        """The value from t [s] on: a repeated time's last row (its first only at or before the first time, as
+        fmpy's Input.interpolate)."""
+        if t <= self.times[0]:
             return self.values[0]
+        i = bisect_right(self.times, t + EPS * max(1.0, abs(t))) - 1
         if i >= len(self.times) - 1 or self.interpolation == "hold":
             return self.values[i]
         t0, t1, v0, v1 = self.times[i], self.times[i + 1], self.values[i], self.values[i + 1]
         w0 = (t1 - t) / (t1 - t0)  # fmpy's Input.interpolate, operation for operation: the same floats
         return w0 * v0 + (1 - w0) * v1
+
+
+def value_before(signal, t: float) -> float:
+    """The signal's value just before t [s], what fmpy's Input sets at initialization: a table's rows before t
+    (a repeated time's first row; 'hold' the row before it); other signals their value at t."""
+    if not isinstance(signal, Table) or t <= signal.times[0]:
+        return signal(t) if not isinstance(signal, Table) else signal.values[0]
+    i = bisect_left(signal.times, t)
+    if i == len(signal.times):
+        return signal.values[-1]
+    if signal.interpolation == "hold":
+        return signal.values[i - 1]
+    t0, t1, v0, v1 = signal.times[i - 1], signal.times[i], signal.values[i - 1], signal.values[i]
+    w0 = (t1 - t) / (t1 - t0)
+    return w0 * v0 + (1 - w0) * v1
 
 
 def _csv_columns(path, rows: list[list[str]], column: str | None) -> tuple[tuple, tuple]:
@@ -159,15 +177,16 @@ def _csv_columns(path, rows: list[list[str]], column: str | None) -> tuple[tuple
             continue
         if len(row) != len(header):
             raise ValueError(f"{path}: line {line} has {len(row)} fields, the header has {len(header)}")
-        for text in (row[0], row[k]):
+        for j in (0, k):
+            text = row[j]
             try:
                 number = float(text)
             except ValueError:
-                number = math.nan
+                number = BOOLEAN_CELLS.get(text.strip(), math.nan) if j else math.nan
             if not math.isfinite(number):
                 raise ValueError(f"{path}: line {line}: {text!r} is not a finite number")
         times.append(float(row[0]))
-        values.append(float(row[k]))
+        values.append(float(BOOLEAN_CELLS.get(row[k].strip(), row[k])))
         if len(times) > 1 and times[-1] < times[-2]:
             raise ValueError(f"{path}: line {line}: time {row[0]} is before {times[-2]!r}; times must not decrease")
     if not times:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
+from cosim.master.discrete_signals import DISCRETE_TYPES, signal_problem
 from cosim.master.system import System, split_name
 from cosim.platform.did_you_mean import did_you_mean
 
@@ -124,10 +125,13 @@ def check_system(system: System, signals_source: str | None = None) -> System:
         v = lookup(target, f"{origin}signal on")
         if v is None:
             continue
-        if v.causality != "input" or v.type != "Real":
+        if v.causality != "input" or v.type not in ("Real",) + DISCRETE_TYPES:
             article = "an" if v.type[0] in "AEIOU" else "a"
             raise StartValueError(f"{origin}signal on {target}: it is {article} {v.type} {v.causality}; signals "
-                                  "drive Real inputs only")
+                                  "drive Real, Integer, Enumeration and Boolean inputs")
+        problem = signal_problem(system.signals[target], v.type) if v.type != "Real" else None
+        if problem:
+            raise StartValueError(f"{origin}signal on {target}: {problem}")
         if target in connected:
             raise StartValueError(f"{origin}signal on {target}: the input is connected to {connected[target]}; an "
                                   "input takes a connection or a signal, not both")

@@ -2,7 +2,8 @@
 signal of the system file as an instance of SignalSource.fmu connected to the input it drives, so that ecos,
 OMSimulator or FMPy run the same experiment. What SSP cannot say (the variables to record, the step size, the
 algorithm) goes to X.signals.yaml beside it. `--signals-beside` keeps the signals in X.signals.yaml instead (as
-before; needed for CSV tables, which SignalSource.fmu cannot carry)."""
+before; needed for CSV tables and for signals on Integer/Boolean inputs, which SignalSource.fmu, a Real output,
+cannot carry)."""
 from __future__ import annotations
 
 import argparse
@@ -63,9 +64,13 @@ def _with_sources(system, source: str, build: str):
     """The system with each signal as a SignalSource.fmu instance; ValueError names the file, the input and the
     way out for a signal the FMU cannot carry."""
     from cosim.fmus.build import build_signal_source
-    from cosim.fmus.signal_sources import signal_parameters, with_signal_sources
+    from cosim.fmus.signal_sources import check_real_target, signal_parameters, with_signal_sources
 
     for target, signal in system.signals.items():
+        try:
+            check_real_target(system, target)
+        except ValueError as error:
+            raise ValueError(f"{source}: signals: {error}") from None
         try:
             signal_parameters(target, signal)
         except ValueError as error:
