@@ -47,7 +47,8 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
     start_time, stop_time [s]; step_size [s] (the communication step; it must divide the run); output_interval [s]
     (a whole multiple of the step); start_values {name: number or bool} ('k' for a single FMU, else 'ctrl.k');
     input (a CSV file, or a structured array: column `time` [s] first, then one per input; linear between rows for
-    continuous Real inputs, held for discrete ones unless `interpolation` is 'hold' or 'linear'); output (names or
+    continuous Real inputs, held for discrete ones unless `interpolation` is 'hold' or 'linear'; Integer,
+    Enumeration and Boolean inputs always held, whole numbers / 0 and 1); output (names or
     glob patterns to record; default every output of type Real, Integer, Enumeration and Boolean, as fmpy);
     timeout [s] (wall clock). Besides: algorithm ('gauss-seidel', 'jacobi-exchange-after-step' as ecos and
     libcosim, 'jacobi-exchange-before-step' alias 'jacobi'), signals (a signals file), discard_retries (0-20),
