@@ -236,17 +236,10 @@ def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
 @njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
 def _pull(i, n, comps, get_fn, set_fn, out_vr, out_start, out_len, out_vals, fresh, in_vr, in_start, in_len,
           in_vals, w_start, w_len, w_j, w_src, w_slot, w_gain, w_off, err):
-    """Coupling.pull: set component i's connected inputs to gain * source output + offset."""
+    """Coupling.pull: set component i's connected inputs to gain * source output + offset (_gather, then _send)."""
     if w_len[i] == 0:
         return True
-    for w in range(w_start[i], w_start[i] + w_len[i]):
-        src = w_src[w]
-        if not _outputs_of(src, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
-            return False
-        in_vals[in_start[i] + w_j[w]] = w_gain[w] * out_vals[out_start[src] + w_slot[w]] + w_off[w]
-    status = _call_real_access(set_fn[i], comps[i], in_vr.ctypes.data + 4 * in_start[i], in_len[i],
-                               in_vals.ctypes.data + 8 * in_start[i])
-    if status > 1:
-        return _fail(err, SET_FAILED, n, i, status, 0)
-    fresh[i] = 0
-    return True
+    if not _gather(i, n, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, in_start, in_vals, w_start, w_len,
+                   w_j, w_src, w_slot, w_gain, w_off, err):
+        return False
+    return _send(i, n, comps, set_fn, in_vr, in_start, in_len, in_vals, w_len, fresh, err)
