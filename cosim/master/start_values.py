@@ -13,11 +13,10 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from cosim.master.discrete_signals import DISCRETE_TYPES, signal_problem
+from cosim.master.discrete_signals import DISCRETE_TYPES, INT32_MAX, INT32_MIN, signal_problem
 from cosim.master.system import System, split_name
 from cosim.platform.did_you_mean import did_you_mean
 
-INT32_MIN, INT32_MAX = -2 ** 31, 2 ** 31 - 1
 SETTABLE = ("parameter", "input")
 
 
