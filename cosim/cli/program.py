@@ -18,8 +18,8 @@ from cosim.cli.commands.version import version_text
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a command whose reader went away (`| head`)
-INTERRUPTIBLE = ("simulate", "run", "paper", "sweep", "check", "export-ssp", "ssp")  # run FMU code: SIGINT/SIGTERM only set
-# a flag (never an exception inside an FMU), runs stop at a step boundary, exit 130 / 143
+INTERRUPTIBLE = ("simulate", "run", "paper", "sweep", "check", "export-ssp", "ssp")  # run FMU code: SIGINT/SIGTERM
+# only set a flag (never an exception inside an FMU), runs stop at a step boundary, exit 130 / 143
 
 
 def _build(args: argparse.Namespace) -> int:

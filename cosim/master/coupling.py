@@ -135,7 +135,8 @@ class Coupling:
             cut = [w.label for w in self.broken if (w.source, w.output) in loop]
             how = (f"Gauss-Seidel breaks it at {', '.join(cut)} (that input takes the value of the previous "
                    "communication point)" if self.algorithm == "gauss-seidel" else
-                   f"{self.algorithm} does not solve it (every input takes the value of the previous communication point)")
+                   f"{self.algorithm} does not solve it (every input takes the value of the previous communication "
+                   "point)")
             warnings.warn(AlgebraicLoopWarning(
                 f"algebraic loop between communication points through {names}: {how}"), stacklevel=3)
 

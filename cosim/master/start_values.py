@@ -2,8 +2,8 @@
 
 A start value is allowed on a parameter or an unconnected input, of the variable's type: a finite number for a
 Real, a whole number within the 32-bit range for an Integer, true/false (or 1/0) for a Boolean, text for a String,
-inside the declared min/max. Each refusal is one line naming where the value came from, component.variable, the value and what is
-allowed; an unknown name lists the close candidates.
+inside the declared min/max. Each refusal is one line naming where the value came from, component.variable,
+the value and what is allowed; an unknown name lists the close candidates.
 """
 from __future__ import annotations
 

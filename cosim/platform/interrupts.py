@@ -244,5 +244,6 @@ def _installed_by_cli() -> bool:
     return signal.getsignal(signal.SIGTERM) is _handler
 
 
-__all__ = ["BLOCKED_IN_CHILDREN", "EXIT_CODES", "HARD_STOP_WINDOW", "Interrupted", "StopFlag", "children_start_deaf", "forget", "hold_signals", "ignore_interrupts_in_worker", "release_signals",
-           "on_hard_stop", "received", "remove_on_hard_stop", "run_flag", "stop_on_signals"]
+__all__ = ["BLOCKED_IN_CHILDREN", "EXIT_CODES", "HARD_STOP_WINDOW", "Interrupted", "StopFlag", "children_start_deaf",
+           "forget", "hold_signals", "ignore_interrupts_in_worker", "release_signals", "on_hard_stop", "received",
+           "remove_on_hard_stop", "run_flag", "stop_on_signals"]

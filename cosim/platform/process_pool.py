@@ -2,8 +2,9 @@
 
 Workers are spawned (never forked: FMU binaries and threads do not survive a fork) with SIGINT and SIGTERM
 blocked until their initializer has set their handlers (a terminal Ctrl-C reaches the whole process group, the
-workers too), ignore SIGINT (the parent decides) and stop their run at the next step boundary on SIGTERM (cosim.platform.interrupts). A signal received by
-the parent stops the workers and raises Interrupted; the first job that raises stops the rest."""
+workers too), ignore SIGINT (the parent decides) and stop their run at the next step boundary on SIGTERM
+(cosim.platform.interrupts). A signal received by the parent stops the workers and raises Interrupted; the first
+job that raises stops the rest."""
 from __future__ import annotations
 
 import multiprocessing

@@ -270,8 +270,9 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
     `workers` = the workers to wait for), else to a LocalCluster on 127.0.0.1 with `workers` (default: the cores)
     single-threaded worker processes, logging nothing below CRITICAL: every run's error is in its row and a
     cluster that cannot run the sweep is one line, while a cluster closed with runs in flight (Ctrl-C) has its
-    workers log a traceback each for heartbeats the closing scheduler no longer answers. Without `dashboard` no HTTP route is served: the scheduler and workers cannot
-    run without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no routes."""
+    workers log a traceback each for heartbeats the closing scheduler no longer answers. Without `dashboard` no
+    HTTP route is served: the scheduler and workers cannot run without an HTTP server, so theirs listen on
+    127.0.0.1, on a free port, with no routes."""
     import dask
     from distributed import Client, LocalCluster
 
