@@ -60,8 +60,9 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
     allowed, before any step; a failed run raises PartialResultError with the rows so far (`.result`)."""
     from cosim.cli.commands import simulate as command
 
-    _check_numbers(start_time=start_time, stop_time=stop_time, step_size=step_size, output_interval=output_interval,
-                   timeout=timeout)
+    start_time, stop_time, step_size, output_interval, timeout = _check_numbers(
+        start_time=start_time, stop_time=stop_time, step_size=step_size, output_interval=output_interval,
+        timeout=timeout).values()
     if interpolation not in INTERPOLATIONS:
         raise ConfigurationError(f"interpolation = {interpolation!r} is not allowed; choose one of "
                                  f"{list(INTERPOLATIONS)}")
@@ -167,15 +168,19 @@ def _settings(config: SimulationConfig, discard_retries, timeout, progress) -> S
     return config
 
 
-def _check_numbers(**values) -> None:
+def _check_numbers(**values) -> dict:
+    """The keywords' values, numpy scalars as Python numbers; ConfigurationError for one that is no finite number
+    (or not > 0 where it must be)."""
     for name, value in values.items():
         if value is None:
             continue
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
                 or not math.isfinite(value):
             raise ConfigurationError(f"{name} = {value!r} is not allowed; it must be a finite number")
         if name in ("step_size", "output_interval", "timeout") and not value > 0:
             raise ConfigurationError(f"{name} = {value!r} is not allowed; it must be > 0")
+        values[name] = value.item() if isinstance(value, np.generic) else value
+    return values
 
 
 def _start_value_items(start_values) -> list[str]:
@@ -184,7 +189,7 @@ def _start_value_items(start_values) -> list[str]:
         return []
     if not isinstance(start_values, Mapping):
         raise ConfigurationError(f"start_values = {_short(start_values)} is not allowed; give a dict "
-                                 "{name: number or bool}")
+                                 "{name: number, bool or text}")
     items = []
     for name, value in start_values.items():
         if not isinstance(name, str) or not name.strip():
@@ -198,9 +203,11 @@ def _start_value_items(start_values) -> list[str]:
             text = str(value)
         elif isinstance(value, float) and math.isfinite(value):
             text = repr(value)
+        elif isinstance(value, str):
+            text = value  # a String's text or an Enumeration's item name; a number variable refuses it by name
         else:
-            raise ConfigurationError(f"start_values[{name!r}] = {_short(value)} is not allowed; give a finite number "
-                                     "or True/False")
+            raise ConfigurationError(f"start_values[{name!r}] = {_short(value)} is not allowed; give a finite number, "
+                                     "True/False, or text (a String, an Enumeration's item name)")
         items.append(f"{name}={text}")
     return items
 

@@ -8,8 +8,9 @@ import fnmatch
 from pathlib import Path
 from typing import Sequence
 
-from cosim.master.discrete_signals import DISCRETE_TYPES, allowed_values, article, fits
-from cosim.master.signals import BOOLEAN_CELLS, Table
+from cosim.master.discrete_signals import DISCRETE_TYPES, allowed_values, fits
+from cosim.platform.wording import article
+from cosim.master.signals import Table, cell_number
 from cosim.master.system import System
 
 INTERPOLATIONS = ("auto", "hold", "linear")
@@ -109,13 +110,11 @@ def _width(path, line: int, row: list, width: int) -> bool:
 
 
 def _float(path, line: int, column: int, cell: str) -> float:
-    """The number in a cell; `True`/`False` (as result CSVs write Booleans) are 1.0/0.0."""
-    if cell.strip() in BOOLEAN_CELLS:
-        return BOOLEAN_CELLS[cell.strip()]
-    try:
-        value = float(cell)
-    except ValueError:
-        raise ValueError(f"--input {path}: line {line}, column {column + 1}: {cell!r} is not a number") from None
+    """The number in a cell (cosim.master.signals.cell_number); `True`/`False` (as result CSVs write Booleans, any
+    case) are 1.0/0.0."""
+    value = cell_number(cell)
+    if value != value and cell.strip().lower() != "nan":
+        raise ValueError(f"--input {path}: line {line}, column {column + 1}: {cell!r} is not a number")
     if value != value or value in (float("inf"), float("-inf")):
         raise ValueError(f"--input {path}: line {line}, column {column + 1}: {cell!r} is not a finite number")
     return value
@@ -125,7 +124,8 @@ def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
     """Recorded names from names or glob patterns (`plant.*`, `*.tau`), over every numeric variable (Real,
     Integer, Enumeration, Boolean) of every component, in the FMUs' order, each name once; patterns never match a
     variable named `time` (as fmpy: the result's time column is the simulation time; name it in full to record
-    it). A pattern that matches nothing is refused (a plain name is kept as it is, for the FMU checks to name).
+    it). A variable's exact name is itself even with glob characters in it (`x[1]`). A pattern that matches nothing
+    is refused (a plain name is kept as it is, for the FMU checks to name).
     Empty patterns: empty (default)."""
     from cosim.master.fmi.files import open_fmu
 
@@ -140,7 +140,9 @@ def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
     for pattern in patterns:
         qualified = pattern if len(system.components) > 1 or pattern.startswith(system.components[0].name + ".") \
             else f"{system.components[0].name}.{pattern}"
-        if not any(ch in qualified for ch in "*?["):  # a plain name: checked with the FMUs (cosim.master.start_values)
+        if not any(ch in qualified for ch in "*?[") or qualified in available:
+            # a plain name, or a variable's exact name that has glob characters (`x[1]`): checked with the FMUs
+            # (cosim.master.start_values)
             chosen += [qualified] if qualified not in chosen else []
             continue
         matches = [name for name in available if fnmatch.fnmatchcase(name, qualified)]

@@ -5,33 +5,21 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Sequence
 
-from cosim.master.start_values import StartValueError, check_system
+from cosim.master.start_values import OptionText, StartValueError, check_system
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.system import System
 
-BOOLEANS = {"true": True, "false": False}
-
-
 def parse_sets(items: Sequence[str]) -> dict[str, dict]:
-    """['comp.var=value', ...] -> {comp: {var: int, float, bool or text}}; ValueError names a malformed item. Text
-    that is no number stays text: the variable's type decides (cosim.master.start_values.coerce_start_value)."""
+    """['comp.var=text', ...] -> {comp: {var: OptionText}}; ValueError names a malformed item. The text is read by
+    the variable's type when the values are checked (cosim.master.start_values.read_option_text): a String keeps
+    `3` as text, a Real reads it as a number, an Enumeration also takes an item name."""
     values: dict[str, dict] = {}
     for item in items:
         target, equals, text = item.partition("=")
         component, dot, variable = target.partition(".")
         if not (equals and dot and component and variable):
             raise ValueError(f"--set {item!r}: expected component.variable=number")
-        text = text.strip()
-        if text.lower() in BOOLEANS:
-            number = BOOLEANS[text.lower()]
-        else:
-            try:
-                if "_" in text:  # Python reads 1_0 as 10; nobody means that on a command line
-                    raise ValueError(text)
-                number = int(text) if text.lstrip("+-").isdigit() else float(text)
-            except ValueError:
-                number = text  # a String's text or an Enumeration's item name; a number type refuses it, by name
-        values.setdefault(component, {})[variable] = number
+        values.setdefault(component, {})[variable] = OptionText(text)
     return values
 
 

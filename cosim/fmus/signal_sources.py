@@ -36,7 +36,7 @@ def signal_parameters(target: str, signal) -> dict:
 def check_real_target(system: System, target: str) -> None:
     """ValueError (naming the input and the way out) when `target` is not a Real input: SignalSource.fmu's output
     `y` is a Real, and FMI connects only variables of one type (an SSP host refuses a Real -> Integer wire)."""
-    from cosim.master.discrete_signals import article
+    from cosim.platform.wording import article
     from cosim.master.start_values import fmu_variables
 
     component, variable = split_name(target)

@@ -71,9 +71,9 @@ def plot_result(result: np.ndarray, units=None, path=None, variables: Sequence[s
     t = result["time"]
     for ax, (unit, columns) in zip(axes, groups.items()):
         for name in columns:
-            ax.plot(t, np.asarray(result[name], dtype=np.float64), label=name,
+            ax.plot(t, np.asarray(result[name], dtype=np.float64), label=literal_text(name),
                     drawstyle="steps-post" if name in steps else "default")
-        ax.set_ylabel(f"[{unit}]" if unit else "(no unit)")
+        ax.set_ylabel(literal_text(f"[{unit}]") if unit else "(no unit)")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     axes[-1].set_xlabel("time [s]")
@@ -134,3 +134,10 @@ def file_units(names: Sequence[str], source) -> tuple[dict, list]:
         system, _, _, _ = open_source(source, fmu_dir)
         fmus = {c.name: c.fmu for c in system.components}
         return units_of(fmus, names), discrete_names(fmus, names)
+
+
+def literal_text(text: str) -> str:
+    """`text` as matplotlib shows it literally: `$` escaped (no mathtext from a variable's name or unit), and a
+    leading `_` kept in legends (matplotlib hides labels that start with `_`)."""
+    text = text.replace("$", r"\$")
+    return "\u200b" + text if text.startswith("_") else text

@@ -19,6 +19,7 @@ from cosim.master.dependencies import Wire, component_groups, settle_pulls, vari
 from cosim.errors import ConfigurationError, SimulationError
 from cosim.master.fmu_interface import FmuInstance
 from cosim.master.system import System, split_name
+from cosim.platform.wording import article
 
 DISCRETE = {"Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}  # FMI type -> accessor kind
 # FMI type -> the dtype of its recorded column (fmpy's: Enumerations are Integers, Booleans numpy bools)
@@ -69,11 +70,10 @@ class Coupling:
             elif out.type in DISCRETE and DISCRETE.get(inp.type) == DISCRETE[out.type]:
                 if (c.gain, c.offset) != (1.0, 0.0):
                     raise ConfigurationError(f"connection {c.source} -> {c.target}: gain = {c.gain!r}, offset = "
-                                             f"{c.offset!r}; a {out.type} connection allows only gain 1, offset 0")
+                                             f"{c.offset!r}; {article(out.type)} connection allows only gain 1, offset 0")
                 discrete[index[tc]].append((index[sc], source.discretes_out([sv]), target.discretes_in([tv])))
             else:
-                article = "an" if out.type[0] in "AEIOU" else "a"
-                raise ConfigurationError(f"connection {c.source} -> {c.target}: {article} {out.type} output can only "
+                raise ConfigurationError(f"connection {c.source} -> {c.target}: {article(out.type)} output can only "
                                          f"feed an input of the same type, not {inp.type}")
             self.wires.append(Wire(index[sc], sv, index[tc], tv, f"{c.source} -> {c.target}"))
         self.record_slots = []  # per recorded column: (component, slot in its published Reals) or (None, position)
@@ -89,7 +89,7 @@ class Coupling:
             slave = slaves[index[component]]
             kind = slave.variable(variable).type
             if kind not in RECORD_DTYPES:
-                raise ConfigurationError(f"recorded variable {qualified} is a {kind}; only numbers are recorded")
+                raise ConfigurationError(f"recorded variable {qualified} is {article(kind)}; only numbers are recorded")
             self.record_types.append(RECORD_DTYPES[kind])
             if kind in DISCRETE:
                 grouped.setdefault((index[component], DISCRETE[kind]), []).append(variable)

@@ -11,14 +11,10 @@ from __future__ import annotations
 import math
 
 from cosim.master.signals import Constant, FromCallable, Step, Table
+from cosim.platform.wording import article
 
 INT32_MIN, INT32_MAX = -2 ** 31, 2 ** 31 - 1
 DISCRETE_TYPES = ("Integer", "Enumeration", "Boolean")
-
-
-def article(kind: str) -> str:
-    """'an Integer', 'an Enumeration', 'a Boolean'."""
-    return f"{'an' if kind[0] in 'AEIOU' else 'a'} {kind}"
 
 
 def allowed_values(kind: str) -> str:

@@ -13,7 +13,22 @@ from pathlib import Path
 from typing import Callable
 
 EPS = 1e-12
-BOOLEAN_CELLS = {"True": 1.0, "False": 0.0, "true": 1.0, "false": 0.0}  # a CSV cell's Boolean, as a number
+BOOLEAN_CELLS = {"true": 1.0, "false": 0.0}  # a CSV cell's Boolean (any case: True, FALSE), as a number
+
+
+def cell_number(text: str, boolean: bool = True) -> float:
+    """The number in a CSV cell: ASCII decimal or float text (no `_`, no other scripts' digits, which Python's
+    float() would take), or with `boolean` a true/false word in any case as 1.0/0.0; NaN when it is neither (the
+    callers name the cell)."""
+    word = text.strip()
+    if boolean and word.lower() in BOOLEAN_CELLS:
+        return BOOLEAN_CELLS[word.lower()]
+    if not word.isascii() or "_" in word:
+        return math.nan
+    try:
+        return float(word)
+    except ValueError:
+        return math.nan
 
 
 def _reached(t: float, instant: float) -> bool:
@@ -177,16 +192,12 @@ def _csv_columns(path, rows: list[list[str]], column: str | None) -> tuple[tuple
             continue
         if len(row) != len(header):
             raise ValueError(f"{path}: line {line} has {len(row)} fields, the header has {len(header)}")
-        for j in (0, k):
-            text = row[j]
-            try:
-                number = float(text)
-            except ValueError:
-                number = BOOLEAN_CELLS.get(text.strip(), math.nan) if j else math.nan
+        time, value = cell_number(row[0], boolean=False), cell_number(row[k])
+        for text, number in ((row[0], time), (row[k], value)):
             if not math.isfinite(number):
                 raise ValueError(f"{path}: line {line}: {text!r} is not a finite number")
-        times.append(float(row[0]))
-        values.append(float(BOOLEAN_CELLS.get(row[k].strip(), row[k])))
+        times.append(time)
+        values.append(value)
         if len(times) > 1 and times[-1] < times[-2]:
             raise ValueError(f"{path}: line {line}: time {row[0]} is before {times[-2]!r}; times must not decrease")
     if not times:

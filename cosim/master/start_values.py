@@ -16,6 +16,7 @@ from fmpy import read_model_description
 from cosim.master.discrete_signals import DISCRETE_TYPES, INT32_MAX, INT32_MIN, signal_problem
 from cosim.master.system import System, split_name
 from cosim.platform.did_you_mean import did_you_mean
+from cosim.platform.wording import article
 
 SETTABLE = ("parameter", "input")
 
@@ -64,6 +65,33 @@ def enumeration_item(name: str, v, text: str) -> int:
     return items[text]
 
 
+class OptionText(str):
+    """A start value typed on a command line (`--set VAR=TEXT`): the variable's type decides how it is read."""
+
+
+BOOLEAN_WORDS = {"true": True, "false": False, "1": True, "0": False}
+NEEDS = {"Real": "a finite number", "Integer": "a whole number", "Enumeration": "a whole number or an item name",
+         "Boolean": "true or false"}  # what a start value of each type must be, for the messages
+
+
+def read_option_text(name: str, v, text: str):
+    """`text` as a value of variable `v`'s type: a String takes it as it is; a Boolean true/false/1/0 (any case);
+    numbers in ASCII digits only (no `_`, as Python would allow); an Enumeration also an item name."""
+    if v.type == "String":
+        return str(text)
+    word = text.strip()
+    if v.type == "Boolean" and word.lower() in BOOLEAN_WORDS:
+        return BOOLEAN_WORDS[word.lower()]
+    if word.isascii() and "_" not in word:
+        try:
+            return int(word) if word.lstrip("+-").isdigit() else float(word)
+        except ValueError:
+            pass
+    if v.type == "Enumeration":
+        return enumeration_item(name, v, word)
+    raise StartValueError(f"{name} = {word!r} is not allowed; it is {article(v.type)} and needs {NEEDS[v.type]}")
+
+
 def coerce_start_value(component: str, v, value):
     """`value` as the Python type of variable `v` (float, int, bool or str; an Enumeration also by item name), or
     StartValueError saying why not."""
@@ -72,8 +100,10 @@ def coerce_start_value(component: str, v, value):
         what = "a constant" if v.variability == "constant" else f"an {v.causality}" if v.causality[0] in "aeiou" \
             else f"a {v.causality}"
         raise StartValueError(f"{name} is {what}; only parameters and inputs take start values (found {value!r})")
+    if isinstance(value, OptionText):
+        value = read_option_text(name, v, value)
     if isinstance(value, str) and v.type in ("Real", "Integer", "Boolean"):
-        raise StartValueError(f"{name} = {value!r} is not a number (or true/false); it is a {v.type}")
+        raise StartValueError(f"{name} = {value!r} is not allowed; it is {article(v.type)} and needs {NEEDS[v.type]}")
     if isinstance(value, str) and v.type == "Enumeration":
         value = enumeration_item(name, v, value)
     if v.type == "Real":
@@ -97,8 +127,8 @@ def coerce_start_value(component: str, v, value):
             raise StartValueError(f"{name} = {value!r} is not allowed; it is a String and needs text")
         return value
     else:
-        raise StartValueError(f"{name} is a {v.type}; only Real, Integer, Boolean and String variables can be set "
-                              "here")
+        raise StartValueError(f"{name} is {article(v.type)}; only Real, Integer, Enumeration, Boolean and String "
+                              "variables can be set here")
     low, high = _bounds(v)
     if v.type != "Boolean" and ((low is not None and value < low) or (high is not None and value > high)):
         allowed = f"{low:g} .. {high:g}" if low is not None and high is not None else \

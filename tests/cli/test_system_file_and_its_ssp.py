@@ -151,3 +151,26 @@ def test_the_ssp_of_a_system_file_records_what_the_system_file_records(project, 
     header = (tmp_path / "ssp.csv").read_text().splitlines()[0]
     assert "signal_ctrl_q_des" not in header and ("plant.qd_meas" in header) == (record == ""), header
     assert (tmp_path / "ssp.csv").read_bytes() == (tmp_path / "file.csv").read_bytes()
+
+
+@pytest.mark.parametrize("algorithm,file_row,ssp_row", [
+    # y = 2 u, u a step 0 -> 1 at t = 0.25 s, step 0.125 s: the row at t = 0.25 s
+    ("gauss-seidel", 0.0, 2.0),  # the master's signal holds f(t_n) over the step; SignalSource steps first: f(t_n+1)
+    ("jacobi-exchange-after-step", 2.0, 2.0),
+    ("jacobi-exchange-before-step", 0.0, 0.0),
+])
+def test_a_signal_on_a_feedthrough_input_in_the_ssp_is_one_step_early_only_under_gauss_seidel(
+        gain_fmu, tmp_path, algorithm, file_row, ssp_row):
+    """docs/system-file.md: the one exception to "the SSP gives the system file's result"."""
+    path = tmp_path / "gain.yaml"
+    path.write_text(f"components:\n  g: {{fmu: {gain_fmu.path}, start: {{k: 2.0}}}}\n"
+                    "signals:\n  g.u: {kind: step, time: 0.25, after: 1.0}\n"
+                    "experiment: {stop_time: 0.5, step: 0.125}\nrecord: [g.y]\n")
+    assert cli("ssp", path, "--out", tmp_path / "gain.ssp").returncode == 0
+    rows = {}
+    for source in (path, tmp_path / "gain.ssp"):
+        run = cli("simulate", source, "--algorithm", algorithm, "--out", tmp_path / "r.csv", "--quiet")
+        assert run.returncode == 0, run.stderr
+        rows[source.suffix] = [line.split(",") for line in (tmp_path / "r.csv").read_text().splitlines()[1:]]
+    for suffix, expected in ((".yaml", file_row), (".ssp", ssp_row)):
+        assert [float(v) for t, v in rows[suffix]] == [0.0, 0.0, expected, 2.0, 2.0], (suffix, rows[suffix])

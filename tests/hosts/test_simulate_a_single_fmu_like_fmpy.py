@@ -121,7 +121,8 @@ def test_step_and_stop_time_come_from_the_default_experiment(controller_fmu, pla
 
 @pytest.mark.parametrize("args,message", [
     (["--set", "mass=1"], "has no variable 'mass'"),
-    (["--set", "k=abc"], "--set PHDController.k=abc: PHDController.k = 'abc' is not a number"),
+    (["--set", "k=abc"], "--set PHDController.k=abc: PHDController.k = 'abc' is not allowed; it is a Real and "
+                        "needs a finite number"),
     (["--set", "k"], "--set 'k': expected component.variable=number"),
     (["--start-values", "k"], "expected pairs NAME VALUE"),
     (["--record", "nothing*"], "--record 'nothing*' matches no variable"),

@@ -44,5 +44,5 @@ def test_set_text_goes_to_a_string_and_is_refused_by_a_number_by_name():
     label = ModelVariable(name="label", valueReference=2, type="String", causality="parameter", variability="fixed")
     k = ModelVariable(name="k", valueReference=3, type="Real", causality="parameter", variability="fixed")
     assert coerce_start_value("c", label, sets["label"]) == "x<y&z"
-    with pytest.raises(StartValueError, match=r"^c\.k = 'abc' is not a number \(or true/false\); it is a Real$"):
+    with pytest.raises(StartValueError, match=r"^c\.k = 'abc' is not allowed; it is a Real and needs a finite number$"):
         coerce_start_value("c", k, sets["k"])

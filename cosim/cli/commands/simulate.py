@@ -30,7 +30,7 @@ def register(sub) -> None:
                    "jacobi-exchange-before-step) this master's earlier Jacobi")
     p.add_argument("--set", action="append", default=[], metavar="[COMP.]VAR=VALUE",
                    help="override a start value (repeatable); a single FMU's component name may be left out")
-    p.add_argument("--start-values", nargs="+", default=[], metavar="NAME VALUE",
+    p.add_argument("--start-values", nargs="+", action="extend", default=[], metavar="NAME VALUE",
                    help="fmpy's spelling of --set: pairs NAME VALUE ...")
     p.add_argument("--signals", help="signals file (default for an SSP: X.signals.yaml beside it, if any)")
     p.add_argument("--input", "--input-file", dest="input", metavar="CSV",
@@ -38,9 +38,9 @@ def register(sub) -> None:
     p.add_argument("--interpolation", choices=["auto", "hold", "linear"], default="auto",
                    help="of --input between rows: auto = linear for continuous Real inputs, hold for discrete "
                    "ones (fmpy's rule; default)")
-    p.add_argument("--record", "--output-variables", dest="record", nargs="+", default=[], metavar="VAR",
-                   help="variables to record, glob patterns allowed ('plant.*'); default: every output (Real, "
-                   "Integer, Enumeration, Boolean), as fmpy")
+    p.add_argument("--record", "--output-variables", dest="record", nargs="+", action="extend", default=[],
+                   metavar="VAR", help="variables to record, glob patterns allowed ('plant.*'; repeatable, the lists "
+                   "add up); default: every output (Real, Integer, Enumeration, Boolean), as fmpy")
     p.add_argument("--output-interval", type=finite(positive=True), metavar="S",
                    help="record every S seconds, a whole multiple of the step (default: every step)")
     p.add_argument("--out", "--output-file", dest="out", default="results.csv",

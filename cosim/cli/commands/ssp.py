@@ -28,6 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from cosim.formats.ssp import write_ssp
     from cosim.formats.system_file import read_system_file
     from cosim.master.dry_run import dry_initialize
+    from cosim.master.start_values import check_system
     from cosim.platform.tool_files import temporary_folder
 
     out = Path(args.out)
@@ -37,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
         system, experiment = read_system_file(args.system)
         try:
             check_names(system)
+            system = check_system(system)  # start values typed (an Enumeration's item name is its number)
         except ValueError as error:
             raise ValueError(f"{args.system}: {error}") from None
         rest = {k: getattr(experiment, k) for k in ("step", "algorithm", "output_interval")

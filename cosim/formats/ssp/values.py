@@ -15,6 +15,7 @@ import math
 from cosim.master.start_values import StartValueError, coerce_start_value
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.formats.ssp.namespaces import NS
+from cosim.platform.wording import article
 
 XS_BOOLEAN = {"true": True, "1": True, "false": False, "0": False}
 KINDS = ("Real", "Integer", "Boolean", "Enumeration", "String", "Binary")
@@ -24,10 +25,6 @@ FITS = {"Real": ("Real",), "Integer": ("Integer", "Enumeration", "Real"), "Boole
 
 class SspError(ValueError):
     """The SSP archive cannot be used; the message names the file and what is wrong."""
-
-
-def _article(word: str) -> str:
-    return "an" if word[0] in "AEIOU" else "a"
 
 
 def _at(where: str, element) -> str:
@@ -100,8 +97,8 @@ def add_parameters(values: dict, parameter_set, prefix: str, variables: dict, co
                                 f"{name!r}" + did_you_mean(name, variables))
         v = variables[name]
         if v.type not in FITS[kind]:
-            raise SspError(f"{_at(where, p)}: parameter {raw!r}: {_article(kind)} {kind} value ({text}) cannot set "
-                                f"{component}.{name}, which is {_article(v.type)} {v.type}")
+            raise SspError(f"{_at(where, p)}: parameter {raw!r}: {article(kind)} value ({text}) cannot set "
+                                f"{component}.{name}, which is {article(v.type)}")
         if kind == "Enumeration":
             value = _enumeration_item(v, value, raw, _at(where, p))
         try:

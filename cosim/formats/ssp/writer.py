@@ -16,6 +16,7 @@ from fmpy import read_model_description
 
 from cosim.platform.tool_files import output_file
 from cosim.master.system import System, split_name
+from cosim.master.start_values import coerce_start_value
 from cosim.formats.ssp.namespaces import FMU_ANNOTATION, PHD, SSC, SSD, SSV
 
 for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("phd", PHD)):
@@ -126,6 +127,7 @@ def _parameter_set(name: str, values: dict, variables: dict) -> Element:
         if variable not in variables:
             raise ValueError(f"component {name}: start value for unknown variable {variable!r}")
         v = variables[variable]
+        value = coerce_start_value(name, v, value)  # its type's value: an Enumeration item name becomes its number
         attributes = {"value": _value_text(name, v, value)}
         if v.type == "Enumeration":
             attributes["name"] = v.declaredType.name

@@ -22,6 +22,7 @@ from cosim.platform.fmpy_fast_load import FMU2SlaveFastLoad
 from cosim.platform.fmpy_logging import forget_log, logging_callbacks
 from cosim.platform.pythonfmu_exit import release_at_exit
 from cosim.platform.pythonfmu_guards import ABANDONED, drop_repeated_path, guards_itself, is_pythonfmu
+from cosim.platform.wording import article
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 NATIVE_NAMES = {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal", "do_step": "fmi2DoStep",
@@ -135,7 +136,7 @@ class FmuSlave(FmuInstance):
             elif v.type == "String":
                 self._call(f"fmi2SetString({name})", self.fmu.setString, [v.valueReference], [str(value)])
             else:
-                raise ConfigurationError(f"{self.name}.{name} is a {v.type}; only numbers and text can be set")
+                raise ConfigurationError(f"{self.name}.{name} is {article(v.type)}; only numbers and text can be set")
 
     def enter_initialization(self, start_time: float) -> None:
         self.time = start_time

@@ -9,6 +9,7 @@ from cosim.master.discrete_signals import DISCRETE_TYPES, discrete_value, signal
 from cosim.master.fmu_interface import FmuInstance
 from cosim.master.signals import value_before
 from cosim.master.system import split_name
+from cosim.platform.wording import article
 
 
 class InputSignals:
@@ -23,7 +24,7 @@ class InputSignals:
                 raise ConfigurationError(f"input {target} has both a connection and a signal")
             v = by_name[component].variable(variable, "input")
             if v.type not in ("Real",) + DISCRETE_TYPES:
-                raise ConfigurationError(f"signal on {target}: it is a {v.type} input; signals drive Real, Integer, "
+                raise ConfigurationError(f"signal on {target}: it is {article(v.type)} input; signals drive Real, Integer, "
                                          "Enumeration and Boolean inputs")
             kind = v.type if v.type in ("Real", "Boolean") else "Integer"
             problem = signal_problem(signal, v.type) if kind != "Real" else None

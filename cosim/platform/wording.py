@@ -1,0 +1,9 @@
+"""Words for one-line messages."""
+
+
+def article(noun: str) -> str:
+    """The noun with its indefinite article: 'an Integer', 'an Enumeration', 'a Boolean', 'a Real'."""
+    return f"{'an' if noun[:1] in 'AEIOUaeiou' else 'a'} {noun}"
+
+
+__all__ = ["article"]
