@@ -70,15 +70,6 @@ def _typed(parameter, where: str) -> tuple[str, str, object]:
                    "Enumeration value")
 
 
-def _enumeration_item(v, text: str, raw: str, where: str) -> int:
-    """The value of the item named `text` of Enumeration variable `v`."""
-    items = {item.name: int(item.value) for item in getattr(v.declaredType, "items", None) or ()}
-    if text not in items:
-        raise SspError(f"{where}: parameter {raw!r}: Enumeration value {text!r} is no item of "
-                       f"{getattr(v.declaredType, 'name', '?')}; allowed: {sorted(items)}" + did_you_mean(text, items))
-    return items[text]
-
-
 def add_parameters(values: dict, parameter_set, prefix: str, variables: dict, component: str, where: str,
                    origins: dict | None = None) -> None:
     """Put the parameter set's values into `values` (variable -> value), each checked against the FMU's
@@ -99,9 +90,7 @@ def add_parameters(values: dict, parameter_set, prefix: str, variables: dict, co
         if v.type not in FITS[kind]:
             raise SspError(f"{_at(where, p)}: parameter {raw!r}: {article(kind)} value ({text}) cannot set "
                                 f"{component}.{name}, which is {article(v.type)}")
-        if kind == "Enumeration":
-            value = _enumeration_item(v, value, raw, _at(where, p))
-        try:
+        try:  # an Enumeration's item name is read by coerce_start_value, as for --set mode=Auto
             values[name] = coerce_start_value(component, v, value)
         except StartValueError as error:
             raise SspError(f"{_at(where, p)}: {error}") from None
