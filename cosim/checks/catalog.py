@@ -21,6 +21,17 @@ PREDICTED = {
              "damped_frequency": "eq. (10) for PHD, eq. (11) for PD"},
     "hysteresis": {"dissipated_energy_J": "eq. (3)'s loop area 2 k beta a^2 plus nu's 4 nu a"},
 }
+# the values each metric can take (its definition bounds it): a bound that covers all of them cannot fail, one that
+# leaves none cannot pass (cosim.checks.vacuous); metrics not listed take any real value
+INF = float("inf")
+METRIC_RANGE = {
+    "peak_time_s": (0.0, INF), "settling_time_s": (0.0, INF), "damped_frequency": (0.0, INF),
+    "final_error": (0.0, INF), "max_torque": (0.0, INF), "energy_J": (0.0, INF),          # abs() in each
+    "lowest_bandwidth_hz": (0.0, INF), "largest_delay_s": (0.0, INF),
+    "max_relative_error": (0.0, INF), "median_relative_error": (0.0, INF), "max_magnitude_error_pct": (0.0, INF),
+    "max_phase_error_deg": (0.0, 180.0),                                                  # abs(angle) in degrees
+    "median_coherence": (0.0, 1.0), "min_coherence": (0.0, 1.0),
+}
 FREQUENCY_RUNS = ("position_input", "position_input_ideal", "torque_input", "torque_input_hardware")
 # kinds whose runs can be exported as SSP and run in ecos and libcosim
 HOST_KINDS = ("step", "system")

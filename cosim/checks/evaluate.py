@@ -108,11 +108,16 @@ class _Evaluator:
             difference = _trace_difference(reference[0].trace, record.trace)
             return self.verdict(e, record.run, host, difference, f"{AGREE} < {p['tol']:g}",
                                 difference < p["tol"])
-        if value is None:
-            return self.verdict(e, record.run, host, None, "a value", False, "the run gave no value")
-        if e.rule == "bounds":
-            low = self.resolve(p.get("min", -math.inf), e, record, host)
-            high = self.resolve(p.get("max", math.inf), e, record, host)
+        if not _finite(value):
+            return self.verdict(e, record.run, host, None, "a value", False,
+                                "the run gave no value" + ("" if value is None else f" ({value})"))
+        itself = [b for b in ("min", "max", "near") if p.get(b) == {"run": record.run}]
+        if itself and len(itself) == len([b for b in ("min", "max", "near") if b in p]):
+            return self.verdict(e, record.run, host, value, f"run {record.run}", None,
+                                "compares the run with itself, which cannot fail: not checked")
+        if e.rule == "bounds":  # a side that is this run itself bounds nothing: left open
+            low = self.resolve(-math.inf if "min" in itself else p.get("min", -math.inf), e, record, host)
+            high = self.resolve(math.inf if "max" in itself else p.get("max", math.inf), e, record, host)
             bound = f"[{_g(low)}, {_g(high)}]"
             if low is None or high is None:
                 return self.verdict(e, record.run, host, value, bound, False, "the bound has no value")
@@ -136,7 +141,7 @@ class _Evaluator:
             label = _group_label(e, records)
             values = [r.metrics.get(e.metric) for r in records]
             p = e.params
-            if any(v is None for v in values):
+            if not all(map(_finite, values)):  # a NaN would drop out of max() and min() unseen
                 out.append(self.verdict(e, label, host, None, "values for every run", False,
                                         "a run gave no value"))
                 continue
@@ -171,6 +176,10 @@ class _Evaluator:
                     out.append(self.verdict(e, name, host, worst, f"every step {p['direction'][:-3]}es (> 0)",
                                             len(steps) > 0 and worst > 0, f"along {p['along']}: {along}"))
         return out
+
+
+def _finite(value) -> bool:
+    return value is not None and math.isfinite(value)
 
 
 def _group_label(e: Expectation, records) -> str:

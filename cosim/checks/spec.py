@@ -28,6 +28,7 @@ from pydantic import Field, PlainValidator, TypeAdapter, model_validator
 
 from cosim.errors import ScenarioError
 from cosim.checks.catalog import HOST_KINDS, METRICS, PREDICTED, runs_of
+from cosim.checks.vacuous import problem
 from cosim.formats.schema_errors import HOUSE, Wording, validated
 from cosim.formats.schema_types import Flag, Number, Schema, Text, finite, one_of, refused, wrong
 from cosim.platform.did_you_mean import did_you_mean
@@ -254,8 +255,17 @@ class _Reader:
                            "spread_ratio or monotonic")
         if metric is None and any(rule not in ("stable", "hosts_agree") for rule, _ in rules):
             self.fail(f"{key}.metric", f"is missing; the metrics of a {self.kind} scenario are {sorted(metrics)}")
+        selected = [r for r in self.runs if _selects(where, r.fields)]
+        for rule, params in rules:
+            found = problem(rule, metric, params, key, selected)
+            if found:
+                self.fail(found[0], f"{_shown(found[1])} {found[2]}")
         return [Expectation(self.scenario["name"], self.source, key, entry.name or _describe(rule, metric, params),
                             rule, metric, where, params) for rule, params in rules]
+
+
+def _shown(value) -> str:
+    return f"{value:g}" if isinstance(value, float) else repr(value)
 
 
 def _in(option, present: list) -> bool:

@@ -1,13 +1,19 @@
 """`phd-cosim check PATH ...`: run every scenario with expectations, print one line per expectation, write JUnit
-XML / Markdown / JSON reports; exit 0 when all pass, 1 when any fails, 2 for bad files or options."""
+XML / Markdown / JSON reports; exit 0 when all pass, 1 when any fails, 2 for bad files or options (report paths
+included, before any run), 3 when nothing was checked (every verdict SKIP)."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 from pathlib import Path
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+from cosim.cli.options import integer
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_NOTHING_CHECKED = 0, 1, 2, 3
+MAX_WORKERS = 64   # --workers above this is refused; above the usable cores it is lowered to them
+REPORTS = ("junit", "markdown", "json")
 
 
 def add_parser(sub) -> None:
@@ -25,7 +31,8 @@ def add_parser(sub) -> None:
     check.add_argument("--fmu-dir", metavar="DIR",
                        help="use DIR/PHDController.fmu, DIR/ArmPlant.fmu (and DIR/SignalSource.fmu) instead of "
                             "building them")
-    check.add_argument("--workers", type=int, default=2, help="processes to run in (2)")
+    check.add_argument("--workers", type=integer(1, MAX_WORKERS), default=2,
+                       help=f"processes to run in (2; at most the usable cores, and at most {MAX_WORKERS})")
     check.set_defaults(run=run_check)
 
 
@@ -49,17 +56,56 @@ def _fmus(fmu_dir: str | None, build_dir: str) -> dict:
     return {**build_fmus(Path(build_dir)), "signal_source": str(build_signal_source(build_dir))}
 
 
-def _write(path: str, text) -> None:
+def _write(path: str, data) -> None:
+    """A report: a regular file (or a new one) is replaced atomically; a device or FIFO is written through, in full,
+    once; this process's own stream (/dev/stdout, /dev/fd/N) gets it after what the command printed there."""
+    from cosim.platform.output_path import own_stream
     from cosim.platform.tool_files import atomic_path
 
-    target = Path(path)
-    if str(target).startswith("/dev/") or not target.parent.exists():  # a special file: write straight through
-        mode = "ab" if isinstance(text, bytes) else "a"
-        with open(target, mode) as f:
-            f.write(text)
+    data = data if isinstance(data, bytes) else data.encode("utf-8")
+    fd = own_stream(path)
+    if fd is not None:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
         return
-    with atomic_path(target) as temporary:
-        temporary.write_bytes(text) if isinstance(text, bytes) else temporary.write_text(text)
+    with atomic_path(path) as temporary:
+        with open(temporary, "wb") as f:  # a device or FIFO: opened once, everything written, closed
+            f.write(data)
+
+
+def _usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _inputs(args: argparse.Namespace, checked: list) -> list:
+    """Every file the command reads: scenario files (and the YAML files beside them), their SSPs, --fmu-dir's
+    FMUs."""
+    from cosim.checks.runner import scenario_files
+
+    files = list(scenario_files(args.paths))
+    for c in checked:
+        if c.scenario.get("ssp"):
+            files.append(c.path.parent / c.scenario["ssp"])
+    if args.fmu_dir:
+        files += [Path(args.fmu_dir) / name for name in ("PHDController.fmu", "ArmPlant.fmu", "SignalSource.fmu")]
+    return files
+
+
+def _check_outputs(args: argparse.Namespace, inputs: list) -> None:
+    """Every report path and --out, before anything runs (OutputPathError, one line)."""
+    from cosim.platform.output_path import check_output_folder, check_report_file
+
+    given = {f"--{option}": getattr(args, option) for option in REPORTS if getattr(args, option) is not None}
+    for i, (option, path) in enumerate(given.items()):
+        check_report_file(path, option, inputs, others=dict(list(given.items())[:i]))
+    if args.out is not None:
+        check_output_folder(args.out)
 
 
 def run_check(args: argparse.Namespace) -> int:
@@ -67,17 +113,19 @@ def run_check(args: argparse.Namespace) -> int:
     from cosim.checks.runner import CheckRunError, load_checks, run_checks
     from cosim.errors import ScenarioError
 
-    if args.workers < 1:
-        return _fail(f"--workers {args.workers}: must be an integer >= 1", EXIT_BAD_INPUT)
-    for option in ("junit", "markdown", "json"):
-        path = getattr(args, option)
-        if path and not (Path(path).parent.is_dir() or Path(path).parent == Path("")):
-            return _fail(f"--{option} {path}: the folder {Path(path).parent} does not exist", EXIT_BAD_INPUT)
+    from cosim.platform.output_path import OutputPathError
+
     try:
         skipped: list[str] = []
         checked = load_checks(args.paths, args.pattern, skipped)
-    except (ScenarioError, FileNotFoundError) as error:
+        _check_outputs(args, _inputs(args, checked))
+    except (ScenarioError, FileNotFoundError, OutputPathError) as error:
         return _fail(str(error), EXIT_BAD_INPUT)
+    cores = _usable_cores()
+    workers = min(args.workers, cores)
+    if workers < args.workers:
+        skipped.append(f"--workers {args.workers}: {cores} usable core{'s' if cores != 1 else ''}, so "
+                       f"{workers} process{'es' if workers != 1 else ''}")
     if not checked:
         where = ", ".join(args.paths)
         return _fail(f"no expectations found in {where}" + (f" matching -k {args.pattern!r}" if args.pattern else
@@ -87,7 +135,7 @@ def run_check(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix="phd_cosim_check_fmus_") as build:
         try:
             fmus = _fmus(args.fmu_dir, build)
-            report = run_checks(checked, fmus, hosts, workers=args.workers, pattern=args.pattern)
+            report = run_checks(checked, fmus, hosts, workers=workers, pattern=args.pattern)
         except CheckRunError as error:
             return _fail(str(error), EXIT_BAD_INPUT if error.bad_input else EXIT_FAILED)
         except FileNotFoundError as error:
@@ -98,16 +146,27 @@ def run_check(args: argparse.Namespace) -> int:
         print(f"note: {note}")
     print(summary_line(verdicts, report.seconds))
     seconds = {str(c.path): c.seconds for c in report.scenarios}
-    if args.junit:
-        _write(args.junit, junit_xml(verdicts, seconds))
-    if args.markdown:
-        _write(args.markdown, markdown(verdicts, report.seconds))
-    if args.json:
-        _write(args.json, json_report(verdicts, report.seconds))
+    unwritten = []
+    for option, make in (("junit", lambda: junit_xml(verdicts, seconds)),
+                         ("markdown", lambda: markdown(verdicts, report.seconds)),
+                         ("json", lambda: json_report(verdicts, report.seconds))):
+        if getattr(args, option) is not None:
+            try:
+                _write(getattr(args, option), make())
+            except OSError as error:  # checked before the run, so the disk or a permission changed since
+                unwritten.append(f"--{option} {getattr(args, option)}: not written: {error.strerror or error}")
     if args.out:
         from cosim.experiments.figures import figures_for
 
         for c in report.scenarios:
             if c.result is not None:
                 figures_for(c.result, Path(args.out))
-    return EXIT_FAILED if any(v.status == "FAIL" for v in verdicts) else EXIT_OK
+    for line in unwritten:
+        print(f"phd-cosim check: {line}", file=sys.stderr)
+    if any(v.status == "FAIL" for v in verdicts) or unwritten:
+        return EXIT_FAILED
+    if all(v.status == "SKIP" for v in verdicts):
+        print(f"phd-cosim check: nothing was checked: all {len(verdicts)} verdicts were skipped "
+              f"(exit {EXIT_NOTHING_CHECKED})", file=sys.stderr)
+        return EXIT_NOTHING_CHECKED
+    return EXIT_OK

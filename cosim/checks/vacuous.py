@@ -1,0 +1,143 @@
+"""Rules that cannot fail, or cannot pass, found before anything runs: a check that no measurement can fail is no
+check, and one that no measurement can pass is a typo. Each finding is (key, value, why) for a one-line refusal.
+
+- a number beyond LARGEST in magnitude (a bound, a tolerance, a spread): larger than any value a metric of this
+  project takes in its unit (%, s, rad, rad/s, N.m, J, Hz, deg), so it bounds nothing; rtol beyond LARGEST_RTOL;
+- bounds (min/max, near +- tol) that cover every value the metric can take (catalog.METRIC_RANGE: e.g. min 0 on
+  a settling time, max 1 on a coherence), or that leave none (min > max, max below the metric's least value);
+- a run compared with itself: near {run: X} or min/max {run: X} when X is the only run selected;
+- a spread over fewer than two runs (always 0); a monotonic rule without two runs to order.
+"""
+from __future__ import annotations
+
+import math
+
+from cosim.checks.catalog import METRIC_RANGE
+
+LARGEST = 1e12        # |bound|, |tolerance| above this says nothing about any metric here, in its unit
+LARGEST_RTOL = 100.0  # a relative tolerance of 100 (10 000 %) already allows almost anything
+SPREAD_RANGE = (0.0, math.inf)   # max - min, and a ratio of two spreads
+
+
+def _g(x: float) -> str:
+    return f"{x:g}"
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, float)
+
+
+def _too_large(params: dict, keys: dict) -> tuple | None:
+    for name, key in keys.items():
+        value = params.get(name)
+        if _is_number(value):
+            limit = LARGEST_RTOL if name == "rtol" else LARGEST
+            if abs(value) > limit:
+                return key, value, (f"is beyond {_g(limit)} in magnitude, larger than any value a metric takes here, "
+                                    f"so it bounds nothing and the check cannot fail")
+    return None
+
+
+def _interval(low, high, domain: tuple, keys: tuple, what: str) -> tuple | None:
+    """low/high: numbers or None (no bound, or one not known before the run)."""
+    lo, hi = domain
+    if low is not None and high is not None and low > high:
+        return keys[0], low, f"is above {keys[1].rsplit('.', 1)[-1]} = {_g(high)}: no value can pass"
+    if high is not None and high < lo:
+        return keys[1], high, f"is below {_g(lo)}, the least {what} can be: no value can pass"
+    if low is not None and low > hi:
+        return keys[0], low, f"is above {_g(hi)}, the most {what} can be: no value can pass"
+    return None
+
+
+def _covers(low, high, domain: tuple) -> bool:
+    """The bounds (None: open on that side) hold every value of the domain."""
+    lo, hi = domain
+    return (low is None or low <= lo) and (high is None or high >= hi)
+
+
+def _range_text(domain: tuple) -> str:
+    return f"[{_g(domain[0])}, {_g(domain[1])}]"
+
+
+def problem(rule: str, metric: str | None, params: dict, key: str, selected: list) -> tuple | None:
+    """(key, value, why) when the rule cannot fail or cannot pass, else None; `selected`: the runs it applies to
+    (catalog.Run), `key` the entry's place in its file (e.g. 'expect[2]')."""
+    domain = METRIC_RANGE.get(metric, (-math.inf, math.inf))
+    what = metric or "the value"
+    only = selected[0].name if len(selected) == 1 else None
+    if rule in ("converged", "hosts_agree"):
+        return _too_large(params, {"tol": f"{key}.{rule}"})
+    if rule == "bounds":
+        keys = {"min": f"{key}.min", "max": f"{key}.max"}
+        found = _too_large(params, keys)
+        if found:
+            return found
+        low, high = (params.get(b) if _is_number(params.get(b)) else None for b in ("min", "max"))
+        found = _interval(low, high, domain, (keys["min"], keys["max"]), what)
+        if found:
+            return found
+        sides = [b for b in ("min", "max") if b in params]
+        vacuous = [b for b in sides if (_is_number(params[b]) and _covers(params[b] if b == "min" else None,
+                                                                          params[b] if b == "max" else None,
+                                                                          domain))
+                   or (isinstance(params[b], dict) and params[b]["run"] == only)]
+        if vacuous == sides:
+            b = sides[-1]
+            if isinstance(params[b], dict):
+                return f"{key}.{b}", params[b], f"compares the only run selected, {only}, with itself: it cannot fail"
+            return (f"{key}.{b}", params[b], f"{metric} is always in {_range_text(domain)}, so "
+                                             f"[{_g(low if low is not None else -math.inf)}, "
+                                             f"{_g(high if high is not None else math.inf)}] holds it and the check "
+                                             f"cannot fail")
+        return None
+    if rule == "near":
+        tolerance = "tol" if "tol" in params else "rtol"
+        found = _too_large(params, {"near": f"{key}.near", tolerance: f"{key}.{tolerance}"})
+        if found:
+            return found
+        centre = params["near"]
+        if isinstance(centre, dict) and centre["run"] == only:
+            return f"{key}.near", centre, f"compares the only run selected, {only}, with itself: it cannot fail"
+        if _is_number(centre):
+            width = params["tol"] if "tol" in params else params["rtol"] * abs(centre)
+            low, high = centre - width, centre + width
+            found = _interval(low, high, domain, (f"{key}.near", f"{key}.near"), what)
+            if found:
+                return f"{key}.near", centre, (f"{_g(centre)} +- {_g(width)} is outside {_range_text(domain)}, "
+                                               f"every value {metric} can take: no value can pass")
+            if _covers(low, high, domain):
+                return (f"{key}.{tolerance}", params[tolerance], f"{_g(centre)} +- {_g(width)} holds every value "
+                                                                 f"{metric} can take, {_range_text(domain)}: the "
+                                                                 f"check cannot fail")
+        return None
+    if rule in ("spread", "spread_ratio"):
+        keys = {"min": f"{key}.{rule}.min", "max": f"{key}.{rule}.max"}
+        found = _too_large(params, keys) or _interval(params.get("min"), params.get("max"), SPREAD_RANGE,
+                                                      (keys["min"], keys["max"]), f"a {rule.replace('_', ' ')}")
+        if found:
+            return found
+        if rule == "spread" and len(selected) < 2:
+            return (f"{key}.spread", {b: params[b] for b in ("min", "max") if b in params},
+                    f"selects {len(selected)} run; a spread needs two or more (of one run it is always 0)")
+        if rule == "spread_ratio":
+            for controller in params["of"]:
+                n = sum(r.fields.get("controller") == controller for r in selected)
+                if n < 2:
+                    return (f"{key}.spread_ratio.of", params["of"],
+                            f"selects {n} {controller} run{'s' if n != 1 else ''}; a spread needs two or more")
+        if _covers(params.get("min"), params.get("max"), SPREAD_RANGE):
+            return (f"{key}.{rule}.min", params["min"], f"a {rule.replace('_', ' ')} is never below 0, so this "
+                                                        f"bound alone cannot fail")
+        return None
+    if rule == "monotonic":
+        sequences: dict = {}
+        for r in selected:
+            others = tuple(sorted((k, v) for k, v in r.fields.items() if k != params["along"]))
+            sequences.setdefault(others, set()).add(r.fields[params["along"]])
+        if all(len(values) < 2 for values in sequences.values()):
+            return (f"{key}.monotonic", params["direction"], f"has no two selected runs that differ only in "
+                                                             f"{params['along']}, so there is nothing to order: "
+                                                             f"it cannot pass")
+        return None
+    return None
