@@ -18,10 +18,10 @@ class OutputPathError(ValueError):
 
 
 def check_output_file(path, option: str = "--out", suffixes=RESULT_SUFFIXES, allow_stdout: bool = False,
-                      inputs=()) -> None:
-    """`path` can be written as a result file: a known suffix (or '-' for stdout), not a folder, its folder exists
-    and is writable, its name and its temporary twin's fit the file system's name limit, and it is none of
-    `inputs` (paths the command reads; None entries are ignored)."""
+                      inputs=(), what: str = "result", create_folder: bool = False) -> None:
+    """`path` can be written as a `what` file: a known suffix (or '-' for stdout), not a folder, its folder exists
+    (or, with `create_folder`, can be made) and is writable, its name and its temporary twin's fit the file
+    system's name limit, and it is none of `inputs` (paths the command reads; None entries are ignored)."""
     text = os.fspath(path)
     if allow_stdout and text == "-":
         return
@@ -40,7 +40,10 @@ def check_output_file(path, option: str = "--out", suffixes=RESULT_SUFFIXES, all
     if suffix not in suffixes:
         allowed = " or ".join(suffixes) + (" (or - for stdout)" if allow_stdout else "")
         found = repr(suffix) if suffix else "no extension"
-        raise OutputPathError(f"{where}: {found} is not a known result format; use {allowed}")
+        raise OutputPathError(f"{where}: {found} is not a known {what} format; use {allowed}")
+    if create_folder and not path.parent.exists():
+        check_output_folder(path.parent, option)
+        return
     _check_folder(path.parent, where)
     limit = _name_max(path.parent)
     if len(path.name.encode()) + TEMPORARY_EXTRA > limit:

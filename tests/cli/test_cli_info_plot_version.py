@@ -135,7 +135,7 @@ def test_plot_writes_svg_and_pdf_by_suffix_and_refuses_others(plant_run):
     assert b"<svg" in (plant_run / "fig.svg").read_bytes()[:500]
     assert cli("plot", plant_run / "r.csv", "--out", plant_run / "fig.pdf").returncode == 0
     assert (plant_run / "fig.pdf").read_bytes().startswith(b"%PDF")
-    for args, message in ((["--out", plant_run / "fig.jpg"], "the suffix must be one of .png, .svg, .pdf"),
+    for args, message in ((["--out", plant_run / "fig.jpg"], "'.jpg' is not a known figure format; use .png or .svg or .pdf"),
                           (["ArmPlant.tau"], "variable 'ArmPlant.tau' is not in the result")):
         run = cli("plot", plant_run / "r.csv", *args)
         assert run.returncode == 2 and message in run.stderr and run.stderr.count("\n") == 1, run.stderr

@@ -69,10 +69,12 @@ def unknown_units_hint(csv_path, missing: list) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cosim.formats.plotting import plot_result
+    from cosim.formats.plotting import FORMATS, plot_result
+    from cosim.platform.output_path import check_output_file
 
     out = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
     try:
+        check_output_file(out, suffixes=FORMATS, inputs=(args.result,), what="figure")
         result, units, discrete = read_result(args.result)
         if len(result) == 0:
             raise ValueError(f"{args.result}: the result has no rows")

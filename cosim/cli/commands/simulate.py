@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     from cosim.platform.output_path import check_output_file
 
     try:
-        check_output_file(args.out, allow_stdout=True)
+        check_output_file(args.out, allow_stdout=True, inputs=(args.system, args.input, args.signals))
         if args.plot and args.out == "-":
             raise ValueError("--plot needs a results file (--out), not standard output")
     except ValueError as error:

@@ -29,12 +29,12 @@ def run(args: argparse.Namespace) -> int:
     from cosim.formats.system_file import read_system_file
     from cosim.master.dry_run import dry_initialize
     from cosim.master.start_values import check_system
+    from cosim.platform.output_path import check_output_file
     from cosim.platform.tool_files import temporary_folder
 
     out = Path(args.out)
     try:
-        if out.suffix.lower() != ".ssp":
-            raise ValueError(f"--out {out}: the file must end in .ssp")
+        check_output_file(out, suffixes=(".ssp",), inputs=(args.system,), what="SSP", create_folder=True)
         system, experiment = read_system_file(args.system)
         try:
             check_names(system)
