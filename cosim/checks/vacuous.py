@@ -86,10 +86,9 @@ def problem(rule: str, metric: str | None, params: dict, key: str, selected: lis
             b = sides[-1]
             if isinstance(params[b], dict):
                 return f"{key}.{b}", params[b], f"compares the only run selected, {only}, with itself: it cannot fail"
-            return (f"{key}.{b}", params[b], f"{metric} is always in {_range_text(domain)}, so "
-                                             f"[{_g(low if low is not None else -math.inf)}, "
-                                             f"{_g(high if high is not None else math.inf)}] holds it and the check "
-                                             f"cannot fail")
+            shown = f"[{_g(low if low is not None else -math.inf)}, {_g(high if high is not None else math.inf)}]"
+            return (f"{key}.{b}", params[b], f"reaches the end of {metric}'s range {_range_text(domain)}, so "
+                                             f"{shown} holds every value and the check cannot fail")
         return None
     if rule == "near":
         tolerance = "tol" if "tol" in params else "rtol"
@@ -104,12 +103,12 @@ def problem(rule: str, metric: str | None, params: dict, key: str, selected: lis
             low, high = centre - width, centre + width
             found = _interval(low, high, domain, (f"{key}.near", f"{key}.near"), what)
             if found:
-                return f"{key}.near", centre, (f"{_g(centre)} +- {_g(width)} is outside {_range_text(domain)}, "
-                                               f"every value {metric} can take: no value can pass")
+                return f"{key}.near", centre, (f"with +- {_g(width)} lies outside {_range_text(domain)}, the "
+                                               f"values {metric} can take: no value can pass")
             if _covers(low, high, domain):
-                return (f"{key}.{tolerance}", params[tolerance], f"{_g(centre)} +- {_g(width)} holds every value "
-                                                                 f"{metric} can take, {_range_text(domain)}: the "
-                                                                 f"check cannot fail")
+                return (f"{key}.{tolerance}", params[tolerance], f"makes {_g(centre)} +- {_g(width)}, which holds every "
+                                                                 f"value {metric} can take, {_range_text(domain)}: "
+                                                                 f"the check cannot fail")
         return None
     if rule in ("spread", "spread_ratio"):
         keys = {"min": f"{key}.{rule}.min", "max": f"{key}.{rule}.max"}

@@ -1,0 +1,168 @@
+"""A rule that no measurement can fail (or none can pass) is refused before anything runs, in one line naming the
+file, the key, the value and why; each refusal has a contrast, one step inside the limit, that is accepted and
+can fail. At evaluation a NaN metric fails every rule, and a run compared with itself is SKIP, not PASS."""
+import math
+import random
+
+import numpy as np
+import pytest
+
+from cosim.checks.catalog import METRIC_RANGE, METRICS
+from cosim.checks.evaluate import evaluate
+from cosim.checks.execute import RunRecord
+from cosim.checks.spec import ExpectationError, read_expectations
+from cosim.checks.vacuous import LARGEST, LARGEST_RTOL
+
+STEP = {"name": "S", "kind": "step", "inertias": [1.0, 2.0], "target": 1.0, "nominal_inertia": 1.0,
+        "simulation": {"step": 1e-3, "stop_time": 1.0},
+        "cases": [{"name": "A", "pd": {"k": 1.0, "b": 0.5}, "phd": {"k": 1.0, "beta": 0.5}}]}
+FREQUENCY = {"name": "F", "kind": "frequency"}
+HYSTERESIS = {"name": "H", "kind": "hysteresis",
+              "settings": [{"name": "a", "k": 1.0, "beta": 0.5, "delta": 0.1, "nu": 0.1},
+                           {"name": "b", "k": 2.0, "beta": 0.5, "delta": 0.1, "nu": 0.1}]}
+SOURCE = "dir with space/s.yaml"
+
+
+def read(scenario: dict, entry: dict):
+    return read_expectations({**scenario, "expect": [entry]}, SOURCE)
+
+
+def refused(scenario: dict, entry: dict, key: str, *words) -> str:
+    with pytest.raises(ExpectationError) as caught:
+        read(scenario, entry)
+    text = str(caught.value)
+    assert text.startswith(f"{SOURCE}: expect[0].{key}: "), text
+    assert "\n" not in text and all(w in text for w in words), text
+    return text
+
+
+RNG = random.Random(25)
+HUGE = [LARGEST * f for f in (1.0 + 1e-9, 10.0, RNG.uniform(2, 9) * 1e100)] + [1e300, 1e308]
+
+
+@pytest.mark.parametrize("huge", HUGE)
+@pytest.mark.parametrize("entry,key", [
+    ({"metric": "overshoot_pct", "near": 30.0, "tol": "{x}"}, "tol"),
+    ({"metric": "overshoot_pct", "near": "predicted", "tol": "{x}"}, "tol"),
+    ({"metric": "overshoot_pct", "max": "{x}"}, "max"),
+    ({"metric": "overshoot_pct", "min": "{-x}"}, "min"),
+    ({"metric": "overshoot_pct", "min": "{-x}", "max": "{x}"}, "min"),
+    ({"metric": "overshoot_pct", "converged": "{x}"}, "converged"),
+    ({"hosts_agree": "{x}"}, "hosts_agree"),
+    ({"metric": "overshoot_pct", "spread": {"max": "{x}"}}, "spread.max"),
+    ({"metric": "overshoot_pct", "spread_ratio": {"of": ["PHD", "PD"], "max": "{x}"}}, "spread_ratio.max"),
+])
+def test_numbers_beyond_any_metric_are_refused(entry, key, huge):
+    refused(STEP, _fill(entry, huge), key, f"{huge:g}", "cannot fail")
+    assert read(STEP, _fill(entry, LARGEST))  # the contrast: the largest allowed magnitude is read (and can fail)
+
+
+def _fill(value, x: float):
+    if isinstance(value, dict):
+        return {k: _fill(v, x) for k, v in value.items()}
+    return {"{x}": x, "{-x}": -x}.get(value, value) if isinstance(value, str) else value
+
+
+def test_relative_tolerance_beyond_its_limit_is_refused():
+    refused(STEP, {"metric": "overshoot_pct", "near": "predicted", "rtol": LARGEST_RTOL * 1.5}, "rtol",
+            "cannot fail")
+    assert read(STEP, {"metric": "overshoot_pct", "near": "predicted", "rtol": LARGEST_RTOL})
+
+
+@pytest.mark.parametrize("low,high", [(5.0, 4.0), (1e-9, 0.0), (-1.0, -2.0), (RNG.uniform(10, 20), 9.0)])
+def test_min_above_max_is_refused(low, high):
+    refused(STEP, {"metric": "overshoot_pct", "min": low, "max": high}, "min", f"{low:g}", "no value can pass")
+    refused(STEP, {"metric": "overshoot_pct", "spread": {"min": low, "max": high}}, "spread", "above")
+    assert read(STEP, {"metric": "overshoot_pct", "min": high, "max": low})
+
+
+BOUNDED = sorted(m for m in METRIC_RANGE if any(m in METRICS[k] for k in ("step", "frequency")))
+
+
+@pytest.mark.parametrize("metric", BOUNDED)
+def test_bounds_that_hold_every_value_of_the_metric_are_refused(metric):
+    scenario = STEP if metric in METRICS["step"] else FREQUENCY
+    lo, hi = METRIC_RANGE[metric]
+    refused(scenario, {"metric": metric, "min": lo}, "min", "cannot fail")
+    refused(scenario, {"metric": metric, "min": lo - 3.5}, "min", "cannot fail")
+    refused(scenario, {"metric": metric, "max": lo - 0.25}, "max", "no value can pass")
+    if math.isfinite(hi):
+        refused(scenario, {"metric": metric, "max": hi}, "max", "cannot fail")
+        refused(scenario, {"metric": metric, "min": lo, "max": hi + 1.0}, "max", "cannot fail")
+        refused(scenario, {"metric": metric, "min": hi + 0.5}, "min", "no value can pass")
+        refused(scenario, {"metric": metric, "near": (lo + hi) / 2, "tol": (hi - lo) / 2}, "tol", "cannot fail")
+        assert read(scenario, {"metric": metric, "max": hi * 0.999})
+        assert read(scenario, {"metric": metric, "near": (lo + hi) / 2, "tol": (hi - lo) / 2 * 0.99})
+    # contrasts: a bound inside the range can fail
+    assert read(scenario, {"metric": metric, "min": lo + 1e-6})
+    assert read(scenario, {"metric": metric, "max": lo + 1e-6})
+    assert read(scenario, {"metric": metric, "min": lo - 3.5, "max": lo + min(2.0, (hi - lo) / 2)})
+
+
+def test_a_metric_of_any_real_value_takes_any_finite_bound_within_the_limit():
+    assert read(STEP, {"metric": "overshoot_pct", "min": -LARGEST})
+    assert read(STEP, {"metric": "overshoot_pct", "min": -50.0, "max": 50.0})
+
+
+def test_a_run_compared_with_itself_when_it_is_the_only_run_is_refused():
+    one = {"setting": "a"}
+    for rule in ({"near": {"run": "a"}, "tol": 0.1}, {"min": {"run": "a"}}, {"max": {"run": "a"}},
+                 {"min": {"run": "a"}, "max": {"run": "a"}}):
+        key = "near" if "near" in rule else "max" if "max" in rule else "min"
+        refused(HYSTERESIS, {"metric": "dissipated_energy_J", "where": one, **rule}, key, "itself")
+        assert read(HYSTERESIS, {"metric": "dissipated_energy_J", "where": {"setting": "b"}, **rule})
+    # one side vacuous, the other a real bound: kept
+    assert read(HYSTERESIS, {"metric": "dissipated_energy_J", "where": one, "min": {"run": "a"}, "max": 3.0})
+
+
+def test_a_spread_over_one_run_and_order_without_two_runs_are_refused():
+    one = {"controller": "PHD", "inertia": 1.0}
+    refused(STEP, {"metric": "overshoot_pct", "where": one, "spread": {"max": 1.0}}, "spread", "1 run")
+    assert read(STEP, {"metric": "overshoot_pct", "where": {"controller": "PHD"}, "spread": {"max": 1.0}})
+    refused(STEP, {"metric": "overshoot_pct", "where": {"inertia": 1.0}, "spread_ratio": {"of": ["PHD", "PD"],
+                                                                                         "max": 0.5}},
+            "spread_ratio.of", "1 PHD run")
+    refused(STEP, {"metric": "overshoot_pct", "where": one, "monotonic": "increasing"}, "monotonic",
+            "cannot pass")
+    assert read(STEP, {"metric": "overshoot_pct", "where": {"controller": "PHD"}, "monotonic": "increasing"})
+    refused(STEP, {"metric": "overshoot_pct", "spread": {"min": 0.0}}, "spread.min", "cannot fail")
+    refused(STEP, {"metric": "overshoot_pct", "spread": {"max": -0.5}}, "spread.max", "no value can pass")
+    assert read(STEP, {"metric": "overshoot_pct", "spread": {"min": 1e-3}})
+
+
+def _records(values: dict, source="s.yaml"):
+    t = np.arange(5) * 1e-3
+    return {(source, "base", "master"): [
+        RunRecord(name, {"setting": name}, "master", {"dissipated_energy_J": v}, {"dissipated_energy_J": 1.0},
+                  (t, t)) for name, v in values.items()]}
+
+
+def _verdicts(entry: dict, values: dict):
+    es = read_expectations({**HYSTERESIS, "expect": [entry]}, "s.yaml")
+    return evaluate(es, _records(values), ("master",))
+
+
+@pytest.mark.parametrize("entry", [
+    {"metric": "dissipated_energy_J", "min": -5.0, "max": 5.0},
+    {"metric": "dissipated_energy_J", "near": 1.0, "tol": 1e6},
+    {"metric": "dissipated_energy_J", "near": "predicted", "rtol": 50.0},
+    {"metric": "dissipated_energy_J", "where": {"setting": "b"}, "min": {"run": "a"}},
+    {"metric": "dissipated_energy_J", "spread": {"max": 1e9}},
+])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_a_nan_or_infinite_metric_fails_every_rule(entry, bad):
+    assert {v.status for v in _verdicts(entry, {"a": 1.0, "b": 1.5})} == {"PASS"}
+    failing = _verdicts(entry, {"a": bad, "b": bad})
+    assert failing and {v.status for v in failing} == {"FAIL"}, failing
+
+
+def test_a_run_compared_with_itself_among_others_is_skip_not_pass():
+    entry = {"metric": "dissipated_energy_J", "near": {"run": "a"}, "tol": 0.1}
+    by_run = {v.run: v for v in _verdicts(entry, {"a": 1.0, "b": 1.05})}
+    assert by_run["a"].status == "SKIP" and "itself" in by_run["a"].message
+    assert by_run["b"].status == "PASS"
+    assert _verdicts(entry, {"a": 1.0, "b": 1.2})[1].status == "FAIL"   # the contrast: b can fail
+    half = {"metric": "dissipated_energy_J", "min": {"run": "a"}, "max": 1.1}
+    by_run = {v.run: v for v in _verdicts(half, {"a": 1.0, "b": 1.05})}
+    assert by_run["a"].status == "PASS" and by_run["a"].bound == "[-inf, 1.1]"
+    assert {v.run: v.status for v in _verdicts(half, {"a": 1.2, "b": 1.05})}["a"] == "FAIL"
