@@ -73,6 +73,14 @@ def _check_folder(folder: Path, where: str) -> None:
         raise OutputPathError(f"{where}: {folder} is not a folder")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise OutputPathError(f"{where}: the folder {folder} is not writable")
+    from cosim.platform.tool_files import part_name
+
+    probe = part_name(folder / "probe")  # access() says yes to root and on some file systems (/proc): try it
+    try:
+        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+    except OSError as error:
+        raise OutputPathError(f"{where}: the folder {folder} is not writable ({error.strerror})") from None
+    os.unlink(probe)
 
 
 def _name_max(folder: Path) -> int:
