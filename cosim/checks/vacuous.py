@@ -106,9 +106,9 @@ def problem(rule: str, metric: str | None, params: dict, key: str, selected: lis
                 return f"{key}.near", centre, (f"with +- {_g(width)} lies outside {_range_text(domain)}, the "
                                                f"values {metric} can take: no value can pass")
             if _covers(low, high, domain):
-                return (f"{key}.{tolerance}", params[tolerance], f"makes {_g(centre)} +- {_g(width)}, which holds every "
-                                                                 f"value {metric} can take, {_range_text(domain)}: "
-                                                                 f"the check cannot fail")
+                return (f"{key}.{tolerance}", params[tolerance],
+                        f"makes {_g(centre)} +- {_g(width)}, which holds every value {metric} can take, "
+                        f"{_range_text(domain)}: the check cannot fail")
         return None
     if rule in ("spread", "spread_ratio"):
         keys = {"min": f"{key}.{rule}.min", "max": f"{key}.{rule}.max"}

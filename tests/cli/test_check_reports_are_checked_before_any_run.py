@@ -147,8 +147,8 @@ def test_nothing_checked_is_exit_3_and_one_real_check_is_green(tmp_path, fmus):
     assert run.returncode == 3, run.stderr
     assert "nothing was checked: all 2 verdicts were skipped" in run.stderr and run.stderr.count("\n") == 1
     assert run.stdout.count(" SKIP") == 2
-    one_real = scenario(tmp_path, {**STEP, "expect": [{"name": "agree", "hosts_agree": 1e-9},
-                                                      {"name": "torque", "metric": "max_torque", "max": 1000.0}]}, "t.yaml")
+    torque = {"name": "torque", "metric": "max_torque", "max": 1000.0}
+    one_real = scenario(tmp_path, {**STEP, "expect": [{"name": "agree", "hosts_agree": 1e-9}, torque]}, "t.yaml")
     run = check(one_real, "--fmu-dir", fmus)
     assert run.returncode == 0 and " SKIP" in run.stdout and " PASS" in run.stdout, run.stdout + run.stderr
 
