@@ -119,12 +119,13 @@ class _Evaluator:
             low = self.resolve(-math.inf if "min" in itself else p.get("min", -math.inf), e, record, host)
             high = self.resolve(math.inf if "max" in itself else p.get("max", math.inf), e, record, host)
             bound = f"[{_g(low)}, {_g(high)}]"
-            if low is None or high is None:
+            given = [x for b, x in (("min", low), ("max", high)) if b in p and b not in itself]
+            if not all(map(_finite, given)):  # another run's NaN or infinite value bounds nothing
                 return self.verdict(e, record.run, host, value, bound, False, "the bound has no value")
             return self.verdict(e, record.run, host, value, bound, low <= value <= high)
         if e.rule == "near":
             centre = self.resolve(p["near"], e, record, host)
-            if centre is None:
+            if not _finite(centre):  # an infinite centre with rtol would allow everything
                 return self.verdict(e, record.run, host, value, f"near {p['near']}", False,
                                     "the prediction has no value for this run (no overshoot predicted?)")
             tol = p["tol"] if "tol" in p else p["rtol"] * abs(centre)

@@ -166,7 +166,7 @@ def run_check(args: argparse.Namespace) -> int:
     if any(v.status == "FAIL" for v in verdicts) or unwritten:
         return EXIT_FAILED
     if all(v.status == "SKIP" for v in verdicts):
-        print(f"phd-cosim check: nothing was checked: all {len(verdicts)} verdicts were skipped "
-              f"(exit {EXIT_NOTHING_CHECKED})", file=sys.stderr)
+        what = f"all {len(verdicts)} verdicts were skipped" if verdicts else f"no verdict for --host {args.host}"
+        print(f"phd-cosim check: nothing was checked: {what} (exit {EXIT_NOTHING_CHECKED})", file=sys.stderr)
         return EXIT_NOTHING_CHECKED
     return EXIT_OK

@@ -166,3 +166,16 @@ def test_a_run_compared_with_itself_among_others_is_skip_not_pass():
     by_run = {v.run: v for v in _verdicts(half, {"a": 1.0, "b": 1.05})}
     assert by_run["a"].status == "PASS" and by_run["a"].bound == "[-inf, 1.1]"
     assert {v.run: v.status for v in _verdicts(half, {"a": 1.2, "b": 1.05})}["a"] == "FAIL"
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_a_reference_or_prediction_without_a_finite_value_fails(bad):
+    """min: {run: a} with a's value -inf, or near: predicted at +-inf with rtol, would hold every value."""
+    t = np.arange(5) * 1e-3
+    data = {("s.yaml", "base", "master"): [
+        RunRecord(name, {"setting": name}, "master", {"dissipated_energy_J": v}, {"dissipated_energy_J": p}, (t, t))
+        for name, v, p in (("a", bad, bad), ("b", 1.5, bad))]}
+    for entry in ({"metric": "dissipated_energy_J", "where": {"setting": "b"}, "min": {"run": "a"}},
+                  {"metric": "dissipated_energy_J", "where": {"setting": "b"}, "near": "predicted", "rtol": 0.5}):
+        es = read_expectations({**HYSTERESIS, "expect": [entry]}, "s.yaml")
+        assert [v.status for v in evaluate(es, data, ("master",))] == ["FAIL"], entry

@@ -153,6 +153,13 @@ def test_nothing_checked_is_exit_3_and_one_real_check_is_green(tmp_path, fmus):
     assert run.returncode == 0 and " SKIP" in run.stdout and " PASS" in run.stdout, run.stdout + run.stderr
 
 
+def test_a_host_that_runs_none_of_the_scenarios_checks_nothing(tmp_path, fmus):
+    path = scenario(tmp_path, HYSTERESIS)  # hysteresis runs in the master only: --host ecos gives no verdict
+    run = check(path, "--host", "ecos", "--fmu-dir", fmus)
+    assert run.returncode == 3 and "no verdict for --host ecos" in run.stderr, run.stdout + run.stderr
+    assert check(path, "--fmu-dir", fmus).returncode == 0
+
+
 def test_workers_are_bounded_by_the_usable_cores(tmp_path, fmus):
     path = scenario(tmp_path, HYSTERESIS)
     refused = check(path, "--workers", "65", timeout=60)
