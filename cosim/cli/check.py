@@ -112,7 +112,6 @@ def run_check(args: argparse.Namespace) -> int:
     from cosim.checks.reporters import json_report, junit_xml, markdown, summary_line, table
     from cosim.checks.runner import CheckRunError, load_checks, run_checks
     from cosim.errors import ScenarioError
-
     from cosim.platform.output_path import OutputPathError
 
     try:
