@@ -168,3 +168,32 @@ def test_workers_are_bounded_by_the_usable_cores(tmp_path, fmus):
     run = check(path, "--workers", "18", "--fmu-dir", fmus)
     assert run.returncode == 0, run.stderr
     assert f"note: --workers 18: {cores} usable core" in run.stdout and f"so {min(cores, 18)} process" in run.stdout
+
+
+def test_workers_above_the_cores_start_no_more_processes_than_cores(tmp_path, fmus):
+    """Counted while it runs: a step scenario of 8 inertias with converged: 9 jobs, more than the cores."""
+    import psutil
+
+    many = {**STEP, "inertias": [0.2 + 0.1 * i for i in range(8)],
+            "expect": [{"name": "c", "metric": "max_torque", "where": {"controller": "PD"}, "converged": 100.0}]}
+    path = scenario(tmp_path, many)
+    process = subprocess.Popen([sys.executable, "-m", "cosim.cli", "check", str(path), "--workers", "18",
+                                "--fmu-dir", str(fmus)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    most = 0
+    try:
+        while process.poll() is None:
+            try:
+                workers = [c for c in psutil.Process(process.pid).children(recursive=True)
+                           if "resource_tracker" not in " ".join(c.cmdline())]
+            except psutil.Error:
+                workers = []
+            most = max(most, len(workers))
+            time.sleep(0.05)
+        out, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 0, out + err
+    cores = len(os.sched_getaffinity(0))
+    assert 1 <= most <= cores, (most, cores)
