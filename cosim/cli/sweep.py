@@ -9,7 +9,6 @@ import shlex
 import sys
 from pathlib import Path
 
-import yaml
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -30,9 +29,11 @@ def add_parser(sub) -> None:
 
 
 def is_sweep_file(path) -> bool:
+    from cosim.formats.yaml_files import load_yaml_file
+
     try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        data = load_yaml_file(path)
+    except ValueError:
         return False
     return isinstance(data, dict) and data.get("kind") == "sweep"
 

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 from xml.etree import ElementTree
 
+from cosim.platform.model_description import model_description_xml
 from cosim.platform.tool_files import atomic_path
 from cosim.platform.tool_files import temporary_folder
 from cosim.fmus.source_trees import FMU_SRC
@@ -125,8 +126,7 @@ def build_native_fmu(python_fmu: Path, model_dir: Path, model_identifier: str,
                      out_dir: str | os.PathLike) -> Path:
     """Write out_dir/<model_identifier>.fmu: the C sources of common/ and model_dir, the generated header, the
     model description derived from python_fmu's, and binaries for every platform with a compiler here."""
-    with zipfile.ZipFile(python_fmu) as archive:
-        python_xml = archive.read("modelDescription.xml")
+    python_xml = model_description_xml(python_fmu)  # archive and XML limits checked
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with temporary_folder("native") as staging:

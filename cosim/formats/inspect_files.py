@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import unicodedata
-import zipfile
 from pathlib import Path
+
+from cosim.platform.model_description import read_model_description
+from cosim.platform.safe_zip import open_archive
 
 CAPABILITIES = ("canGetAndSetFMUstate", "canSerializeFMUstate", "canHandleVariableCommunicationStepSize",
                 "canInterpolateInputs", "providesDirectionalDerivative", "needsExecutionTool",
@@ -32,7 +34,7 @@ def _attribute(variable, name: str):
 
 def platforms(fmu) -> list[str]:
     """Binary platforms in the archive (binaries/<platform>/...), plus 'sources' when it ships C sources."""
-    with zipfile.ZipFile(fmu) as archive:
+    with open_archive(fmu) as archive:  # limits checked: info reads what simulate would refuse no further
         names = archive.namelist()
     found = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2
                     and not n.endswith("/")})
@@ -41,13 +43,8 @@ def platforms(fmu) -> list[str]:
 
 def fmu_info(path) -> dict:
     """FMI version, model identifier, GUID, platforms, capabilities, default experiment and every variable."""
-    from fmpy import read_model_description
-
     path = Path(path)
-    try:
-        md = read_model_description(str(path))
-    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
-        raise ValueError(f"{path}: not a readable FMU: {' '.join(str(error).split())}") from None
+    md = read_model_description(path)  # ModelDescriptionError (a ValueError) names the file and the problem
     cs = md.coSimulation
     experiment = md.defaultExperiment
     return {
@@ -74,15 +71,13 @@ def fmu_info(path) -> dict:
 def system_info(path, fmu_dir) -> dict:
     """Components (FMU, model, GUID), connections, parameter sets (start values), signals, record, experiment
     of an SSP (with its signals file) or a system file."""
-    from fmpy import read_model_description
-
     from cosim.master.signals import signal_to_dict
     from cosim.formats.sources import open_source
 
     system, experiment, kind, _ = open_source(path, fmu_dir)
     components = []
     for c in system.components:
-        md = read_model_description(str(c.fmu))
+        md = read_model_description(c.fmu)
         components.append({"name": c.name, "fmu": c.fmu.name, "modelIdentifier": md.coSimulation.modelIdentifier,
                            "guid": md.guid, "fmiVersion": md.fmiVersion, "step_multiple": c.step_multiple})
     return {

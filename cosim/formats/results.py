@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.platform.npz_files import open_npz
 from cosim.platform.tool_files import STDOUT, output_file
 
 
@@ -103,7 +104,7 @@ def write_npz(result: np.ndarray, path, metadata: dict) -> Path:
 
 def read_npz(path) -> tuple[np.ndarray, dict]:
     """(structured array, metadata) of a file written by write_npz: the fields keep their types."""
-    with np.load(path, allow_pickle=False) as data:
+    with open_npz(path) as data:  # a zip from anyone: archive limits first
         return data["result"], json.loads(str(data["metadata"]))
 
 

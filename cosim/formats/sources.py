@@ -87,9 +87,11 @@ def refuse_an_fmu(path) -> None:
     """An .ssp that is an FMU (a zip with a modelDescription.xml, no SSD) is refused, saying so."""
     import zipfile
 
+    from cosim.platform.safe_zip import open_archive
+
     if not zipfile.is_zipfile(path):
         return
-    with zipfile.ZipFile(path) as archive:
+    with open_archive(path) as archive:
         names = set(archive.namelist())
     if "modelDescription.xml" in names and "SystemStructure.ssd" not in names:
         raise ValueError(f"{path} is an FMU, not an SSP; name it .fmu to simulate it alone")

@@ -20,13 +20,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, ClassVar, Optional, Union
 
-import yaml
 from pydantic import BeforeValidator, Field, PlainValidator
 
 from cosim.formats.experiment_block import Experiment, ExperimentSpec
 from cosim.formats.schema_errors import Wording, validated
 from cosim.formats.schema_types import Integer, Number, Schema, finite, wrong
 from cosim.formats.signals_file import Signal
+from cosim.formats.yaml_files import load_yaml_file
 from cosim.master.signals import signal_from_dict
 from cosim.master.system import Component, Connection, System
 
@@ -106,12 +106,7 @@ class SystemSpec(_Part):
 def read_system_file(path) -> tuple[System, Experiment]:
     """(System, Experiment) from a system file; FMU paths are relative to the file's folder."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as error:
-        raise SystemFileError(f"{path}: not valid YAML: {' '.join(str(error).split())}") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise SystemFileError(f"{path}: cannot be read: {error}") from None
+    data = load_yaml_file(path, SystemFileError)  # the reader of every YAML file: alias bombs, depth, 1.2 numbers
     validated(SystemSpec, data, str(path), SystemFileError, SYSTEM_WORDING)
     components = []
     for name, spec in data["components"].items():

@@ -20,13 +20,13 @@ def is_discrete(variable) -> bool:
 
 def _tables(fmus: dict, names: Iterable[str]) -> dict[str, dict]:
     """{component: {variable name: fmpy ScalarVariable}} for the components of `names` found in `fmus`."""
-    from fmpy import read_model_description
+    from cosim.platform.model_description import read_model_description
 
     tables: dict[str, dict] = {}
     for name in names:
         component = name.partition(".")[0]
         if component in fmus and component not in tables:
-            md = read_model_description(str(fmus[component]))
+            md = read_model_description(fmus[component])
             tables[component] = {v.name: v for v in md.modelVariables}
     return tables
 

@@ -11,11 +11,10 @@ import math
 from functools import lru_cache
 from pathlib import Path
 
-from fmpy import read_model_description
-
 from cosim.master.discrete_signals import DISCRETE_TYPES, INT32_MAX, INT32_MIN, signal_problem
 from cosim.master.system import System, split_name
 from cosim.platform.did_you_mean import did_you_mean
+from cosim.platform.model_description import read_model_description
 from cosim.platform.wording import article
 
 SETTABLE = ("parameter", "input")

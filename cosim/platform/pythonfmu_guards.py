@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import functools
 import os
-from xml.etree import ElementTree
+
+from cosim.platform.safe_xml import XmlError, parse_xml_file
 
 
 def drop_repeated_path(folder: str) -> None:
@@ -28,8 +29,8 @@ slave is guarded, so the instance can be freed after it raised."""
 def guards_itself(unzipped: str) -> bool:
     """The FMU says (MARKER) that its slave survives its own exceptions."""
     try:
-        return ElementTree.parse(os.path.join(unzipped, "modelDescription.xml")).find(MARKER) is not None
-    except (OSError, ElementTree.ParseError):
+        return parse_xml_file(os.path.join(unzipped, "modelDescription.xml")).find(MARKER) is not None
+    except (OSError, XmlError):
         return False
 
 

@@ -21,6 +21,7 @@ import re
 import stat
 import zipfile
 import zlib
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import unquote
@@ -187,16 +188,26 @@ def check_archive_file(path, limits: ArchiveLimits | None = None, where: str | N
     """check_archive on the zip file at `path` (named `where` in messages, default its path); with `inflate`,
     also inflate every member once (nothing kept) so that a lying header or a bad CRC is found now."""
     where = where or str(path)
+    with open_archive(path, where, limits) as archive:
+        for info in archive.infolist() if inflate else ():
+            try:
+                _stream(archive, info, lambda chunk: None, where)
+            except (*_DAMAGED, OSError) as error:
+                raise ArchiveError(f"{where}: member {info.filename!r} cannot be read: {error}") from None
+
+
+@contextmanager
+def open_archive(path, where: str | None = None, limits: ArchiveLimits | None = None):
+    """The zip file at `path` opened for reading, after check_archive (ArchiveError when it is not a zip archive
+    or is refused): every reader of an archive from others goes through here."""
+    where = where or str(path)
     try:
-        with zipfile.ZipFile(path) as archive:
-            check_archive(archive, where, limits)
-            for info in archive.infolist() if inflate else ():
-                try:
-                    _stream(archive, info, lambda chunk: None, where)
-                except (*_DAMAGED, OSError) as error:
-                    raise ArchiveError(f"{where}: member {info.filename!r} cannot be read: {error}") from None
-    except (OSError, zipfile.BadZipFile) as error:
-        raise ArchiveError(f"{where}: cannot be read as a zip archive: {error}") from None
+        archive = zipfile.ZipFile(path)
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile) as error:
+        raise ArchiveError(f"{where}: cannot be read as a zip archive: {' '.join(str(error).split())}") from None
+    with archive:
+        check_archive(archive, where, limits)
+        yield archive
 
 
 def extract_archive(path, folder=None, limits: ArchiveLimits | None = None) -> str:
@@ -205,8 +216,7 @@ def extract_archive(path, folder=None, limits: ArchiveLimits | None = None) -> s
     where = str(path)
     folder = Path(folder or new_temporary_folder("fmu"))
     root = folder.resolve()
-    with zipfile.ZipFile(path) as archive:
-        check_archive(archive, where, limits)
+    with open_archive(path, where, limits) as archive:
         for info in archive.infolist():
             target = (root / info.filename).resolve()
             if not target.is_relative_to(root):  # cannot happen after check_archive; kept as the last guard
@@ -223,4 +233,5 @@ def extract_archive(path, folder=None, limits: ArchiveLimits | None = None) -> s
 
 
 __all__ = ["ArchiveError", "ArchiveLimits", "check_archive", "check_archive_file", "extract_archive",
-           "extract_member", "member_name", "read_member"]
+           "extract_member", "member_name", "open_archive",
+           "read_member"]

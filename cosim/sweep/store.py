@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.platform.npz_files import open_npz
 from cosim.platform.tool_files import atomic_path
 
 TEXT_COLUMNS = ("status", "error")
@@ -70,7 +71,7 @@ class ResultStore:
         """done[i]: run i is in a part file already."""
         done = np.zeros(self.manifest["runs"], dtype=bool)
         for part in self._part_files():
-            with np.load(part) as data:
+            with open_npz(part) as data:
                 done[data["index"]] = True
         return done
 
@@ -107,7 +108,7 @@ class ResultStore:
         dtypes: dict[str, np.dtype] = {}
         seen = np.zeros(n, dtype=bool)
         for part in parts:  # pass 1: coverage and the widths of the text columns
-            with np.load(part) as data:
+            with open_npz(part) as data:
                 seen[data["index"]] = True
                 for name in names:
                     column = data[name]
@@ -125,7 +126,7 @@ class ResultStore:
                                                 dtype=dtypes.get(name, np.dtype(f"<U{widths.get(name, 1)}")))
                 for name in names}
         for part in parts:  # pass 2: every row to its run's place
-            with np.load(part) as data:
+            with open_npz(part) as data:
                 index = data["index"]
                 for name in names:
                     maps[name][index] = data[name]
@@ -158,6 +159,6 @@ def _text(value) -> str:
 
 def read_results(out) -> dict[str, np.ndarray]:
     """The final table of a sweep folder as {column: array}, in run order."""
-    with np.load(Path(out) / "results.npz") as data:
+    with open_npz(Path(out) / "results.npz") as data:
         return {name: data[name] for name in data.files}
 

@@ -12,11 +12,12 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from fmpy import read_model_description
 from lxml import etree
 
-from cosim.platform.safe_zip import (ArchiveError, check_archive, check_archive_file, extract_member, member_name,
-                                     read_member)
+from cosim.platform.model_description import read_model_description
+from cosim.platform.safe_xml import XmlError, parse_xml
+from cosim.platform.safe_zip import (ArchiveError, check_archive_file, extract_member, member_name,
+                                     open_archive, read_member)
 from cosim.master.system import Component, Connection, System
 from cosim.master.start_values import fmu_variables
 from cosim.formats.ssp.namespaces import FMU_ANNOTATION, NS, PHD
@@ -31,20 +32,11 @@ def _schema(name: str) -> etree.XMLSchema:
     return etree.XMLSchema(file=str(SCHEMA_DIR / name))
 
 
-# No DTD, no entity expansion, no network: an SSD cannot make the parser read a file or blow up in memory.
-_PARSER = etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True, huge_tree=False)
-
-
 def _parse(archive: zipfile.ZipFile, member: str, schema: str, where: str) -> etree._Element:
-    try:
-        root = etree.fromstring(read_member(archive, member, where), _PARSER)
-    except ArchiveError as error:
+    try:  # no DTD, no entity, no network, bounded size, element count and depth (cosim.platform.safe_xml)
+        root = parse_xml(read_member(archive, member, where), f"{where}: {member}")
+    except (ArchiveError, XmlError) as error:
         raise SspError(str(error)) from None
-    except etree.XMLSyntaxError as error:
-        raise SspError(f"{where}: {member} is not well-formed XML: {' '.join(str(error).split())}") from None
-    if root.getroottree().docinfo.doctype:
-        raise SspError(f"{where}: {member} declares a DOCTYPE; SSP files have none (entities could read other "
-                       "files), so it is refused")
     checker = _schema(schema)
     if not checker.validate(root):
         first = checker.error_log[0]
@@ -58,8 +50,8 @@ def _check_guid(element, fmu: Path, where: str, name: str) -> None:
     if recorded is None:
         return
     try:
-        guid = read_model_description(str(fmu), validate=False).guid
-    except Exception as error:  # noqa: BLE001 - any unreadable FMU is reported the same way
+        guid = read_model_description(fmu, validate=False).guid
+    except ValueError as error:
         raise SspError(f"{where}: component {name!r}: the FMU's modelDescription.xml cannot be read: "
                        f"{' '.join(str(error).split())}") from None
     if guid != recorded.get("guid"):
@@ -96,24 +88,19 @@ def read_ssp(path, fmu_dir) -> System:
     path, fmu_dir = Path(path), Path(fmu_dir)
     where = str(path)
     try:
-        archive = zipfile.ZipFile(path)
-    except (OSError, zipfile.BadZipFile) as error:
-        raise SspError(f"{where}: cannot be read as an SSP (zip) archive: {error}") from None
-    fmu_dir.mkdir(parents=True, exist_ok=True)
-    folder = Path(tempfile.mkdtemp(prefix="ssp-", dir=fmu_dir))  # a new folder per read: no earlier file shares it
-    with archive:
-        try:
-            return _read_system(archive, folder, where)
-        except ArchiveError as error:
-            shutil.rmtree(folder, ignore_errors=True)
-            raise SspError(str(error)) from None
-        except BaseException:
-            shutil.rmtree(folder, ignore_errors=True)  # a refused SSP leaves nothing extracted behind
-            raise
+        with open_archive(path, where) as archive:
+            fmu_dir.mkdir(parents=True, exist_ok=True)
+            folder = Path(tempfile.mkdtemp(prefix="ssp-", dir=fmu_dir))  # a new folder per read: nothing shares it
+            try:
+                return _read_system(archive, folder, where)
+            except BaseException:
+                shutil.rmtree(folder, ignore_errors=True)  # a refused SSP leaves nothing extracted behind
+                raise
+    except ArchiveError as error:
+        raise SspError(str(error).replace("as a zip archive", "as an SSP (zip) archive")) from None
 
 
 def _read_system(archive: zipfile.ZipFile, fmu_dir: Path, where: str) -> System:
-    check_archive(archive, where)
     members = archive.namelist()
     root = _parse(archive, "SystemStructure.ssd", "SystemStructureDescription.xsd", where)
     system = root.find("ssd:System", NS)
@@ -171,12 +158,11 @@ def _read_system(archive: zipfile.ZipFile, fmu_dir: Path, where: str) -> System:
 
 def default_experiment(path) -> tuple[float | None, float | None]:
     """(startTime, stopTime) of the SSD's DefaultExperiment, None where absent."""
-    with zipfile.ZipFile(path) as archive:
-        try:
-            check_archive(archive, str(path))
-            root = etree.fromstring(read_member(archive, "SystemStructure.ssd", str(path)), _PARSER)
-        except ArchiveError as error:
-            raise SspError(str(error)) from None
+    try:
+        with open_archive(path) as archive:
+            root = parse_xml(read_member(archive, "SystemStructure.ssd", str(path)), f"{path}: SystemStructure.ssd")
+    except (ArchiveError, XmlError) as error:
+        raise SspError(str(error)) from None
     experiment = root.find("ssd:DefaultExperiment", NS)
     return tuple(finite_attribute(experiment, key, None, f"{path}: SystemStructure.ssd DefaultExperiment")
                  for key in ("startTime", "stopTime"))

@@ -12,8 +12,8 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
 
-from fmpy import read_model_description
 
+from cosim.platform.model_description import read_model_description
 from cosim.platform.tool_files import output_file
 from cosim.master.system import System, split_name
 from cosim.master.start_values import coerce_start_value
@@ -41,7 +41,7 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
         if fmu not in resources:
             resources[fmu] = f"resources/{fmu.stem}_{len(resources)}.fmu" if fmu.stem in \
                 {Path(r).stem for r in resources.values()} else f"resources/{fmu.name}"
-        md = read_model_description(str(fmu))
+        md = read_model_description(fmu)
         element = SubElement(elements, f"{{{SSD}}}Component", name=component.name, source=resources[fmu],
                              type="application/x-fmu-sharedlibrary")
         variables = {v.name: v for v in md.modelVariables}

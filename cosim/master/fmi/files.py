@@ -9,12 +9,12 @@ import zipfile
 from pathlib import Path
 
 import fmpy
-from fmpy import read_model_description
 
 from cosim.errors import ConfigurationError
 from cosim.platform import instance_pool
 from cosim.platform.interrupts import on_hard_stop
-from cosim.platform.safe_zip import ArchiveError, check_archive_file, extract_archive
+from cosim.platform.model_description import ModelDescriptionError, read_model_description
+from cosim.platform.safe_zip import ArchiveError, extract_archive, open_archive
 
 _EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (and one loaded binary) per FMU file
 
@@ -75,20 +75,18 @@ def _open_fmu(name: str, path: Path) -> tuple:
     if not zipfile.is_zipfile(path):
         raise ConfigurationError(f"component {name!r}: {path} is not an FMU (not a zip archive)")
     try:
-        check_archive_file(path)  # limits and member names, before fmpy reads a byte of it
-    except ArchiveError as error:
+        md = read_model_description(path)  # archive and XML limits checked before fmpy reads a byte of it
+    except ModelDescriptionError as error:
         raise ConfigurationError(f"component {name!r}: {error}") from None
-    try:
-        md = read_model_description(str(path))
-    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
-        raise ConfigurationError(f"component {name!r}: {path.name} has no valid modelDescription.xml: "
-                                 f"{' '.join(str(error).split())}") from None
     unsupported = unsupported_kind(md)
     if unsupported:  # before the binary: an FMI 3.0 FMU names its platforms differently (x86_64-linux)
         raise ConfigurationError(f"component {name!r}: {path.name} is {unsupported}; {SUPPORTED}")
-    with zipfile.ZipFile(path) as archive:
-        platforms = sorted({n.split("/")[1] for n in archive.namelist()
-                            if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")})
+    try:
+        with open_archive(path) as archive:
+            platforms = sorted({n.split("/")[1] for n in archive.namelist()
+                                if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")})
+    except ArchiveError as error:  # the file changed since its description was read
+        raise ConfigurationError(f"component {name!r}: {error}") from None
     if fmpy.platform not in platforms:
         raise ConfigurationError(f"component {name!r}: {path.name} has no binary for {fmpy.platform} (it has: "
                                  f"{', '.join(platforms) or 'none'})")

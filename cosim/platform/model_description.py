@@ -1,0 +1,65 @@
+"""The one reader of FMU model descriptions: the archive checked (safe_zip), modelDescription.xml read with a size
+cap and parsed within the XML limits (safe_xml), and only then handed to fmpy, which builds its objects from that
+text alone. Cached while the file is unchanged (path, size, mtime), so a sweep parses each FMU once."""
+from __future__ import annotations
+
+import io
+import os
+import zipfile
+from functools import lru_cache
+from pathlib import Path
+
+from cosim.platform.safe_xml import XmlError, check_xml, check_xml_size
+from cosim.platform.safe_zip import ArchiveError, open_archive, read_member
+
+MEMBER = "modelDescription.xml"
+
+
+class ModelDescriptionError(ValueError):
+    """An FMU's model description cannot be read or is refused; the message names the file and the problem."""
+
+
+def model_description_xml(fmu) -> bytes:
+    """The text of the FMU's modelDescription.xml, checked against the archive and XML limits."""
+    where = str(fmu)
+    try:
+        with open_archive(fmu) as archive:
+            try:
+                info = archive.getinfo(MEMBER)
+            except KeyError:
+                raise ModelDescriptionError(f"{where}: the archive has no {MEMBER}") from None
+            check_xml_size(info.file_size, f"{where}: {MEMBER}")
+            data = read_member(archive, MEMBER, where)
+        check_xml(data, f"{where}: {MEMBER}")
+    except (ArchiveError, XmlError) as error:
+        raise ModelDescriptionError(str(error)) from None
+    return data
+
+
+@lru_cache(maxsize=64)
+def _read(path: str, size: int, mtime_ns: int, validate: bool):
+    from fmpy import read_model_description as fmpy_read  # the only call of it: through this module's checks
+
+    data = model_description_xml(path)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as copy:  # fmpy reads the checked text, not the file
+        copy.writestr(MEMBER, data)
+    buffer.seek(0)
+    try:
+        return fmpy_read(buffer, validate=validate)
+    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
+        raise ModelDescriptionError(f"{path}: has no valid {MEMBER}: {' '.join(str(error).split())}") from None
+
+
+def read_model_description(fmu, validate: bool = True):
+    """fmpy's ModelDescription of the FMU file `fmu` (validated against the FMI schema unless `validate` is
+    False); ModelDescriptionError names the file and what is wrong. The object is shared: do not change it."""
+    path = Path(fmu)
+    try:
+        info = os.stat(path)
+    except OSError as error:
+        raise ModelDescriptionError(f"{path}: cannot be read: {error.strerror or error}") from None
+    return _read(str(path.resolve()), info.st_size, info.st_mtime_ns, validate)
+
+
+__all__ = ["ModelDescriptionError", "model_description_xml", "read_model_description"]

@@ -1,0 +1,122 @@
+"""XML from others (FMU model descriptions, SSP system structures) parsed at a bounded cost.
+
+Before a tree is built: the text may not be larger than the size limit and may not declare a DOCTYPE (FMI and
+SSP files have none; entities could read files or expand a few bytes into gigabytes). While parsing: no DTD, no
+entity, no network, lxml's own limits on one text node (huge_tree=False), at most the element limit of elements
+and at most MAX_DEPTH levels. The cost of what comes after (fmpy builds about 3 kB of Python objects per
+variable) is bounded by the element count.
+
+Limits (defaults below) are raised by environment variables:
+
+    PHD_COSIM_XML_MAX_MB        size of one XML file [MB = 10**6 bytes]   (default 100)
+    PHD_COSIM_XML_MAX_ELEMENTS  elements of one XML file                (default 1000000)
+"""
+from __future__ import annotations
+
+import io
+import os
+from dataclasses import dataclass
+
+from lxml import etree
+
+MAX_DEPTH = 64  # levels of nested elements; a model description has about 6, an SSD about 10
+
+
+class XmlError(ValueError):
+    """An XML text is refused (too large, too many elements, too deep, a DOCTYPE, not well-formed); the message
+    names the file and the limit."""
+
+
+@dataclass(frozen=True)
+class XmlLimits:
+    """What one XML text may cost; `from_environment()` reads the PHD_COSIM_XML_* variables."""
+
+    max_bytes: int = 100 * 10 ** 6
+    max_elements: int = 1_000_000
+
+    @classmethod
+    def from_environment(cls) -> "XmlLimits":
+        values = {}
+        for field, variable in (("max_bytes", "PHD_COSIM_XML_MAX_MB"), ("max_elements", "PHD_COSIM_XML_MAX_ELEMENTS")):
+            text = os.environ.get(variable)
+            if text is None or not text.strip():
+                continue
+            try:
+                number = float(text) if field == "max_bytes" else int(text)
+            except ValueError:
+                number = -1
+            if not number > 0:
+                raise XmlError(f"environment variable {variable}={text!r}: expected a positive "
+                               f"{'number' if field == 'max_bytes' else 'integer'}")
+            values[field] = int(number * 10 ** 6) if field == "max_bytes" else number
+        return cls(**values)
+
+
+def _hint(variable: str) -> str:
+    return f"set {variable} to raise the limit if you trust this file"
+
+
+def check_xml_size(size: int, where: str, limits: XmlLimits | None = None) -> None:
+    """Refuse an XML text of `size` bytes before it is read, when it is over the size limit."""
+    limits = limits or XmlLimits.from_environment()
+    if size > limits.max_bytes:
+        raise XmlError(f"{where}: {size / 10 ** 6:.1f} MB of XML, more than the limit of "
+                       f"{limits.max_bytes / 10 ** 6:.1f} MB ({_hint('PHD_COSIM_XML_MAX_MB')})")
+
+
+# the parser of every XML text from others, once check_xml has passed it
+_PARSER = etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True, huge_tree=False)
+
+
+def check_xml(data: bytes, where: str, limits: XmlLimits | None = None) -> None:
+    """Refuse the XML text `data` (named `where` in messages) unless it is well-formed and within the limits;
+    streamed: finished elements are dropped, so the check holds one path of the tree, not the tree."""
+    limits = limits or XmlLimits.from_environment()
+    check_xml_size(len(data), where, limits)
+    events = etree.iterparse(io.BytesIO(data), events=("start", "end"), resolve_entities=False, load_dtd=False,
+                             no_network=True, huge_tree=False, remove_comments=True, remove_pis=True)
+    count = depth = 0
+    root = None
+    try:
+        for event, element in events:
+            if event == "end":
+                depth -= 1
+                element.clear(keep_tail=False)
+                while element.getprevious() is not None:
+                    del element.getparent()[0]
+                continue
+            if root is None:
+                root = element
+                if element.getroottree().docinfo.doctype:
+                    raise XmlError(f"{where}: declares a DOCTYPE; FMI and SSP files have none (entities could "
+                                   "read other files or expand without bound), so it is refused")
+            count += 1
+            depth += 1
+            if count > limits.max_elements:
+                raise XmlError(f"{where}: more than {limits.max_elements} XML elements, the limit "
+                               f"({_hint('PHD_COSIM_XML_MAX_ELEMENTS')})")
+            if depth > MAX_DEPTH:
+                raise XmlError(f"{where}: XML elements nested more than {MAX_DEPTH} levels deep (line "
+                               f"{element.sourceline}); FMI and SSP files need fewer than 20")
+    except etree.XMLSyntaxError as error:
+        raise XmlError(f"{where}: not well-formed XML: {' '.join(str(error).split())}") from None
+    if root is None:
+        raise XmlError(f"{where}: is empty")
+
+
+def parse_xml(data: bytes, where: str, limits: XmlLimits | None = None) -> etree._Element:
+    """The root element of the XML text `data` (named `where` in messages), after check_xml."""
+    check_xml(data, where, limits)
+    return etree.fromstring(data, _PARSER)
+
+
+def parse_xml_file(path, where: str | None = None, limits: XmlLimits | None = None) -> etree._Element:
+    """parse_xml on the file at `path`, its size checked before it is read."""
+    where = where or str(path)
+    limits = limits or XmlLimits.from_environment()
+    with open(path, "rb") as f:
+        check_xml_size(os.fstat(f.fileno()).st_size, where, limits)
+        return parse_xml(f.read(limits.max_bytes + 1), where, limits)
+
+
+__all__ = ["MAX_DEPTH", "XmlError", "XmlLimits", "check_xml", "check_xml_size", "parse_xml", "parse_xml_file"]
