@@ -3,7 +3,6 @@ before anything runs), plan the runs the selected expectations need, run them on
 evaluate."""
 from __future__ import annotations
 
-import fnmatch
 import time
 from dataclasses import dataclass, field
 from functools import partial
@@ -19,6 +18,7 @@ from cosim.experiments.loader import load_scenario
 from cosim.formats.file_kinds import other_file_kind
 from cosim.formats.ssp import SspError
 from cosim.formats.yaml_files import load_yaml_file
+from cosim.platform.globs import check_pattern, glob_matches, is_glob
 from cosim.platform.process_pool import run_jobs
 
 
@@ -63,9 +63,9 @@ def matcher(pattern: str | None):
     """-k: a case-insensitive substring of the expectation's id, or a glob (with * ? [) of the whole id."""
     if not pattern:
         return lambda text: True
-    lowered = pattern.lower()
-    if any(c in pattern for c in "*?["):
-        return lambda text: fnmatch.fnmatchcase(text.lower(), lowered)
+    lowered = check_pattern(pattern, "-k").lower()  # PatternError (a ValueError) for a pattern over the limit
+    if is_glob(pattern):
+        return lambda text: glob_matches(text.lower(), lowered, "-k")
     return lambda text: lowered in text.lower()
 
 

@@ -67,8 +67,14 @@ def run_check(args: argparse.Namespace) -> int:
     from cosim.checks.runner import CheckRunError, load_checks, run_checks
     from cosim.errors import ScenarioError
 
+    from cosim.platform.globs import PatternError, check_pattern
+
     if args.workers < 1:
         return _fail(f"--workers {args.workers}: must be an integer >= 1", EXIT_BAD_INPUT)
+    try:
+        check_pattern(args.pattern or "", "-k")
+    except PatternError as error:
+        return _fail(str(error), EXIT_BAD_INPUT)
     for option in ("junit", "markdown", "json"):
         path = getattr(args, option)
         if path and not (Path(path).parent.is_dir() or Path(path).parent == Path("")):

@@ -4,11 +4,11 @@ Names are `component.variable`; for a system of one component the component may 
 from __future__ import annotations
 
 import csv
-import fnmatch
 from pathlib import Path
 from typing import Sequence
 
 from cosim.master.discrete_signals import DISCRETE_TYPES, allowed_values, fits
+from cosim.platform.globs import glob_filter, is_glob
 from cosim.platform.wording import article
 from cosim.master.signals import Table, cell_number
 from cosim.master.system import System
@@ -74,15 +74,17 @@ def input_table_signals(system: System, path, interpolation: str = "auto") -> di
     if any(b < a for a, b in zip(times, times[1:])):
         raise ValueError(f"--input {path}: the time column decreases; it must not")
     components = {c.name: c for c in system.components}
-    signals = {}
+    signals, by_name = {}, {}
     for name, values in zip(header[1:], columns[1:]):
         component, variable = qualify(system, name, f"--input {path}: column")
         md, _ = open_fmu(component, components[component].fmu)
-        found = [v for v in md.modelVariables if v.name == variable]
-        if not found or found[0].causality != "input":
+        if component not in by_name:  # one dict per FMU, not a scan of its variables per column
+            by_name[component] = {v.name: v for v in md.modelVariables}
+        v = by_name[component].get(variable)
+        if v is None or v.causality != "input":
             inputs = [v.name for v in md.modelVariables if v.causality == "input"]
-            raise ValueError(f"--input {path}: column {name!r} is not an input of {component}; its inputs: {inputs}")
-        v = found[0]
+            shown = inputs if len(inputs) <= 20 else inputs[:20] + [f"... ({len(inputs)} inputs)"]
+            raise ValueError(f"--input {path}: column {name!r} is not an input of {component}; its inputs: {shown}")
         mode = interpolation
         if mode == "auto":
             mode = "linear" if v.type == "Real" and v.variability == "continuous" else "hold"
@@ -136,19 +138,20 @@ def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
         md, _ = open_fmu(c.name, c.fmu)
         available += [f"{c.name}.{v.name}" for v in md.modelVariables
                       if v.type in ("Real", "Integer", "Enumeration", "Boolean") and v.name != "time"]
-    chosen: list[str] = []
+    known = set(available)
+    chosen: dict[str, None] = {}  # ordered and linear in the names
     for pattern in patterns:
         qualified = pattern if len(system.components) > 1 or pattern.startswith(system.components[0].name + ".") \
             else f"{system.components[0].name}.{pattern}"
-        if not any(ch in qualified for ch in "*?[") or qualified in available:
+        if not is_glob(qualified) or qualified in known:
             # a plain name, or a variable's exact name that has glob characters (`x[1]`): checked with the FMUs
             # (cosim.master.start_values)
-            chosen += [qualified] if qualified not in chosen else []
+            chosen[qualified] = None
             continue
-        matches = [name for name in available if fnmatch.fnmatchcase(name, qualified)]
+        matches = glob_filter(available, qualified, "--record")
         if not matches:
-            raise ValueError(f"--record {pattern!r} matches no variable; e.g. {', '.join(available[:6])}")
-        chosen += [m for m in matches if m not in chosen]
+            raise ValueError(f"--record {pattern[:80]!r} matches no variable; e.g. {', '.join(available[:6])}")
+        chosen.update(dict.fromkeys(matches))
     return tuple(chosen)
 
 

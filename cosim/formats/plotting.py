@@ -21,18 +21,19 @@ def has_display() -> bool:
 
 def choose(result: np.ndarray, patterns: Sequence[str] = ()) -> list[str]:
     """The columns to plot: names or glob patterns, default every column but time; ValueError on no match."""
-    import fnmatch
+    from cosim.platform.globs import glob_filter
 
     columns = [n for n in result.dtype.names if n != "time"]
     if not patterns:
         return columns
-    chosen: list[str] = []
+    chosen: dict[str, None] = {}  # ordered and linear: `*` over 100,000 columns
     for pattern in patterns:
-        matches = [c for c in columns if fnmatch.fnmatchcase(c, pattern)]
+        matches = glob_filter(columns, pattern, "variable")
         if not matches:
-            raise ValueError(f"variable {pattern!r} is not in the result; it has {columns}")
-        chosen += [m for m in matches if m not in chosen]
-    return chosen
+            shown = columns if len(columns) <= 20 else columns[:20] + [f"... ({len(columns)} columns)"]
+            raise ValueError(f"variable {pattern!r} is not in the result; it has {shown}")
+        chosen.update(dict.fromkeys(matches))
+    return list(chosen)
 
 
 def plot_result(result: np.ndarray, units=None, path=None, variables: Sequence[str] = (), show: bool = False,

@@ -12,6 +12,7 @@ for the connections of a real algebraic loop that take the value of the previous
 from __future__ import annotations
 
 import warnings
+from collections import Counter
 
 import numpy as np
 
@@ -48,6 +49,15 @@ class Coupling:
         self.algorithm = algorithm  # named in the algebraic-loop warning
         index = {s.name: i for i, s in enumerate(slaves)}
         published: list[list[str]] = [[] for _ in slaves]  # per component, its connected and recorded variables
+        slot_of: list[dict[str, int]] = [{} for _ in slaves]  # per component, variable -> its place in published
+
+        def slot(component: int, variable: str) -> int:  # a dict, not list.index: linear in the recorded columns
+            if variable not in slot_of[component]:
+                slot_of[component][variable] = len(published[component])
+                published[component].append(variable)
+            return slot_of[component][variable]
+
+        connected: set[tuple[int, str]] = set()  # (target, input) already wired
         wiring: list[list[tuple]] = [[] for _ in slaves]   # per target, (input, source, output slot, gain, offset)
         discrete: list[list[tuple]] = [[] for _ in slaves]  # per target, (source, its reader, writer of the input)
         self.wires: list[Wire] = []
@@ -61,12 +71,11 @@ class Coupling:
             if out.unit and inp.unit and out.unit != inp.unit:
                 raise ConfigurationError(f"connection {c.source} -> {c.target}: unit {out.unit!r} does not match "
                                          f"{inp.unit!r}")
-            if any(w.target == index[tc] and w.input == tv for w in self.wires):
+            if (index[tc], tv) in connected:
                 raise ConfigurationError(f"input {c.target} is connected twice")
+            connected.add((index[tc], tv))
             if out.type == "Real" and inp.type == "Real":
-                if sv not in published[index[sc]]:
-                    published[index[sc]].append(sv)
-                wiring[index[tc]].append((tv, index[sc], published[index[sc]].index(sv), c.gain, c.offset))
+                wiring[index[tc]].append((tv, index[sc], slot(index[sc], sv), c.gain, c.offset))
             elif out.type in DISCRETE and DISCRETE.get(inp.type) == DISCRETE[out.type]:
                 if (c.gain, c.offset) != (1.0, 0.0):
                     raise ConfigurationError(f"connection {c.source} -> {c.target}: gain = {c.gain!r}, offset = "
@@ -79,12 +88,13 @@ class Coupling:
         self.record_slots = []  # per recorded column: (component, slot in its published Reals) or (None, position)
         self.record_types = []  # per recorded column: its numpy dtype (RECORD_DTYPES)
         grouped: dict[tuple[int, str], list[str]] = {}  # (component, accessor kind) -> its recorded discretes
+        counts = Counter(record)
         for qualified in record:
             component, variable = split_name(qualified)
             if component not in index:
                 raise ConfigurationError(f"recorded variable {qualified}: no component named {component!r}")
-            if record.count(qualified) > 1:
-                raise ConfigurationError(f"recorded variable {qualified} is named {record.count(qualified)} times; "
+            if counts[qualified] > 1:
+                raise ConfigurationError(f"recorded variable {qualified} is named {counts[qualified]} times; "
                                          "each column once")
             slave = slaves[index[component]]
             kind = slave.variable(variable).type
@@ -95,10 +105,7 @@ class Coupling:
                 grouped.setdefault((index[component], DISCRETE[kind]), []).append(variable)
                 self.record_slots.append((None, (index[component], DISCRETE[kind], variable)))
                 continue
-            names = published[index[component]]
-            if variable not in names:
-                names.append(variable)
-            self.record_slots.append((index[component], names.index(variable)))
+            self.record_slots.append((index[component], slot(index[component], variable)))
         # the recorded Integers (Enumerations) and Booleans: one reader per component and kind, read at every row;
         # a discrete column's slot is its position in the readers' values one after another
         self.record_groups = [(i, slaves[i].discretes_out(names)) for (i, _), names in grouped.items()]

@@ -288,9 +288,11 @@ def _metric(name):
 
 
 def _listed_once(metrics):
+    first: dict = {}  # name -> its first place: linear in the list's length
     for i, name in enumerate(metrics):
-        if name in metrics[:i]:
-            raise refused(f"{name!r} is listed twice (metrics[{metrics.index(name)}])", key=f"[{i}]")
+        if name in first:
+            raise refused(f"{name!r} is listed twice (metrics[{first[name]}])", key=f"[{i}]")
+        first.setdefault(name, i)
     return metrics
 
 
