@@ -7,6 +7,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from cosim.cli.options import integer
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -25,7 +27,7 @@ def add_parser(sub) -> None:
     check.add_argument("--fmu-dir", metavar="DIR",
                        help="use DIR/PHDController.fmu, DIR/ArmPlant.fmu (and DIR/SignalSource.fmu) instead of "
                             "building them")
-    check.add_argument("--workers", type=int, default=2, help="processes to run in (2)")
+    check.add_argument("--workers", type=integer(), default=2, help="processes to run in (2)")
     check.set_defaults(run=run_check)
 
 

@@ -10,6 +10,8 @@ import math
 import re
 from typing import Callable, Sequence
 
+from cosim.platform.number_text import integer_from_text, number_from_text
+
 # '-1e-3', '-.5', '-inf': argparse's own pattern ('-1', '-0.5') takes these for options
 _NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
@@ -23,11 +25,9 @@ class OneLineParser(argparse.ArgumentParser):
 
 def _number(text: str) -> float:
     try:
-        if "_" in text:  # Python reads 1_0 as 10; nobody means that on a command line
-            raise ValueError(text)
-        return float(text)
+        return number_from_text(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number (ASCII digits, e.g. 0.5 or 1e-3)") from None
 
 
 def finite(positive: bool = False, minimum: float | None = None) -> Callable[[str], float]:
@@ -48,9 +48,7 @@ def integer(minimum: int | None = None, maximum: int | None = None) -> Callable[
     """A whole number within [minimum, maximum]."""
     def check(text: str) -> int:
         try:
-            if "_" in text:
-                raise ValueError(text)
-            value = int(text.strip())
+            value = integer_from_text(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not allowed; it must be a whole number") \
                 from None

@@ -9,6 +9,8 @@ import shlex
 import sys
 from pathlib import Path
 
+from cosim.cli.options import integer
+
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -19,8 +21,8 @@ def add_parser(sub) -> None:
     sweep.add_argument("--out", default=None, help="output folder (default: out/sweep/<file name>)")
     sweep.add_argument("--scheduler", help="address of a running dask scheduler, e.g. tcp://10.0.0.5:8786 "
                                            "(default: $DASK_SCHEDULER_ADDRESS, else a local cluster)")
-    sweep.add_argument("--workers", type=int, help="worker processes of the local cluster (default: the cores); "
-                                                   "with --scheduler: wait for this many workers")
+    sweep.add_argument("--workers", type=integer(), help="worker processes of the local cluster (default: the cores); "
+                       "with --scheduler: wait for this many workers")
     sweep.add_argument("--serial", action="store_true", help="run in this process, without dask")
     sweep.add_argument("--resume", action="store_true", help="skip the runs already in the output folder")
     sweep.add_argument("--dashboard", action="store_true", help="serve the local cluster's dashboard on :8787")

@@ -53,7 +53,16 @@ class Yaml12Loader(yaml.SafeLoader):
             raise AliasBombError(f"its aliases (*name) expand it to more than {MAX_NODES} values")
         return super().construct_document(node)
 
+    def construct_yaml_int(self, node):
+        """An integer, or a one-line error at its place: Python refuses to read more than 4300 digits."""
+        try:
+            return super().construct_yaml_int(node)
+        except ValueError:
+            raise yaml.constructor.ConstructorError(None, None, f"an integer of {len(str(node.value))} characters "
+                                                    "is too long to be a number", node.start_mark) from None
 
+
+Yaml12Loader.add_constructor("tag:yaml.org,2002:int", Yaml12Loader.construct_yaml_int)
 Yaml12Loader.add_implicit_resolver("tag:yaml.org,2002:float", YAML12_FLOAT, list("-+0123456789."))
 
 

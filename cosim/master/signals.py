@@ -138,6 +138,9 @@ class Table:
             raise ValueError(f"table interpolation = {self.interpolation!r} is not allowed; use 'hold' or 'linear'")
         if len(self.times) != len(self.values) or not self.times:
             raise ValueError("a table needs as many values as times, at least one")
+        bad = next((t for t in self.times if not _finite_time(t)), None)
+        if bad is not None:  # NaN compares false with everything: 'must not decrease' alone would pass it
+            raise ValueError(f"table time {bad!r} is not allowed; times must be finite numbers [s]")
         if any(b < a for a, b in zip(self.times, self.times[1:])):
             raise ValueError("table times must not decrease")
 
@@ -159,6 +162,13 @@ class Table:
         t0, t1, v0, v1 = self.times[i], self.times[i + 1], self.values[i], self.values[i + 1]
         w0 = (t1 - t) / (t1 - t0)  # fmpy's Input.interpolate, operation for operation: the same floats
         return w0 * v0 + (1 - w0) * v1
+
+
+def _finite_time(t) -> bool:
+    try:
+        return not isinstance(t, bool) and math.isfinite(t)
+    except TypeError:
+        return False
 
 
 def value_before(signal, t: float) -> float:

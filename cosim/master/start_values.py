@@ -15,6 +15,7 @@ from cosim.master.discrete_signals import DISCRETE_TYPES, INT32_MAX, INT32_MIN, 
 from cosim.master.system import System, split_name
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.platform.model_description import read_model_description
+from cosim.platform.number_text import integer_from_text, is_integer_text, number_from_text
 from cosim.platform.wording import article
 
 SETTABLE = ("parameter", "input")
@@ -81,11 +82,10 @@ def read_option_text(name: str, v, text: str):
     word = text.strip()
     if v.type == "Boolean" and word.lower() in BOOLEAN_WORDS:
         return BOOLEAN_WORDS[word.lower()]
-    if word.isascii() and "_" not in word:
-        try:
-            return int(word) if word.lstrip("+-").isdigit() else float(word)
-        except ValueError:
-            pass
+    try:
+        return integer_from_text(word) if is_integer_text(word) else number_from_text(word)
+    except ValueError:
+        pass
     if v.type == "Enumeration":
         return enumeration_item(name, v, word)
     raise StartValueError(f"{name} = {word!r} is not allowed; it is {article(v.type)} and needs {NEEDS[v.type]}")

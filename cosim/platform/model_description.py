@@ -6,7 +6,6 @@ from __future__ import annotations
 import io
 import os
 import zipfile
-from functools import lru_cache
 from pathlib import Path
 
 from cosim.platform.safe_xml import XmlError, check_xml, check_xml_size
@@ -36,8 +35,23 @@ def model_description_xml(fmu) -> bytes:
     return data
 
 
-@lru_cache(maxsize=64)
+_CACHE: dict[tuple, tuple] = {}  # (path, size, mtime) -> (ModelDescription, validated): the last CACHED files
+CACHED = 64
+
+
 def _read(path: str, size: int, mtime_ns: int, validate: bool):
+    key = (path, size, mtime_ns)
+    if key in _CACHE and (_CACHE[key][1] or not validate):  # a validated description also serves validate=False
+        return _CACHE[key][0]
+    md = _parse(path, validate)
+    _CACHE.pop(key, None)
+    _CACHE[key] = (md, validate)
+    while len(_CACHE) > CACHED:
+        del _CACHE[next(iter(_CACHE))]
+    return md
+
+
+def _parse(path: str, validate: bool):
     from fmpy import read_model_description as fmpy_read  # the only call of it: through this module's checks
 
     data = model_description_xml(path)

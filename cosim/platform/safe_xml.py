@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 from lxml import etree
 
+from cosim.platform.number_text import integer_from_text, number_from_text
+
 MAX_DEPTH = 64  # levels of nested elements; a model description has about 6, an SSD about 10
 
 
@@ -42,7 +44,7 @@ class XmlLimits:
             if text is None or not text.strip():
                 continue
             try:
-                number = float(text) if field == "max_bytes" else int(text)
+                number = number_from_text(text) if field == "max_bytes" else integer_from_text(text)
             except ValueError:
                 number = -1
             if not number > 0:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import unquote
 
+from cosim.platform.number_text import plain_text
 from cosim.platform.tool_files import new_temporary_folder
 
 CHUNK = 1 << 20  # bytes read at a time while inflating
@@ -56,7 +57,7 @@ class ArchiveLimits:
             if text is None or not text.strip():
                 continue
             try:
-                number = kind(text)
+                number = kind(plain_text(text))
             except ValueError:
                 number = -1
             if not number > 0:

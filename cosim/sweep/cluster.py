@@ -12,6 +12,8 @@ import struct
 import threading
 import time
 
+from cosim.platform.number_text import number_from_text
+
 SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
 CONNECT_SECONDS = 5.0  # each stage: the TCP connection, the scheduler's handshake, dask's Client
 WAIT_ENV = "PHD_COSIM_SWEEP_WAIT_SECONDS"  # how long --scheduler waits for its workers (s), default 60
@@ -105,7 +107,7 @@ def _seconds_from(variable: str, default: float) -> float:
     if text is None or not text.strip():
         return default
     try:
-        value = float(text)
+        value = number_from_text(text)
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0):

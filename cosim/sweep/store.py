@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.platform.npz_files import open_npz
+from cosim.platform.number_text import number_from_text
 from cosim.platform.tool_files import atomic_path
 
 TEXT_COLUMNS = ("status", "error")
@@ -31,7 +32,7 @@ def flush_seconds() -> float:
     if not text:
         return FLUSH_SECONDS
     try:
-        value = float(text)
+        value = number_from_text(text)
     except ValueError:
         value = -1.0
     if not 0.0 <= value < float("inf"):

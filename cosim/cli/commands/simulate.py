@@ -53,7 +53,7 @@ def register(sub) -> None:
                    help="retake a discarded step in up to 2**D substeps after rolling every FMU back (0)")
     p.add_argument("--strict", action="store_true",
                    help="exit 1 when an FMU asks to terminate the simulation early (default: a note, exit 0)")
-    p.add_argument("--timeout", type=float, metavar="S",
+    p.add_argument("--timeout", type=finite(positive=True), metavar="S",
                    help="wall-clock limit of the run [s], checked between macro steps (default: none)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     p.set_defaults(run=run)
