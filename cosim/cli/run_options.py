@@ -3,11 +3,11 @@
 Names are `component.variable`; for a system of one component the component may be left out (`k=30`, as fmpy)."""
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Sequence
 
 from cosim.master.discrete_signals import DISCRETE_TYPES, allowed_values, fits
+from cosim.platform.csv_rows import read_csv_rows
 from cosim.platform.globs import glob_filter, is_glob
 from cosim.platform.wording import article
 from cosim.master.signals import Table, cell_number
@@ -60,11 +60,7 @@ def input_table_signals(system: System, path, interpolation: str = "auto") -> di
     path = Path(path)
     if interpolation not in INTERPOLATIONS:
         raise ValueError(f"--interpolation {interpolation!r}: choose one of {list(INTERPOLATIONS)}")
-    try:
-        with path.open(newline="") as f:
-            rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError) as error:
-        raise ValueError(f"--input {path}: cannot be read: {error}") from None
+    rows = [r for r in read_csv_rows(path, f"--input {path}") if r and not r[0].lstrip().startswith("#")]
     if len(rows) < 2 or len(rows[0]) < 2:
         raise ValueError(f"--input {path}: expected a header 'time,input,...' and at least one row")
     header = [h.strip() for h in rows[0]]

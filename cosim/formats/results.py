@@ -3,13 +3,13 @@ and Enumerations, bool Booleans) and .npz with metadata, atomically (see
 cosim.platform.tool_files: `-` is standard output, devices and FIFOs are written through, symbolic links followed)."""
 from __future__ import annotations
 
-import csv
 import json
 import re
 from pathlib import Path
 
 import numpy as np
 
+from cosim.platform.csv_rows import read_csv_rows
 from cosim.platform.npz_files import open_npz
 from cosim.platform.tool_files import STDOUT, output_file
 
@@ -43,21 +43,21 @@ def read_csv(path) -> np.ndarray:
     is float64; another column is bool when every cell is `True` or `False`, int32 when every cell is an integer
     (digits, no `.` or exponent: write_csv writes a Real as `9.0`) within 32 bits, float64 otherwise (and when the
     table has no rows). ValueError names the file and the line of a row that does not fit."""
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        names = next(reader, None)
-        if not names or names[0] != "time":
-            raise ValueError(f"{path}: the first column must be 'time', not {names[0] if names else None!r}")
-        if len(set(names)) != len(names):
-            twice = next(n for n in names if names.count(n) > 1)
-            raise ValueError(f"{path}: the header names the column {twice!r} twice")
-        rows = []
-        for row in reader:
-            if not row or (len(row) == 1 and not row[0].strip()):
-                continue
-            if len(row) != len(names):
-                raise ValueError(f"{path}: line {reader.line_num} has {len(row)} cells, the header {len(names)}")
-            rows.append(row)
+    lines = read_csv_rows(path)
+    names = lines[0] if lines else None
+    if not names or names[0] != "time":
+        raise ValueError(f"{path}: the first column must be 'time', not {names[0] if names else None!r}")
+    if len(set(names)) != len(names):
+        seen: set[str] = set()  # one pass: a header of 100,000 names
+        twice = next(n for n in names if n in seen or seen.add(n))
+        raise ValueError(f"{path}: the header names the column {twice!r} twice")
+    rows = []
+    for line, row in enumerate(lines[1:], start=2):
+        if not row or (len(row) == 1 and not row[0].strip()):
+            continue
+        if len(row) != len(names):
+            raise ValueError(f"{path}: line {line} has {len(row)} cells, the header {len(names)}")
+        rows.append(row)
     columns = list(zip(*rows)) if rows else [() for _ in names]
     table = np.empty(len(rows), dtype=[(n, _column_type(n, cells)) for n, cells in zip(names, columns)])
     for name, cells in zip(names, columns):

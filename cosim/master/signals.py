@@ -5,12 +5,13 @@ instant within 1e-12 s (relative) of a grid point lands on that grid point.
 """
 from __future__ import annotations
 
-import csv
 import math
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
+
+from cosim.platform.csv_rows import read_csv_rows
 
 EPS = 1e-12
 BOOLEAN_CELLS = {"true": 1.0, "false": 0.0}  # a CSV cell's Boolean (any case: True, FALSE), as a number
@@ -147,9 +148,7 @@ class Table:
     @classmethod
     def from_csv(cls, path, column: str | None = None, interpolation: str = "hold") -> "Table":
         """First column time [s]; `column` (default: the second) the values (`True`/`False` cells: 1.0/0.0)."""
-        with Path(path).open(newline="") as f:
-            rows = list(csv.reader(f))
-        return cls(*_csv_columns(path, rows, column), interpolation)
+        return cls(*_csv_columns(path, read_csv_rows(path), column), interpolation)
 
     def __call__(self, t: float) -> float:
         """The value from t [s] on: a repeated time's last row (its first only at or before the first time, as
