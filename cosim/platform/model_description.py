@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import os
 import zipfile
+import zlib
 from pathlib import Path
 
 from cosim.platform.safe_xml import XmlError, check_xml, check_xml_size
@@ -28,10 +29,13 @@ def model_description_xml(fmu) -> bytes:
             except KeyError:
                 raise ModelDescriptionError(f"{where}: the archive has no {MEMBER}") from None
             check_xml_size(info.file_size, f"{where}: {MEMBER}")
-            data = read_member(archive, MEMBER, where)
-        check_xml(data, f"{where}: {MEMBER}")
+            with archive.open(info) as stream:  # checked as it inflates: a refused text is never held whole
+                check_xml(stream, f"{where}: {MEMBER}")
+            data = read_member(archive, MEMBER, where)  # bounded by the size checked above
     except (ArchiveError, XmlError) as error:
         raise ModelDescriptionError(str(error)) from None
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, RuntimeError, NotImplementedError) as error:
+        raise ModelDescriptionError(f"{where}: member '{MEMBER}' cannot be read: {error}") from None  # bad CRC...
     return data
 
 

@@ -21,6 +21,8 @@ from lxml import etree
 
 from cosim.platform.number_text import integer_from_text, number_from_text
 
+_DOCTYPE = ("{where}: declares a DOCTYPE; FMI and SSP files have none (entities could read other files or "
+            "expand without bound), so it is refused")
 MAX_DEPTH = 64  # levels of nested elements; a model description has about 6, an SSD about 10
 
 
@@ -70,12 +72,34 @@ def check_xml_size(size: int, where: str, limits: XmlLimits | None = None) -> No
 _PARSER = etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True, huge_tree=False)
 
 
-def check_xml(data: bytes, where: str, limits: XmlLimits | None = None) -> None:
-    """Refuse the XML text `data` (named `where` in messages) unless it is well-formed and within the limits;
-    streamed: finished elements are dropped, so the check holds one path of the tree, not the tree."""
+class _Prolog(io.RawIOBase):
+    """A binary stream that keeps its first PROLOG bytes, to say "DOCTYPE" when the parser stops in one."""
+
+    PROLOG = 1 << 16
+
+    def __init__(self, stream):
+        self.stream, self.start = stream, b""
+
+    def readable(self) -> bool:
+        return True
+
+    def read(self, size=-1) -> bytes:
+        chunk = self.stream.read(size)
+        if len(self.start) < self.PROLOG:
+            self.start += chunk[:self.PROLOG - len(self.start)]
+        return chunk
+
+
+def check_xml(data, where: str, limits: XmlLimits | None = None) -> None:
+    """Refuse the XML text `data` (bytes, or a binary stream such as an archive member: then it is never held
+    whole) unless it is well-formed and within the limits; finished elements are dropped as the parse goes, so the
+    check holds one path of the tree, not the tree (named `where` in messages)."""
     limits = limits or XmlLimits.from_environment()
-    check_xml_size(len(data), where, limits)
-    events = etree.iterparse(io.BytesIO(data), events=("start", "end"), resolve_entities=False, load_dtd=False,
+    if isinstance(data, (bytes, bytearray)):
+        check_xml_size(len(data), where, limits)
+        data = io.BytesIO(data)
+    source = _Prolog(data)
+    events = etree.iterparse(source, events=("start", "end"), resolve_entities=False, load_dtd=False,
                              no_network=True, huge_tree=False, remove_comments=True, remove_pis=True)
     count = depth = 0
     root = None
@@ -90,8 +114,7 @@ def check_xml(data: bytes, where: str, limits: XmlLimits | None = None) -> None:
             if root is None:
                 root = element
                 if element.getroottree().docinfo.doctype:
-                    raise XmlError(f"{where}: declares a DOCTYPE; FMI and SSP files have none (entities could "
-                                   "read other files or expand without bound), so it is refused")
+                    raise XmlError(_DOCTYPE.format(where=where))
             count += 1
             depth += 1
             if count > limits.max_elements:
@@ -101,6 +124,8 @@ def check_xml(data: bytes, where: str, limits: XmlLimits | None = None) -> None:
                 raise XmlError(f"{where}: XML elements nested more than {MAX_DEPTH} levels deep (line "
                                f"{element.sourceline}); FMI and SSP files need fewer than 20")
     except etree.XMLSyntaxError as error:
+        if b"<!DOCTYPE" in source.start:  # an entity stopped the parser before the root element was reported
+            raise XmlError(_DOCTYPE.format(where=where)) from None
         raise XmlError(f"{where}: not well-formed XML: {' '.join(str(error).split())}") from None
     if root is None:
         raise XmlError(f"{where}: is empty")
