@@ -236,7 +236,8 @@ def test_an_integer_too_long_to_read_is_refused_at_its_line(gain, tmp_path, caps
 
 
 @pytest.mark.parametrize("cell, problem", [("x" * 200_000, "field larger than field limit"),
-                                           ("1\x00", "u.csv"), (None, "not UTF-8")])
+                                           ("1\x00", "u.csv"), (None, "not UTF-8")],
+                         ids=["a 200 kB cell", "a NUL byte", "not UTF-8"])
 def test_a_csv_table_the_csv_module_cannot_read_is_one_line(gain, tmp_path, capsys, cell, problem):
     (tmp_path / "g.fmu").write_bytes(gain.read_bytes())
     table = tmp_path / "u.csv"
