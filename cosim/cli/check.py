@@ -69,7 +69,7 @@ def run_check(args: argparse.Namespace) -> int:
     from cosim.checks.runner import CheckRunError, load_checks, run_checks
     from cosim.errors import ScenarioError
 
-    from cosim.platform.globs import PatternError, check_pattern
+    from cosim.platform.globs import PatternError, check_pattern, shown_pattern
 
     if args.workers < 1:
         return _fail(f"--workers {args.workers}: must be an integer >= 1", EXIT_BAD_INPUT)
@@ -88,9 +88,9 @@ def run_check(args: argparse.Namespace) -> int:
         return _fail(str(error), EXIT_BAD_INPUT)
     if not checked:
         where = ", ".join(args.paths)
-        return _fail(f"no expectations found in {where}" + (f" matching -k {args.pattern!r}" if args.pattern else
-                                                            " (scenario files state them under expect:)"),
-                     EXIT_BAD_INPUT)
+        which = f" matching -k {shown_pattern(args.pattern)}" if args.pattern else \
+            " (scenario files state them under expect:)"
+        return _fail(f"no expectations found in {where}{which}", EXIT_BAD_INPUT)
     hosts = ("master", "ecos", "libcosim") if args.host == "all" else (args.host,)
     with tempfile.TemporaryDirectory(prefix="phd_cosim_check_fmus_") as build:
         try:

@@ -16,9 +16,13 @@ class PatternError(ValueError):
 def check_pattern(pattern: str, option: str) -> str:
     """`pattern`, or PatternError when it is longer than MAX_PATTERN (`option` names where it was given)."""
     if len(pattern) > MAX_PATTERN:
-        raise PatternError(f"{option} {pattern[:40]!r}... ({len(pattern)} characters): a pattern may have at most "
-                           f"{MAX_PATTERN} characters")
+        raise PatternError(f"{option} {shown_pattern(pattern)}: a pattern may have at most {MAX_PATTERN} characters")
     return pattern
+
+
+def shown_pattern(pattern: str) -> str:
+    """The pattern quoted for a message, cut to 80 characters (with its length) when longer."""
+    return repr(pattern) if len(pattern) <= 80 else f"{pattern[:60]!r}... ({len(pattern)} characters)"
 
 
 def is_glob(pattern: str) -> bool:
@@ -36,4 +40,4 @@ def glob_matches(name: str, pattern: str, option: str) -> bool:
     return fnmatch.fnmatchcase(name, check_pattern(pattern, option))
 
 
-__all__ = ["MAX_PATTERN", "PatternError", "check_pattern", "glob_filter", "glob_matches", "is_glob"]
+__all__ = ["MAX_PATTERN", "PatternError", "check_pattern", "glob_filter", "glob_matches", "is_glob", "shown_pattern"]

@@ -70,9 +70,12 @@ def unknown_units_hint(csv_path, missing: list) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from cosim.formats.plotting import plot_result
+    from cosim.platform.globs import check_pattern
 
     out = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
     try:
+        for pattern in args.variables:  # bad input before any work (PatternError is a ValueError)
+            check_pattern(pattern, "variable")
         result, units, discrete = read_result(args.result)
         if len(result) == 0:
             raise ValueError(f"{args.result}: the result has no rows")
