@@ -126,7 +126,7 @@ def check_xml(data, where: str, limits: XmlLimits | None = None) -> None:
     except etree.XMLSyntaxError as error:
         if b"<!DOCTYPE" in source.start:  # an entity stopped the parser before the root element was reported
             raise XmlError(_DOCTYPE.format(where=where)) from None
-        raise XmlError(f"{where}: not well-formed XML: {' '.join(str(error).split())}") from None
+        raise XmlError(f"{where} is not well-formed XML: {' '.join(str(error).split())}") from None
     if root is None:
         raise XmlError(f"{where}: is empty")
 
