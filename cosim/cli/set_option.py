@@ -40,7 +40,8 @@ def apply_sets(system: System, items: Sequence[str]) -> System:
         try:
             coerced = {c.name: c for c in check_system(alone).components}[component].start_values
         except StartValueError as error:
-            raise StartValueError(f"--set {item}: {error}") from None
+            shown = item if len(item) <= 100 else f"{item[:60]}... ({len(item)} characters)"
+            raise StartValueError(f"--set {shown}: {error}") from None
         checked[component].update(coerced)
     return replace(system, components=tuple(replace(c, start_values=checked[c.name]) for c in system.components))
 

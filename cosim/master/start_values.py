@@ -88,7 +88,21 @@ def read_option_text(name: str, v, text: str):
         pass
     if v.type == "Enumeration":
         return enumeration_item(name, v, word)
-    raise StartValueError(f"{name} = {word!r} is not allowed; it is {article(v.type)} and needs {NEEDS[v.type]}")
+    raise StartValueError(f"{name} = {_shown(word)} is not allowed; it is {article(v.type)} and needs {NEEDS[v.type]}")
+
+
+def _finite(number) -> bool:
+    """A finite float, or an int a float can hold (10**400 cannot: math.isfinite raises OverflowError)."""
+    try:
+        return math.isfinite(number)
+    except OverflowError:
+        return False
+
+
+def _shown(value) -> str:
+    """repr(value), cut to 60 characters (with the length) when longer: a 5000-digit number fits a line."""
+    text = repr(value)
+    return text if len(text) <= 80 else f"{text[:60]}... ({len(text)} characters)"
 
 
 def coerce_start_value(component: str, v, value):
@@ -102,12 +116,13 @@ def coerce_start_value(component: str, v, value):
     if isinstance(value, OptionText):
         value = read_option_text(name, v, value)
     if isinstance(value, str) and v.type in ("Real", "Integer", "Boolean"):
-        raise StartValueError(f"{name} = {value!r} is not allowed; it is {article(v.type)} and needs {NEEDS[v.type]}")
+        raise StartValueError(f"{name} = {_shown(value)} is not allowed; it is {article(v.type)} and needs "
+                              f"{NEEDS[v.type]}")
     if isinstance(value, str) and v.type == "Enumeration":
         value = enumeration_item(name, v, value)
     if v.type == "Real":
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise StartValueError(f"{name} = {value!r} is not allowed; it is a Real and needs a finite number")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
+            raise StartValueError(f"{name} = {_shown(value)} is not allowed; it is a Real and needs a finite number")
         value = float(value)
     elif v.type in ("Integer", "Enumeration"):
         integral = isinstance(value, int) or (isinstance(value, float) and math.isfinite(value) and value.is_integer())
@@ -115,7 +130,7 @@ def coerce_start_value(component: str, v, value):
             raise StartValueError(f"{name} = {value!r} is not allowed; it is an {v.type} and needs a whole number")
         value = int(value)
         if not INT32_MIN <= value <= INT32_MAX:
-            raise StartValueError(f"{name} = {value!r} is not allowed; an {v.type} must lie in the 32-bit range "
+            raise StartValueError(f"{name} = {_shown(value)} is not allowed; an {v.type} must lie in the 32-bit range "
                                   f"{INT32_MIN} .. {INT32_MAX}")
     elif v.type == "Boolean":
         if not (isinstance(value, bool) or (isinstance(value, (int, float)) and value in (0, 1))):

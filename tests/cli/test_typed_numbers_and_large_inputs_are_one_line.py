@@ -162,3 +162,34 @@ def test_50000_recorded_outputs_are_wired_in_linear_time(wide, tmp_path):
     assert len(names) == 50_001 and names[1] == "WideOutputs.y0" and names[-1] == "WideOutputs.y49999"
     last = rows[-1].split(",")
     assert [float(c) for c in last[1:]] == [float(i) for i in range(50_000)]
+
+
+GAIN = """
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+class HugeNumberGain(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.u, self.y, self.k = 1.5, 0.0, 2.0
+        self.register_variable(Real("u", causality=Fmi2Causality.input))
+        self.register_variable(Real("y", causality=Fmi2Causality.output))
+        self.register_variable(Real("k", causality=Fmi2Causality.parameter, variability=Fmi2Variability.tunable))
+
+    def do_step(self, t, dt):
+        self.y = self.k * self.u
+        return True
+"""
+
+
+@pytest.mark.parametrize("digits", [400, 5000])
+def test_a_set_value_too_large_for_a_float_is_one_short_line(tmp_path, digits):
+    """10**400 - 1 overflowed float() in the last-resort handler (exit 1); 5000 digits are past Python's int."""
+    fmu = build_plain_fmu(tmp_path, f"huge_number_gain_{digits}", GAIN)
+    done, _ = run("simulate", fmu, "--set", "k=" + "9" * digits, "--stop-time", "0.1", "--step", "0.05", "--out",
+                  "r.csv", cwd=tmp_path)
+    one_line_refusal(done, "--set", "HugeNumberGain.k", "characters)", "finite number")
+    done, _ = run("simulate", fmu, "--set", "k=3", "--stop-time", "0.1", "--step", "0.05", "--out", "r.csv",
+                  cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "r.csv").read_text().splitlines()[-1].split(",")[-1] == "4.5"  # y = k u = 3 * 1.5
