@@ -32,15 +32,17 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
     """Write `system` to `path` (.ssp) atomically (cosim.platform.tool_files) and return the path."""
     path = Path(path)
     resources: dict[Path, str] = {}  # FMU file -> archive name, one copy per distinct file
+    stems: set[str] = set()  # the archive names' stems so far
     root = Element(f"{{{SSD}}}SystemStructureDescription", version="1.0", name=name)
     ssd_system = SubElement(root, f"{{{SSD}}}System", name=name)
     elements = SubElement(ssd_system, f"{{{SSD}}}Elements")
     parameter_sets, enumerations = {}, {}
     for component in system.components:
         fmu = component.fmu.resolve()
-        if fmu not in resources:
-            resources[fmu] = f"resources/{fmu.stem}_{len(resources)}.fmu" if fmu.stem in \
-                {Path(r).stem for r in resources.values()} else f"resources/{fmu.name}"
+        if fmu not in resources:  # `stems`: one set, not one per component
+            resources[fmu] = f"resources/{fmu.stem}_{len(resources)}.fmu" if fmu.stem in stems else \
+                f"resources/{fmu.name}"
+            stems.add(Path(resources[fmu]).stem)
         md = read_model_description(fmu)
         element = SubElement(elements, f"{{{SSD}}}Component", name=component.name, source=resources[fmu],
                              type="application/x-fmu-sharedlibrary")
