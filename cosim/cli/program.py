@@ -244,7 +244,8 @@ def make_parser() -> argparse.ArgumentParser:
                      "t1_t3_steps, t4_hardware_steps, t4_stability, f1_frequency, hysteresis_loops")
     run.add_argument("--out", default="out/run", help="output folder (default: out/run)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
-    for flag, options in (("--resume", {"action": "store_true"}), ("--workers", {"type": integer()}), ("--scheduler", {})):
+    for flag, options in (("--resume", {"action": "store_true"}), ("--workers", {"type": integer()}),
+                          ("--scheduler", {})):
         run.add_argument(flag, **options, help=f"kind: sweep files only: as `phd-cosim sweep {flag}`")
     run.set_defaults(run=_run)
 
