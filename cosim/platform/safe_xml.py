@@ -21,8 +21,8 @@ from lxml import etree
 
 from cosim.platform.number_text import integer_from_text, number_from_text
 
-_DOCTYPE = ("{where}: declares a DOCTYPE; FMI and SSP files have none (entities could read other files or "
-            "expand without bound), so it is refused")
+_DOCTYPE = ("{where}: declares a DOCTYPE (an entity could read other files or expand without bound); FMI and "
+            "SSP files have none, so it is refused")
 MAX_DEPTH = 64  # levels of nested elements; a model description has about 6, an SSD about 10
 
 
