@@ -139,9 +139,9 @@ class Table:
             raise ValueError(f"table interpolation = {self.interpolation!r} is not allowed; use 'hold' or 'linear'")
         if len(self.times) != len(self.values) or not self.times:
             raise ValueError("a table needs as many values as times, at least one")
-        bad = next((t for t in self.times if not _finite_time(t)), None)
-        if bad is not None:  # NaN compares false with everything: 'must not decrease' alone would pass it
-            raise ValueError(f"table time {bad!r} is not allowed; times must be finite numbers [s]")
+        bad = [t for t in self.times if not _finite_time(t)][:1]
+        if bad:  # NaN compares false with everything: 'must not decrease' alone would pass it
+            raise ValueError(f"table time {bad[0]!r} is not allowed; times must be finite numbers [s]")
         if any(b < a for a, b in zip(self.times, self.times[1:])):
             raise ValueError("table times must not decrease")
 
