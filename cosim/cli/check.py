@@ -114,6 +114,12 @@ def run_check(args: argparse.Namespace) -> int:
     from cosim.errors import ScenarioError
     from cosim.platform.output_path import OutputPathError
 
+    from cosim.platform.globs import PatternError, check_pattern, shown_pattern
+
+    try:
+        check_pattern(args.pattern or "", "-k")
+    except PatternError as error:
+        return _fail(str(error), EXIT_BAD_INPUT)
     try:
         skipped: list[str] = []
         checked = load_checks(args.paths, args.pattern, skipped)
@@ -127,9 +133,9 @@ def run_check(args: argparse.Namespace) -> int:
                        f"{workers} process{'es' if workers != 1 else ''}")
     if not checked:
         where = ", ".join(args.paths)
-        return _fail(f"no expectations found in {where}" + (f" matching -k {args.pattern!r}" if args.pattern else
-                                                            " (scenario files state them under expect:)"),
-                     EXIT_BAD_INPUT)
+        which = f" matching -k {shown_pattern(args.pattern)}" if args.pattern else \
+            " (scenario files state them under expect:)"
+        return _fail(f"no expectations found in {where}{which}", EXIT_BAD_INPUT)
     hosts = ("master", "ecos", "libcosim") if args.host == "all" else (args.host,)
     with tempfile.TemporaryDirectory(prefix="phd_cosim_check_fmus_") as build:
         try:

@@ -9,7 +9,8 @@ import shlex
 import sys
 from pathlib import Path
 
-import yaml
+from cosim.cli.options import integer
+
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -20,8 +21,8 @@ def add_parser(sub) -> None:
     sweep.add_argument("--out", default=None, help="output folder (default: out/sweep/<file name>)")
     sweep.add_argument("--scheduler", help="address of a running dask scheduler, e.g. tcp://10.0.0.5:8786 "
                                            "(default: $DASK_SCHEDULER_ADDRESS, else a local cluster)")
-    sweep.add_argument("--workers", type=int, help="worker processes of the local cluster (default: the cores); "
-                                                   "with --scheduler: wait for this many workers")
+    sweep.add_argument("--workers", type=integer(), help="worker processes of the local cluster (default: the cores); "
+                       "with --scheduler: wait for this many workers")
     sweep.add_argument("--serial", action="store_true", help="run in this process, without dask")
     sweep.add_argument("--resume", action="store_true", help="skip the runs already in the output folder")
     sweep.add_argument("--dashboard", action="store_true", help="serve the local cluster's dashboard on :8787")
@@ -30,9 +31,11 @@ def add_parser(sub) -> None:
 
 
 def is_sweep_file(path) -> bool:
+    from cosim.formats.yaml_files import load_yaml_file
+
     try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        data = load_yaml_file(path)
+    except ValueError:
         return False
     return isinstance(data, dict) and data.get("kind") == "sweep"
 

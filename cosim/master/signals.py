@@ -5,12 +5,13 @@ instant within 1e-12 s (relative) of a grid point lands on that grid point.
 """
 from __future__ import annotations
 
-import csv
 import math
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
+
+from cosim.platform.csv_rows import read_csv_rows
 
 EPS = 1e-12
 BOOLEAN_CELLS = {"true": 1.0, "false": 0.0}  # a CSV cell's Boolean (any case: True, FALSE), as a number
@@ -138,15 +139,16 @@ class Table:
             raise ValueError(f"table interpolation = {self.interpolation!r} is not allowed; use 'hold' or 'linear'")
         if len(self.times) != len(self.values) or not self.times:
             raise ValueError("a table needs as many values as times, at least one")
+        bad = [t for t in self.times if not _finite_time(t)][:1]
+        if bad:  # NaN compares false with everything: 'must not decrease' alone would pass it
+            raise ValueError(f"table time {bad[0]!r} is not allowed; times must be finite numbers [s]")
         if any(b < a for a, b in zip(self.times, self.times[1:])):
             raise ValueError("table times must not decrease")
 
     @classmethod
     def from_csv(cls, path, column: str | None = None, interpolation: str = "hold") -> "Table":
         """First column time [s]; `column` (default: the second) the values (`True`/`False` cells: 1.0/0.0)."""
-        with Path(path).open(newline="") as f:
-            rows = list(csv.reader(f))
-        return cls(*_csv_columns(path, rows, column), interpolation)
+        return cls(*_csv_columns(path, read_csv_rows(path), column), interpolation)
 
     def __call__(self, t: float) -> float:
         """The value from t [s] on: a repeated time's last row (its first only at or before the first time, as
@@ -159,6 +161,13 @@ class Table:
         t0, t1, v0, v1 = self.times[i], self.times[i + 1], self.values[i], self.values[i + 1]
         w0 = (t1 - t) / (t1 - t0)  # fmpy's Input.interpolate, operation for operation: the same floats
         return w0 * v0 + (1 - w0) * v1
+
+
+def _finite_time(t) -> bool:
+    try:
+        return not isinstance(t, bool) and math.isfinite(t)
+    except TypeError:
+        return False
 
 
 def value_before(signal, t: float) -> float:

@@ -70,10 +70,13 @@ def unknown_units_hint(csv_path, missing: list) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from cosim.formats.plotting import FORMATS, plot_result
+    from cosim.platform.globs import check_pattern
     from cosim.platform.output_path import check_output_file
 
     out = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
     try:
+        for pattern in args.variables:  # bad input before any work (PatternError is a ValueError)
+            check_pattern(pattern, "variable")
         check_output_file(out, suffixes=FORMATS, inputs=(args.result,), what="figure")
         result, units, discrete = read_result(args.result)
         if len(result) == 0:
