@@ -230,11 +230,12 @@ def _input_file(table, folder) -> str | None:
     if not isinstance(table, np.ndarray) or not names or names[0] != "time" or len(names) < 2 or table.ndim != 1:
         raise ConfigurationError(f"input = {_short(table)} is not allowed; give a CSV file or a structured array "
                                  "with the column 'time' first, then one column per input")
+    from cosim.formats.csv_lines import csv_line
+
     path = Path(folder) / "input.csv"
-    with path.open("w") as f:
-        f.write(",".join(names) + "\n")
-        for row in table.tolist():
-            f.write(",".join(repr(float(x)) for x in row) + "\n")
+    with path.open("w", encoding="utf-8", newline="") as f:
+        f.write(csv_line(names))  # a name with ',' or a line break is quoted, so the table reads back
+        f.writelines(csv_line(repr(float(x)) for x in row) for row in table.tolist())
     return str(path)
 
 

@@ -7,6 +7,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from cosim.platform.text_forms import one_line
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -30,7 +32,7 @@ def add_parser(sub) -> None:
 
 
 def _fail(message: str, code: int) -> int:
-    print(f"phd-cosim check: {message}", file=sys.stderr)
+    print(f"phd-cosim check: {one_line(message)}", file=sys.stderr)
     return code
 
 
@@ -83,6 +85,13 @@ def run_check(args: argparse.Namespace) -> int:
         return _fail(f"no expectations found in {where}" + (f" matching -k {args.pattern!r}" if args.pattern else
                                                             " (scenario files state them under expect:)"),
                      EXIT_BAD_INPUT)
+    if args.out:
+        from cosim.experiments.figures import check_distinct_figures
+
+        try:  # before any run: two scenarios must not write one figure file
+            check_distinct_figures((c.scenario, c.path) for c in checked)
+        except ValueError as error:
+            return _fail(str(error), EXIT_BAD_INPUT)
     hosts = ("master", "ecos", "libcosim") if args.host == "all" else (args.host,)
     with tempfile.TemporaryDirectory(prefix="phd_cosim_check_fmus_") as build:
         try:
@@ -95,7 +104,7 @@ def run_check(args: argparse.Namespace) -> int:
     verdicts = report.verdicts
     print(table(verdicts))
     for note in skipped + report.notes:
-        print(f"note: {note}")
+        print(f"note: {one_line(note)}")
     print(summary_line(verdicts, report.seconds))
     seconds = {str(c.path): c.seconds for c in report.scenarios}
     if args.junit:

@@ -10,6 +10,8 @@ import math
 import re
 from typing import Callable, Sequence
 
+from cosim.platform.text_forms import one_line
+
 # '-1e-3', '-.5', '-inf': argparse's own pattern ('-1', '-0.5') takes these for options
 _NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
@@ -18,7 +20,7 @@ class OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line on stderr ('phd-cosim simulate: argument --step: ...'), exit 2."""
 
     def error(self, message: str):
-        self.exit(2, f"{self.prog}: {' '.join(message.split())} (see {self.prog} --help)\n")
+        self.exit(2, f"{self.prog}: {one_line(message)} (see {self.prog} --help)\n")
 
 
 def _number(text: str) -> float:

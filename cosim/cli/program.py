@@ -15,6 +15,7 @@ from cosim.cli.commands import plot as plot_command
 from cosim.cli.commands import simulate as simulate_command
 from cosim.cli.commands import ssp as ssp_command
 from cosim.cli.commands.version import version_text
+from cosim.platform.text_forms import one_line
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a command whose reader went away (`| head`)
@@ -114,6 +115,10 @@ def _export_ssp(args: argparse.Namespace) -> int:
         check_output_file(args.out, suffixes=(".ssp",))
         if args.signals_beside and not args.signals:
             raise ValueError("--signals-beside needs --signals FILE (the signals to keep beside the SSP)")
+        if args.signals_beside:
+            from cosim.formats.signals_file import check_signals_file_target, signals_file_for
+
+            check_signals_file_target(signals_file_for(args.out))  # never written through a link
     except ValueError as error:
         print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -360,5 +365,5 @@ def _main(argv: Sequence[str] | None) -> int:
     except Exception as error:  # noqa: BLE001 - the last line of defence of a command-line tool
         if os.environ.get("PHD_COSIM_TRACEBACK"):
             raise
-        print(f"phd-cosim {args.command}: {type(error).__name__}: {' '.join(str(error).split())}", file=sys.stderr)
+        print(f"phd-cosim {args.command}: {type(error).__name__}: {one_line(error)}", file=sys.stderr)
         return EXIT_FAILED

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import yaml
 
+from cosim.platform.text_forms import one_line
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -51,7 +53,7 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
     from cosim.sweep.store import SweepOutputError
 
     def fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
-        print(f"phd-cosim {command}: {' '.join(str(message).split())}", file=sys.stderr)
+        print(f"phd-cosim {command}: {one_line(message)}", file=sys.stderr)
         return code
 
     path = Path(scenario)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.experiments.figure_files import pyplot
+from cosim.platform.text_forms import plot_text
 
 
 def _edges(centers: np.ndarray, log: bool = False) -> np.ndarray:
@@ -73,14 +74,14 @@ def design_map(result: dict, path: Path) -> Path:
             ax.plot(px, py, marker="*", color="red", markersize=14, markeredgecolor="white", linestyle="none",
                     label="operating point")
             ax.legend(loc="upper right", fontsize=7)
-        ax.set_xlabel(figure["x"].get("label", figure["x"]["parameter"]))
-        ax.set_ylabel(figure["y"].get("label", figure["y"]["parameter"]))
-        ax.set_title(f"{controller or ''}: {int(np.nansum(stable))} of {stable.size} stable", fontsize=9)
-    fig.colorbar(mesh, ax=axes[0].tolist(), label=f"{metric} where stable")
+        ax.set_xlabel(plot_text(figure["x"].get("label", figure["x"]["parameter"])))  # names from the sweep file:
+        ax.set_ylabel(plot_text(figure["y"].get("label", figure["y"]["parameter"])))  # drawn as written
+        ax.set_title(plot_text(f"{controller or ''}: {int(np.nansum(stable))} of {stable.size} stable"), fontsize=9)
+    fig.colorbar(mesh, ax=axes[0].tolist(), label=plot_text(f"{metric} where stable"))
     settle = result.get("settle")
     within = f" to {100 * settle['band']:g} % over the last {settle['window']:g} s of the run" if settle else ""
-    fig.suptitle(f"{result['scenario']}: {metric} where the step settles{within} (grey x: does not); red: boundary",
-                 fontsize=9)
+    fig.suptitle(plot_text(f"{result['scenario']}: {metric} where the step settles{within} (grey x: does not); "
+                           "red: boundary"), fontsize=9)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

@@ -7,6 +7,7 @@ import numpy as np
 
 from cosim.experiments.design_maps import design_map
 from cosim.experiments.figure_files import pyplot, save as save_figure
+from cosim.platform.text_forms import plot_text
 
 COLORS = {"PHD": "tab:blue", "PD": "tab:orange"}
 
@@ -50,7 +51,7 @@ def hysteresis_loops(result: dict, path: Path) -> Path:
     for ax, loop, row in zip(axes.flat, result["loops"], result["hysteresis"]):
         ax.plot(np.append(loop["dq"], loop["dq"][0]), np.append(loop["tau"], loop["tau"][0]), color="tab:blue")
         # the period's first sample closes the loop (the samples stop one step short of t = T)
-        ax.set_title(f"{loop['name']}: beta={row['beta']}, delta={row['delta']}, nu={row['nu']}", fontsize=9)
+        ax.set_title(plot_text(f"{loop['name']}: beta={row['beta']}, delta={row['delta']}, nu={row['nu']}"), fontsize=9)
         ax.text(0.03, 0.92, f"dissipated {row['dissipated_energy_J']:.2f} J/period", transform=ax.transAxes,
                 fontsize=8)
         ax.grid(alpha=0.3)
@@ -80,7 +81,7 @@ def phases(result: dict, path: Path) -> Path:
     right.set_title("(b) time response to a sinusoidal position", fontsize=9)
     for ax in (left, right):
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Fig. 2 - PHD controller force period, {loop['name']}")
+    fig.suptitle(plot_text(f"Fig. 2 - PHD controller force period, {loop['name']}"))
     return save_figure(fig, path)
 
 
@@ -96,8 +97,8 @@ def step_grid(result: dict, path: Path) -> Path:
         ax = axes[cases.index(trace["case"])][inertias.index(trace["inertia"])]
         row = rows[(trace["case"], trace["controller"], trace["inertia"])]
         ax.plot(*drawable(trace["time"], trace["q"]), color=COLORS[trace["controller"]],
-                label=f"{trace['controller']} {overshoot_text(row['overshoot_pct'])}")
-        ax.set_title(f"{trace['case']}, m = {trace['inertia']:g} kg.m2", fontsize=9)
+                label=plot_text(f"{trace['controller']} {overshoot_text(row['overshoot_pct'])}"))
+        ax.set_title(plot_text(f"{trace['case']}, m = {trace['inertia']:g} kg.m2"), fontsize=9)
         ax.legend(fontsize=8, loc="lower right")
         ax.grid(alpha=0.3)
     _label_grid(axes, "t [s]", "q [rad]")
@@ -118,7 +119,7 @@ def inertia_invariance(result: dict, path: Path) -> Path:
                     label=f"m = {trace['inertia']:.3g} kg.m2: {row['overshoot_pct']:.1f} %")
         ax.set_xlim(0, 6)
         ax.set_xlabel("t / peak time")
-        ax.set_title(f"{controller} ({result['step'][0]['case']}, hardware-like plant)", fontsize=9)
+        ax.set_title(plot_text(f"{controller} ({result['step'][0]['case']}, hardware-like plant)"), fontsize=9)
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("q [rad]")
@@ -169,4 +170,30 @@ def figures_for(result: dict, out: Path) -> list[Path]:
 
 
 def _slug(name: str) -> str:
-    return "".join(c if c.isalnum() else "_" for c in name).strip("_").lower()
+    return "".join(c if c.isascii() and c.isalnum() else "_" for c in name).strip("_").lower()
+
+
+def figure_key(scenario: dict) -> str | None:
+    """The part of the file names figures_for gives a scenario's figures that comes from the scenario: its name as
+    a lower-case ASCII slug (`T.1` and `T 1` both `t_1`); the hysteresis figures have fixed names; None: no
+    figure (stability)."""
+    kind = scenario.get("kind")
+    if kind == "stability":
+        return None
+    return "fig1_hysteresis_loops, fig2_phases" if kind == "hysteresis" else _slug(str(scenario.get("name", "")))
+
+
+def check_distinct_figures(scenarios) -> None:
+    """ValueError (one line, both files) when two of the (scenario, file) pairs would write their figures under
+    the same file names in one folder (one would silently replace the other)."""
+    seen: dict[str, tuple] = {}
+    for scenario, source in scenarios:
+        key = figure_key(scenario)
+        if key is None:
+            continue
+        if key in seen:
+            other, where = seen[key]
+            raise ValueError(f"{source}: scenario {scenario.get('name')!r} and scenario {other.get('name')!r} of "
+                             f"{where} would write the same figure files ({key!r}) into one folder; give them "
+                             "names that differ in their letters or digits")
+        seen[key] = (scenario, source)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections import defaultdict
 
+from cosim.platform.text_forms import markdown_cell as _c  # a name from a scenario file, as one table cell
+
 
 def _f(value, digits: int = 2) -> str:
     return "n/a" if value is None else f"{value:.{digits}f}"
@@ -17,7 +19,7 @@ def _gains(gains: list[dict]) -> list[str]:
     lines = ["## Table I: computed gains beside the printed ones", "",
              "| case | PD (k, b) | k_PHD computed (eq. 13) | beta computed (eq. 12) | printed k_PHD | printed beta |",
              "|---|---|---|---|---|---|"]
-    lines += [f"| {g['case']} | ({g['pd_k']:g}, {g['pd_b']:g}) | {g['k_phd']:.2f} | {g['beta']:.4f} | "
+    lines += [f"| {_c(g['case'])} | ({g['pd_k']:g}, {g['pd_b']:g}) | {g['k_phd']:.2f} | {g['beta']:.4f} | "
               f"{_g(g['printed_k_phd'])} | {_g(g['printed_beta'])} |" for g in gains]
     cases = {g["case"] for g in gains}
     notes = ["T.3's printed beta = 0.98 is eq. (12)'s 0.9822 rounded; the runs use the computed gains."
@@ -41,7 +43,7 @@ def _steps(rows: list[dict]) -> list[str]:
     lines = ["## Step responses: predicted against simulated overshoot", "",
              "| case | controller | inertia [kg.m2] | predicted overshoot [%] | simulated [%] | peak time [s] |",
              "|---|---|---|---|---|---|"]
-    lines += [f"| {r['case']} | {r['controller']} | {r['inertia']:g} | {_f(r['predicted_overshoot_pct'])} | "
+    lines += [f"| {_c(r['case'])} | {_c(r['controller'])} | {r['inertia']:g} | {_f(r['predicted_overshoot_pct'])} | "
               f"{_overshoot(r['overshoot_pct'])} | {_peak_time(r)} |" for r in rows]
     spread = defaultdict(list)
     for r in rows:
@@ -50,7 +52,7 @@ def _steps(rows: list[dict]) -> list[str]:
               "| case | PHD | PD |", "|---|---|---|"]
     for case in dict.fromkeys(r["case"] for r in rows):
         phd, pd = spread[(case, "PHD")], spread[(case, "PD")]
-        lines.append(f"| {case} | {max(phd) - min(phd):.2f} | {max(pd) - min(pd):.2f} |")
+        lines.append(f"| {_c(case)} | {max(phd) - min(phd):.2f} | {max(pd) - min(pd):.2f} |")
     note = ("Predictions: eq. (6) for PHD (independent of the inertia), eq. (11) for PD on that inertia (n/a: "
             "overdamped); an overshoot below 0 counts as none.")
     if any(r["case"] == "T.4" for r in rows):
@@ -65,14 +67,14 @@ def _stability(stability: dict) -> list[str]:
              "|---|---|---|"]
     for name, s in stability.items():
         bw, dl = s["lowest_bandwidth_hz"]["boundary"], s["largest_delay_s"]["boundary"]
-        lines.append(f"| {name} | {_f(bw)} | {_f(None if dl is None else 1e3 * dl)} |")
+        lines.append(f"| {_c(name)} | {_f(bw)} | {_f(None if dl is None else 1e3 * dl)} |")
     return lines + [""]
 
 
 def _frequency(errors: dict) -> list[str]:
     lines = ["## F.1 impedance against the complex stiffness model eq. (24)", "",
              "| identification | max relative error | median |", "|---|---|---|"]
-    lines += [f"| {name} | {e['max']:.2e} | {e['median']:.2e} |" for name, e in errors.items()]
+    lines += [f"| {_c(name)} | {e['max']:.2e} | {e['median']:.2e} |" for name, e in errors.items()]
     return lines + ["", "Position as input with the ideal law eq. (3) reproduces eq. (24) (describing function "
                     "eq. 19); eq. (20)'s delta and nu and torque as input depart from it, as in the paper's Fig. 7.",
                     ""]
@@ -81,7 +83,7 @@ def _frequency(errors: dict) -> list[str]:
 def _hysteresis(rows: list[dict]) -> list[str]:
     lines = ["## Hysteresis loops: energy dissipated per period", "",
              "| setting | beta | delta | nu | dissipated [J] |", "|---|---|---|---|---|"]
-    lines += [f"| {h['name']} | {h['beta']} | {h['delta']} | {h['nu']} | {h['dissipated_energy_J']:.3f} |"
+    lines += [f"| {_c(h['name'])} | {_c(h['beta'])} | {_c(h['delta'])} | {_c(h['nu'])} | {h['dissipated_energy_J']:.3f} |"
               for h in rows]
     return lines + [""]
 
@@ -93,12 +95,12 @@ def _sweeps(sweeps: dict) -> list[str]:
         if "axes" not in s:
             continue
         x, y, controllers = s["axes"]["x"], s["axes"]["y"], s["controllers"]
-        lines += [f"## Design map: {name}", "",
+        lines += [f"## Design map: {_c(name)}", "",
                   f"{s['runs']} runs. Stable = the step settles: within {100 * s['settle']['band']:g} % of the "
                   f"target over the last {s['settle']['window']:g} s of the {s['stop_time_s']:g} s run (a loop still "
                   f"ringing then counts as not stable, like a diverging one). "
-                  f"Stable range of {x['label']} at each {y['label']}:", "",
-                  f"| {y['label']} | " + " | ".join(controllers) + " |", "|---" * (len(controllers) + 1) + "|"]
+                  f"Stable range of {_c(x['label'])} at each {_c(y['label'])}:", "",
+                  f"| {_c(y['label'])} | " + " | ".join(map(_c, controllers)) + " |", "|---" * (len(controllers) + 1) + "|"]
         for i, row in enumerate(next(iter(controllers.values()))["boundary"]):
             cells = []
             for c in controllers.values():
@@ -109,7 +111,7 @@ def _sweeps(sweeps: dict) -> list[str]:
         points = [(c, v["operating_point"]) for c, v in controllers.items() if "operating_point" in v]
         if points:
             lines += ["", "At the operating point: " + "; ".join(
-                f"{c} {'stable' if p['stable'] == 1.0 else 'not stable'}, overshoot {_f(p.get('overshoot_pct'))} %"
+                f"{_c(c)} {'stable' if p['stable'] == 1.0 else 'not stable'}, overshoot {_f(p.get('overshoot_pct'))} %"
                 for c, p in points) + "."]
         lines.append("")
     return lines
@@ -127,11 +129,11 @@ def report_markdown(data: dict, figures: list[str], scenarios: list[dict] | None
                  "Generated by `phd-cosim paper --out DIR` (every number below was simulated through the "
                  f"co-simulation master and the FMUs; this run took {data.get('runtime_s', 0):.1f} s).", ""]
     else:
-        lines = ["# phd-cosim: " + ", ".join(s["name"] for s in scenarios), "",
-                 "Generated by `phd-cosim run` from " + ", ".join(f"`{s['source']}`" for s in scenarios) +
+        lines = ["# phd-cosim: " + ", ".join(_c(s["name"]) for s in scenarios), "",
+                 "Generated by `phd-cosim run` from " + ", ".join(f"`{_c(s['source'])}`" for s in scenarios) +
                  f" (every number below was simulated through the co-simulation master and the FMUs; this run took "
                  f"{data.get('runtime_s', 0):.1f} s).", ""]
-        lines += [f"- {s['name']}: {s['description']}" for s in scenarios if s.get("description")]
+        lines += [f"- {_c(s['name'])}: {_c(s['description'])}" for s in scenarios if s.get("description")]
         lines += [""] if any(s.get("description") for s in scenarios) else []
     for key, section in SECTIONS:
         if data.get(key):

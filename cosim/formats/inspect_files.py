@@ -1,9 +1,10 @@
 """What an FMU, an SSP or a system file contains, as plain data (for `phd-cosim info`)."""
 from __future__ import annotations
 
-import unicodedata
 import zipfile
 from pathlib import Path
+
+from cosim.platform.text_forms import display_width, shown
 
 CAPABILITIES = ("canGetAndSetFMUstate", "canSerializeFMUstate", "canHandleVariableCommunicationStepSize",
                 "canInterpolateInputs", "providesDirectionalDerivative", "needsExecutionTool",
@@ -115,16 +116,6 @@ def fmi_text(value) -> str:
     return str(value)
 
 
-def shown(text: str) -> str:
-    """`text` as a terminal shows it safely: control characters (line breaks, escape sequences) as \\n, \\x1b."""
-    return "".join(c if c.isprintable() or c == " " else c.encode("unicode_escape").decode("ascii") for c in text)
-
-
-def display_width(text: str) -> int:
-    """Terminal columns `text` takes: East Asian wide and full-width characters 2, combining marks 0, others 1."""
-    return sum(0 if unicodedata.combining(c) else 2 if unicodedata.east_asian_width(c) in "WF" else 1 for c in text)
-
-
 def columns(header: list[str], rows: list[list[str]], right: set[int] = frozenset(), indent: str = "  ") -> list[str]:
     """Header and rows as lines of columns each as wide as its widest cell in terminal columns (long and wide names
     widen their column, the others stay aligned); columns whose index is in `right` are right-aligned; the last
@@ -158,7 +149,7 @@ def format_fmu(info: dict) -> str:
     rows = [[v["name"], str(v["valueReference"]), v["causality"] or "", v["variability"] or "", v["type"],
              v["unit"] or "", fmi_text(v["start"]), fmi_text(v["min"]), fmi_text(v["max"]), v["description"] or ""]
             for v in info["variables"]]
-    return "\n".join(lines + columns(header, rows, right={1, 6, 7, 8}))
+    return "\n".join(map(shown, lines + columns(header, rows, right={1, 6, 7, 8})))  # names and texts escaped
 
 
 def format_system(info: dict) -> str:
@@ -183,4 +174,4 @@ def format_system(info: dict) -> str:
               for target, spec in info["signals"].items()] or ["    none"]
     lines.append(f"  record       {', '.join(info['record']) or 'every output'}")
     lines.append("  experiment   " + (", ".join(f"{k} = {v}" for k, v in info["experiment"].items()) or "none"))
-    return "\n".join(lines)
+    return "\n".join(map(shown, lines))  # every name and value from the file escaped for the terminal

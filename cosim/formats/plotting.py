@@ -11,6 +11,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from cosim.platform.text_forms import plot_text as literal_text
+
 FORMATS = (".png", ".svg", ".pdf")
 
 
@@ -134,10 +136,3 @@ def file_units(names: Sequence[str], source) -> tuple[dict, list]:
         system, _, _, _ = open_source(source, fmu_dir)
         fmus = {c.name: c.fmu for c in system.components}
         return units_of(fmus, names), discrete_names(fmus, names)
-
-
-def literal_text(text: str) -> str:
-    """`text` as matplotlib shows it literally: `$` escaped (no mathtext from a variable's name or unit), and a
-    leading `_` kept in legends (matplotlib hides labels that start with `_`)."""
-    text = text.replace("$", r"\$")
-    return "\u200b" + text if text.startswith("_") else text

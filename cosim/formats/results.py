@@ -6,16 +6,17 @@ from __future__ import annotations
 import csv
 import json
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from cosim.formats.csv_lines import csv_line
 from cosim.platform.tool_files import STDOUT, output_file
 
 
 CSV_CHUNK_ROWS = 4096
 INT32 = (-2 ** 31, 2 ** 31 - 1)
-NEEDS_QUOTES = re.compile(r'[,"\r\n]')
 INTEGER_TEXT = re.compile(r"[+-]?[0-9]+")
 BOOLEAN_TEXT = {"True": True, "False": False}
 
@@ -23,18 +24,14 @@ BOOLEAN_TEXT = {"True": True, "False": False}
 def write_csv(result: np.ndarray, path) -> Path:
     """First column `time`, then one column per `component.variable`; Reals in shortest round-trip float text
     (always with a `.` or an exponent, or nan/inf), Integers and Enumerations as integers (`9`), Booleans `True` /
-    `False` (fmpy's text). A name holding `,`, `"` or a line break is quoted as in the csv module (`"a,b"`; a
-    quote inside doubled), the others are not."""
+    `False` (fmpy's text). The header is written by cosim.formats.csv_lines (a name holding `,`, `"`, a line break
+    or surrounding spaces quoted as in the csv module), so it reads back as the same names."""
     with output_file(path, "w") as f:
-        f.write(",".join(_quoted(n) for n in result.dtype.names) + "\n")
+        f.write(csv_line(result.dtype.names))
         for start in range(0, len(result), CSV_CHUNK_ROWS):  # Python values for one chunk at a time, not all rows
             # tolist gives Python floats, ints and bools: repr writes 9.0, 9 and True
             f.write("".join(",".join(map(repr, row)) + "\n" for row in result[start:start + CSV_CHUNK_ROWS].tolist()))
     return Path(path)
-
-
-def _quoted(name: str) -> str:
-    return '"' + name.replace('"', '""') + '"' if NEEDS_QUOTES.search(name) else name
 
 
 def read_csv(path) -> np.ndarray:
@@ -94,16 +91,24 @@ def _is_float(text: str) -> bool:
     return True
 
 
+# The .npy header of a structured array names every field (about 20 bytes + the name per column); numpy refuses
+# headers over 10,000 bytes unless told (a few hundred columns). This bound reads every table write_npz writes up to
+# about a million columns, and still refuses a planted header that would take gigabytes to parse [bytes].
+NPZ_HEADER_LIMIT = 64 * 2 ** 20
+
+
 def write_npz(result: np.ndarray, path, metadata: dict) -> Path:
     """`result` (structured array) and `metadata` (JSON text) in one compressed .npz."""
-    with output_file(path, "wb") as f:
+    with output_file(path, "wb") as f, warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "Stored array in format", UserWarning)  # > 65535-byte header: npy 2.0
         np.savez_compressed(f, result=result, metadata=np.array(json.dumps(metadata, sort_keys=True)))
     return Path(path)
 
 
 def read_npz(path) -> tuple[np.ndarray, dict]:
-    """(structured array, metadata) of a file written by write_npz: the fields keep their types."""
-    with np.load(path, allow_pickle=False) as data:
+    """(structured array, metadata) of a file written by write_npz, however many columns (headers up to
+    NPZ_HEADER_LIMIT bytes): the fields keep their types."""
+    with np.load(path, allow_pickle=False, max_header_size=NPZ_HEADER_LIMIT) as data:
         return data["result"], json.loads(str(data["metadata"]))
 
 

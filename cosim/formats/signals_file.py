@@ -216,15 +216,43 @@ def default_signals_file(ssp_path, allow_outside_paths: bool = False) -> Path | 
     return path
 
 
+SIGNALS_FILE_HEADER = "# phd-cosim signals file: input signals and recorded variables for the SSP beside it\n"
+
+
+def check_signals_file_target(path) -> None:
+    """The signals file beside an SSP is written only as a regular file of its own: a symbolic link there (planted,
+    or left) is never followed, nor a device or folder written; ValueError names the path."""
+    path = Path(path)
+    if path.is_symlink():
+        raise ValueError(f"{path}: is a symbolic link; the signals file beside the SSP is written as a file of its "
+                         "own, never through a link: remove it or choose another --out")
+    if path.exists() and not path.is_file():
+        raise ValueError(f"{path}: exists and is not a regular file; remove it or choose another --out")
+
+
+def remove_stale_signals_file(path) -> bool:
+    """Remove a signals file this tool wrote earlier beside an SSP that now needs none (simulate would load it
+    with the new SSP); True when one was removed. Anything else at the path is left as it is."""
+    path = Path(path)
+    if path.is_symlink() or not path.is_file():
+        return False
+    with open(path, "rb") as f:
+        if f.read(len(SIGNALS_FILE_HEADER)) != SIGNALS_FILE_HEADER.encode():
+            return False
+    path.unlink()
+    return True
+
+
 def write_signals_file(path, signals: dict, record=(), experiment: dict | None = None) -> Path:
+    """Write the signals file (see check_signals_file_target: never through a symbolic link)."""
+    check_signals_file_target(path)
     data = {"signals": {target: signal_to_dict(s) for target, s in signals.items()}}
     if record:
         data["record"] = list(record)
     if experiment:
         data["experiment"] = dict(experiment)
     with output_file(path, "w") as f:
-        f.write("# phd-cosim signals file: input signals and recorded variables for the SSP beside it\n"
-                + yaml.safe_dump(data, sort_keys=False))
+        f.write(SIGNALS_FILE_HEADER + yaml.safe_dump(data, sort_keys=False))
     return Path(path)
 
 

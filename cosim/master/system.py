@@ -23,8 +23,10 @@ class Component:
 
     def __post_init__(self):
         object.__setattr__(self, "fmu", Path(os.fspath(self.fmu)))
-        if not self.name or "." in self.name:
-            raise ValueError(f"component name {self.name!r} is not allowed; it must be non-empty and contain no '.'")
+        if not self.name or "." in self.name or not self.name.replace(" ", "x").isprintable():
+            # an FMI instance name (a C string) and a column prefix: no control character, line break or surrogate
+            raise ValueError(f"component name {self.name!r} is not allowed; it must be non-empty printable text "
+                             "(no control characters or line breaks) without '.'")
         if not (isinstance(self.step_multiple, int) and self.step_multiple >= 1):
             raise ValueError(f"component {self.name}: step_multiple = {self.step_multiple!r} is not allowed; "
                              "it must be an integer >= 1")

@@ -6,7 +6,6 @@ Layout: sweep.json (what was swept: a hash of the spec, the run count, the colum
 in finishing order, each with its run index), results.csv and results.npz (one row per run, run order)."""
 from __future__ import annotations
 
-import csv
 import json
 import os
 import shutil
@@ -16,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.formats.csv_lines import csv_line
 from cosim.platform.tool_files import atomic_path
 
 TEXT_COLUMNS = ("status", "error")
@@ -144,12 +144,11 @@ class ResultStore:
     def _write_csv(self, maps: dict, names: list, block: int = 4096) -> None:
         n = self.manifest["runs"]
         with atomic_path(self.out / "results.csv") as temporary:
-            with open(temporary, "w", newline="") as f:
-                writer = csv.writer(f)
-                writer.writerow(names)
+            with open(temporary, "w", encoding="utf-8", newline="") as f:
+                f.write(csv_line(names))  # the tool's one CSV writer: every cell quoted as it needs
                 for start in range(0, n, block):
                     columns = [maps[name][start:start + block].tolist() for name in names]
-                    writer.writerows(zip(*[[_text(v) for v in column] for column in columns]))
+                    f.writelines(csv_line(row) for row in zip(*[[_text(v) for v in column] for column in columns]))
 
 
 def _text(value) -> str:

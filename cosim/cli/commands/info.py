@@ -5,6 +5,7 @@ import argparse
 import json
 import sys
 
+from cosim.platform.text_forms import one_line
 from cosim.platform.tool_files import temporary_folder
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
@@ -16,20 +17,26 @@ def register(sub) -> None:
                        "experiment, every variable. An SSP or system file: components, connections, parameter "
                        "sets, signals.")
     p.add_argument("file", help="an .fmu, an .ssp or a system file (.yaml)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument("--json", action="store_true",
+                   help="print JSON instead of text (strict JSON: a NaN is null, an infinity the text "
+                        "\"inf\" or \"-inf\")")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from cosim.formats.inspect_files import fmu_info, format_fmu, format_system, system_info
     from cosim.formats.sources import kind_of
+    from cosim.platform.text_forms import json_ready
 
     try:
         kind = kind_of(args.file)
         with temporary_folder("info") as fmu_dir:
             info = fmu_info(args.file) if kind == "fmu" else system_info(args.file, fmu_dir)
     except ValueError as error:  # SspError, SystemFileError and ConfigurationError are ValueErrors
-        print(f"phd-cosim info: {' '.join(str(error).split())}", file=sys.stderr)
+        print(f"phd-cosim info: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(json.dumps(info, indent=2) if args.json else format_fmu(info) if kind == "fmu" else format_system(info))
+    if args.json:
+        print(json.dumps(json_ready(info), indent=2, allow_nan=False))  # strict JSON: no NaN or Infinity
+    else:
+        print(format_fmu(info) if kind == "fmu" else format_system(info))
     return EXIT_OK

@@ -6,6 +6,8 @@ import json
 import sys
 from pathlib import Path
 
+from cosim.platform.text_forms import one_line
+
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 
@@ -84,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
                 print(unknown_units_hint(args.result, missing), file=sys.stderr)
         figure = plot_result(result, units, out, args.variables, show=args.show, discrete=discrete)
     except ValueError as error:
-        print(f"phd-cosim plot: {' '.join(str(error).split())}", file=sys.stderr)
+        print(f"phd-cosim plot: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(figure)
     return EXIT_OK

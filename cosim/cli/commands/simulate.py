@@ -7,6 +7,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from cosim.platform.text_forms import one_line
 from cosim.platform.tool_files import temporary_folder
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -197,7 +198,7 @@ def _default_record(system) -> list[str]:
 
 def _in_file(path, error) -> str:
     """The message with the file it concerns in front, once."""
-    message = " ".join(str(error).split())
+    message = one_line(error)  # escaped for the terminal
     return message if str(path) in message else f"{path}: {message}"
 
 

@@ -10,6 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from cosim.platform.text_forms import one_line
+
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 BESIDE_HELP = "keep the signals in X.signals.yaml beside the SSP instead of putting them into it as SignalSource.fmu"
 
@@ -24,8 +26,10 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from cosim.cli.run_options import check_names
-    from cosim.formats.signals_file import signals_file_for, write_signals_file
+    from cosim.formats.signals_file import (check_signals_file_target, remove_stale_signals_file, signals_file_for,
+                                            write_signals_file)
     from cosim.formats.ssp import write_ssp
+    from cosim.formats.ssp.writer import check_writable
     from cosim.formats.system_file import read_system_file
     from cosim.master.dry_run import dry_initialize
     from cosim.master.start_values import check_system
@@ -35,10 +39,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         if out.suffix.lower() != ".ssp":
             raise ValueError(f"--out {out}: the file must end in .ssp")
+        check_signals_file_target(signals_file_for(out))  # before any work: never written through a link
         system, experiment = read_system_file(args.system)
         try:
             check_names(system)
             system = check_system(system)  # start values typed (an Enumeration's item name is its number)
+            check_writable(system, Path(args.system).stem, experiment.start_time or 0.0, experiment.stop_time)
         except ValueError as error:
             raise ValueError(f"{args.system}: {error}") from None
         rest = {k: getattr(experiment, k) for k in ("step", "algorithm", "output_interval")
@@ -55,8 +61,10 @@ def run(args: argparse.Namespace) -> int:
                             stop_time=experiment.stop_time)
         signals = write_signals_file(signals_file_for(ssp), side or {}, system.record, rest) \
             if side or system.record or rest else None
+        if signals is None:
+            remove_stale_signals_file(signals_file_for(ssp))  # an earlier export's: simulate would load it
     except (ValueError, OSError) as error:
-        print(f"phd-cosim ssp: {' '.join(str(error).split())}", file=sys.stderr)
+        print(f"phd-cosim ssp: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(ssp if signals is None else f"{ssp}\n{signals}")
     return EXIT_OK

@@ -21,7 +21,8 @@ from cosim.master.system import Component, Connection, System
 from cosim.master.start_values import fmu_variables
 from cosim.formats.ssp.namespaces import FMU_ANNOTATION, NS, PHD
 from cosim.formats.ssp.values import (SspError, add_parameters, check_connected_inputs, check_connection,
-                                      check_structure, declared_connectors, finite_attribute)
+                                      check_structure, component_name_problem, declared_connectors,
+                                      finite_attribute)
 
 
 SCHEMA_DIR = Path(__import__("fmpy").__file__).parent / "ssp" / "schema"
@@ -69,9 +70,9 @@ def _check_guid(element, fmu: Path, where: str, name: str) -> None:
 
 def _check_component_name(name, where: str) -> None:
     """Names become `component.variable` and FMI instance names, never paths; refuse what could be mistaken."""
-    if not name or not name.isprintable() or any(c in name for c in "./\\") or name != name.strip():
-        raise SspError(f"{where}: component name {name!r} is not allowed: it must be non-empty printable text "
-                       "without '.', '/', '\\' or surrounding spaces")
+    problem = component_name_problem(name)
+    if problem:
+        raise SspError(f"{where}: component name {name!r} is not allowed: {problem}")
 
 
 _PLAIN_FILE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,100}$")

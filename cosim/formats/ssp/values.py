@@ -27,6 +27,14 @@ class SspError(ValueError):
     """The SSP archive cannot be used; the message names the file and what is wrong."""
 
 
+def component_name_problem(name) -> str | None:
+    """Why `name` cannot name an SSP component (it becomes `component.variable` and an FMI instance name, never a
+    path), None when it can: the one rule of the SSP reader and writer."""
+    if not name or not name.isprintable() or any(c in name for c in "./\\") or name != name.strip():
+        return "it must be non-empty printable text without '.', '/', '\\' or surrounding spaces"
+    return None
+
+
 def _at(where: str, element) -> str:
     line = getattr(element, "sourceline", None)
     return f"{where} (line {line})" if line else where

@@ -8,16 +8,19 @@ Every SSV holds a ParameterSet named PARAMETER_SET, so that tools which apply pa
 `--parameterSet initialValues`) apply all components' values at once."""
 from __future__ import annotations
 
+import math
 import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
 
 from fmpy import read_model_description
 
+from cosim.platform.text_forms import xml_problem
 from cosim.platform.tool_files import output_file
 from cosim.master.system import System, split_name
 from cosim.master.start_values import coerce_start_value
 from cosim.formats.ssp.namespaces import FMU_ANNOTATION, PHD, SSC, SSD, SSV
+from cosim.formats.ssp.values import component_name_problem
 
 for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("phd", PHD)):
     register_namespace(_prefix, _uri)
@@ -29,8 +32,10 @@ CONNECTOR_KINDS = ("input", "output", "parameter", "calculatedParameter")  # FMI
 
 def write_ssp(system: System, path, name: str = "system", start_time: float = 0.0,
               stop_time: float | None = None) -> Path:
-    """Write `system` to `path` (.ssp) atomically (cosim.platform.tool_files) and return the path."""
+    """Write `system` to `path` (.ssp) atomically (cosim.platform.tool_files) and return the path; what the SSP
+    reader would refuse (see check_writable) is refused first, in one line, and nothing is written."""
     path = Path(path)
+    check_writable(system, name, start_time, stop_time)
     resources: dict[Path, str] = {}  # FMU file -> archive name, one copy per distinct file
     root = Element(f"{{{SSD}}}SystemStructureDescription", version="1.0", name=name)
     ssd_system = SubElement(root, f"{{{SSD}}}System", name=name)
@@ -84,6 +89,47 @@ def write_ssp(system: System, path, name: str = "system", start_time: float = 0.
         for source, parameter_set in parameter_sets.items():
             archive.writestr(source, _xml(parameter_set))
     return path
+
+
+def check_writable(system: System, name: str = "system", start_time: float = 0.0,
+                   stop_time: float | None = None) -> None:
+    """ValueError (one line: the component, the key, the value, what is allowed) for what the SSP reader refuses:
+    a component name against its rule (cosim.formats.ssp.values.component_name_problem), text XML 1.0 cannot
+    hold (control characters, lone surrogates) in a name or String value, a non-finite Real (start value, gain,
+    offset, start or stop time [s]), a start value for an input a connection drives."""
+    _text("the system name", name)
+    for component in system.components:
+        problem = component_name_problem(component.name)
+        if problem:
+            raise ValueError(f"component name {component.name!r} cannot be written to an SSP: {problem}")
+        for variable, value in component.start_values.items():
+            _text(f"component {component.name}: start value name", variable)
+            if isinstance(value, str):
+                _text(f"component {component.name}: start value of {variable}", value)
+            elif isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"component {component.name}: start value of {variable} = {value!r} cannot be "
+                                 "written to an SSP: a Real there must be a finite number")
+    driven = {c.target for c in system.connections}
+    for component in system.components:
+        for variable in component.start_values:
+            if f"{component.name}.{variable}" in driven:
+                raise ValueError(f"component {component.name}: start value of {variable}: the input is driven by a "
+                                 "connection; an SSP cannot give it a start value (remove one of the two)")
+    for c in system.connections:
+        for key, value in (("gain", c.gain), ("offset", c.offset)):
+            if not math.isfinite(float(value)):
+                raise ValueError(f"connection {c.source} -> {c.target}: {key} = {value!r} cannot be written to an "
+                                 "SSP: it must be a finite number")
+    for key, value in (("start time", start_time), ("stop time", stop_time)):
+        if value is not None and not math.isfinite(float(value)):
+            raise ValueError(f"{key} = {value!r} cannot be written to an SSP: it must be a finite number of seconds")
+
+
+def _text(what: str, text) -> None:
+    problem = xml_problem(text)
+    if problem:
+        raise ValueError(f"{what} {text!r} cannot be written to an SSP: XML 1.0 cannot hold its {problem} (control "
+                         "characters and lone surrogates are not allowed)")
 
 
 def _connected(system: System, component: str) -> set[str]:
