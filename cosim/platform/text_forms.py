@@ -59,10 +59,11 @@ def markdown_cell(text) -> str:
 
 
 def plot_text(text) -> str:
-    """`text` as matplotlib draws it literally, for any label, title or legend entry made from a name: every `$`
-    escaped (no mathtext is parsed, so none can raise), and a leading `_` kept visible (matplotlib leaves legend
-    entries that start with `_` out) by a zero-width space before it."""
-    text = str(text).replace("$", r"\$")
+    """`text` as matplotlib draws it literally, for any label, title or legend entry made from a name: control
+    characters and line breaks escaped as by shown (no glyph is missing, no entry spans lines), every `$` escaped
+    (no mathtext is parsed, so none can raise), and a leading `_` kept visible (matplotlib leaves legend entries
+    that start with `_` out) by a zero-width space before it."""
+    text = shown(text).replace("$", r"\$")
     return "\u200b" + text if text.startswith("_") else text
 
 
