@@ -8,6 +8,7 @@ import sys
 from typing import Callable
 
 from cosim.platform.interrupts import EXIT_CODES, Interrupted, on_hard_stop, received, stop_on_signals
+from cosim.platform.text_forms import one_line
 
 
 def _remove_own_parts(folder: str) -> None:
@@ -34,7 +35,7 @@ def run_interruptible(command: Callable, args, prefix: str) -> int:
         try:
             code = command(args)
         except Interrupted as stop:
-            print(f"{prefix}: {stop}", file=sys.stderr)
+            print(f"{prefix}: {one_line(stop)}", file=sys.stderr)
             return stop.exit_code
         signum = received()
         if signum is not None:

@@ -29,7 +29,7 @@ def _build(args: argparse.Namespace) -> int:
     try:
         check_output_folder(args.out)
     except ValueError as error:
-        print(f"phd-cosim build: {error}", file=sys.stderr)
+        print(f"phd-cosim build: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.native:
         from cosim.fmus.native_build import (NativeBuildError, build_controller_native, compilers,
@@ -40,7 +40,7 @@ def _build(args: argparse.Namespace) -> int:
             print(build_controller_native(args.out))
             print(build_plant_native(args.out))
         except NativeBuildError as error:
-            print(f"phd-cosim build --native: {error}", file=sys.stderr)
+            print(f"phd-cosim build --native: {error}", file=sys.stderr)  # a compiler's lines, as it wrote them
             return EXIT_FAILED
         note = missing_platforms_note()
         if note:  # the FMUs are complete for the platforms built (and carry their sources for any other)
@@ -61,7 +61,7 @@ def _host_env(args: argparse.Namespace) -> int:
     try:
         env = host_environment()
     except FileNotFoundError as error:
-        print(f"phd-cosim host-env: {error}", file=sys.stderr)
+        print(f"phd-cosim host-env: {one_line(error)}", file=sys.stderr)
         return EXIT_FAILED
     for name, value in env.items():
         print(f"export {name}={value}")
@@ -74,7 +74,7 @@ def _match(args: argparse.Namespace) -> int:
     try:
         m = match_pd(args.k_pd, args.b_pd, args.inertia)
     except ValueError as error:
-        print(f"phd-cosim match: {error}", file=sys.stderr)
+        print(f"phd-cosim match: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     overflow = [f"{key} = {value!r}" for key, value in m.as_dict().items() if not math.isfinite(value)]
     if overflow:  # JSON has no Infinity, and an infinite gain is no design
@@ -120,7 +120,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
             check_signals_file_target(signals_file_for(args.out))  # never written through a link
     except ValueError as error:
-        print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
+        print(f"phd-cosim export-ssp: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     with temporary_folder("export") as build:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
@@ -142,7 +142,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
                 print(write_signals_file(signals_file_for(args.out), *beside))
         except ValueError as error:
-            print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
+            print(f"phd-cosim export-ssp: {one_line(error)}", file=sys.stderr)
             return EXIT_BAD_INPUT
     return EXIT_OK
 
@@ -154,7 +154,7 @@ def _paper(args: argparse.Namespace) -> int:
     try:
         check_output_folder(args.out)
     except ValueError as error:
-        print(f"phd-cosim paper: {error}", file=sys.stderr)
+        print(f"phd-cosim paper: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     data = write_paper(args.out, workers=args.workers, fmus=args.fmus, progress=not args.quiet)
     print(f"{len(data['step'])} step runs, stability margins, impedance and loops in {data['runtime_s']:.1f} s "
@@ -195,10 +195,10 @@ def _run(args: argparse.Namespace) -> int:
         load_scenario(path)
         write_paper(args.out, workers=1, scenarios=[path], progress=not args.quiet)
     except (ScenarioError, ValueError) as error:  # ConfigurationError is a ValueError too
-        print(f"phd-cosim run: {error}", file=sys.stderr)
+        print(f"phd-cosim run: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except (PartialResultError, SimulationError) as error:
-        print(f"phd-cosim run: {path.name}: {error}", file=sys.stderr)
+        print(f"phd-cosim run: {path.name}: {one_line(error)}", file=sys.stderr)
         return EXIT_FAILED
     print(f"{path.name} -> {args.out}/report.md, results.json and its figures")
     return EXIT_OK

@@ -83,7 +83,8 @@ def _frequency(errors: dict) -> list[str]:
 def _hysteresis(rows: list[dict]) -> list[str]:
     lines = ["## Hysteresis loops: energy dissipated per period", "",
              "| setting | beta | delta | nu | dissipated [J] |", "|---|---|---|---|---|"]
-    lines += [f"| {_c(h['name'])} | {_c(h['beta'])} | {_c(h['delta'])} | {_c(h['nu'])} | {h['dissipated_energy_J']:.3f} |"
+    lines += [f"| {_c(h['name'])} | {_c(h['beta'])} | {_c(h['delta'])} | {_c(h['nu'])} | "
+              f"{h['dissipated_energy_J']:.3f} |"
               for h in rows]
     return lines + [""]
 
@@ -100,7 +101,8 @@ def _sweeps(sweeps: dict) -> list[str]:
                   f"target over the last {s['settle']['window']:g} s of the {s['stop_time_s']:g} s run (a loop still "
                   f"ringing then counts as not stable, like a diverging one). "
                   f"Stable range of {_c(x['label'])} at each {_c(y['label'])}:", "",
-                  f"| {_c(y['label'])} | " + " | ".join(map(_c, controllers)) + " |", "|---" * (len(controllers) + 1) + "|"]
+                  f"| {_c(y['label'])} | " + " | ".join(map(_c, controllers)) + " |",
+                  "|---" * (len(controllers) + 1) + "|"]
         for i, row in enumerate(next(iter(controllers.values()))["boundary"]):
             cells = []
             for c in controllers.values():

@@ -84,4 +84,5 @@ def json_ready(data):
     return json_number(data)
 
 
-__all__ = ["display_width", "json_number", "json_ready", "markdown_cell", "one_line", "plot_text", "shown", "xml_problem", "xml_text"]
+__all__ = ["display_width", "json_number", "json_ready", "markdown_cell", "one_line", "plot_text", "shown",
+           "xml_problem", "xml_text"]

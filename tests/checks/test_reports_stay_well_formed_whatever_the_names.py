@@ -84,7 +84,7 @@ def test_markdown_keeps_one_row_per_verdict_and_seven_cells(seed):
     text.encode("utf-8")  # no lone surrogate: the file can be written
     rows = [line for line in text.split("\n") if line.startswith("| ") and not line.startswith("| scenario")]
     assert len(rows) == len(verdicts)
-    assert len(text.splitlines()) == len(text.rstrip("\n").split("\n"))  # no CR, NEL, LS, PS, VT, FF splits a line elsewhere
+    assert len(text.splitlines()) == len(text.rstrip("\n").split("\n"))  # no CR, NEL, LS, PS, VT or FF inside
     for row in rows:
         cells = [c for c in _split_row(row)]
         assert len(cells) == 7, row

@@ -61,7 +61,7 @@ def register(sub) -> None:
 
 
 def _fail(message: str, code: int) -> int:
-    print(f"phd-cosim simulate: {message}", file=sys.stderr)
+    print(f"phd-cosim simulate: {one_line(message)}", file=sys.stderr)
     return code
 
 
@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         e = ended[0]
         last = float(result["time"][-1])
         print(f"phd-cosim simulate: {'error' if args.strict else 'note'}: {e['component']} asked to terminate the "
-              f"simulation at t = {e['time']!r} s" + (f" ({e['message']})" if e["message"] else "") +
+              f"simulation at t = {e['time']!r} s" + (f" ({one_line(e['message'])})" if e["message"] else "") +
               f"; {len(result)} rows written to {args.out}, the last at t = {last!r} s" +
               (f" ({e['last_row']})" if e.get("last_row") else ""), file=sys.stderr)
         if args.strict:

@@ -152,5 +152,5 @@ def finite_attribute(element, key: str, default: float | None, where: str) -> fl
     return value
 
 
-__all__ = ["SspError", "add_parameters", "check_connected_inputs", "check_connection", "check_structure", "declared_connectors",
-           "finite_attribute"]
+__all__ = ["SspError", "add_parameters", "check_connected_inputs", "check_connection", "check_structure",
+           "component_name_problem", "declared_connectors", "finite_attribute"]
