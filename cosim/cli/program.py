@@ -15,6 +15,7 @@ from cosim.cli.commands import plot as plot_command
 from cosim.cli.commands import simulate as simulate_command
 from cosim.cli.commands import ssp as ssp_command
 from cosim.cli.commands.version import version_text
+from cosim.platform.text_forms import one_line
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a command whose reader went away (`| head`)
@@ -28,7 +29,7 @@ def _build(args: argparse.Namespace) -> int:
     try:
         check_output_folder(args.out)
     except ValueError as error:
-        print(f"phd-cosim build: {error}", file=sys.stderr)
+        print(f"phd-cosim build: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.native:
         from cosim.fmus.native_build import (NativeBuildError, build_controller_native, compilers,
@@ -39,7 +40,7 @@ def _build(args: argparse.Namespace) -> int:
             print(build_controller_native(args.out))
             print(build_plant_native(args.out))
         except NativeBuildError as error:
-            print(f"phd-cosim build --native: {error}", file=sys.stderr)
+            print(f"phd-cosim build --native: {error}", file=sys.stderr)  # a compiler's lines, as it wrote them
             return EXIT_FAILED
         note = missing_platforms_note()
         if note:  # the FMUs are complete for the platforms built (and carry their sources for any other)
@@ -60,7 +61,7 @@ def _host_env(args: argparse.Namespace) -> int:
     try:
         env = host_environment()
     except FileNotFoundError as error:
-        print(f"phd-cosim host-env: {error}", file=sys.stderr)
+        print(f"phd-cosim host-env: {one_line(error)}", file=sys.stderr)
         return EXIT_FAILED
     for name, value in env.items():
         print(f"export {name}={value}")
@@ -73,7 +74,7 @@ def _match(args: argparse.Namespace) -> int:
     try:
         m = match_pd(args.k_pd, args.b_pd, args.inertia)
     except ValueError as error:
-        print(f"phd-cosim match: {error}", file=sys.stderr)
+        print(f"phd-cosim match: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     overflow = [f"{key} = {value!r}" for key, value in m.as_dict().items() if not math.isfinite(value)]
     if overflow:  # JSON has no Infinity, and an infinite gain is no design
@@ -114,8 +115,12 @@ def _export_ssp(args: argparse.Namespace) -> int:
         check_output_file(args.out, suffixes=(".ssp",))
         if args.signals_beside and not args.signals:
             raise ValueError("--signals-beside needs --signals FILE (the signals to keep beside the SSP)")
+        if args.signals_beside:
+            from cosim.formats.signals_file import check_signals_file_target, signals_file_for
+
+            check_signals_file_target(signals_file_for(args.out))  # never written through a link
     except ValueError as error:
-        print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
+        print(f"phd-cosim export-ssp: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     with temporary_folder("export") as build:
         system = standard_closed_loop(build_controller(build), build_plant(build), ctrl={"q_des": 1.0})
@@ -137,7 +142,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
                 print(write_signals_file(signals_file_for(args.out), *beside))
         except ValueError as error:
-            print(f"phd-cosim export-ssp: {error}", file=sys.stderr)
+            print(f"phd-cosim export-ssp: {one_line(error)}", file=sys.stderr)
             return EXIT_BAD_INPUT
     return EXIT_OK
 
@@ -149,7 +154,7 @@ def _paper(args: argparse.Namespace) -> int:
     try:
         check_output_folder(args.out)
     except ValueError as error:
-        print(f"phd-cosim paper: {error}", file=sys.stderr)
+        print(f"phd-cosim paper: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     data = write_paper(args.out, workers=args.workers, fmus=args.fmus, progress=not args.quiet)
     print(f"{len(data['step'])} step runs, stability margins, impedance and loops in {data['runtime_s']:.1f} s "
@@ -190,10 +195,10 @@ def _run(args: argparse.Namespace) -> int:
         load_scenario(path)
         write_paper(args.out, workers=1, scenarios=[path], progress=not args.quiet)
     except (ScenarioError, ValueError) as error:  # ConfigurationError is a ValueError too
-        print(f"phd-cosim run: {error}", file=sys.stderr)
+        print(f"phd-cosim run: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except (PartialResultError, SimulationError) as error:
-        print(f"phd-cosim run: {path.name}: {error}", file=sys.stderr)
+        print(f"phd-cosim run: {path.name}: {one_line(error)}", file=sys.stderr)
         return EXIT_FAILED
     print(f"{path.name} -> {args.out}/report.md, results.json and its figures")
     return EXIT_OK
@@ -361,5 +366,5 @@ def _main(argv: Sequence[str] | None) -> int:
     except Exception as error:  # noqa: BLE001 - the last line of defence of a command-line tool
         if os.environ.get("PHD_COSIM_TRACEBACK"):
             raise
-        print(f"phd-cosim {args.command}: {type(error).__name__}: {' '.join(str(error).split())}", file=sys.stderr)
+        print(f"phd-cosim {args.command}: {type(error).__name__}: {one_line(error)}", file=sys.stderr)
         return EXIT_FAILED

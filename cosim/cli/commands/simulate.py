@@ -7,6 +7,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from cosim.platform.text_forms import one_line
 from cosim.platform.tool_files import temporary_folder
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -60,7 +61,7 @@ def register(sub) -> None:
 
 
 def _fail(message: str, code: int) -> int:
-    print(f"phd-cosim simulate: {message}", file=sys.stderr)
+    print(f"phd-cosim simulate: {one_line(message)}", file=sys.stderr)
     return code
 
 
@@ -107,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         e = ended[0]
         last = float(result["time"][-1])
         print(f"phd-cosim simulate: {'error' if args.strict else 'note'}: {e['component']} asked to terminate the "
-              f"simulation at t = {e['time']!r} s" + (f" ({e['message']})" if e["message"] else "") +
+              f"simulation at t = {e['time']!r} s" + (f" ({one_line(e['message'])})" if e["message"] else "") +
               f"; {len(result)} rows written to {args.out}, the last at t = {last!r} s" +
               (f" ({e['last_row']})" if e.get("last_row") else ""), file=sys.stderr)
         if args.strict:
@@ -197,7 +198,7 @@ def _default_record(system) -> list[str]:
 
 def _in_file(path, error) -> str:
     """The message with the file it concerns in front, once."""
-    message = " ".join(str(error).split())
+    message = one_line(error)  # escaped for the terminal
     return message if str(path) in message else f"{path}: {message}"
 
 
