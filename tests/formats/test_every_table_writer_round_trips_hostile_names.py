@@ -78,8 +78,11 @@ def test_result_npz_with_many_fields_reads_back(tmp_path, columns):
     assert back.tobytes() == result.tobytes()
 
 
-def test_a_planted_huge_npz_header_is_still_refused(tmp_path):
+def test_a_planted_huge_npz_header_is_still_refused(tmp_path, monkeypatch):
+    """Past the archive limits (raised here: the repeated names compress well), numpy's header bound still holds."""
     from cosim.formats.results import NPZ_HEADER_LIMIT
+
+    monkeypatch.setenv("PHD_COSIM_ARCHIVE_MAX_RATIO", "100000")
 
     names = [f"c.{'v' * 2000}{i}" for i in range(NPZ_HEADER_LIMIT // 2000 + 10)]  # a header over the limit
     import zipfile
