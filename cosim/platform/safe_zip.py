@@ -95,8 +95,11 @@ def _bad_name_reason(name: str) -> str | None:
     return None
 
 
-def check_archive(archive: zipfile.ZipFile, where: str, limits: ArchiveLimits | None = None) -> None:
-    """Refuse `archive` (opened from the file `where`) by its central directory, before anything is inflated."""
+def check_archive(archive: zipfile.ZipFile, where: str, limits: ArchiveLimits | None = None,
+                  names_are_paths: bool = True) -> None:
+    """Refuse `archive` (opened from the file `where`) by its central directory, before anything is inflated.
+    names_are_paths=False for archives whose members are only ever read by name, never extracted (.npz: a
+    column's name may hold a backslash); the size, count, ratio, link and duplicate limits hold either way."""
     limits = limits or ArchiveLimits.from_environment()
     infos = archive.infolist()
     if len(infos) > limits.max_members:
@@ -105,7 +108,7 @@ def check_archive(archive: zipfile.ZipFile, where: str, limits: ArchiveLimits | 
     seen, total = set(), 0
     for info in infos:
         name = info.filename
-        reason = _bad_name_reason(name)
+        reason = _bad_name_reason(name) if names_are_paths else ("it is empty" if not name else None)
         if reason:
             raise ArchiveError(f"{where}: member {name!r} is refused: {reason}")
         if stat.S_ISLNK(info.external_attr >> 16):
@@ -185,11 +188,11 @@ def extract_member(archive: zipfile.ZipFile, name: str, target: Path, where: str
 
 
 def check_archive_file(path, limits: ArchiveLimits | None = None, where: str | None = None,
-                       inflate: bool = False) -> None:
+                       inflate: bool = False, names_are_paths: bool = True) -> None:
     """check_archive on the zip file at `path` (named `where` in messages, default its path); with `inflate`,
     also inflate every member once (nothing kept) so that a lying header or a bad CRC is found now."""
     where = where or str(path)
-    with open_archive(path, where, limits) as archive:
+    with open_archive(path, where, limits, names_are_paths) as archive:
         for info in archive.infolist() if inflate else ():
             try:
                 _stream(archive, info, lambda chunk: None, where)
@@ -198,7 +201,8 @@ def check_archive_file(path, limits: ArchiveLimits | None = None, where: str | N
 
 
 @contextmanager
-def open_archive(path, where: str | None = None, limits: ArchiveLimits | None = None):
+def open_archive(path, where: str | None = None, limits: ArchiveLimits | None = None,
+                 names_are_paths: bool = True):
     """The zip file at `path` opened for reading, after check_archive (ArchiveError when it is not a zip archive
     or is refused): every reader of an archive from others goes through here."""
     where = where or str(path)
@@ -207,7 +211,7 @@ def open_archive(path, where: str | None = None, limits: ArchiveLimits | None = 
     except (OSError, EOFError, ValueError, zipfile.BadZipFile) as error:
         raise ArchiveError(f"{where}: cannot be read as a zip archive: {' '.join(str(error).split())}") from None
     with archive:
-        check_archive(archive, where, limits)
+        check_archive(archive, where, limits, names_are_paths)
         yield archive
 
 
