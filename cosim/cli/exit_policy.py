@@ -1,35 +1,26 @@
 """The command line's exit policy for commands that run FMU code: a signal or an Interrupted run is one line on
-stderr and exit 130 (SIGINT) or 143 (SIGTERM); a hard stop removes this process's .part files under --out."""
+stderr and exit 130 (SIGINT) or 143 (SIGTERM); a hard stop removes the .part files this process is writing
+(cosim.platform.tool_files keeps their list: never a glob by pid, which another PID namespace may share)."""
 from __future__ import annotations
 
-import os
 import signal
 import sys
 from typing import Callable
 
+from cosim.platform.tool_files import remove_own_parts
 from cosim.platform.interrupts import EXIT_CODES, Interrupted, on_hard_stop, received, stop_on_signals
 
-
-def _remove_own_parts(folder: str) -> None:
-    """Remove the .part temporaries this process left in `folder` (cosim.platform.tool_files names them with its
-    pid)."""
-    import glob
-
-    for path in glob.glob(os.path.join(glob.escape(folder), f".*.phd-cosim.{os.getpid()}.*.part")):
-        try:
-            os.remove(path)
-        except OSError:
-            pass
+_registered = False
 
 
 def run_interruptible(command: Callable, args, prefix: str) -> int:
     """Run a CLI command (function of the parsed args returning an exit code) with stop_on_signals: an
     Interrupted run, or a signal received at any time during the command, gives exit 130 (SIGINT) or 143
     (SIGTERM) with one line on stderr."""
-    out = getattr(args, "out", None)
-    if out and out != "-":
-        folder = os.path.abspath(out if os.path.isdir(out) else os.path.dirname(out) or ".")
-        on_hard_stop(lambda: _remove_own_parts(folder))
+    global _registered
+    if not _registered:
+        _registered = True
+        on_hard_stop(remove_own_parts)  # the temporaries this process is writing, wherever they are
     with stop_on_signals():
         try:
             code = command(args)

@@ -11,17 +11,23 @@ Output files are written the way users expect of a command-line tool, whatever t
   through, never replaced.
 
 Temporaries are named `.<name>.phd-cosim.<pid>.<random>.part`. A process killed outright (SIGKILL) cannot remove
-its own, so every write first removes the ones in its folder whose process is gone: they never pile up, and a
-concurrent writer's temporary (its process alive) is never touched.
+its own, so every write first removes the ones in its folder that no live writer holds. Whether a writer lives is
+told by a lock, never by the pid in the name (a pid means nothing in another PID namespace, a container sharing
+the folder, or on another host of an NFS folder): the writer holds an exclusive flock on its temporary for its
+whole life, the kernel drops it when the writer dies however it dies, and cleanup removes only a temporary whose
+lock it takes itself.
 
-Temporary folders (extracted FMUs, SSP contents, build staging) are named
-`phd-cosim-<what>.<pid>.<random>` in the system's temporary folder and removed on every exit that runs Python's
-cleanup. A process killed outright (SIGKILL) cannot remove its own, so the first folder a process makes removes
-those of this tool whose process is gone (and that belong to this user); a running process's are never touched.
+Temporary folders (extracted FMUs, SSP contents, build staging, a sweep worker's FMUs) are named
+`phd-cosim-<what>.<pid>.<random>` in the system's temporary folder, each with a lock file `<folder>.lock` beside
+it that its process holds (flock) until it removes the folder; they are removed on every exit that runs Python's
+cleanup. A process killed outright cannot remove its own, so the first folder a process makes removes those of
+this tool (and this user) whose lock it can take; a running process's are never touched, whatever its pid. A
+folder with no lock file beside it (an older version's) is left alone.
 """
 from __future__ import annotations
 
 import atexit
+import fcntl
 import os
 import re
 import secrets
@@ -37,37 +43,81 @@ STDOUT = "-"
 _PART = re.compile(r"^\..+\.phd-cosim\.(\d+)\.[0-9a-f]{8}\.part$")
 
 
-def process_alive(pid: int) -> bool:
-    """Whether a process with this id runs (someone else's counts)."""
-    if pid == os.getpid():
-        return True
+def _take_lock(path) -> int | None:
+    """A descriptor of `path` holding its exclusive flock, or None when a live process holds it (or `path` cannot
+    be opened: gone, a symbolic link, not readable)."""
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def _same_file(fd: int, path) -> bool:
+    """Whether `path` still names the file open as `fd` (not removed or replaced since)."""
+    try:
+        held, named = os.fstat(fd), os.lstat(path)
+    except OSError:
         return False
-    except PermissionError:  # someone else's process: alive
-        return True
-    except OverflowError:
-        return False
-    return True
+    return (held.st_dev, held.st_ino) == (named.st_dev, named.st_ino)
+
+
+def _new_locked(make_name, mode: int = 0o666) -> tuple[str, int]:
+    """(path, descriptor holding its flock) of a new file named by make_name(): created exclusively, locked, and
+    checked to be still in place (a cleaner may have removed it between creation and lock: then another name)."""
+    for _ in range(100):
+        path = os.fspath(make_name())
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, mode)
+        except FileExistsError:
+            continue
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        if _same_file(fd, path):
+            return path, fd
+        os.close(fd)
+    raise FileExistsError(f"{make_name()}: no free temporary name after 100 tries")
 
 
 def remove_stale_parts(folder) -> list[Path]:
-    """Remove this tool's temporaries in `folder` left by processes that no longer run; returns them."""
+    """Remove this tool's temporaries in `folder` that no live writer holds (see the module); returns them."""
     removed = []
     try:
         entries = list(os.scandir(folder))
     except OSError:
         return removed
     for entry in entries:
-        match = _PART.match(entry.name)
-        if match and entry.is_file(follow_symlinks=False) and not process_alive(int(match[1])):
-            try:
+        if not (_PART.match(entry.name) and entry.is_file(follow_symlinks=False)):
+            continue
+        fd = _take_lock(entry.path)
+        if fd is None:
+            continue  # a live writer's (or not ours to open)
+        try:
+            if _same_file(fd, entry.path):
                 os.unlink(entry.path)
                 removed.append(Path(entry.path))
-            except OSError:
-                pass
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
     return removed
+
+
+_OWN_PARTS: set[str] = set()  # this process's temporaries not yet renamed or removed
+
+
+def remove_own_parts() -> None:
+    """Remove this process's temporaries (a hard stop's cleanup: the process exits at once after)."""
+    for path in list(_OWN_PARTS):
+        try:
+            os.remove(path)
+        except OSError:
+            pass
+        _OWN_PARTS.discard(path)
 
 
 def resolve_output(path) -> tuple[Path, bool]:
@@ -103,21 +153,21 @@ def atomic_path(path) -> Iterator[Path]:
         keep_mode = stat.S_IMODE(os.stat(target).st_mode)
     except FileNotFoundError:
         keep_mode = None
-    temporary = part_name(target)
-    fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the kernel applies the umask
+    temporary, fd = _new_locked(lambda: part_name(target))  # locked for its life: no cleanup takes it
     try:
-        try:
-            if keep_mode is not None:
-                os.fchmod(fd, keep_mode)
-        finally:
-            os.close(fd)  # closed exactly once, even when a signal's exception strikes here
-        yield temporary
-        with open(temporary, "rb") as written:  # on disk before it takes the name
-            os.fsync(written.fileno())
+        _OWN_PARTS.add(temporary)
+        if keep_mode is not None:
+            os.fchmod(fd, keep_mode)
+        yield Path(temporary)
+        os.fsync(fd)  # on disk before it takes the name
         os.replace(temporary, target)
     finally:
-        if os.path.lexists(temporary):
-            os.remove(temporary)
+        _OWN_PARTS.discard(temporary)
+        try:
+            if _same_file(fd, temporary):
+                os.remove(temporary)
+        finally:
+            os.close(fd)  # the lock goes with it
 
 
 @contextmanager
@@ -134,8 +184,28 @@ def output_file(path, mode: str = "w") -> Iterator[IO]:
 
 
 _PATTERN = re.compile(r"^phd-cosim-[a-z]+\.(\d+)\.[A-Za-z0-9_]+$")
+_LOCK = ".lock"  # suffix of the lock file beside each temporary folder
 _swept = False
-_LIVE: set[str] = set()  # this process's folders not yet removed
+_LIVE: dict[str, tuple[int, int]] = {}  # this process's folders not yet removed -> (lock descriptor, owner pid)
+
+
+def remove_temporary_folder(folder) -> None:
+    """Remove a folder new_temporary_folder made, with everything in it, then its lock file (if this process made
+    it: a forked child never removes its parent's)."""
+    folder = os.fspath(folder)
+    fd, owner = _LIVE.get(folder, (None, None))
+    if owner is not None and owner != os.getpid():
+        return
+    shutil.rmtree(folder, ignore_errors=True)
+    if fd is not None:
+        _LIVE.pop(folder, None)
+        try:
+            if _same_file(fd, folder + _LOCK):
+                os.unlink(folder + _LOCK)
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
 
 
 @atexit.register
@@ -143,12 +213,12 @@ def remove_all() -> None:
     """Remove every folder this process made and still has: the last guard when a signal's exception (SIGTERM,
     Ctrl-C) struck between making a folder and the block that removes it, or in the middle of removing it."""
     for folder in list(_LIVE):
-        shutil.rmtree(folder, ignore_errors=True)
-        _LIVE.discard(folder)
+        remove_temporary_folder(folder)
 
 
 def remove_stale_folders(parent=None) -> list[Path]:
-    """Remove this tool's temporary folders under `parent` (default: the system's) left by dead processes."""
+    """Remove this tool's temporary folders under `parent` (default: the system's) that no live process holds
+    (their lock file beside them can be locked), and lock files left without their folder."""
     removed = []
     parent = parent or tempfile.gettempdir()
     try:
@@ -156,26 +226,55 @@ def remove_stale_folders(parent=None) -> list[Path]:
     except OSError:
         return removed
     for entry in entries:
-        match = _PATTERN.match(entry.name)
+        lock_only = entry.name.endswith(_LOCK)
+        if not _PATTERN.match(entry.name[:-len(_LOCK)] if lock_only else entry.name):
+            continue
+        folder = entry.path[:-len(_LOCK)] if lock_only else entry.path
+        if lock_only and os.path.lexists(folder):
+            continue  # judged with its folder
         try:
-            ours = entry.is_dir(follow_symlinks=False) and entry.stat(follow_symlinks=False).st_uid == os.getuid()
+            kind_ok = entry.is_file(follow_symlinks=False) if lock_only else entry.is_dir(follow_symlinks=False)
+            if not kind_ok or entry.stat(follow_symlinks=False).st_uid != os.getuid():
+                continue
         except OSError:
             continue
-        if match and ours and not process_alive(int(match[1])):
-            shutil.rmtree(entry.path, ignore_errors=True)
-            removed.append(Path(entry.path))
+        fd = _take_lock(folder + _LOCK)
+        if fd is None:
+            continue  # held by a live process (whatever its pid), or no lock file: not ours to judge
+        try:
+            if not lock_only:
+                shutil.rmtree(folder, ignore_errors=True)
+                removed.append(Path(folder))
+            if _same_file(fd, folder + _LOCK):
+                os.unlink(folder + _LOCK)
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
     return removed
 
 
 def new_temporary_folder(what: str) -> str:
-    """A new folder `phd-cosim-<what>.<pid>.<random>`; the caller removes it (see temporary_folder)."""
+    """A new private (0700) folder `phd-cosim-<what>.<pid>.<random>`, its lock held by this process until
+    remove_temporary_folder (or the exit) removes it; the caller removes it (see temporary_folder)."""
     global _swept
     if not _swept:
         _swept = True
         remove_stale_folders()
-    folder = tempfile.mkdtemp(prefix=f"phd-cosim-{what}.{os.getpid()}.")
-    _LIVE.add(folder)
-    return folder
+    parent = tempfile.gettempdir()
+    for _ in range(100):
+        lock, fd = _new_locked(lambda: os.path.join(parent, f"phd-cosim-{what}.{os.getpid()}."
+                                                            f"{secrets.token_hex(6)}{_LOCK}"), 0o600)
+        folder = lock[:-len(_LOCK)]
+        try:
+            os.mkdir(folder, 0o700)
+        except FileExistsError:  # a folder of that name without its lock: not ours, another name
+            os.unlink(lock)
+            os.close(fd)
+            continue
+        _LIVE[folder] = (fd, os.getpid())
+        return folder
+    raise FileExistsError(f"{parent}: no free temporary folder name for {what!r} after 100 tries")
 
 
 @contextmanager
@@ -185,9 +284,9 @@ def temporary_folder(what: str) -> Iterator[str]:
     try:
         yield folder
     finally:
-        shutil.rmtree(folder, ignore_errors=True)
-        _LIVE.discard(folder)
+        remove_temporary_folder(folder)
 
 
 __all__ = ["STDOUT", "atomic_path", "new_temporary_folder", "output_file", "part_name", "remove_all",
-           "remove_stale_folders", "remove_stale_parts", "resolve_output", "temporary_folder"]
+           "remove_own_parts", "remove_stale_folders", "remove_stale_parts", "remove_temporary_folder", "resolve_output",
+           "temporary_folder"]

@@ -66,4 +66,8 @@ def test_the_folders_of_a_killed_process_are_removed_by_the_next_one(tmp_path):
     finally:
         alive.kill()
         alive.wait(timeout=60)
-    assert sorted(p.name for p in tmp_path.iterdir()) == [os.path.basename(alive_folder)]
+    left = os.path.basename(alive_folder)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [left, f"{left}.lock"]  # killed outright: its lock is free
+    from cosim.platform.tool_files import remove_stale_folders
+
+    assert remove_stale_folders(tmp_path) == [tmp_path / left] and list(tmp_path.iterdir()) == []

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import atexit
 import os
-import shutil
 import zipfile
 from pathlib import Path
 
@@ -14,6 +13,7 @@ from fmpy import read_model_description
 from cosim.errors import ConfigurationError
 from cosim.platform import instance_pool
 from cosim.platform.interrupts import on_hard_stop
+from cosim.platform.tool_files import remove_temporary_folder
 from cosim.platform.safe_zip import ArchiveError, check_archive_file, extract_archive
 
 _EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (and one loaded binary) per FMU file
@@ -22,7 +22,7 @@ _EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (an
 @atexit.register
 def _remove_extracted() -> None:
     for folder in list(_EXTRACTED.values()):
-        shutil.rmtree(folder, ignore_errors=True)
+        remove_temporary_folder(folder)  # and its lock file (cosim.platform.tool_files)
 
 
 on_hard_stop(_remove_extracted)
