@@ -26,7 +26,7 @@ def add_parser(sub) -> None:
                        help="use DIR/PHDController.fmu, DIR/ArmPlant.fmu (and DIR/SignalSource.fmu) instead of "
                             "building them")
     check.add_argument("--workers", type=int, default=2, help="processes to run in (2)")
-    check.set_defaults(run=run_check)
+    check.set_defaults(run=run_check_holding_out)
 
 
 def _fail(message: str, code: int) -> int:
@@ -60,6 +60,25 @@ def _write(path: str, text) -> None:
         return
     with atomic_path(target) as temporary:
         temporary.write_bytes(text) if isinstance(text, bytes) else temporary.write_text(text)
+
+
+def run_check_holding_out(args: argparse.Namespace) -> int:
+    """run_check with --out DIR held for the whole run (cosim.platform.folder_lock): a second check given the same
+    folder is refused in one line (exit 2) before any run."""
+    import contextlib
+
+    from cosim.platform.folder_lock import FolderInUseError, hold_output_folder
+
+    with contextlib.ExitStack() as stack:
+        if args.out:
+            try:
+                stack.enter_context(hold_output_folder(args.out, "check"))
+            except FolderInUseError as error:
+                return _fail(str(error), EXIT_BAD_INPUT)
+            except OSError as error:
+                return _fail(f"--out {args.out}: cannot be used as a folder: {error.strerror or error}",
+                             EXIT_BAD_INPUT)
+        return run_check(args)
 
 
 def run_check(args: argparse.Namespace) -> int:

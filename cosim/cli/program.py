@@ -151,7 +151,13 @@ def _paper(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"phd-cosim paper: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    data = write_paper(args.out, workers=args.workers, fmus=args.fmus, progress=not args.quiet)
+    from cosim.platform.folder_lock import FolderInUseError
+
+    try:
+        data = write_paper(args.out, workers=args.workers, fmus=args.fmus, progress=not args.quiet)
+    except FolderInUseError as error:
+        print(f"phd-cosim paper: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     print(f"{len(data['step'])} step runs, stability margins, impedance and loops in {data['runtime_s']:.1f} s "
           f"-> {args.out}/report.md, results.json and the figures")
     return EXIT_OK

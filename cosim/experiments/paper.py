@@ -12,6 +12,7 @@ from cosim.experiments.figures import figures_for
 from cosim.experiments.loader import bundled_scenarios
 from cosim.experiments.run import run_scenario
 from cosim.fmus.choose import FMU_KINDS, build_fmus
+from cosim.platform.folder_lock import hold_output_folder
 from cosim.platform.tool_files import atomic_path
 from cosim.platform.process_pool import run_jobs
 
@@ -64,9 +65,14 @@ def json_results(results: list[dict]) -> dict:
 
 def write_paper(out_dir, workers: int = 2, scenarios=None, fmus: str = "python", progress: bool = False) -> dict:
     """Run the scenarios (default: all of the paper's) on the `fmus` kind of FMUs (see build_fmus), write
-    everything under out_dir; returns results.json. progress: a bar over the scenarios on a terminal."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    everything under out_dir; returns results.json. progress: a bar over the scenarios on a terminal. out_dir is
+    held for the whole run (cosim.platform.folder_lock): another process writing there is refused
+    (FolderInUseError, a ValueError) before any run."""
+    with hold_output_folder(out_dir, "paper" if scenarios is None else "run"):
+        return _write_paper_held(Path(out_dir), workers, scenarios, fmus, progress)
+
+
+def _write_paper_held(out: Path, workers: int, scenarios, fmus: str, progress: bool) -> dict:
     start = time.perf_counter()
     if fmus not in FMU_KINDS:
         raise ValueError(f"fmus = {fmus!r} is not known; choose one of {', '.join(FMU_KINDS)}")

@@ -4,8 +4,6 @@ a bounded window and their rows streamed to the output folder as they finish."""
 from __future__ import annotations
 
 import contextlib
-import hashlib
-import json
 import logging
 import os
 import signal
@@ -43,26 +41,39 @@ class SweepInterrupted(interrupts.Interrupted):
                 + (f"; {self.note}" if self.note else ""))
 
 
-def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int) -> dict:
-    """What identifies the sweep's results: the spec (without its path) and the FMUs' hashes."""
-    content = json.dumps({k: v for k, v in spec.items() if k != "source"}, sort_keys=True, default=str)
-    digest = hashlib.sha256((content + "".join(sorted(files))).encode()).hexdigest()[:32]
+def manifest_of(spec: dict, plan: SweepPlan, files: dict, runs: int, columns: dict) -> dict:
+    """What identifies the sweep's results (cosim.sweep.identity: everything a run depends on, hashed) and the
+    columns every part file must have, with the kind of each (numpy dtype.kind)."""
+    from cosim.sweep.identity import identity_hash, sweep_identity
+
+    identity = sweep_identity(spec, plan, files, columns)
     metrics = list(plan.metrics) + list(plan.expressions)
-    return {"name": plan.name, "source": spec["source"], "spec_hash": digest, "runs": runs,
-            "fmus": sorted(Path(path).name for path in files.values()),
+    kinds = {"index": "i", **{name: np.asarray(columns[name]).dtype.kind for name in plan.parameter_names},
+             **{name: "f" for name in metrics}, "status": "U", "error": "U", "wall_time_s": "f"}
+    return {"name": plan.name, "source": spec["source"], "spec_hash": identity_hash(identity), "identity": identity,
+            "runs": runs, "fmus": sorted(Path(path).name for path in files.values()),
             "parameters": list(plan.parameter_names), "metrics": metrics,
-            "columns": ["index", *plan.parameter_names, *metrics, "status", "error", "wall_time_s"]}
+            "columns": ["index", *plan.parameter_names, *metrics, "status", "error", "wall_time_s"], "kinds": kinds}
 
 
 def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None = None, resume: bool = False,
               serial: bool = False, progress: bool = True, dashboard: bool = False, fmus: dict | None = None) -> dict:
     """Every run of a checked sweep spec into `out` (results.csv, results.npz, sweep.json, parts/); returns
     {'runs', 'failed', 'ran', 'skipped', 'seconds', 'batch_size', 'workers', 'out', 'fmus'}. fmus: the standard
-    loop's {'controller', 'plant'} FMUs if chosen and built already (see plan.loop_fmus)."""
-    out = Path(out)
-    started = time.perf_counter()
+    loop's {'controller', 'plant'} FMUs if chosen and built already (see plan.loop_fmus). The folder is held for
+    the sweep's life (cosim.platform.folder_lock): a second sweep given it is refused (FolderInUseError, a
+    ValueError) before it touches anything there."""
+    from cosim.platform.folder_lock import hold_output_folder
+
     if serial:
         _check_serial(scheduler, workers, dashboard)
+    with hold_output_folder(out, "sweep"):
+        return _run_sweep_held(spec, Path(out), scheduler, workers, resume, serial, progress, dashboard, fmus)
+
+
+def _run_sweep_held(spec: dict, out: Path, scheduler, workers, resume: bool, serial: bool, progress: bool,
+                    dashboard: bool, fmus) -> dict:
+    started = time.perf_counter()
     # the cluster first: an address that is wrong or unusable is reported before anything is written to `out`.
     # SIGINT / SIGTERM only set a flag from here on (never an exception inside dask or an FMU): the runs in
     # progress end, the sweep stops at the next run boundary and raises SweepInterrupted with the rows kept.
@@ -70,7 +81,7 @@ def run_sweep(spec: dict, out, scheduler: str | None = None, workers: int | None
             contextlib.nullcontext() if serial else _client(scheduler, workers, dashboard) as client:
         plan, files, columns = make_plan(spec, out / "fmu", fmus, reuse=resume)
         runs = len(next(iter(columns.values())))
-        store = ResultStore(out, manifest_of(spec, plan, files, runs), resume)
+        store = ResultStore(out, manifest_of(spec, plan, files, runs, columns), resume, columns)
         todo = ~store.done() if resume else np.ones(runs, dtype=bool)
         steps = round(plan.stop_time / plan.step)
         run_seconds = estimated_run_seconds(steps, len(plan.system.components))

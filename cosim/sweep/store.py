@@ -2,8 +2,14 @@
 one part's rows), the runs already done for --resume, and the final table in parameter order (CSV and npz),
 written column by column through memory maps, never all rows in memory.
 
-Layout: sweep.json (what was swept: a hash of the spec, the run count, the columns), parts/part-NNNNNN.npz (rows
-in finishing order, each with its run index), results.csv and results.npz (one row per run, run order)."""
+Layout: sweep.json (what was swept: the identity of everything a run depends on (cosim.sweep.identity) and its
+hash, the run count, the columns and their kinds), parts/part-NNNNNN.npz (rows in finishing order, each with its
+run index, and the identity hash it was written under), results.csv and results.npz (one row per run, run order).
+
+Every part is checked before its rows are used (--resume and the final table): it opens as an npz, has exactly
+the columns of sweep.json with their kinds, one value per row in each, run indices in range and each run once
+over all parts, the parameter values the sweep gives those runs, and the identity of this sweep. A part that
+fails is refused in one line naming the file (SweepOutputError, exit 2 on the command line), never mixed in."""
 from __future__ import annotations
 
 import csv
@@ -39,40 +45,118 @@ def flush_seconds() -> float:
 
 
 class SweepOutputError(ValueError):
-    """The output folder holds another sweep's results (refused, so --resume never mixes two sweeps)."""
+    """The output folder holds another sweep's results, or a damaged file (refused, so --resume never mixes two
+    sweeps)."""
+
+
+IDENTITY = "identity"  # the extra array of every part: the spec_hash it was written under
+_DAMAGED = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile)
 
 
 class ResultStore:
-    def __init__(self, out, manifest: dict, resume: bool):
+    def __init__(self, out, manifest: dict, resume: bool, parameters: dict | None = None):
+        """parameters: {name: every run's values}, checked against the parts' (None: not checked)."""
         self.out = Path(out)
         self.parts = self.out / "parts"
         self.manifest = manifest
+        self.parameters = parameters or {}
         self.buffer: list[dict] = []
         self.buffered = 0
         self.flushed_at = time.monotonic()
         self.flush_seconds = flush_seconds()
         self.out.mkdir(parents=True, exist_ok=True)
         path = self.out / "sweep.json"
-        if path.is_file():
-            old = json.loads(path.read_text())
-            if resume and old.get("spec_hash") != manifest["spec_hash"]:
-                raise SweepOutputError(f"{self.out}: --resume: the folder holds the results of another sweep (its "
-                                       f"sweep.json has another spec hash); use a new --out")
-            if not resume:
-                shutil.rmtree(self.parts, ignore_errors=True)  # a fresh sweep replaces the old results
-        elif resume and self.parts.is_dir():
-            raise SweepOutputError(f"{self.out}: --resume: no sweep.json in the folder")
+        if resume:
+            if path.is_file():
+                self._check_same_sweep(path)
+            elif self.parts.is_dir():
+                raise SweepOutputError(f"{self.out}: --resume: no sweep.json in the folder")
+        else:
+            shutil.rmtree(self.parts, ignore_errors=True)  # a fresh sweep replaces the old results
         self.parts.mkdir(exist_ok=True)
+        if resume:
+            self.done()  # every part checked before anything is written
         with atomic_path(path) as temporary:
             temporary.write_text(json.dumps(manifest, indent=1))
 
+    def _check_same_sweep(self, path: Path) -> None:
+        from cosim.sweep.identity import what_changed
+
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, ValueError) as error:
+            raise SweepOutputError(f"{path}: --resume: cannot be read as a sweep.json ({error}); use a new --out, "
+                                   f"or run without --resume to start again") from None
+        if not isinstance(old, dict) or old.get("spec_hash") != self.manifest["spec_hash"]:
+            changed = what_changed(old.get("identity") if isinstance(old, dict) else None,
+                                   self.manifest["identity"])
+            raise SweepOutputError(f"{self.out}: --resume: the folder holds the results of another sweep "
+                                   f"({', '.join(changed) or 'its identity'} changed since they were written); use "
+                                   f"a new --out, or run without --resume to start again")
+
     def done(self) -> np.ndarray:
-        """done[i]: run i is in a part file already."""
+        """done[i]: run i is in a part file already (every part checked, see the module)."""
         done = np.zeros(self.manifest["runs"], dtype=bool)
         for part in self._part_files():
-            with np.load(part) as data:
-                done[data["index"]] = True
+            with self._open_part(part) as data:
+                self._check_part(part, data, done)
         return done
+
+    def _open_part(self, part: Path):
+        try:
+            return np.load(part, allow_pickle=False)
+        except _DAMAGED as error:
+            raise self._refused(part, f"cannot be read as an npz file ({' '.join(str(error).split())})") from None
+
+    def _refused(self, part: Path, problem: str) -> SweepOutputError:
+        return SweepOutputError(f"{part}: {problem}: it was not written by this sweep, or was damaged; remove it "
+                                f"(--resume runs its runs again) or use a new --out")
+
+    def _check_part(self, part: Path, data, seen: np.ndarray) -> np.ndarray:
+        """The part's run indices after every check of the module's list; marks them in `seen`."""
+        names, kinds = self.manifest["columns"], self.manifest.get("kinds", {})
+        found = set(data.files)
+        missing = sorted(({*names, IDENTITY}) - found)
+        extra = sorted(found - {*names, IDENTITY})
+        if missing or extra:
+            raise self._refused(part, f"columns {missing} are missing" if missing else f"unknown columns {extra}")
+        try:
+            identity = data[IDENTITY]
+            columns = {name: data[name] for name in names}
+        except _DAMAGED as error:
+            raise self._refused(part, f"cannot be read ({' '.join(str(error).split())})") from None
+        if identity.shape != () or identity.dtype.kind != "U" or str(identity) != self.manifest["spec_hash"]:
+            raise self._refused(part, "its identity is not this sweep's")
+        index = columns["index"]
+        if index.ndim != 1 or index.dtype.kind not in "iu":
+            raise self._refused(part, f"column index is {index.dtype} of shape {index.shape}, not whole numbers")
+        for name in names:
+            column = columns[name]
+            want = kinds.get(name)
+            if column.shape != index.shape:
+                raise self._refused(part, f"column {name} has {column.shape} values for {len(index)} rows")
+            if want and column.dtype.kind != want and not (want in "iu" and column.dtype.kind in "iu"):
+                raise self._refused(part, f"column {name} is of dtype {column.dtype}, expected kind {want!r}")
+        runs = self.manifest["runs"]
+        bad = (index < 0) | (index >= runs)
+        if bad.any():
+            raise self._refused(part, f"run index {int(index[bad][0])} is outside 0..{runs - 1}")
+        unique, counts = np.unique(index, return_counts=True)
+        twice = unique[counts > 1]
+        if twice.size or seen[index].any():
+            first = int(twice[0]) if twice.size else int(index[seen[index]][0])
+            raise self._refused(part, f"run {first} has a row already")
+        for name, values in self.parameters.items():
+            expected = np.asarray(values)[index]
+            given = columns[name]
+            same = given == expected if given.dtype.kind == "U" or expected.dtype.kind == "U" else \
+                np.isclose(given.astype(float), expected.astype(float), rtol=0.0, atol=0.0, equal_nan=True)
+            if not np.all(same):
+                row = int(np.argmin(same))
+                raise self._refused(part, f"run {int(index[row])}: {name} = {given[row]!r}, but the sweep gives "
+                                          f"{expected[row]!r}")
+        seen[index] = True
+        return index
 
     def add(self, batch: dict) -> None:
         """Buffer a finished batch (columns); write a part file once FLUSH_ROWS rows are waiting."""
@@ -87,6 +171,7 @@ class ResultStore:
         columns = {name: np.concatenate([b[name] for b in self.buffer]) for name in self.buffer[0]}
         for name in TEXT_COLUMNS:
             columns[name] = columns[name].astype(str)
+        columns[IDENTITY] = np.array(self.manifest["spec_hash"])
         number = len(self._part_files())
         while (self.parts / f"part-{number:06d}.npz").exists():
             number += 1
@@ -106,9 +191,9 @@ class ResultStore:
         widths = {name: 1 for name in TEXT_COLUMNS}
         dtypes: dict[str, np.dtype] = {}
         seen = np.zeros(n, dtype=bool)
-        for part in parts:  # pass 1: coverage and the widths of the text columns
-            with np.load(part) as data:
-                seen[data["index"]] = True
+        for part in parts:  # pass 1: every part checked, coverage and the widths of the text columns
+            with self._open_part(part) as data:
+                self._check_part(part, data, seen)
                 for name in names:
                     column = data[name]
                     if column.dtype.kind == "U":
@@ -125,7 +210,7 @@ class ResultStore:
                                                 dtype=dtypes.get(name, np.dtype(f"<U{widths.get(name, 1)}")))
                 for name in names}
         for part in parts:  # pass 2: every row to its run's place
-            with np.load(part) as data:
+            with self._open_part(part) as data:
                 index = data["index"]
                 for name in names:
                     maps[name][index] = data[name]
