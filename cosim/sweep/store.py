@@ -153,8 +153,8 @@ class ResultStore:
                 np.isclose(given.astype(float), expected.astype(float), rtol=0.0, atol=0.0, equal_nan=True)
             if not np.all(same):
                 row = int(np.argmin(same))
-                raise self._refused(part, f"run {int(index[row])}: {name} = {given[row]!r}, but the sweep gives "
-                                          f"{expected[row]!r}")
+                raise self._refused(part, f"run {int(index[row])}: {name} = {given[row].item()!r}, but the sweep "
+                                          f"gives {expected[row].item()!r}")
         seen[index] = True
         return index
 
