@@ -179,3 +179,17 @@ def test_a_damaged_sweep_json_is_refused_in_one_line_on_resume(tiny, tmp_path):
     fresh = cli("sweep", tiny, "--out", tmp_path / "out", "--serial", "--quiet", cwd=tmp_path)  # no --resume
     assert fresh.returncode == 0, fresh.stderr
     assert json.loads((tmp_path / "out" / "sweep.json").read_text())["runs"] == len(TARGETS)
+
+
+def test_a_csv_table_named_by_the_signals_file_is_covered_by_the_system_digest(tiny, tmp_path):
+    """No file digest names the CSV: the system the runs use is hashed as built, so its edit is still seen."""
+    (tmp_path / "u.csv").write_text("time,u\n0.0,4.0\n")
+    (tmp_path / "tiny.signals.yaml").write_text("signals:\n  s.u: {kind: table, csv: u.csv}\n")
+    out = tmp_path / "out"
+    finished(tiny, out)
+    assert set(read_results(out)["y_final"].tolist()) == {4.0}  # the table drives s.u: y = u = 4
+    (tmp_path / "u.csv").write_text("time,u\n0.0,5.0\n")
+    with pytest.raises(SweepOutputError, match=r"\(the system changed since"):
+        sweep(tiny, out, resume=True)
+    (tmp_path / "u.csv").write_text("time,u\n0.0,4.0\n")  # the contrast: back as it was, the folder resumes
+    assert sweep(tiny, out, resume=True)["ran"] == 0
