@@ -5,7 +5,7 @@ instead of deleting or mixing the first one's files.
 A lock, not a pid file: the kernel drops it when its holder dies however it dies (SIGKILL included), and it works
 between PID namespaces (containers sharing the folder) and, on NFS, between hosts (Linux maps flock to the
 server's byte-range locks). The lock file names its holder (command, pid, host) for the refusal's message only.
-The holder removes the lock file when it is done (and the folder, if it made it and left nothing else in it); a
+The holder removes the lock file when it is done (and the folders it made, if it left nothing else in them); a
 waiter that opened the old file then finds it gone and tries again, so two holders never coexist.
 """
 from __future__ import annotations
@@ -70,7 +70,11 @@ def hold_output_folder(folder, what: str, option: str = "--out") -> Iterator[Pat
     """Hold `folder` (created if missing) for the block: FolderInUseError (one line naming the folder and its
     holder) when another process holds it. Nested holds by this process are one hold. Yields the folder."""
     folder = Path(folder)
-    created = not folder.exists()
+    created = []  # the folders made for the hold, deepest first: removed after it if left empty
+    missing = folder
+    while not missing.exists() and missing.parent != missing:
+        created.append(missing)
+        missing = missing.parent
     folder.mkdir(parents=True, exist_ok=True)
     key = os.path.realpath(folder)
     if key in _HELD:
@@ -84,8 +88,7 @@ def hold_output_folder(folder, what: str, option: str = "--out") -> Iterator[Pat
     try:
         fd = _lock(path, what, option)
     except BaseException:
-        if created:
-            _remove_if_empty(folder)
+        _remove_if_empty(created)
         raise
     _HELD[key] = 1
     try:
@@ -95,17 +98,17 @@ def hold_output_folder(folder, what: str, option: str = "--out") -> Iterator[Pat
         try:
             if _same_file(fd, path):
                 os.unlink(path)  # while held: a waiter that opened it sees it gone and retries
-            if created:
-                _remove_if_empty(folder)
+            _remove_if_empty(created)
         finally:
             os.close(fd)
 
 
-def _remove_if_empty(folder: Path) -> None:
-    try:
-        folder.rmdir()
-    except OSError:
-        pass
+def _remove_if_empty(folders: list[Path]) -> None:
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            return
 
 
 __all__ = ["FolderInUseError", "LOCK_NAME", "hold_output_folder"]
