@@ -46,9 +46,14 @@ _PART = re.compile(r"^\..+\.phd-cosim\.(\d+)\.[0-9a-f]{8}\.part$")
 def _take_lock(path) -> int | None:
     """A descriptor of `path` holding its exclusive flock, or None when a live process holds it (or `path` cannot
     be opened: gone, a symbolic link, not readable)."""
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
-    except OSError:
+    fd = None
+    for mode in (os.O_RDWR, os.O_RDONLY):  # NFS maps flock to byte-range locks: an exclusive one needs write access
+        try:
+            fd = os.open(path, mode | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+            break
+        except OSError:
+            continue
+    if fd is None:
         return None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
