@@ -151,3 +151,34 @@ def test_a_refused_sweep_file_leaves_no_output_folder(slow, tmp_path):
     _, err = run.communicate(timeout=120)
     assert run.returncode == 2 and "nope" in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_in_another_pid_namespace_keeps_its_workers_folders_while_this_one_cleans(slow, tmp_path):
+    """The issue's case: dask workers of a sweep in a container (another PID namespace) sharing /tmp with a
+    process here that cleans stale folders all the while; every run of the sweep is ok."""
+    from cosim.platform.tool_files import remove_stale_folders
+
+    prefix = unshare_prefix()  # with its own /proc below: dask's nannies look their workers up there
+    if not prefix:
+        pytest.skip("unshare --user --pid is refused here")
+    tmpdir = tmp_path / "tmp"
+    tmpdir.mkdir()
+    out = tmp_path / "out"
+    run = subprocess.Popen([*prefix, "--mount-proc", sys.executable, "-m", "cosim.cli", "sweep", str(slow), "--out", str(out),
+                            "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           cwd=tmp_path, env=env(TMPDIR=str(tmpdir)), start_new_session=True)
+    removed, seen = [], set()
+    try:
+        deadline = time.monotonic() + 300
+        while run.poll() is None and time.monotonic() < deadline:
+            seen |= {p.name for p in tmpdir.glob("phd-cosim-*") if p.is_dir()}
+            removed += remove_stale_folders(tmpdir)
+            time.sleep(0.01)
+        _, err = run.communicate(timeout=300)
+    finally:
+        stop(run)
+    assert run.returncode == 0, err
+    assert any(name.startswith("phd-cosim-sweep.") for name in seen), seen  # the workers' folders were there
+    assert removed == []
+    table = read_results(out)
+    assert set(table["status"]) == {"ok"} and np.array_equal(table["y_final"], np.linspace(1.0, 2.0, RUNS))
