@@ -293,5 +293,5 @@ def temporary_folder(what: str) -> Iterator[str]:
 
 
 __all__ = ["STDOUT", "atomic_path", "new_temporary_folder", "output_file", "part_name", "remove_all",
-           "remove_own_parts", "remove_stale_folders", "remove_stale_parts", "remove_temporary_folder", "resolve_output",
-           "temporary_folder"]
+           "remove_own_parts", "remove_stale_folders", "remove_stale_parts", "remove_temporary_folder",
+           "resolve_output", "temporary_folder"]

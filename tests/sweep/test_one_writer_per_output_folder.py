@@ -164,8 +164,8 @@ def test_a_sweep_in_another_pid_namespace_keeps_its_workers_folders_while_this_o
     tmpdir = tmp_path / "tmp"
     tmpdir.mkdir()
     out = tmp_path / "out"
-    run = subprocess.Popen([*prefix, "--mount-proc", sys.executable, "-m", "cosim.cli", "sweep", str(slow), "--out", str(out),
-                            "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    run = subprocess.Popen([*prefix, "--mount-proc", sys.executable, "-m", "cosim.cli", "sweep", str(slow),
+                            "--out", str(out), "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            cwd=tmp_path, env=env(TMPDIR=str(tmpdir)), start_new_session=True)
     removed, seen = [], set()
     try:
