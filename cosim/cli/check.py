@@ -34,7 +34,7 @@ def add_parser(sub) -> None:
                             "building them")
     check.add_argument("--workers", type=integer(1, MAX_WORKERS), default=2,
                        help=f"processes to run in (2; at most the usable cores, and at most {MAX_WORKERS})")
-    check.set_defaults(run=run_check)
+    check.set_defaults(run=run_check_holding_out)
 
 
 def _fail(message: str, code: int) -> int:
@@ -107,6 +107,25 @@ def _check_outputs(args: argparse.Namespace, inputs: list) -> None:
         check_report_file(path, option, inputs, others=dict(list(given.items())[:i]))
     if args.out is not None:
         check_output_folder(args.out)
+
+
+def run_check_holding_out(args: argparse.Namespace) -> int:
+    """run_check with --out DIR held for the whole run (cosim.platform.folder_lock): a second check given the same
+    folder is refused in one line (exit 2) before any run."""
+    import contextlib
+
+    from cosim.platform.folder_lock import FolderInUseError, hold_output_folder
+
+    with contextlib.ExitStack() as stack:
+        if args.out:
+            try:
+                stack.enter_context(hold_output_folder(args.out, "check"))
+            except FolderInUseError as error:
+                return _fail(str(error), EXIT_BAD_INPUT)
+            except OSError as error:
+                return _fail(f"--out {args.out}: cannot be used as a folder: {error.strerror or error}",
+                             EXIT_BAD_INPUT)
+        return run_check(args)
 
 
 def run_check(args: argparse.Namespace) -> int:
