@@ -106,6 +106,13 @@ def stair_fmu(fmu_dir) -> Fmu:
     return Fmu(compile_c_test_fmu("stair_fmu", "StairFmu", fmu_dir))
 
 
+@pytest.fixture(scope="session")
+def end_fmu(fmu_dir) -> Fmu:
+    """EndFmu, compiled here from tests/support/fmus/end_fmu (C): y = time; its parameter end_mode makes
+    fmi2Terminate or fmi2FreeInstance crash (SIGSEGV) or hang; fail_at makes a step fail (fmi2Error)."""
+    return Fmu(compile_c_test_fmu("end_fmu", "EndFmu", fmu_dir))
+
+
 TWINS = {"python": ("controller_fmu", "plant_fmu"), "native": ("controller_native_fmu", "plant_native_fmu")}
 
 

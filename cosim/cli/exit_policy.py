@@ -41,3 +41,26 @@ def run_interruptible(command: Callable, args, prefix: str) -> int:
             print(f"{prefix}: interrupted by {signal.Signals(signum).name}", file=sys.stderr)
             return EXIT_CODES[signum]
         return code
+
+
+def end_if_stuck(prefix: str, code: int, as_program: bool) -> int:
+    """After a command: the deferred instances end (bounded); if an FMU never returned from its end (fmi2Terminate, fmi2FreeInstance; see
+    cosim.master.instance_end, the results were kept before it), one line on stderr and exit 1 at once, as a
+    program (os._exit after the exit functions: the thread blocked in the FMU would keep the interpreter from
+    finishing, and nothing may call into that FMU again); in-process (tests, argv given) the line and 1."""
+    from cosim.master.instance_end import end_deferred, stuck
+
+    end_deferred()  # a dry run's instances no run ended (export-ssp, a sweep on dask): the outputs are written
+    ends = stuck()
+    if not ends:
+        return code
+    more = f" (and {len(ends) - 1} more)" if len(ends) > 1 else ""
+    print(f"{prefix}: {ends[0]}{more}; the results are kept; exiting without waiting for it", file=sys.stderr)
+    if not as_program:
+        return code or 1
+    import atexit
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    atexit._run_exitfuncs()  # temporary folders; pythonfmu's exit-time release defused
+    os._exit(code or 1)

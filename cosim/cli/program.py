@@ -343,7 +343,10 @@ def _main(argv: Sequence[str] | None) -> int:
         from cosim.cli.exit_policy import run_interruptible
 
         if args.command in INTERRUPTIBLE:
-            return run_interruptible(args.run, args, f"phd-cosim {args.command}")
+            from cosim.cli.exit_policy import end_if_stuck
+
+            code = run_interruptible(args.run, args, f"phd-cosim {args.command}")
+            return end_if_stuck(f"phd-cosim {args.command}", code, as_program)
         held = release_signals()
         if held:  # a signal arrived before the command began
             return held

@@ -13,9 +13,9 @@ from cosim.formats.schema_errors import validated
 from cosim.formats.schema_types import (Flag, Integer, NonEmptyText, Number, Schema, StartValues, finite, one_of,
                                         refused, wrong)
 from cosim.master.algorithms import ALGORITHM_NAMES
+from cosim.master.time_grid import MAX_STEPS  # macro steps of one run, the project's one bound
 from cosim.platform.did_you_mean import did_you_mean
 
-MAX_STEPS = 10_000_000     # macro steps of one run: its recorded rows must fit in memory
 MAX_COUNT = 1000           # frequencies, inertias, cases, settings
 MAX_ITERATIONS = 60        # bisection halvings (2**-60 of the bracket is below double precision)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import re
 
 from cosim.master.fmi import instantiate
+from cosim.master.instance_end import defer
 from cosim.errors import SimulationError
 from cosim.master.system import System
 
@@ -25,8 +26,8 @@ def fmu_reason(log, fallback: str) -> str:
 
 
 def dry_initialize(system: System, start_time: float = 0.0) -> None:
-    """Initialize every component alone with its start values and free it; InitializationRefused on the first
-    refusal. Connected inputs keep their declared start values (the run would set them from the connections)."""
+    """Initialize every component alone with its start values, its end deferred (instance_end.defer: ended with
+    the next run's instances, after that run's rows are kept); InitializationRefused on the first refusal. Connected inputs keep their declared start values (the run would set them from the connections)."""
     for component in system.components:
         slave = instantiate(component.name, component.fmu)
         try:
@@ -36,7 +37,7 @@ def dry_initialize(system: System, start_time: float = 0.0) -> None:
         except SimulationError as error:
             raise InitializationRefused(fmu_reason(slave.log, str(error))) from None
         finally:
-            slave.free()
+            defer(slave)  # ended after the next run's rows are kept (cosim.master.instance_end)
 
 
 __all__ = ["InitializationRefused", "dry_initialize", "fmu_reason"]

@@ -1,10 +1,11 @@
 """Run a System: instantiate, initialize with outputs propagated through the connections, step on an integer
-grid t_n = start_time + n*step (exact, see cosim.master.time_grid), record, and free every instance whatever happens."""
+grid t_n = start_time + n*step (exact, see cosim.master.time_grid), record, hand the rows to the caller, then end
+every instance whatever happened (bounded in time, cosim.master.instance_end)."""
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -20,8 +21,9 @@ from cosim.master.rollback import DiscardRetry
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.fmi import instantiate
 from cosim.master.fmu_interface import FmuInstance, StepWatch
+from cosim.master.instance_end import end_instances, end_seconds
 from cosim.master.system import System
-from cosim.master.time_grid import TimeGrid
+from cosim.master.time_grid import TimeGrid, bounded_steps
 
 
 @dataclass(frozen=True)
@@ -77,10 +79,7 @@ class SimulationConfig:
             raise ValueError(f"reuse_instances = {self.reuse_instances!r} is not allowed; it must be True or False")
         if self.timeout is not None and not (isinstance(self.timeout, (int, float)) and 0 < self.timeout < math.inf):
             raise ValueError(f"timeout = {self.timeout!r} s is not allowed; it must be a number > 0")
-        ratio = (self.stop_time - self.start_time) / self.step
-        if not math.isfinite(ratio):
-            raise ValueError(f"step = {self.step!r} s is too small for stop_time - start_time = "
-                             f"{self.stop_time - self.start_time!r} s")
+        ratio = bounded_steps(self.start_time, self.stop_time, self.step)  # at most MAX_STEPS
         # absolute tolerance in steps (a relative one let stop 1e9, step 0.3 end at 999999999.9), but not below
         # the resolution of the float division itself (1e6 s / 1e-5 s is 99999999999.99998)
         n = round(ratio)
@@ -123,16 +122,39 @@ class PartialResultError(SimulationError):
         self.result = result
 
 
-def simulate(system: System, config: SimulationConfig, observers: Sequence[StepObserver] = ()) -> SimulationResult:
+def simulate(system: System, config: SimulationConfig, observers: Sequence[StepObserver] = (),
+             keep: Callable[[np.ndarray, BaseException | None], None] | None = None) -> SimulationResult:
     """Run `system` and return its recorded variables as a structured array with a `time` column [s]. `observers`
     (e.g. Observer(every, function)) are called after the recorder and the progress bar (cosim.master.observers).
 
     SIGINT/SIGTERM (cosim.platform.interrupts) and config.timeout stop the run between macro steps: Interrupted or
-    RunTimeout carries the rows recorded so far."""
+    RunTimeout carries the rows recorded so far.
+
+    keep(rows, error) is called before any instance ends (its terminate and free run FMU code that may crash
+    or hang): with the result and None, or with the rows so far and the Interrupted or PartialResultError
+    about to be raised; a front end writes its results there. The instances then end bounded in time
+    (cosim.master.instance_end): one that does not return is left behind and listed by instance_end.stuck()."""
     n_steps = config.steps()
+    end_seconds()  # PHD_COSIM_END_SECONDS checked before any work
+    slaves: list[FmuInstance] = []
+    try:
+        result = _run(system, config, observers, n_steps, slaves)
+    except (Interrupted, PartialResultError) as error:
+        if keep is not None:
+            keep(error.result if error.result is not None else np.empty(0), error)
+        raise
+    else:
+        if keep is not None:
+            keep(result, None)
+        return result
+    finally:
+        end_instances(slaves)
+
+
+def _run(system: System, config: SimulationConfig, observers, n_steps: int, slaves: list) -> SimulationResult:
+    """simulate's run, its instances left in `slaves` for the caller to end."""
     reuse = instance_pool.reuse_enabled(config.reuse_instances)  # checks PHD_COSIM_REUSE_INSTANCES before any work
     algorithm = ALGORITHMS[config.algorithm]()
-    slaves: list[FmuInstance] = []
     recorder = None
     watch = StepWatch()  # which component is stepping, for the timeout's message
     with run_flag(config.timeout, watch.describe) as stop:
@@ -193,8 +215,6 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
             raise PartialResultError(str(error), _rows_so_far(recorder)) from error
         finally:
             watch.instance = None
-            for slave in slaves:
-                slave.free()
 
 
 def _record_end(recorder: Recorder, coupling: Coupling, request: TerminateRequest) -> None:

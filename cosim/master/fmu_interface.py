@@ -117,7 +117,9 @@ class FmuInstance(ABC):
     broken: a call failed so that only free() may follow (no state may be freed or restored);
     watch: the StepWatch do_step reports to;
     no_prior_state: 1 when no set_state to a time before the current step can follow (the default), 0 while a
-        rollback may follow (cosim.master.rollback): the component must then keep what a restore needs."""
+        rollback may follow (cosim.master.rollback): the component must then keep what a restore needs;
+    ending: the FMU call free() is in, as the adapter names it (FMI 2.0: terminate, free instance or reset; ""
+        before), named by cosim.master.instance_end when it does not return."""
 
     name: str
     time: float
@@ -126,6 +128,7 @@ class FmuInstance(ABC):
     broken: bool
     watch: StepWatch
     no_prior_state: int
+    ending: str = ""
 
     def variable(self, name: str, causality: str | None = None):
         """The variable `name`, checked to exist (and to have `causality`); ConfigurationError otherwise."""

@@ -7,10 +7,34 @@ a 0.1 s step gives 0.3, and the CSV shows 0.3.
 """
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from math import lcm
 
 import numpy as np
+
+MAX_STEPS = 10_000_000  # macro steps of one run: every recorded row is held in memory (and 1e300 s never ends)
+
+
+class TooManySteps(ValueError):
+    """A run of more than MAX_STEPS macro steps; `steps` (a float, possibly huge) says how many were asked."""
+
+    def __init__(self, message: str, steps: float):
+        super().__init__(message)
+        self.steps = steps
+
+
+def bounded_steps(start: float, stop: float, step: float, what: str = "") -> float:
+    """(stop - start) / step [s / s], refused with TooManySteps above MAX_STEPS (what: who asks, put in front of the
+    message, e.g. "--stop-time 1e300"). The single place the project's step bound lives: every run (command line,
+    API, sweeps, checks, scenarios) computes its step count here."""
+    ratio = (stop - start) / step
+    if not ratio <= MAX_STEPS:  # also inf and nan
+        count = f"{ratio:.3g}" if math.isfinite(ratio) else "too many to count"
+        raise TooManySteps(f"{what + ': ' if what else ''}(stop_time - start_time) / step = ({stop!r} - {start!r}) s "
+                           f"/ {step!r} s is {count} macro steps; at most {MAX_STEPS} ({MAX_STEPS:.0e}) per run",
+                           ratio)
+    return ratio
 
 
 def exact(value: float | str) -> Fraction:

@@ -69,13 +69,19 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
                        for c in plan.system.components)
     system = replace(plan.system, components=components, signals=signals)
     names = list(plan.metrics) + list(plan.expressions)
+    kept = {}
+
+    def keep(record, error) -> None:  # the row exists before the instances end (their end may crash or hang)
+        if error is None:
+            row = compute_metrics(record, plan.metrics, plan.observe, target, step_time, plan.settle)
+            for name, text in plan.expressions.items():
+                row[name] = evaluate(parse_expression(text), record)
+            kept.update(row)
+
     try:
-        record = simulate(system, SimulationConfig(stop_time=plan.stop_time, step=plan.step,
-                                                   algorithm=plan.algorithm, progress=False))
-        row = compute_metrics(record, plan.metrics, plan.observe, target, step_time, plan.settle)
-        for name, text in plan.expressions.items():
-            row[name] = evaluate(parse_expression(text), record)
-        return {**row, "status": "ok", "error": ""}
+        simulate(system, SimulationConfig(stop_time=plan.stop_time, step=plan.step, algorithm=plan.algorithm,
+                                          progress=False), keep=keep)
+        return {**kept, "status": "ok", "error": ""}
     except Exception as error:  # noqa: BLE001 - a failing run is a row, the sweep goes on
         if "KeyboardInterrupt" in str(error):  # Ctrl-C landed in a pythonfmu FMU: not the run's failure
             raise KeyboardInterrupt from None

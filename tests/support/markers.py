@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import pytest
 
-GCC_FIXTURES = frozenset({"controller_native_fmu", "plant_native_fmu", "status_fmu", "stair_fmu"})
+GCC_FIXTURES = frozenset({"controller_native_fmu", "plant_native_fmu", "status_fmu", "stair_fmu",
+                          "end_fmu"})
 
 
 def needs_gcc(item: pytest.Item) -> bool:

@@ -86,21 +86,27 @@ def run(args: argparse.Namespace) -> int:
             system, config, metadata = prepare(args, fmu_dir)
         except (SspError, ValueError, OSError) as error:
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
+        def keep(rows, error) -> None:
+            """The rows on disk before any FMU code runs at the end (fmi2Terminate, fmi2FreeInstance)."""
+            if error is None:
+                write_result(rows, args.out, {**metadata, "events": rows.events})
+            elif isinstance(error, Interrupted):
+                if len(rows):
+                    write_result(rows, args.out, {**metadata, "interrupted": str(error)})
+                    error.note = f"the {len(rows)} rows recorded before it are written to {args.out}"
+            elif len(rows):
+                write_result(rows, args.out, {**metadata, "error": str(error)})
+                print(f"{len(rows)} rows recorded before the failure written to {args.out}", file=sys.stderr)
+            sys.stdout.flush()  # `--out -`: the CSV leaves this process before the FMUs' end code runs
+
         try:
-            result = simulate(system, config)
-        except Interrupted as stop:
-            if stop.result is not None and len(stop.result):
-                write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
-                stop.note = f"the {len(stop.result)} rows recorded before it are written to {args.out}"
+            result = simulate(system, config, keep=keep)
+        except Interrupted:
             raise  # one line (cosim.cli.exit_policy), exit 130 / 143
         except PartialResultError as error:
-            if len(error.result):
-                write_result(error.result, args.out, {**metadata, "error": str(error)})
-                print(f"{len(error.result)} rows recorded before the failure written to {args.out}", file=sys.stderr)
             return _fail(str(error), EXIT_FAILED)
         except (SimulationError, ValueError) as error:  # the system does not fit its FMUs
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
-        write_result(result, args.out, {**metadata, "events": result.events})
         figure = _plot(args, result, metadata["units"], metadata["discrete"]) if args.plot else None
     ended = [e for e in result.events if e.get("event") == "terminated"]
     if ended:  # the model's normal end: a note, or a failure with --strict
@@ -143,7 +149,7 @@ def prepare_system(system, experiment, args: argparse.Namespace, signals_source=
     from cosim.master.execution import SimulationConfig
     from cosim.formats.metadata import run_metadata
     from cosim.cli.run_options import expand_record, input_table_signals, qualified_sets
-    from cosim.master.time_grid import whole_multiple
+    from cosim.master.time_grid import TooManySteps, whole_multiple
     from cosim.formats.units import discrete_names, units_of
 
     from cosim.master.dry_run import dry_initialize
@@ -174,7 +180,11 @@ def prepare_system(system, experiment, args: argparse.Namespace, signals_source=
                               algorithm=_first(args.algorithm, experiment.algorithm, "gauss-seidel"),
                               record_every=every, progress=not args.quiet, discard_retries=args.discard_retries,
                               timeout=args.timeout)
-    n = config.steps()
+    try:
+        n = config.steps()
+    except TooManySteps as error:  # say where the values came from: an option, or the file's default experiment
+        given = [_origin(args, experiment, key) for key in ("stop_time", "step", "start_time")]
+        raise ValueError(f"{', '.join(g for g in given if g)}: {error}") from None
     if n % every:
         raise ValueError(f"--output-interval {interval!r} s does not divide the run of {n} steps of {step!r} s")
     system = check_system(system, signals_source)  # start values, signals and recorded names against the FMUs
@@ -185,6 +195,23 @@ def prepare_system(system, experiment, args: argparse.Namespace, signals_source=
     metadata["units"] = units_of(fmus, ["time", *names])
     metadata["discrete"] = discrete_names(fmus, names)
     return system, config, metadata
+
+
+_OPTION_OF = {"stop_time": "--stop-time", "step": "--step", "start_time": "--start-time"}
+_FMI_ATTRIBUTE = {"stop_time": "stopTime", "step": "stepSize", "start_time": "startTime"}
+
+
+def _origin(args, experiment, key: str) -> str:
+    """Where the run's `key` (stop_time, step, start_time) came from: `--stop-time 1e300`, or the file's attribute
+    (`X.fmu DefaultExperiment stopTime = 1e300`, `system.yaml experiment.stop_time = 1e300`); "" when neither."""
+    option, value = getattr(args, key, None), getattr(experiment, key, None)
+    if option is not None:
+        return f"{_OPTION_OF[key]} {option!r}"
+    if value is None:
+        return ""
+    if Path(str(args.system)).suffix.lower() in (".fmu", ".ssp"):
+        return f"{args.system} DefaultExperiment {_FMI_ATTRIBUTE[key]} = {value!r}"
+    return f"{args.system} experiment.{key} = {value!r}"
 
 
 def _default_record(system) -> list[str]:

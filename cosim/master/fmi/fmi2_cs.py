@@ -233,13 +233,16 @@ class FmuSlave(FmuInstance):
             ABANDONED.append(self.fmu)
             return
         if self.initialized and not self.broken:
+            self.ending = "fmi2Terminate"  # what cosim.master.instance_end names if the call never returns
             try:
                 self.fmu.terminate()
             except FMICallException as error:
                 self.failure = max(self.failure, error.status)  # freeing must still happen; no reuse
+        self.ending = "fmi2Reset"
         if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
             instance_pool.give(self.pool_key, self.fmu)
         elif self.may_be_freed:
+            self.ending = "fmi2FreeInstance"
             self.fmu.freeInstance()
         else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
             ABANDONED.append(self.fmu)
