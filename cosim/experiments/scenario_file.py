@@ -13,7 +13,7 @@ from cosim.formats.schema_errors import validated
 from cosim.formats.schema_types import (Flag, Integer, NonEmptyText, Number, Schema, StartValues, finite, one_of,
                                         refused, wrong)
 from cosim.master.algorithms import ALGORITHM_NAMES
-from cosim.master.time_grid import MAX_STEPS  # macro steps of one run, the project's one bound
+from cosim.master.time_grid import MAX_STEPS, TooManySteps, bounded_steps
 from cosim.platform.did_you_mean import did_you_mean
 
 MAX_COUNT = 1000           # frequencies, inertias, cases, settings
@@ -24,7 +24,9 @@ Positive = Annotated[Number, Field(gt=0)]
 
 def steps_fit(duration: float, step: float, key: str) -> None:
     """At most MAX_STEPS macro steps in a run of `duration` [s] at `step` [s]."""
-    if duration / step > MAX_STEPS:
+    try:
+        bounded_steps(0.0, duration, step)  # the project's one bound (cosim.master.time_grid)
+    except TooManySteps:
         raise refused(f"{duration!r} s / {step!r} s is {duration / step:.3g} steps; at most {MAX_STEPS:.0e} per run",
                       key=key)
 

@@ -11,8 +11,8 @@ Format (YAML), for `system.ssp` by default `system.signals.yaml`:
     experiment: {step: 0.001}     # optional; what SSP 1.0 cannot say (keys as in the system file)
 
 Every signal kind's fields are typed and ranged (a discriminated union on `kind`), unknown keys are refused with
-close candidates, in one line naming the file and the key path. Numbers are finite [SI units of the input] except
-where infinity means something (a ramp's duration [s]).
+close candidates, in one line naming the file and the key path. Numbers are finite [SI units of the input]; a
+ramp that never ends leaves its duration out.
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ import yaml
 from pydantic import BeforeValidator, Discriminator, Field, PlainValidator, Tag, model_validator
 
 from cosim.formats.schema_errors import validated
-from cosim.formats.schema_types import (NonEmptyText, Number, Schema, describe, finite, is_number, one_of, refused,
+from cosim.formats.schema_types import (NonEmptyText, Number, Schema, describe, finite, one_of, refused,
                                         wrong)
 from cosim.formats.experiment_block import Experiment, ExperimentSpec
 from cosim.formats.yaml_files import load_yaml_file
@@ -61,14 +61,16 @@ def _recorded_name(name):
 
 
 def _duration(value):
-    if not (finite(value) or (is_number(value) and value == math.inf)):
-        raise wrong("a finite number", value)
+    """A ramp's duration as written: finite (a ramp that never ends leaves `duration` out; no non-finite number is
+    read from a file)."""
+    if not finite(value):
+        raise wrong("a finite number (leave duration out for a ramp that never ends)", value)
     return value
 
 
 InputName = Annotated[str, BeforeValidator(_input_name)]
 RecordedName = Annotated[str, BeforeValidator(_recorded_name)]
-Duration = Annotated[float, PlainValidator(_duration)]  # a ramp's: infinity means it never ends
+Duration = Annotated[float, PlainValidator(_duration)]  # a ramp's; left out, it never ends (inf)
 Numbers = Annotated[list[Number], Field(min_length=1, max_length=MAX_TABLE_POINTS)]
 
 
@@ -216,8 +218,15 @@ def default_signals_file(ssp_path, allow_outside_paths: bool = False) -> Path | 
     return path
 
 
+def _written(data: dict) -> dict:
+    """A signal's data as a file holds it: a ramp that never ends (duration inf) without its duration."""
+    if data.get("duration") == math.inf:
+        data = {k: v for k, v in data.items() if k != "duration"}
+    return data
+
+
 def write_signals_file(path, signals: dict, record=(), experiment: dict | None = None) -> Path:
-    data = {"signals": {target: signal_to_dict(s) for target, s in signals.items()}}
+    data = {"signals": {target: _written(signal_to_dict(s)) for target, s in signals.items()}}
     if record:
         data["record"] = list(record)
     if experiment:

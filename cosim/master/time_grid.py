@@ -30,7 +30,7 @@ def bounded_steps(start: float, stop: float, step: float, what: str = "") -> flo
     API, sweeps, checks, scenarios) computes its step count here."""
     ratio = (stop - start) / step
     if not ratio <= MAX_STEPS:  # also inf and nan
-        count = f"{ratio:.3g}" if math.isfinite(ratio) else "too many to count"
+        count = f"{ratio:.10g}" if math.isfinite(ratio) else "too many to count"
         raise TooManySteps(f"{what + ': ' if what else ''}(stop_time - start_time) / step = ({stop!r} - {start!r}) s "
                            f"/ {step!r} s is {count} macro steps; at most {MAX_STEPS} ({MAX_STEPS:.0e}) per run",
                            ratio)

@@ -3,8 +3,8 @@
 FMUs built with pythonfmu run in this interpreter, so a KeyboardInterrupt raised by Python's default handler
 usually lands inside an FMU's code and comes back as fmi2Fatal. Here the handlers only set a flag (`StopFlag`)
 that the step loop reads between macro steps; the run then raises `Interrupted` carrying the rows so far. A
-second SIGINT within HARD_STOP_WINDOW seconds stops the process at once (exit 130), even while an FMU is stuck in
-one doStep: a watcher thread reads the signals from the interpreter's wake-up pipe, removes the registered
+second SIGINT within HARD_STOP_WINDOW seconds (exit 130), or a second SIGTERM at any time (exit 143), stops the
+process at once, even while an FMU is stuck in one doStep: a watcher thread reads the signals from the interpreter's wake-up pipe, removes the registered
 temporary files and folders, kills child processes and exits.
 """
 from __future__ import annotations
@@ -108,6 +108,8 @@ def forget(function: Callable[[], None]) -> None:
         _CLEANUP.remove(function)
 
 
+_TERMS = [0]  # SIGTERMs the watchers read while an outermost stop_on_signals is active
+_DEPTH = [0]  # stop_on_signals contexts active (nested: a sweep's inside its command's)
 _HARD_STOPPING = threading.Event()  # set once a hard stop began: the main thread must not finish first
 
 
@@ -123,14 +125,17 @@ def _hard_stop(code: int) -> None:
     for child in multiprocessing.active_children():
         child.kill()
     try:
-        os.write(2, b"phd-cosim: interrupted twice: stopped at once\n")
+        name = b"SIGTERM" if code == EXIT_CODES[signal.SIGTERM] else b"SIGINT"
+        os.write(2, b"phd-cosim: interrupted twice (" + name + b"): stopped at once\n")
     finally:
         os._exit(code)
 
 
 def _watch(read_fd: int) -> None:
-    """Counts SIGINTs from the wake-up pipe (written by the C-level handler even while Python code cannot run)."""
-    last = None
+    """Counts SIGINTs and SIGTERMs from the wake-up pipe (written by the C-level handler even while Python code
+    cannot run): a second SIGINT within HARD_STOP_WINDOW, or a second SIGTERM at any time (a supervisor asking
+    again), stops the process at once with the second signal's exit code."""
+    last_int = None
     while True:
         try:
             data = os.read(read_fd, 64)
@@ -139,12 +144,15 @@ def _watch(read_fd: int) -> None:
         if not data:
             return
         for signum in data:
-            if signum != signal.SIGINT:
-                continue
-            now = time.monotonic()
-            if last is not None and now - last <= HARD_STOP_WINDOW:
-                _hard_stop(EXIT_CODES[signal.SIGINT])
-            last = now
+            if signum == signal.SIGTERM:
+                _TERMS[0] += 1  # counted across nested stop_on_signals (a sweep's inside its command's)
+                if _TERMS[0] >= 2:
+                    _hard_stop(EXIT_CODES[signal.SIGTERM])
+            elif signum == signal.SIGINT:
+                now = time.monotonic()
+                if last_int is not None and now - last_int <= HARD_STOP_WINDOW:
+                    _hard_stop(EXIT_CODES[signal.SIGINT])
+                last_int = now
 
 
 @contextmanager
@@ -155,6 +163,7 @@ def stop_on_signals(hard_stop: bool = True) -> Iterator[None]:
         yield
         return
     previous = {s: signal.signal(s, _handler) for s in EXIT_CODES}
+    _DEPTH[0] += 1
     pipe = None
     if hard_stop:
         pipe = os.pipe()
@@ -168,6 +177,9 @@ def stop_on_signals(hard_stop: bool = True) -> Iterator[None]:
             time.sleep(60)
         for s, handler in previous.items():
             signal.signal(s, handler)
+        _DEPTH[0] -= 1
+        if not _DEPTH[0]:
+            _TERMS[0] = 0
         if pipe:
             signal.set_wakeup_fd(old_fd)
             os.close(pipe[1])  # the watcher reads end-of-file and ends

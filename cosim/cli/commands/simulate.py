@@ -183,7 +183,9 @@ def prepare_system(system, experiment, args: argparse.Namespace, signals_source=
     try:
         n = config.steps()
     except TooManySteps as error:  # say where the values came from: an option, or the file's default experiment
-        given = [_origin(args, experiment, key) for key in ("stop_time", "step", "start_time")]
+        given = [_origin(args, experiment, key) for key in ("stop_time", "step")]
+        if config.start_time:
+            given.append(_origin(args, experiment, "start_time"))
         raise ValueError(f"{', '.join(g for g in given if g)}: {error}") from None
     if n % every:
         raise ValueError(f"--output-interval {interval!r} s does not divide the run of {n} steps of {step!r} s")

@@ -1,7 +1,8 @@
 /* EndFmu: an FMI 2.0 co-simulation FMU in C for tests of the end of a run. y (Real output) = the time reached;
    the run is healthy until `fail_at` [s] (a step ending after it returns fmi2Error). `end_mode` (Integer
    parameter) picks what the end does: 0 returns, 1 dereferences NULL in fmi2Terminate (SIGSEGV), 2 sleeps forever
-   in fmi2Terminate, 3 SIGSEGV in fmi2FreeInstance, 4 sleeps forever in fmi2FreeInstance.
+   in fmi2Terminate, 3 SIGSEGV in fmi2FreeInstance, 4 sleeps forever in fmi2FreeInstance, 5 sleeps forever in the
+   fmi2DoStep that would pass fail_at (instead of returning fmi2Error).
    Value references: y 0, fail_at 1 (Real); end_mode 0 (Integer). */
 #include <stdlib.h>
 #include <string.h>
@@ -81,7 +82,10 @@ EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueR
                                                const fmi2Integer o[], fmi2Real v[]) { return fmi2Error; }
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior) {
     Instance *in = c;
-    if (t + h > in->fail_at + 1e-12) return fmi2Error;
+    if (t + h > in->fail_at + 1e-12) {
+        if (in->end_mode == 5) for (;;) sleep(1000);
+        return fmi2Error;
+    }
     in->time = t + h;
     return fmi2OK;
 }
