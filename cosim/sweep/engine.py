@@ -25,8 +25,9 @@ from cosim.sweep.runner import run_batch
 from cosim.sweep.store import ResultStore
 
 RETRIES = 3  # a task whose worker died (or that raised) is rerun up to this many times elsewhere
-ALONE_RETRIES = 1  # a single run blamed for worker deaths is submitted again this many times before it is a failed
-# row: dask blames every task queued on a dying worker, so a run queued behind the crashing one was blamed too
+ALONE_RETRIES = 1  # a single run blamed for worker deaths is run again this many times, alone on the cluster,
+# before it is a failed row: dask blames every task assigned to a dying worker (a worker holds more than the one it
+# runs), so a run queued beside the crashing one is blamed too; run alone, only its own crash can kill a worker
 
 
 class SweepInterrupted(interrupts.Interrupted):
@@ -126,8 +127,9 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     """Submit batches in a window of a few per worker, stream finished ones into the store. sizing: (estimated
     seconds per run, fixed batch size or None); without a fixed size each batch is sized from the runs not yet
     submitted and the measured seconds per run (see batching); returns the median runs per batch. A batch that fails
-    as a whole (a worker died on every retry) is split into single runs, and a single run that still fails
-    becomes a row with its error. The plan and the FMUs' bytes reach the workers as the results of two tasks of
+    as a whole (a worker died on every retry) is split into single runs, and a single run that still fails is
+    run again alone: the window drains, it runs with nothing else in flight (so no other run's crash can be put on
+    it), and only if it fails then too does it become a row with its error. The plan and the FMUs' bytes reach the workers as the results of two tasks of
     this sweep (workers on other machines get the FMUs this way): when every worker holding them dies, the
     scheduler computes them again from its own copy. Scattered data would be lost for good there, and scattering
     to every worker does not keep the copies: the active memory manager drops all but one. When no task finishes
@@ -216,12 +218,13 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
         future.release()
         if suspect[0] == (first, stop) and not again:
             suspect[0] = None
-        if suspects and suspect[0] is None:
+        if suspects and suspect[0] is None and not ranges:  # alone on the cluster: a death now is its own
             index = suspects.pop(0)
             suspect[0] = (index, index + 1)
             running.add(submit(index, index + 1, 0))
-        for r in _take(pending, 1):
-            running.add(submit(*r, retries))
+        if not suspects and suspect[0] is None:  # no new work while a suspect waits for, or runs in, isolation
+            for r in _take(pending, window - len(ranges)):
+                running.add(submit(*r, retries))
     return int(np.median(sizes)) if sizes else 0
 
 
