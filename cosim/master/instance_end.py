@@ -21,6 +21,7 @@ END_SECONDS = 10.0  # [s] the wait for a run's instances to terminate and be fre
 
 _STUCK: list[str] = []  # "component 'x' did not return from <call> within 10 s", once each
 _DEFERRED: list = []    # instances whose end waits for the next run's results to be kept (see defer)
+MAX_DEFERRED = 16       # more are ended at once, oldest first (they live in memory meanwhile)
 
 
 def defer(instance) -> None:
@@ -28,6 +29,22 @@ def defer(instance) -> None:
     end_deferred() (the command line calls it when a command ends). A dry run's instances (the FMUs' checks of the
     start values before any run) end so: an FMU that crashes in its end then costs no results."""
     _DEFERRED.append(instance)
+    if len(_DEFERRED) > MAX_DEFERRED:  # many dry runs (a sweep's presets) before any run: no rows exist yet
+        end_instances([], keep_deferred=MAX_DEFERRED)
+
+
+def end_reusable_deferred() -> list[str]:
+    """End now the deferred instances a run can take over (healthy reusable ones: reset and pooled, see
+    cosim.platform.instance_pool), before that run has rows to lose; the others stay deferred."""
+    reusable = [i for i in _DEFERRED if getattr(i, "can_reset", False) and getattr(i, "reuse", False)]
+    for instance in reusable:
+        _DEFERRED.remove(instance)
+    waiting = list(_DEFERRED)
+    _DEFERRED.clear()
+    try:
+        return end_instances(reusable)
+    finally:
+        _DEFERRED.extend(waiting)
 
 
 def end_deferred(seconds: float | None = None) -> list[str]:
@@ -50,17 +67,23 @@ def end_seconds() -> float:
     return value
 
 
-def end_instances(instances: Sequence, seconds: float | None = None) -> list[str]:
+def end_instances(instances: Sequence, seconds: float | None = None, keep_deferred: int = 0) -> list[str]:
     """free() each instance in turn (then the deferred ones), in one daemon thread waited for at most `seconds` [s]
-    (default end_seconds());
+    (default end_seconds()), all but the newest `keep_deferred` deferred ones;
     returns the descriptions of the instances that did not end in time (also kept in stuck()). Exceptions of
     free() are not the caller's: the results are what counts."""
-    waiting = list(_DEFERRED)
-    _DEFERRED.clear()
+    cut = max(0, len(_DEFERRED) - keep_deferred)
+    waiting = _DEFERRED[:cut]
+    del _DEFERRED[:cut]
     pending = [i for i in [*instances, *waiting] if not getattr(i, "freed", False)]
     if not pending:
         return []
-    bound = end_seconds() if seconds is None else seconds
+    if seconds is None:
+        try:
+            seconds = end_seconds()
+        except ConfigurationError:  # reported by the run that checks it first; the end still needs a bound
+            seconds = END_SECONDS
+    bound = seconds
     current = [None]
 
     def end_all():
@@ -90,4 +113,4 @@ def stuck() -> list[str]:
     return list(_STUCK)
 
 
-__all__ = ["END_SECONDS", "ENV", "defer", "end_deferred", "end_instances", "end_seconds", "stuck"]
+__all__ = ["END_SECONDS", "ENV", "defer", "end_deferred", "end_reusable_deferred", "end_instances", "end_seconds", "stuck"]

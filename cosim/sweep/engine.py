@@ -199,7 +199,8 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
             per_run.add(result["wall_time_s"])
             store.add(result)
             bar.update(stop - first)
-        elif status != "error" and lost.get((first, stop), 0) < 3:  # lost with its inputs
+        elif (status != "error" or _inputs_failed(inputs, error)) and lost.get((first, stop), 0) < 3:
+            # lost with its inputs, or failed because they did (a worker died computing them): not its own fault
             lost[(first, stop)] = lost.get((first, stop), 0) + 1
             share()
             running.add(submit(first, stop, tries))
@@ -226,6 +227,14 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
             for r in _take(pending, window - len(ranges)):
                 running.add(submit(*r, retries))
     return int(np.median(sizes)) if sizes else 0
+
+
+def _inputs_failed(inputs: dict, error) -> bool:
+    """Whether a task's error is its inputs' (the plan's or the FMUs' task failed, e.g. KilledWorker for a worker
+    that died while computing them again), not its own run's."""
+    if any(future.status in ("error", "cancelled") for future in inputs.values()):
+        return True
+    return any(str(future.key) in str(error) for future in inputs.values())
 
 
 def _input_of_the_sweep(data):

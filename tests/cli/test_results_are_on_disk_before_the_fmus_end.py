@@ -122,3 +122,25 @@ def test_both_loops_hand_the_rows_over_before_the_fmu_end(end_fmu, tmp_path, loo
     else:  # the run returned after the bound, the stuck end listed
         assert code == 0 and "stuck: 1" in stdout, (code, stdout, err)
         assert seconds < 30
+
+
+@pytest.mark.parametrize("value", ["abc", "0", "-1", "inf", "nan"])
+def test_a_bad_end_bound_is_one_line_before_any_run(end_fmu, tmp_path, value):
+    out = tmp_path / "rows.csv"
+    code, _, err, _ = _run([sys.executable, "-m", "cosim.cli", "simulate", end_fmu.path, "--out", out],
+                           {"PHD_COSIM_END_SECONDS": value})
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert f"PHD_COSIM_END_SECONDS = {value!r} is not allowed" in err and not out.exists()
+
+
+def test_dry_runs_before_any_run_keep_at_most_a_few_instances_waiting(end_fmu):
+    """Deferred ends (a dry run's) are bounded in number: beyond MAX_DEFERRED the oldest end at once."""
+    from cosim.master import instance_end
+    from cosim.master.dry_run import dry_initialize
+    from cosim.master.system import Component, System
+
+    instance_end.end_deferred()
+    for _ in range(instance_end.MAX_DEFERRED + 5):
+        dry_initialize(System(components=(Component("e", end_fmu.path, {}),)))
+    assert len(instance_end._DEFERRED) == instance_end.MAX_DEFERRED
+    assert instance_end.end_deferred() == [] and instance_end._DEFERRED == []
