@@ -79,14 +79,13 @@ class SimulationConfig:
             raise ValueError(f"reuse_instances = {self.reuse_instances!r} is not allowed; it must be True or False")
         if self.timeout is not None and not (isinstance(self.timeout, (int, float)) and 0 < self.timeout < math.inf):
             raise ValueError(f"timeout = {self.timeout!r} s is not allowed; it must be a number > 0")
-        ratio = bounded_steps(self.start_time, self.stop_time, self.step)  # at most MAX_STEPS
+        ratio = (self.stop_time - self.start_time) / self.step
         # absolute tolerance in steps (a relative one let stop 1e9, step 0.3 end at 999999999.9), but not below
-        # the resolution of the float division itself (1e6 s / 1e-5 s is 99999999999.99998)
-        n = round(ratio)
-        if n < 1 or abs(n - ratio) > max(1e-9, 4 * math.ulp(ratio)):
+        # the resolution of the float division itself (30 s / 1e-5 s is 2999999.9999999995)
+        if math.isfinite(ratio) and (round(ratio) < 1 or abs(round(ratio) - ratio) > max(1e-9, 4 * math.ulp(ratio))):
             raise ValueError(f"step = {self.step!r} s does not divide stop_time - start_time = "
                              f"{self.stop_time - self.start_time!r} s into a whole number of steps")
-        return n
+        return round(bounded_steps(self.start_time, self.stop_time, self.step))  # at most MAX_STEPS
 
 
 class SimulationResult(np.ndarray):

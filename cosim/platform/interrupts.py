@@ -212,10 +212,13 @@ def children_start_deaf(signals=BLOCKED_IN_CHILDREN) -> Iterator[None]:
 
 def ignore_interrupts_in_worker() -> None:
     """Initializer of worker processes (started under children_start_deaf): SIGINT is ignored (the parent
-    decides), SIGTERM stops the current run at its next step boundary (the parent sends it to stop the workers);
-    then both are unblocked."""
+    decides), SIGTERM stops the current run at its next step boundary (the parent sends it to stop the workers),
+    and the wake-up pipe inherited through fork is let go (else the parent's watcher would count the workers'
+    SIGTERMs as its own second one); then both are unblocked."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _handler)
+    if threading.current_thread() is threading.main_thread():
+        signal.set_wakeup_fd(-1)  # a forked worker inherits the parent's wake-up pipe: its SIGTERM is not the parent's
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, BLOCKED_IN_CHILDREN)
 

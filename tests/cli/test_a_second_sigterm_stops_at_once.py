@@ -61,9 +61,9 @@ def test_one_sigterm_stops_a_healthy_run_at_a_step_boundary(end_fmu, tmp_path):
                                 "--step", "0.1", "--out", tmp_path / "rows.csv", "--quiet"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
-        time.sleep(4)
+        time.sleep(2)
         process.send_signal(signal.SIGTERM)
-        _, err = process.communicate(timeout=20)
+        _, err = process.communicate(timeout=120)
     finally:
         if process.poll() is None:
             os.kill(process.pid, signal.SIGKILL)

@@ -128,12 +128,18 @@ def test_usage_errors_are_one_line(capsys):
     refused(capsys, ["simulate", "x.ssp", "--algorithm", "rk4"], "argument --algorithm", "'rk4'")
 
 
-@pytest.mark.parametrize("stop,step,steps", [(1e9, 0.3, None), (2.0, 1e-3, 2000), (1e6, 1e-5, 100_000_000_000),
-                                             (0.3, 0.1, 3), (1.0, 0.3, None), (1.0 + 2e-9, 1e-3, None)])
+@pytest.mark.parametrize("stop,step,steps", [(1e9, 0.3, None), (2.0, 1e-3, 2000), (30.0, 1e-5, 3_000_000),
+                                             (0.3, 0.1, 3), (1.0, 0.3, None), (1.0 + 2e-9, 1e-3, None),
+                                             (1e6, 1e-5, "beyond the bound")])
 def test_step_divides_the_run_within_an_absolute_tolerance(stop, step, steps):
+    """30 s / 1e-5 s is 2999999.9999999995 in floats: whole within the division's resolution. 1e6 s / 1e-5 s
+    divides too, but is 10^11 steps, beyond cosim.master.time_grid.MAX_STEPS."""
     config = SimulationConfig(stop_time=stop, step=step)
     if steps is None:
         with pytest.raises(ValueError, match="does not divide"):
+            config.steps()
+    elif isinstance(steps, str):
+        with pytest.raises(ValueError, match="macro steps; at most 10000000"):
             config.steps()
     else:
         assert config.steps() == steps
