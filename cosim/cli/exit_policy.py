@@ -44,9 +44,9 @@ def run_interruptible(command: Callable, args, prefix: str) -> int:
 
 
 def end_if_stuck(prefix: str, code: int, as_program: bool) -> int:
-    """After a command: the deferred instances end (bounded); if an FMU never returned from its end (fmi2Terminate, fmi2FreeInstance; see
-    cosim.master.instance_end, the results were kept before it), one line on stderr and exit 1 at once, as a
-    program (os._exit after the exit functions: the thread blocked in the FMU would keep the interpreter from
+    """After a command: the deferred instances end (bounded); if an FMU never returned from its end (fmi2Terminate,
+    fmi2FreeInstance; see cosim.master.instance_end, the results were kept before it), one line on stderr and exit 1 at
+    once, as a program (os._exit after the exit functions: the thread blocked in the FMU would keep the interpreter from
     finishing, and nothing may call into that FMU again); in-process (tests, argv given) the line and 1."""
     from cosim.master.instance_end import end_deferred, stuck
 

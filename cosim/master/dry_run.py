@@ -26,8 +26,9 @@ def fmu_reason(log, fallback: str) -> str:
 
 
 def dry_initialize(system: System, start_time: float = 0.0) -> None:
-    """Initialize every component alone with its start values, its end deferred (instance_end.defer: ended with
-    the next run's instances, after that run's rows are kept); InitializationRefused on the first refusal. Connected inputs keep their declared start values (the run would set them from the connections)."""
+    """Initialize every component alone with its start values, its end deferred (instance_end.defer: ended with the next
+    run's instances, after that run's rows are kept); InitializationRefused on the first refusal. Connected inputs keep
+    their declared start values (the run would set them from the connections)."""
     for component in system.components:
         slave = instantiate(component.name, component.fmu)
         try:

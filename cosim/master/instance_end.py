@@ -113,4 +113,5 @@ def stuck() -> list[str]:
     return list(_STUCK)
 
 
-__all__ = ["END_SECONDS", "ENV", "defer", "end_deferred", "end_reusable_deferred", "end_instances", "end_seconds", "stuck"]
+__all__ = ["END_SECONDS", "ENV", "defer", "end_deferred", "end_reusable_deferred", "end_instances", "end_seconds",
+           "stuck"]

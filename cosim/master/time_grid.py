@@ -32,8 +32,8 @@ def bounded_steps(start: float, stop: float, step: float, what: str = "") -> flo
     if not ratio <= MAX_STEPS:  # also inf and nan
         count = f"{ratio:.10g}" if math.isfinite(ratio) else "too many to count"
         raise TooManySteps(f"{what + ': ' if what else ''}(stop_time - start_time) / step = ({stop!r} - {start!r}) s "
-                           f"/ {step!r} s is {count} macro steps; at most {MAX_STEPS} ({MAX_STEPS:.0e}) per run (the step is "
-                           "too small for the run, or the run too long)",
+                           f"/ {step!r} s is {count} macro steps; at most {MAX_STEPS} ({MAX_STEPS:.0e}) per run "
+                           "(the step is too small for the run, or the run too long)",
                            ratio)
     return ratio
 

@@ -2,10 +2,10 @@
 
 FMUs built with pythonfmu run in this interpreter, so a KeyboardInterrupt raised by Python's default handler
 usually lands inside an FMU's code and comes back as fmi2Fatal. Here the handlers only set a flag (`StopFlag`)
-that the step loop reads between macro steps; the run then raises `Interrupted` carrying the rows so far. A
-second SIGINT within HARD_STOP_WINDOW seconds (exit 130), or a second SIGTERM at any time (exit 143), stops the
-process at once, even while an FMU is stuck in one doStep: a watcher thread reads the signals from the interpreter's wake-up pipe, removes the registered
-temporary files and folders, kills child processes and exits.
+that the step loop reads between macro steps; the run then raises `Interrupted` carrying the rows so far. A second
+SIGINT within HARD_STOP_WINDOW seconds (exit 130), or a second SIGTERM at any time (exit 143), stops the process at
+once, even while an FMU is stuck in one doStep: a watcher thread reads the signals from the interpreter's wake-up pipe,
+removes the registered temporary files and folders, kills child processes and exits.
 """
 from __future__ import annotations
 
