@@ -144,3 +144,16 @@ def test_dry_runs_before_any_run_keep_at_most_a_few_instances_waiting(end_fmu):
         dry_initialize(System(components=(Component("e", end_fmu.path, {}),)))
     assert len(instance_end._DEFERRED) == instance_end.MAX_DEFERRED
     assert instance_end.end_deferred() == [] and instance_end._DEFERRED == []
+
+
+def test_the_ssp_command_writes_its_ssp_before_a_dry_run_instance_ends(end_fmu, tmp_path):
+    """`ssp` initializes each FMU once (dry run) and writes the SSP before that instance ends, here in a crash."""
+    import zipfile
+
+    (tmp_path / "ex.yaml").write_text(f"components:\n  e: {{fmu: {end_fmu.path}, start: {{end_mode: 1}}}}\n"
+                                      "experiment: {stop_time: 1.0, step: 0.1}\n")
+    code, _, err, _ = _run([sys.executable, "-m", "cosim.cli", "ssp", tmp_path / "ex.yaml", "--out",
+                            tmp_path / "ex.ssp"])
+    assert code == -signal.SIGSEGV, err
+    with zipfile.ZipFile(tmp_path / "ex.ssp") as ssp:
+        assert ssp.testzip() is None and "SystemStructure.ssd" in ssp.namelist()
