@@ -157,3 +157,11 @@ def test_the_ssp_command_writes_its_ssp_before_a_dry_run_instance_ends(end_fmu, 
     assert code == -signal.SIGSEGV, err
     with zipfile.ZipFile(tmp_path / "ex.ssp") as ssp:
         assert ssp.testzip() is None and "SystemStructure.ssd" in ssp.namelist()
+
+
+def test_simulate_to_standard_output_sends_every_row_before_the_fmu_end_crashes(end_fmu):
+    code, out, err, _ = _run([sys.executable, "-m", "cosim.cli", "simulate", end_fmu.path, "--set", "end_mode=1",
+                              "--out", "-", "--quiet"])
+    assert code == -signal.SIGSEGV, err
+    lines = out.strip().splitlines()
+    assert len(lines) == 12 and lines[0].startswith("time") and lines[-1].startswith("1")
