@@ -1,10 +1,11 @@
 """Run a System: instantiate, initialize with outputs propagated through the connections, step on an integer
-grid t_n = start_time + n*step (exact, see cosim.master.time_grid), record, and free every instance whatever happens."""
+grid t_n = start_time + n*step (exact, see cosim.master.time_grid), record, hand the rows to the caller, then end
+every instance whatever happened (bounded in time, cosim.master.instance_end)."""
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -20,8 +21,9 @@ from cosim.master.rollback import DiscardRetry
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.fmi import instantiate
 from cosim.master.fmu_interface import FmuInstance, StepWatch
+from cosim.master.instance_end import end_instances, end_reusable_deferred, end_seconds
 from cosim.master.system import System
-from cosim.master.time_grid import TimeGrid
+from cosim.master.time_grid import TimeGrid, bounded_steps
 
 
 @dataclass(frozen=True)
@@ -78,16 +80,12 @@ class SimulationConfig:
         if self.timeout is not None and not (isinstance(self.timeout, (int, float)) and 0 < self.timeout < math.inf):
             raise ValueError(f"timeout = {self.timeout!r} s is not allowed; it must be a number > 0")
         ratio = (self.stop_time - self.start_time) / self.step
-        if not math.isfinite(ratio):
-            raise ValueError(f"step = {self.step!r} s is too small for stop_time - start_time = "
-                             f"{self.stop_time - self.start_time!r} s")
         # absolute tolerance in steps (a relative one let stop 1e9, step 0.3 end at 999999999.9), but not below
-        # the resolution of the float division itself (1e6 s / 1e-5 s is 99999999999.99998)
-        n = round(ratio)
-        if n < 1 or abs(n - ratio) > max(1e-9, 4 * math.ulp(ratio)):
+        # the resolution of the float division itself (30 s / 1e-5 s is 2999999.9999999995)
+        if math.isfinite(ratio) and (round(ratio) < 1 or abs(round(ratio) - ratio) > max(1e-9, 4 * math.ulp(ratio))):
             raise ValueError(f"step = {self.step!r} s does not divide stop_time - start_time = "
                              f"{self.stop_time - self.start_time!r} s into a whole number of steps")
-        return n
+        return round(bounded_steps(self.start_time, self.stop_time, self.step))  # at most MAX_STEPS
 
 
 class SimulationResult(np.ndarray):
@@ -123,16 +121,40 @@ class PartialResultError(SimulationError):
         self.result = result
 
 
-def simulate(system: System, config: SimulationConfig, observers: Sequence[StepObserver] = ()) -> SimulationResult:
+def simulate(system: System, config: SimulationConfig, observers: Sequence[StepObserver] = (),
+             keep: Callable[[np.ndarray, BaseException | None], None] | None = None) -> SimulationResult:
     """Run `system` and return its recorded variables as a structured array with a `time` column [s]. `observers`
     (e.g. Observer(every, function)) are called after the recorder and the progress bar (cosim.master.observers).
 
     SIGINT/SIGTERM (cosim.platform.interrupts) and config.timeout stop the run between macro steps: Interrupted or
-    RunTimeout carries the rows recorded so far."""
+    RunTimeout carries the rows recorded so far.
+
+    keep(rows, error) is called before any instance ends (its terminate and free run FMU code that may crash
+    or hang): with the result and None, or with the rows so far and the Interrupted or PartialResultError
+    about to be raised; a front end writes its results there. The instances then end bounded in time
+    (cosim.master.instance_end): one that does not return is left behind and listed by instance_end.stuck()."""
     n_steps = config.steps()
+    end_seconds()  # PHD_COSIM_END_SECONDS checked before any work
+    end_reusable_deferred()  # a dry run's reusable instances: this run takes them over (no rows exist yet)
+    slaves: list[FmuInstance] = []
+    try:
+        result = _run(system, config, observers, n_steps, slaves)
+    except (Interrupted, PartialResultError) as error:
+        if keep is not None:
+            keep(error.result if error.result is not None else np.empty(0), error)
+        raise
+    else:
+        if keep is not None:
+            keep(result, None)
+        return result
+    finally:
+        end_instances(slaves)
+
+
+def _run(system: System, config: SimulationConfig, observers, n_steps: int, slaves: list) -> SimulationResult:
+    """simulate's run, its instances left in `slaves` for the caller to end."""
     reuse = instance_pool.reuse_enabled(config.reuse_instances)  # checks PHD_COSIM_REUSE_INSTANCES before any work
     algorithm = ALGORITHMS[config.algorithm]()
-    slaves: list[FmuInstance] = []
     recorder = None
     watch = StepWatch()  # which component is stepping, for the timeout's message
     with run_flag(config.timeout, watch.describe) as stop:
@@ -193,8 +215,6 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
             raise PartialResultError(str(error), _rows_so_far(recorder)) from error
         finally:
             watch.instance = None
-            for slave in slaves:
-                slave.free()
 
 
 def _record_end(recorder: Recorder, coupling: Coupling, request: TerminateRequest) -> None:
