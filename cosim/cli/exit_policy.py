@@ -3,6 +3,7 @@ stderr and exit 130 (SIGINT) or 143 (SIGTERM); a hard stop removes the .part fil
 (cosim.platform.tool_files keeps their list: never a glob by pid, which another PID namespace may share)."""
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from typing import Callable
