@@ -109,6 +109,7 @@ def forget(function: Callable[[], None]) -> None:
 
 
 _TERMS = [0]  # SIGTERMs the watchers read while an outermost stop_on_signals is active
+_WORKER = [False]  # a worker process of this package: its parent stops it (SIGTERM, then SIGKILL), no hard stop
 _DEPTH = [0]  # stop_on_signals contexts active (nested: a sweep's inside its command's)
 _HARD_STOPPING = threading.Event()  # set once a hard stop began: the main thread must not finish first
 
@@ -144,7 +145,7 @@ def _watch(read_fd: int) -> None:
         if not data:
             return
         for signum in data:
-            if signum == signal.SIGTERM:
+            if signum == signal.SIGTERM and not _WORKER[0]:
                 _TERMS[0] += 1  # counted across nested stop_on_signals (a sweep's inside its command's)
                 if _TERMS[0] >= 2:
                     _hard_stop(EXIT_CODES[signal.SIGTERM])
@@ -215,6 +216,7 @@ def ignore_interrupts_in_worker() -> None:
     decides), SIGTERM stops the current run at its next step boundary (the parent sends it to stop the workers),
     and the wake-up pipe inherited through fork is let go (else the parent's watcher would count the workers'
     SIGTERMs as its own second one); then both are unblocked."""
+    _WORKER[0] = True  # a second SIGTERM is the parent's business (seen once: a worker's own "interrupted twice" line)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _handler)
     if threading.current_thread() is threading.main_thread():
