@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import re
 from typing import Callable, Sequence
 
@@ -88,3 +89,30 @@ def options_with_values(parser: argparse.ArgumentParser) -> set[str]:
             for sub in action.choices.values():
                 found |= options_with_values(sub)
     return found
+
+
+PATH_OPTIONS = ("out", "junit", "markdown", "json", "fmu_dir", "signals", "input", "system", "file", "result",
+                "units_from", "paths")  # argparse dests that hold a file or folder the user named
+MAYBE_NAMES = ("scenario",)  # a file, or the name of a bundled scenario: made absolute when it is a file
+
+
+def absolute_paths(args: argparse.Namespace) -> argparse.Namespace:
+    """Every path the user gave, made absolute against the working directory now, before any FMU code runs (an
+    FMU may chdir() while it runs, which must not move where the results land). "-" (standard output) and ""
+    stay as they are, and so do the values of options that are not paths (`--json` of info is a switch)."""
+    def absolute(value):
+        if isinstance(value, str) and value not in ("", "-"):
+            return os.path.abspath(value)
+        return value
+
+    for name in PATH_OPTIONS:
+        value = getattr(args, name, None)
+        if isinstance(value, list):
+            setattr(args, name, [absolute(v) for v in value])
+        elif isinstance(value, str):
+            setattr(args, name, absolute(value))
+    for name in MAYBE_NAMES:
+        value = getattr(args, name, None)
+        if isinstance(value, str) and os.path.exists(value):
+            setattr(args, name, os.path.abspath(value))
+    return args

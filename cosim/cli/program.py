@@ -9,7 +9,8 @@ import sys
 from contextlib import contextmanager
 from typing import Sequence
 
-from cosim.cli.options import OneLineParser, finite, integer, join_negative_numbers, options_with_values
+from cosim.cli.options import (OneLineParser, absolute_paths, finite, integer, join_negative_numbers,
+                              options_with_values)
 from cosim.cli.commands import info as info_command
 from cosim.cli.commands import plot as plot_command
 from cosim.cli.commands import simulate as simulate_command
@@ -335,7 +336,7 @@ def _main(argv: Sequence[str] | None) -> int:
     as_program = argv is None  # `phd-cosim ...` / `python -m cosim.cli`: the process ends with the command
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        args = parser.parse_args(join_negative_numbers(argv, options_with_values(parser)))
+        args = absolute_paths(parser.parse_args(join_negative_numbers(argv, options_with_values(parser))))
     except SystemExit as stop:  # a usage error (one line, see OneLineParser) or --help
         return stop.code if isinstance(stop.code, int) else EXIT_OK
     try:

@@ -78,7 +78,7 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
         return fail(error)
     if spec["kind"] != "sweep":
         return fail(f"{path}: kind = {spec['kind']!r}; `sweep` runs kind: sweep files (use `phd-cosim run`)")
-    folder = Path(out) if out else Path("out") / "sweep" / path.stem
+    folder = (Path(out) if out else Path("out") / "sweep" / path.stem).absolute()  # before any FMU code
     from cosim.platform.output_path import check_output_folder
 
     try:

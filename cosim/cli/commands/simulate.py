@@ -79,8 +79,10 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as error:
         return _fail(str(error), EXIT_BAD_INPUT)
     from cosim.platform.interrupts import Interrupted, remove_on_hard_stop
+    from cosim.platform.results_stdout import ResultsOnStdout
 
-    with temporary_folder("ssp") as fmu_dir:
+    # `--out -`: what FMU code prints goes to stderr, standard output carries the CSV alone
+    with ResultsOnStdout(args.out == "-") as stdout, temporary_folder("ssp") as fmu_dir:
         remove_on_hard_stop(fmu_dir)
         try:
             system, config, metadata = prepare(args, fmu_dir)
@@ -90,17 +92,20 @@ def run(args: argparse.Namespace) -> int:
             result = simulate(system, config)
         except Interrupted as stop:
             if stop.result is not None and len(stop.result):
-                write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
+                with stdout.writing():
+                    write_result(stop.result, args.out, {**metadata, "interrupted": str(stop)})
                 stop.note = f"the {len(stop.result)} rows recorded before it are written to {args.out}"
             raise  # one line (cosim.cli.exit_policy), exit 130 / 143
         except PartialResultError as error:
             if len(error.result):
-                write_result(error.result, args.out, {**metadata, "error": str(error)})
+                with stdout.writing():
+                    write_result(error.result, args.out, {**metadata, "error": str(error)})
                 print(f"{len(error.result)} rows recorded before the failure written to {args.out}", file=sys.stderr)
             return _fail(str(error), EXIT_FAILED)
         except (SimulationError, ValueError) as error:  # the system does not fit its FMUs
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
-        write_result(result, args.out, {**metadata, "events": result.events})
+        with stdout.writing():
+            write_result(result, args.out, {**metadata, "events": result.events})
         figure = _plot(args, result, metadata["units"], metadata["discrete"]) if args.plot else None
     ended = [e for e in result.events if e.get("event") == "terminated"]
     if ended:  # the model's normal end: a note, or a failure with --strict

@@ -23,6 +23,7 @@ from cosim.platform.fmpy_logging import forget_log, logging_callbacks
 from cosim.platform.pythonfmu_exit import release_at_exit
 from cosim.platform.pythonfmu_guards import ABANDONED, drop_repeated_path, guards_itself, is_pythonfmu
 from cosim.platform.wording import article
+from cosim.platform.working_directory import KeptDirectory
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 NATIVE_NAMES = {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal", "do_step": "fmi2DoStep",
@@ -36,6 +37,7 @@ class FmuSlave(FmuInstance):
         """reuse: take a pooled instance of the same FMU file and name when there is one, and give this one back
         to the pool when it is freed healthy (cosim.platform.instance_pool; pythonfmu FMUs only)."""
         self.name = name
+        self.kept = KeptDirectory()  # an FMU call that chdir()s is undone after it (cosim.platform.working_directory)
         self.md, self.unzipped = open_fmu(name, fmu_path)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
@@ -83,6 +85,7 @@ class FmuSlave(FmuInstance):
             raise ConfigurationError(f"component {name!r}: fmi2Instantiate failed" + (f": {said}" if said else ""))\
                 from None
         finally:
+            self.kept.restore(f"component {name!r}: fmi2Instantiate")
             if self.pythonfmu:
                 drop_repeated_path(os.path.join(self.unzipped, "resources"))
 
@@ -111,6 +114,8 @@ class FmuSlave(FmuInstance):
         except BaseException:
             self.in_doubt = True
             raise
+        finally:
+            self.kept.restore(f"component {self.name!r}: {what}")
 
     def fail(self, what: str, status: int):
         """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
@@ -237,12 +242,17 @@ class FmuSlave(FmuInstance):
                 self.fmu.terminate()
             except FMICallException as error:
                 self.failure = max(self.failure, error.status)  # freeing must still happen; no reuse
-        if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
-            instance_pool.give(self.pool_key, self.fmu)
-        elif self.may_be_freed:
-            self.fmu.freeInstance()
-        else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
-            ABANDONED.append(self.fmu)
+            finally:
+                self.kept.restore(f"component {self.name!r}: fmi2Terminate")
+        try:
+            if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
+                instance_pool.give(self.pool_key, self.fmu)
+            elif self.may_be_freed:
+                self.fmu.freeInstance()
+            else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
+                ABANDONED.append(self.fmu)
+        finally:
+            self.kept.restore(f"component {self.name!r}: fmi2FreeInstance")
 
     def _reset(self) -> bool:
         """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
