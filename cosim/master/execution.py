@@ -16,7 +16,7 @@ from cosim.master.coupling import Coupling, default_record
 from cosim.platform.interrupts import Interrupted, run_flag
 from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder, StepObserver
-from cosim.master.observers.working_directory import WorkingDirectoryWatch
+from cosim.master.observers.host_state import HostStateWatch
 from cosim.master.rollback import DiscardRetry
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.fmi import instantiate
@@ -160,7 +160,7 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
             t_next = grid(0)
             compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, config.record_every, retry)
             with ProgressBar(n_steps, config.progress) as bar:
-                watchers = [WorkingDirectoryWatch(), bar, *observers]  # the compiled loop records by itself
+                watchers = [HostStateWatch(), bar, *observers]  # the compiled loop records by itself
                 if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
                     compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t),
                                  watch=watch)

@@ -148,6 +148,12 @@ class FmuInstance(ABC):
         """Whether get_state / set_state / free_state work (discarded steps can be retried)."""
 
     @property
+    def can_vary_step(self) -> bool:
+        """Whether the component accepts a communication step other than the run's (discard retries take
+        substeps); FMI: canHandleVariableCommunicationStepSize. Components that are not FMUs: True."""
+        return True
+
+    @property
     def can_reset(self) -> bool:
         """Whether free() resets a healthy instance and keeps it for a later run of the same file and name instead
         of freeing it (repeated runs then instantiate nothing)."""

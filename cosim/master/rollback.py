@@ -15,6 +15,10 @@ class DiscardRetry:
             if not slave.can_save_state:
                 raise ConfigurationError(f"discarded steps cannot be retried: component {slave.name!r} cannot get "
                                          "and set its FMU state (canGetAndSetFMUstate is false)")
+            if not slave.can_vary_step:  # a retry takes h/2, h/4, ...: a step the FMU says it cannot take
+                raise ConfigurationError(f"discarded steps cannot be retried: component {slave.name!r} cannot take "
+                                         "steps of another size (canHandleVariableCommunicationStepSize is false or "
+                                         "not declared)")
         if any(k != 1 for k in coupling.multiples):
             raise ConfigurationError("discarded steps cannot be retried in a multi-rate system")
         self.slaves, self.coupling, self.depth = slaves, coupling, depth

@@ -1,5 +1,5 @@
 """Hostile FMI 2.0 co-simulation FMUs in C, generated and compiled with gcc inside a test: a clock (output y = the
-time the FMU has reached [s], input u unused) whose functions run the C code a test gives them first (a logger call
+time the FMU has reached [s]; input u and parameter k unused) whose functions run the C code a test gives them first (a logger call
 with a format and no arguments, chdir(), printf(), signal(SIGINT, SIG_IGN) ...). Any fmi2 function can be left out,
 the binary can be named differently from the modelIdentifier, and the model description can declare anything.
 """
@@ -19,7 +19,7 @@ _PROLOGUE = r"""
 #include <unistd.h>
 #include "fmi2Functions.h"
 #define EXPORT __attribute__((visibility("default")))
-typedef struct { double time, u; char name[256]; const fmi2CallbackFunctions *cb; } Instance;
+typedef struct { double time, u, k; char name[256]; const fmi2CallbackFunctions *cb; } Instance;
 /* LOG(format) calls the host's logger with `format` and no argument at all, as a hostile FMU may */
 #define LOG(format) in->cb->logger(in->cb->componentEnvironment, in->name, fmi2OK, "logAll", format)
 """
@@ -49,10 +49,11 @@ _FUNCTIONS = {
     "fmi2GetReal": ("fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])",
                     "Instance *in = c;",
                     "for (size_t i = 0; i < n; i++) { if (vr[i] == 0) v[i] = in->u; else if (vr[i] == 1) "
-                    "v[i] = in->time; else return fmi2Error; } return fmi2OK;"),
+                    "v[i] = in->time; else if (vr[i] == 2) v[i] = in->k; else return fmi2Error; } return fmi2OK;"),
     "fmi2SetReal": ("fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, "
                     "const fmi2Real v[])", "Instance *in = c;",
-                    "for (size_t i = 0; i < n; i++) { if (vr[i] == 0) in->u = v[i]; else return fmi2Error; } "
+                    "for (size_t i = 0; i < n; i++) { if (vr[i] == 0) in->u = v[i]; else if (vr[i] == 2) in->k = v[i]; "
+                    "else return fmi2Error; } "
                     "return fmi2OK;"),
     "fmi2DoStep": ("fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior)",
                    "Instance *in = c;", "in->time = t + h; return fmi2OK;"),
@@ -89,6 +90,8 @@ MODEL_DESCRIPTION = """<?xml version="1.0" encoding="UTF-8"?>
     <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous"><Real start="0"/>
     </ScalarVariable>
     <ScalarVariable name="y" valueReference="1" causality="output" variability="continuous"><Real/>
+    </ScalarVariable>
+    <ScalarVariable name="k" valueReference="2" causality="parameter" variability="fixed"><Real start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure><Outputs><Unknown index="2" dependencies=""/></Outputs></ModelStructure>
@@ -133,3 +136,22 @@ def build_hostile_fmu(folder: Path, model: str, hooks: dict[str, str] | None = N
         for name, data in (extra_members or {}).items():
             fmu.writestr(name, data)
     return path
+
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run_cli(*args, cwd=None, timeout: float = 120, **options) -> subprocess.CompletedProcess:
+    """`python -m cosim.cli ARGS` of this worktree in a subprocess (an FMU that crashes the host crashes it, not the
+    test), text output captured."""
+    import os
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env=env, timeout=timeout, **options)
+
+
+def c_literal(text: str) -> str:
+    """`text` as a C string literal."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import atexit
 import os
+import re
 import shutil
 import zipfile
 from pathlib import Path
@@ -16,6 +17,7 @@ from cosim.platform import instance_pool
 from cosim.platform.interrupts import on_hard_stop
 from cosim.platform.safe_zip import ArchiveError, check_archive_file, extract_archive
 
+C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # what FMI 2.0 allows as modelIdentifier (and binary name)
 _EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (and one loaded binary) per FMU file
 
 
@@ -86,12 +88,24 @@ def _open_fmu(name: str, path: Path) -> tuple:
     unsupported = unsupported_kind(md)
     if unsupported:  # before the binary: an FMI 3.0 FMU names its platforms differently (x86_64-linux)
         raise ConfigurationError(f"component {name!r}: {path.name} is {unsupported}; {SUPPORTED}")
+    identifier = md.coSimulation.modelIdentifier
+    if not isinstance(identifier, str) or not C_IDENTIFIER.fullmatch(identifier):
+        # fmpy would load binaries/<platform>/<identifier>: an absolute path or '..' leaves the archive
+        raise ConfigurationError(f"component {name!r}: {path.name}: modelIdentifier {identifier!r} is not allowed; "
+                                 f"FMI 2.0 requires a C identifier (letters, digits, '_'; no path)")
     with zipfile.ZipFile(path) as archive:
-        platforms = sorted({n.split("/")[1] for n in archive.namelist()
-                            if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")})
+        members = archive.namelist()
+    platforms = sorted({n.split("/")[1] for n in members
+                        if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")})
     if fmpy.platform not in platforms:
         raise ConfigurationError(f"component {name!r}: {path.name} has no binary for {fmpy.platform} (it has: "
                                  f"{', '.join(platforms) or 'none'})")
+    binary = f"binaries/{fmpy.platform}/{identifier}{fmpy.sharedLibraryExtension}"
+    if binary not in members:
+        present = sorted(n.split("/", 2)[2] for n in members
+                         if n.startswith(f"binaries/{fmpy.platform}/") and not n.endswith("/"))
+        raise ConfigurationError(f"component {name!r}: {path.name} has no {binary}, the binary its modelIdentifier "
+                                 f"{identifier!r} names (in binaries/{fmpy.platform}: {', '.join(present)})")
     stat = path.stat()
     key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
     if key not in _EXTRACTED or not os.path.isdir(_EXTRACTED[key]):

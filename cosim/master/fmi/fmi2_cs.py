@@ -10,6 +10,7 @@ import os
 from collections import deque
 from functools import partial
 
+import fmpy
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
@@ -17,7 +18,7 @@ from cosim.errors import ConfigurationError, DiscardError, SimulationError, Term
 from cosim.master.dependencies import feedthrough
 from cosim.master.fmi.files import open_fmu
 from cosim.master.fmu_interface import Discretes, FmuInstance, NativeCalls, Reals, StepWatch
-from cosim.platform import instance_pool
+from cosim.platform import instance_pool, signal_guard
 from cosim.platform.fmpy_fast_load import FMU2SlaveFastLoad
 from cosim.platform.fmpy_logging import forget_log, logging_callbacks
 from cosim.platform.pythonfmu_exit import release_at_exit
@@ -75,19 +76,47 @@ class FmuSlave(FmuInstance):
         self.time = 0.0
 
     def _instantiate(self, name: str) -> None:
-        self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
-                                     modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        identifier = self.md.coSimulation.modelIdentifier
+        try:
+            self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
+                                         modelIdentifier=identifier, instanceName=name)
+        except AttributeError as error:  # ctypes: "<library>: undefined symbol: fmi2DoStep"
+            missing = str(error).rsplit(":", 1)[-1].strip()
+            raise ConfigurationError(f"component {name!r}: binaries/{fmpy.platform}/{identifier}"
+                                     f"{fmpy.sharedLibraryExtension} lacks the FMI 2.0 function {missing}, which "
+                                     f"every co-simulation FMU must export") from None
+        except OSError as error:  # dlopen refused it: not a library for this platform, or a missing dependency
+            raise ConfigurationError(f"component {name!r}: binaries/{fmpy.platform}/{identifier}"
+                                     f"{fmpy.sharedLibraryExtension} cannot be loaded: "
+                                     f"{' '.join(str(error).split())}") from None
+        finally:
+            self._undo_host_changes(f"component {name!r}: loading its binary")  # a library constructor may chdir too
         try:
             self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
+            self._drain_log_queue()
         except Exception:  # noqa: BLE001 - fmpy raises a bare Exception when fmi2Instantiate returns NULL
             forget_log(name, self.log)
             said = "; ".join(" ".join(text.split()) for _, text in self.log)
             raise ConfigurationError(f"component {name!r}: fmi2Instantiate failed" + (f": {said}" if said else ""))\
                 from None
         finally:
-            self.kept.restore(f"component {name!r}: fmi2Instantiate")
+            self._undo_host_changes(f"component {name!r}: fmi2Instantiate")
             if self.pythonfmu:
                 drop_repeated_path(os.path.join(self.unzipped, "resources"))
+
+    def _drain_log_queue(self) -> None:
+        """pythonfmu 0.7.0 queues what a slave's __init__ logs (in fmi2Instantiate and again in fmi2Reset) until its
+        next call, and its fmi2FreeInstance crashes the host when that queue is not empty: an fmi2GetReal of no
+        variables right away delivers the messages (here, to `log`) and empties it."""
+        if self.pythonfmu:
+            vr, value = (fmi2ValueReference * 1)(), (fmi2Real * 1)()
+            self.fmu.dll.fmi2GetReal(self.fmu.component, vr, 0, value)
+
+    def _undo_host_changes(self, what: str) -> None:
+        """After FMU code ran (`what`): the working directory put back if it moved, the tool's SIGINT/SIGTERM
+        handlers armed again (cosim.platform.working_directory, cosim.platform.signal_guard)."""
+        self.kept.restore(what)
+        signal_guard.rearm()
 
     def direct_dependencies(self, initialization: bool) -> dict[str, set[str]]:
         return feedthrough(self.md, initialization)
@@ -115,7 +144,7 @@ class FmuSlave(FmuInstance):
             self.in_doubt = True
             raise
         finally:
-            self.kept.restore(f"component {self.name!r}: {what}")
+            self._undo_host_changes(f"component {self.name!r}: {what}")
 
     def fail(self, what: str, status: int):
         """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
@@ -201,6 +230,10 @@ class FmuSlave(FmuInstance):
         return self.reuse
 
     @property
+    def can_vary_step(self) -> bool:
+        return bool(self.md.coSimulation.canHandleVariableCommunicationStepSize)  # FMI 2.0's default: false
+
+    @property
     def can_save_state(self) -> bool:
         return bool(self.md.coSimulation.canGetAndSetFMUstate)
 
@@ -243,7 +276,7 @@ class FmuSlave(FmuInstance):
             except FMICallException as error:
                 self.failure = max(self.failure, error.status)  # freeing must still happen; no reuse
             finally:
-                self.kept.restore(f"component {self.name!r}: fmi2Terminate")
+                self._undo_host_changes(f"component {self.name!r}: fmi2Terminate")
         try:
             if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
                 instance_pool.give(self.pool_key, self.fmu)
@@ -252,13 +285,14 @@ class FmuSlave(FmuInstance):
             else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
                 ABANDONED.append(self.fmu)
         finally:
-            self.kept.restore(f"component {self.name!r}: fmi2FreeInstance")
+            self._undo_host_changes(f"component {self.name!r}: fmi2FreeInstance")
 
     def _reset(self) -> bool:
         """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
         reset = self.fmu.dll.fmi2Reset
         reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
         status = reset(self.component)
+        self._drain_log_queue()
         if status > 1:
             self.failure = max(self.failure, status)
         return status <= 1

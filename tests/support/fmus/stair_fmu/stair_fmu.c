@@ -7,6 +7,7 @@
    unchanged: it can be retried in smaller steps). The state can be saved and restored.
    no_set_prior (Real output) is the noSetFMUStatePriorToCurrentPoint of the last fmi2DoStep call.
    Value references: u 0, y 1, stop_time 2, max_step 3, no_set_prior 4 (Real); counter 0, discard_from 1 (Integer). */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -118,8 +119,9 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
     State *s = &in->s;
     s->no_set_prior = no_set_prior;
     if (s->counter >= s->discard_from && h > s->max_step) {
-        in->cb->logger(in->cb->componentEnvironment, in->name, fmi2Discard, "logStatusDiscard",
-                       "StairFmu %s: step %g s is longer than max_step %g s", in->name, h, s->max_step);
+        char text[300];  /* formatted here: hosts may show a message's format as written */
+        snprintf(text, sizeof(text), "StairFmu %s: step %g s is longer than max_step %g s", in->name, h, s->max_step);
+        in->cb->logger(in->cb->componentEnvironment, in->name, fmi2Discard, "logStatusDiscard", text);
         return fmi2Discard;
     }
     if (t + h >= s->stop_time - 1e-9) { /* reaching stop_time is the end: this last step still counts */
@@ -127,8 +129,9 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
         s->counter++;
         s->time = s->stop_time;
         s->terminated = 1;
-        in->cb->logger(in->cb->componentEnvironment, in->name, fmi2Discard, "logStatusDiscard",
-                       "StairFmu %s: reached stop_time %g s", in->name, s->stop_time);
+        char text[300];  /* formatted here: hosts may show a message's format as written */
+        snprintf(text, sizeof(text), "StairFmu %s: reached stop_time %g s", in->name, s->stop_time);
+        in->cb->logger(in->cb->componentEnvironment, in->name, fmi2Discard, "logStatusDiscard", text);
         return fmi2Discard;
     }
     s->y = s->u;

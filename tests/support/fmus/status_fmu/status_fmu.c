@@ -2,6 +2,7 @@
    (pythonfmu cannot return fmi2Error). y = u; from step `fail_at` on, fmi2DoStep logs a message and returns
    `status_at_fail` (3 = fmi2Error, 4 = fmi2Fatal). An instance named "refuse" is not created (fmi2Instantiate
    logs why and returns NULL). Value references: u 0, y 1, fail_at 2, status_at_fail 3. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -23,7 +24,8 @@ EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
 EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                                      const fmi2CallbackFunctions *cb, fmi2Boolean visible, fmi2Boolean logging) {
     if (name && strcmp(name, "refuse") == 0) {
-        cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", "StatusFmu: instance name %s refused", name);
+        /* hosts may show the message as written (arguments are not trusted): it is formatted here, with no '%' */
+        cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", "StatusFmu: instance name refuse refused");
         return NULL;
     }
     Instance *in = calloc(1, sizeof(Instance));
@@ -91,8 +93,12 @@ EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueR
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior) {
     Instance *in = c;
     if (in->count >= in->fail_at) {
+        char text[300];  /* formatted here: a host may show the format as written (FMU arguments are not trusted) */
+        snprintf(text, sizeof(text), "StatusFmu %s: deliberate status %d at step %d", in->name, in->status_at_fail,
+                 in->count);
+        for (char *p = text; *p; p++) if (*p == '%') *p = '?';
         in->cb->logger(in->cb->componentEnvironment, in->name, (fmi2Status)in->status_at_fail, "logStatusError",
-                       "StatusFmu %s: deliberate status %d at step %d", in->name, in->status_at_fail, in->count);
+                       text);
         return (fmi2Status)in->status_at_fail;
     }
     in->y = in->u;

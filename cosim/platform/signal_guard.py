@@ -1,0 +1,24 @@
+"""The tool's SIGINT and SIGTERM handlers, armed again after FMU code that may have replaced them.
+
+An FMU can call C's signal(SIGINT, SIG_IGN) (in a library constructor, fmi2Instantiate, ...), which Ctrl-C then no
+longer reaches, while Python's own table still names the tool's handler (signal.getsignal cannot see the change).
+`rearm()` installs again, at the C level, what Python's table holds: two sigaction calls (~1 us), so it runs after
+the calls that set an FMU up and tear it down, and every few thousand macro steps (cosim.master.observers.host_state).
+"""
+from __future__ import annotations
+
+import signal
+import threading
+
+GUARDED = (signal.SIGINT, signal.SIGTERM)
+
+
+def rearm() -> None:
+    """Install again, for SIGINT and SIGTERM, the handler Python's table holds (main thread only; elsewhere Python
+    cannot set handlers, and the main thread's next rearm does it)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for signum in GUARDED:
+        handler = signal.getsignal(signum)
+        if handler is not None:  # None: installed outside Python; nothing of ours to put back
+            signal.signal(signum, handler)
