@@ -331,6 +331,15 @@ def _flush_or_detach(*streams) -> None:
                 pass
 
 
+def _warnings_in_one_line(prog: str) -> None:
+    """Warnings (an FMU moved the working directory, an algebraic loop, ...) as one line on stderr naming the
+    command, not Python's file:line and source line."""
+    import warnings
+
+    warnings.formatwarning = lambda message, category, *_rest, **_kw: (
+        f"{prog}: warning: {' '.join(str(message).split())}\n")
+
+
 def _main(argv: Sequence[str] | None) -> int:
     parser = make_parser()
     as_program = argv is None  # `phd-cosim ...` / `python -m cosim.cli`: the process ends with the command
@@ -339,6 +348,7 @@ def _main(argv: Sequence[str] | None) -> int:
         args = absolute_paths(parser.parse_args(join_negative_numbers(argv, options_with_values(parser))))
     except SystemExit as stop:  # a usage error (one line, see OneLineParser) or --help
         return stop.code if isinstance(stop.code, int) else EXIT_OK
+    _warnings_in_one_line(f"phd-cosim {args.command}")
     try:
         from cosim.platform.interrupts import release_signals
         from cosim.cli.exit_policy import run_interruptible

@@ -16,6 +16,17 @@ class WorkingDirectoryWarning(UserWarning):
     """An FMU changed the process's working directory; it was put back."""
 
 
+_PYTHONS_FORMAT = warnings.formatwarning
+
+
+def _one_line(message, category, filename, lineno, line=None) -> str:
+    """This module's warnings as one line (also in worker processes, which the CLI's formatting does not reach)."""
+    if isinstance(category, type) and issubclass(category, WorkingDirectoryWarning):
+        return f"phd-cosim: warning: {' '.join(str(message).split())}\n"
+    return _PYTHONS_FORMAT(message, category, filename, lineno, line)
+
+
+warnings.formatwarning = _one_line
 _WARNED: set[str] = set()  # call sites already reported (one warning each per process)
 
 
