@@ -1,7 +1,7 @@
 """--discard-retries takes substeps h/2, h/4, ...: a component whose model description says it cannot take steps of
 another size (canHandleVariableCommunicationStepSize="false", or not declared: FMI 2.0's default) is refused in one
-line before the first step, wherever it sits in the system. The contrast: the same system with the capability
-declared is not refused for it (StairFmu declares it and is retried in tests/master/test_discarded_steps_are_retried)."""
+line before the first step, wherever it sits in the system. The contrast: with the capability declared it is not
+refused for it (StairFmu declares it and is retried in tests/master/test_discarded_steps_are_retried)."""
 from __future__ import annotations
 
 import pytest

@@ -1,7 +1,8 @@
 """Hostile FMI 2.0 co-simulation FMUs in C, generated and compiled with gcc inside a test: a clock (output y = the
-time the FMU has reached [s]; input u and parameter k unused) whose functions run the C code a test gives them first (a logger call
-with a format and no arguments, chdir(), printf(), signal(SIGINT, SIG_IGN) ...). Any fmi2 function can be left out,
-the binary can be named differently from the modelIdentifier, and the model description can declare anything.
+time the FMU has reached [s]; input u and parameter k unused) whose functions run the C code a test gives them
+first (a logger call with a format and no arguments, chdir(), printf(), signal(SIGINT, SIG_IGN) ...). Any fmi2
+function can be left out, the binary can be named differently from the modelIdentifier, and the model description
+can declare anything.
 """
 from __future__ import annotations
 
@@ -75,7 +76,8 @@ _REFUSING = {  # every other function of the standard: present, and refusing
                                    "const fmi2Real v[]",
     "fmi2GetRealOutputDerivatives": "const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]",
     "fmi2CancelStep": "",
-    "fmi2GetStatus": "const fmi2StatusKind s, fmi2Status *v", "fmi2GetRealStatus": "const fmi2StatusKind s, fmi2Real *v",
+    "fmi2GetStatus": "const fmi2StatusKind s, fmi2Status *v",
+    "fmi2GetRealStatus": "const fmi2StatusKind s, fmi2Real *v",
     "fmi2GetIntegerStatus": "const fmi2StatusKind s, fmi2Integer *v",
     "fmi2GetBooleanStatus": "const fmi2StatusKind s, fmi2Boolean *v",
     "fmi2GetStringStatus": "const fmi2StatusKind s, fmi2String *v",
