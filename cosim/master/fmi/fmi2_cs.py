@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 from collections import deque
 from functools import partial
 
@@ -80,8 +81,9 @@ class FmuSlave(FmuInstance):
         try:
             self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
                                          modelIdentifier=identifier, instanceName=name)
-        except AttributeError as error:  # ctypes: "<library>: undefined symbol: fmi2DoStep"
-            missing = str(error).rsplit(":", 1)[-1].strip()
+        except AttributeError as error:  # ctypes: "<library>: undefined symbol: fmi2DoStep" (Windows: "function
+            named = re.findall(r"fmi2\w+", str(error))  # 'fmi2DoStep' not found")
+            missing = named[-1] if named else " ".join(str(error).split())
             raise ConfigurationError(f"component {name!r}: binaries/{fmpy.platform}/{identifier}"
                                      f"{fmpy.sharedLibraryExtension} lacks the FMI 2.0 function {missing}, which "
                                      f"every co-simulation FMU must export") from None
@@ -292,7 +294,8 @@ class FmuSlave(FmuInstance):
         reset = self.fmu.dll.fmi2Reset
         reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
         status = reset(self.component)
-        self._drain_log_queue()
+        if status <= 1:  # (after a failed reset nothing more is called: see free)
+            self._drain_log_queue()
         if status > 1:
             self.failure = max(self.failure, status)
         return status <= 1
