@@ -44,7 +44,8 @@ def test_simulate_writes_a_relative_out_where_the_user_stood(tmp_path, where):
     assert done.returncode == 0, done.stderr
     assert (work / out).is_file() and tree(away) == [], (tree(work), tree(away))
     for hook in where:  # each change reported, in one line
-        lines = [line for line in done.stderr.splitlines() if f"{hook} changed the working directory" in line]
+        said = "a component's step" if hook == "fmi2DoStep" else hook
+        lines = [line for line in done.stderr.splitlines() if f"{said} changed the working directory" in line]
         assert lines and str(away) in lines[0] and str(work) in lines[0], done.stderr
 
 

@@ -1,4 +1,4 @@
-"""An observer that undoes what FMU code did to the host process during fmi2DoStep: the working directory put back
+"""An observer that undoes what FMU code did to the host process while the components stepped: the working directory put back
 after every macro step in the Python loop, after every chunk in the compiled one (cosim.platform.working_directory),
 and the tool's SIGINT/SIGTERM handlers armed again every SIGNAL_EVERY steps or chunk (cosim.platform.signal_guard)."""
 from __future__ import annotations
@@ -19,7 +19,7 @@ class HostStateWatch(StepObserver):
         self.armed_at = 0
 
     def observe(self, steps_done: int, t: float) -> None:
-        self.kept.restore("fmi2DoStep")
+        self.kept.restore("a component's step")
         if steps_done - self.armed_at >= SIGNAL_EVERY:
             self.armed_at = steps_done
             signal_guard.rearm()
