@@ -125,7 +125,9 @@ def test_an_interrupted_run_keeps_the_rows_up_to_the_step_boundary(long_loop, tm
     code, err = interrupt_simulate(long_loop, tmp_path, signal.SIGINT, 2.5)
     assert code == 130, err
     rows = assert_complete_csv(tmp_path / "r.csv")
-    assert f"the {rows} rows recorded before it are written to r.csv" in err and len(err.splitlines()) == 1, err
+    # `--out r.csv` was made absolute before any FMU ran (an FMU's chdir cannot move it): the message names it so
+    assert f"the {rows} rows recorded before it are written to {tmp_path / 'r.csv'}" in err, err
+    assert len(err.splitlines()) == 1, err
     import re
 
     from cosim.formats.results import read_csv
