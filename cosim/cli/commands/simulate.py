@@ -80,8 +80,10 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as error:
         return _fail(str(error), EXIT_BAD_INPUT)
     from cosim.platform.interrupts import Interrupted, remove_on_hard_stop
+    from cosim.platform.results_stdout import ResultsOnStdout
 
-    with temporary_folder("ssp") as fmu_dir:
+    # `--out -`: what FMU code prints goes to stderr, standard output carries the CSV alone
+    with ResultsOnStdout(args.out == "-") as stdout, temporary_folder("ssp") as fmu_dir:
         remove_on_hard_stop(fmu_dir)
         try:
             system, config, metadata = prepare(args, fmu_dir)
@@ -89,16 +91,17 @@ def run(args: argparse.Namespace) -> int:
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         def keep(rows, error) -> None:
             """The rows on disk before any FMU code runs at the end (fmi2Terminate, fmi2FreeInstance)."""
-            if error is None:
-                write_result(rows, args.out, {**metadata, "events": rows.events})
-            elif isinstance(error, Interrupted):
-                if len(rows):
-                    write_result(rows, args.out, {**metadata, "interrupted": str(error)})
-                    error.note = f"the {len(rows)} rows recorded before it are written to {args.out}"
-            elif len(rows):
-                write_result(rows, args.out, {**metadata, "error": str(error)})
-                print(f"{len(rows)} rows recorded before the failure written to {args.out}", file=sys.stderr)
-            sys.stdout.flush()  # `--out -`: the CSV leaves this process before the FMUs' end code runs
+            with stdout.writing():  # `--out -`: the CSV alone on standard output (cosim.platform.results_stdout)
+                if error is None:
+                    write_result(rows, args.out, {**metadata, "events": rows.events})
+                elif isinstance(error, Interrupted):
+                    if len(rows):
+                        write_result(rows, args.out, {**metadata, "interrupted": str(error)})
+                        error.note = f"the {len(rows)} rows recorded before it are written to {args.out}"
+                elif len(rows):
+                    write_result(rows, args.out, {**metadata, "error": str(error)})
+                    print(f"{len(rows)} rows recorded before the failure written to {args.out}", file=sys.stderr)
+                sys.stdout.flush()  # the CSV leaves this process before the FMUs' end code runs
 
         try:
             result = simulate(system, config, keep=keep)

@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 from collections import deque
 from functools import partial
 
+import fmpy
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
@@ -17,12 +19,13 @@ from cosim.errors import ConfigurationError, DiscardError, SimulationError, Term
 from cosim.master.dependencies import feedthrough
 from cosim.master.fmi.files import open_fmu
 from cosim.master.fmu_interface import Discretes, FmuInstance, NativeCalls, Reals, StepWatch
-from cosim.platform import instance_pool
+from cosim.platform import instance_pool, signal_guard
 from cosim.platform.fmpy_fast_load import FMU2SlaveFastLoad
 from cosim.platform.fmpy_logging import forget_log, logging_callbacks
 from cosim.platform.pythonfmu_exit import release_at_exit
 from cosim.platform.pythonfmu_guards import ABANDONED, drop_repeated_path, guards_itself, is_pythonfmu
 from cosim.platform.wording import article
+from cosim.platform.working_directory import KeptDirectory
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 NATIVE_NAMES = {"get_real": "fmi2GetReal", "set_real": "fmi2SetReal", "do_step": "fmi2DoStep",
@@ -36,6 +39,7 @@ class FmuSlave(FmuInstance):
         """reuse: take a pooled instance of the same FMU file and name when there is one, and give this one back
         to the pool when it is freed healthy (cosim.platform.instance_pool; pythonfmu FMUs only)."""
         self.name = name
+        self.kept = KeptDirectory()  # an FMU call that chdir()s is undone after it (cosim.platform.working_directory)
         self.md, self.unzipped = open_fmu(name, fmu_path)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
@@ -73,18 +77,48 @@ class FmuSlave(FmuInstance):
         self.time = 0.0
 
     def _instantiate(self, name: str) -> None:
-        self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
-                                     modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        identifier = self.md.coSimulation.modelIdentifier
+        try:
+            self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
+                                         modelIdentifier=identifier, instanceName=name)
+        except AttributeError as error:  # ctypes: "<library>: undefined symbol: fmi2DoStep" (Windows: "function
+            named = re.findall(r"fmi2\w+", str(error))  # 'fmi2DoStep' not found")
+            missing = named[-1] if named else " ".join(str(error).split())
+            raise ConfigurationError(f"component {name!r}: binaries/{fmpy.platform}/{identifier}"
+                                     f"{fmpy.sharedLibraryExtension} lacks the FMI 2.0 function {missing}, which "
+                                     f"every co-simulation FMU must export") from None
+        except OSError as error:  # dlopen refused it: not a library for this platform, or a missing dependency
+            raise ConfigurationError(f"component {name!r}: binaries/{fmpy.platform}/{identifier}"
+                                     f"{fmpy.sharedLibraryExtension} cannot be loaded: "
+                                     f"{' '.join(str(error).split())}") from None
+        finally:
+            self._undo_host_changes(f"component {name!r}: loading its binary")  # a library constructor may chdir too
         try:
             self.fmu.instantiate(callbacks=logging_callbacks(name, self.log), loggingOn=True)
+            self._drain_log_queue()
         except Exception:  # noqa: BLE001 - fmpy raises a bare Exception when fmi2Instantiate returns NULL
             forget_log(name, self.log)
             said = "; ".join(" ".join(text.split()) for _, text in self.log)
             raise ConfigurationError(f"component {name!r}: fmi2Instantiate failed" + (f": {said}" if said else ""))\
                 from None
         finally:
+            self._undo_host_changes(f"component {name!r}: fmi2Instantiate")
             if self.pythonfmu:
                 drop_repeated_path(os.path.join(self.unzipped, "resources"))
+
+    def _drain_log_queue(self) -> None:
+        """pythonfmu 0.7.0 queues what a slave's __init__ logs (in fmi2Instantiate and again in fmi2Reset) until its
+        next call, and its fmi2FreeInstance crashes the host when that queue is not empty: an fmi2GetReal of no
+        variables right away delivers the messages (here, to `log`) and empties it."""
+        if self.pythonfmu:
+            vr, value = (fmi2ValueReference * 1)(), (fmi2Real * 1)()
+            self.fmu.dll.fmi2GetReal(self.fmu.component, vr, 0, value)
+
+    def _undo_host_changes(self, what: str) -> None:
+        """After FMU code ran (`what`): the working directory put back if it moved, the tool's SIGINT/SIGTERM
+        handlers armed again (cosim.platform.working_directory, cosim.platform.signal_guard)."""
+        self.kept.restore(what)
+        signal_guard.rearm()
 
     def direct_dependencies(self, initialization: bool) -> dict[str, set[str]]:
         return feedthrough(self.md, initialization)
@@ -111,6 +145,8 @@ class FmuSlave(FmuInstance):
         except BaseException:
             self.in_doubt = True
             raise
+        finally:
+            self._undo_host_changes(f"component {self.name!r}: {what}")
 
     def fail(self, what: str, status: int):
         """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
@@ -196,6 +232,10 @@ class FmuSlave(FmuInstance):
         return self.reuse
 
     @property
+    def can_vary_step(self) -> bool:
+        return bool(self.md.coSimulation.canHandleVariableCommunicationStepSize)  # FMI 2.0's default: false
+
+    @property
     def can_save_state(self) -> bool:
         return bool(self.md.coSimulation.canGetAndSetFMUstate)
 
@@ -238,20 +278,27 @@ class FmuSlave(FmuInstance):
                 self.fmu.terminate()
             except FMICallException as error:
                 self.failure = max(self.failure, error.status)  # freeing must still happen; no reuse
+            finally:
+                self._undo_host_changes(f"component {self.name!r}: fmi2Terminate")
         self.ending = "fmi2Reset"
-        if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
-            instance_pool.give(self.pool_key, self.fmu)
-        elif self.may_be_freed:
-            self.ending = "fmi2FreeInstance"
-            self.fmu.freeInstance()
-        else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
-            ABANDONED.append(self.fmu)
+        try:
+            if self.reuse and self.failure == 0 and not self.in_doubt and self._reset():
+                instance_pool.give(self.pool_key, self.fmu)
+            elif self.may_be_freed:
+                self.ending = "fmi2FreeInstance"
+                self.fmu.freeInstance()
+            else:  # fmi2Reset raised inside the slave: as after any Fatal of an unguarded pythonfmu slave
+                ABANDONED.append(self.fmu)
+        finally:
+            self._undo_host_changes(f"component {self.name!r}: fmi2FreeInstance")
 
     def _reset(self) -> bool:
         """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
         reset = self.fmu.dll.fmi2Reset
         reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
         status = reset(self.component)
+        if status <= 1:  # (after a failed reset nothing more is called: see free)
+            self._drain_log_queue()
         if status > 1:
             self.failure = max(self.failure, status)
         return status <= 1
