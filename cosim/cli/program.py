@@ -176,6 +176,7 @@ def _run(args: argparse.Namespace) -> int:
     from cosim.errors import ScenarioError, SimulationError
     from cosim.experiments.loader import DATA, bundled_scenarios, load_scenario
     from cosim.experiments.paper import write_paper
+    from cosim.experiments.run import RUNNERS
     from cosim.master.execution import PartialResultError
     from cosim.platform.output_path import check_output_folder
 
@@ -199,7 +200,10 @@ def _run(args: argparse.Namespace) -> int:
             raise ScenarioError(f"{args.scenario}: no such file, and no bundled scenario of that name; the bundled "
                                 f"ones are {bundled}")
         check_output_folder(args.out)
-        load_scenario(path)
+        kind = load_scenario(path)["kind"]
+        if kind not in RUNNERS:  # a kind registered by a layer above (cosim.checks: kind: system)
+            raise ScenarioError(f"{path}: kind: {kind} is run by `phd-cosim check {path}` (with its expect: "
+                                f"entries); `run` runs the kinds {', '.join(RUNNERS)}")
         write_paper(args.out, workers=1, scenarios=[path], progress=not args.quiet)
     except (ScenarioError, ValueError) as error:  # ConfigurationError is a ValueError too
         print(f"phd-cosim run: {one_line(error)}", file=sys.stderr)

@@ -123,6 +123,16 @@ def test_run_names_what_it_was_given(loop, tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+def test_run_points_a_check_scenario_to_check(tmp_path, capsys):
+    """kind: system belongs to the checks layer: `run` says where it runs (it was KeyError: 'system', exit 1)."""
+    from pathlib import Path
+
+    scenario = Path(__file__).resolve().parents[2] / "examples" / "ci" / "my_plant_in_ssp.yaml"
+    refused(capsys, ["run", scenario, "--out", tmp_path / "o"], "kind: system is run by `phd-cosim check",
+            "`run` runs the kinds step, stability")
+    assert not (tmp_path / "o").exists()
+
+
 def test_usage_errors_are_one_line(capsys):
     refused(capsys, ["simulate"], "required")
     refused(capsys, ["simulate", "x.ssp", "--algorithm", "rk4"], "argument --algorithm", "'rk4'")
