@@ -3,6 +3,8 @@ before anything runs), plan the runs the selected expectations need, run them on
 evaluate."""
 from __future__ import annotations
 
+import os
+
 import time
 from dataclasses import dataclass, field
 from functools import partial
@@ -78,6 +80,13 @@ def _ids(e: Expectation, scenario: dict) -> list[str]:
     return [f"{e.scenario} :: {r.name} :: {e.name}" for r in runs]
 
 
+def _shown(path) -> str:
+    """`path` as the user would have typed it from here: relative when it lies under the working directory (the
+    command line makes every path absolute before FMUs run), else as it is."""
+    relative = os.path.relpath(path)
+    return path if relative.startswith("..") else relative
+
+
 def load_checks(paths, pattern: str | None = None, skipped: list | None = None) -> list[CheckedScenario]:
     """Every scenario file with expectations (selected by -k); ScenarioError for the first bad file. In a folder,
     the signals files and system files beside the scenarios are passed over (a line for each goes to `skipped`);
@@ -89,7 +98,7 @@ def load_checks(paths, pattern: str | None = None, skipped: list | None = None) 
             kind = other_file_kind(load_yaml_file(path, ScenarioError))
             if kind is not None:
                 if skipped is not None:
-                    skipped.append(f"{path}: skipped, {kind} (not a scenario)")
+                    skipped.append(f"{_shown(path)}: skipped, {kind} (not a scenario)")
                 continue
         scenario = load_scenario(path)
         if scenario["kind"] == "sweep":  # design maps: no expect: entries (a sweep file refuses the key)

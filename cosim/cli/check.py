@@ -115,12 +115,14 @@ def run_check_holding_out(args: argparse.Namespace) -> int:
     import contextlib
 
     from cosim.platform.folder_lock import FolderInUseError, hold_output_folder
+    from cosim.platform.output_path import OutputPathError, check_output_folder
 
     with contextlib.ExitStack() as stack:
         if args.out:
             try:
+                check_output_folder(args.out)  # what is wrong with the path is said first, then whether it is held
                 stack.enter_context(hold_output_folder(args.out, "check"))
-            except FolderInUseError as error:
+            except (FolderInUseError, OutputPathError) as error:
                 return _fail(str(error), EXIT_BAD_INPUT)
             except OSError as error:
                 return _fail(f"--out {args.out}: cannot be used as a folder: {error.strerror or error}",

@@ -97,11 +97,13 @@ MAYBE_NAMES = ("scenario",)  # a file, or the name of a bundled scenario: made a
 
 def absolute_paths(args: argparse.Namespace) -> argparse.Namespace:
     """Every path the user gave, made absolute against the working directory now, before any FMU code runs (an
-    FMU may chdir() while it runs, which must not move where the results land). "-" (standard output) and ""
-    stay as they are, and so do the values of options that are not paths (`--json` of info is a switch)."""
+    FMU may chdir() while it runs, which must not move where the results land). "-" (standard output) and blank
+    names stay as they are, and so do the values of options that are not paths (`--json` of info is a switch)."""
     def absolute(value):
-        if isinstance(value, str) and value not in ("", "-"):
-            return os.path.abspath(value)
+        if isinstance(value, str) and value.strip() and value != "-":  # blank names are refused as blank
+            path = os.path.abspath(value)
+            # `DIR/` names a folder (the output checks say so): abspath would drop the slash
+            return path + os.sep if value.endswith(os.sep) and not path.endswith(os.sep) else path
         return value
 
     for name in PATH_OPTIONS:

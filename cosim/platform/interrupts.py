@@ -10,7 +10,6 @@ removes the registered temporary files and folders, kills child processes and ex
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import threading
 import time
@@ -96,7 +95,9 @@ def remove_on_hard_stop(path) -> Callable[[], None]:
     """Register removal of a file or folder for a hard stop; returns the registered function (for forget())."""
     def remove(path=os.fspath(path)):
         if os.path.isdir(path):
-            shutil.rmtree(path, ignore_errors=True)
+            from cosim.platform.tool_files import remove_temporary_folder
+
+            remove_temporary_folder(path)  # with the lock file beside it, when it is one of tool_files' folders
         elif os.path.lexists(path):
             os.remove(path)
     on_hard_stop(remove)

@@ -63,7 +63,7 @@ def _bad_paths(tmp: Path, path: Path) -> list:
         (["--junit", tmp / "a folder"], "--junit", "is a folder"),
         (["--junit", f"{tmp / 'not yet'}/"], "--junit", "is a folder"),
         (["--markdown", ""], "--markdown ''", "is empty"),
-        (["--json", "   "], "--json '   '", "is empty"),
+        (["--json", "   "], "--json '", "is empty"),  # one line: blanks shown collapsed
         (["--markdown", tmp / "missing" / "s.md"], "--markdown", "does not exist"),
         (["--json", tmp / "plain" / "r.json"], "--json", "is not a folder"),
         (["--junit", path], "--junit", "is the input"),
