@@ -22,7 +22,7 @@ from cosim.master.rollback import DiscardRetry
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.fmi import instantiate
 from cosim.master.fmu_interface import FmuInstance, StepWatch
-from cosim.master.instance_end import end_instances, end_reusable_deferred, end_seconds
+from cosim.master.instance_end import end_instances, end_seconds
 from cosim.master.system import System
 from cosim.master.time_grid import TimeGrid, bounded_steps
 
@@ -136,7 +136,6 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
     (cosim.master.instance_end): one that does not return is left behind and listed by instance_end.stuck()."""
     n_steps = config.steps()
     end_seconds()  # PHD_COSIM_END_SECONDS checked before any work
-    end_reusable_deferred()  # a dry run's reusable instances: this run takes them over (no rows exist yet)
     slaves: list[FmuInstance] = []
     try:
         result = _run(system, config, observers, n_steps, slaves)

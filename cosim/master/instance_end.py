@@ -33,20 +33,6 @@ def defer(instance) -> None:
         end_instances([], keep_deferred=MAX_DEFERRED)
 
 
-def end_reusable_deferred() -> list[str]:
-    """End now the deferred instances a run can take over (healthy reusable ones: reset and pooled, see
-    cosim.platform.instance_pool), before that run has rows to lose; the others stay deferred."""
-    reusable = [i for i in _DEFERRED if getattr(i, "can_reset", False) and getattr(i, "reuse", False)]
-    for instance in reusable:
-        _DEFERRED.remove(instance)
-    waiting = list(_DEFERRED)
-    _DEFERRED.clear()
-    try:
-        return end_instances(reusable)
-    finally:
-        _DEFERRED.extend(waiting)
-
-
 def end_deferred(seconds: float | None = None) -> list[str]:
     """End every deferred instance now, bounded as end_instances; returns what did not end in time."""
     return end_instances([], seconds)
@@ -113,5 +99,5 @@ def stuck() -> list[str]:
     return list(_STUCK)
 
 
-__all__ = ["END_SECONDS", "ENV", "defer", "end_deferred", "end_reusable_deferred", "end_instances", "end_seconds",
+__all__ = ["END_SECONDS", "ENV", "defer", "end_deferred", "end_instances", "end_seconds",
            "stuck"]

@@ -165,3 +165,42 @@ def test_simulate_to_standard_output_sends_every_row_before_the_fmu_end_crashes(
     assert code == -signal.SIGSEGV, err
     lines = out.strip().splitlines()
     assert len(lines) == 12 and lines[0].startswith("time") and lines[-1].startswith("1")
+
+
+PY_END = '''
+import os
+from pythonfmu import Fmi2Causality, Fmi2Slave, Real
+
+
+class {name}(Fmi2Slave):
+    """y = time; its fmi2Terminate {what}."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.y = 0.0
+        self.register_variable(Real("y", causality=Fmi2Causality.output))
+
+    def do_step(self, current_time, step_size):
+        self.y = current_time + step_size
+        return True
+
+    def terminate(self):
+        {action}
+'''
+
+
+@pytest.mark.parametrize("name, what, action, code", [
+    ("PySegvAtEnd", "crashes", "os.kill(os.getpid(), 11)", -signal.SIGSEGV),
+    ("PyExitAtEnd", "ends the process with status 0", "os._exit(0)", 0)])
+def test_a_pythonfmu_fmu_that_dies_in_its_terminate_costs_no_row(tmp_path, name, what, action, code):
+    """With instance reuse on (the default): the start-value check's instance used to be terminated (and reset for
+    reuse) before the run, so the FMU died before any row existed (no file; with os._exit(0) even exit 0)."""
+    from tests.support.plain_fmus import build_plain_fmu
+
+    fmu = build_plain_fmu(tmp_path / "fmu", name, PY_END.format(name=name, what=what, action=action))
+    out = tmp_path / "rows.csv"
+    got, _, err, _ = _run([sys.executable, "-m", "cosim.cli", "simulate", fmu, "--stop-time", "1", "--step", "0.1",
+                           "--out", out, "--quiet"])
+    assert got == code, (got, err)
+    rows = read_csv(out)
+    assert np.allclose(rows["time"], np.arange(11) * 0.1) and np.allclose(rows[f"{name}.y"], rows["time"])
