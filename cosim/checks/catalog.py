@@ -31,7 +31,21 @@ METRIC_RANGE = {
     "max_relative_error": (0.0, INF), "median_relative_error": (0.0, INF), "max_magnitude_error_pct": (0.0, INF),
     "max_phase_error_deg": (0.0, 180.0),                                                  # abs(angle) in degrees
     "median_coherence": (0.0, 1.0), "min_coherence": (0.0, 1.0),
+    # 100 (peak / step - 1) with the peak at least the start value (-100 %); a peak above 100 times the step is a
+    # diverged loop (stable: no names that), so the physical range stops at 1e4 %
+    "overshoot_pct": (-100.0, 1e4),
 }
+TIMES = ("peak_time_s", "settling_time_s")   # instants of a run: within [0, stop_time]
+
+
+def metric_range(metric: str | None, scenario: dict) -> tuple:
+    """The values `metric` can take in any run of this scenario: METRIC_RANGE, with the times of a run cut at its
+    stop time [s]; (-inf, inf) for metrics not listed."""
+    low, high = METRIC_RANGE.get(metric, (-INF, INF))
+    stop = (scenario.get("simulation") or {}).get("stop_time") if isinstance(scenario, dict) else None
+    if metric in TIMES and isinstance(stop, (int, float)) and not isinstance(stop, bool):
+        high = min(high, float(stop))
+    return low, high
 FREQUENCY_RUNS = ("position_input", "position_input_ideal", "torque_input", "torque_input_hardware")
 # kinds whose runs can be exported as SSP and run in ecos and libcosim
 HOST_KINDS = ("step", "system")

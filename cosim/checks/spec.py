@@ -27,7 +27,7 @@ from typing import Annotated, Optional
 from pydantic import Field, PlainValidator, TypeAdapter, model_validator
 
 from cosim.errors import ScenarioError
-from cosim.checks.catalog import HOST_KINDS, METRICS, PREDICTED, runs_of
+from cosim.checks.catalog import HOST_KINDS, METRICS, PREDICTED, metric_range, runs_of
 from cosim.checks.vacuous import problem
 from cosim.formats.schema_errors import HOUSE, Wording, validated
 from cosim.formats.schema_types import Flag, Number, Schema, Text, finite, one_of, refused, wrong
@@ -166,6 +166,10 @@ class _Reader:
         self.scenario, self.source, self.kind = scenario, source, scenario["kind"]
         self.runs = runs_of(scenario)
         self.run_names = [r.name for r in self.runs]
+        twice = sorted({n for n in self.run_names if self.run_names.count(n) > 1})
+        if twice:   # two runs with one name are one run made twice: a spread over them is always 0
+            self.fail(_listing_key(scenario), f"makes the run {twice[0]!r} twice; each run must differ "
+                                               f"(as reports show them: inertias to 6 digits, distinct names)")
 
     def fail(self, key: str, message: str):
         raise ExpectationError(f"{self.source}: {key}: {message}")
@@ -257,11 +261,20 @@ class _Reader:
             self.fail(f"{key}.metric", f"is missing; the metrics of a {self.kind} scenario are {sorted(metrics)}")
         selected = [r for r in self.runs if _selects(where, r.fields)]
         for rule, params in rules:
-            found = problem(rule, metric, params, key, selected)
+            found = problem(rule, metric, params, key, selected, metric_range(metric, self.scenario))
             if found:
                 self.fail(found[0], f"{_shown(found[1])} {found[2]}")
         return [Expectation(self.scenario["name"], self.source, key, entry.name or _describe(rule, metric, params),
                             rule, metric, where, params) for rule, params in rules]
+
+
+def _listing_key(scenario: dict) -> str:
+    """The scenario key that lists the runs of its kind (for step: cases when two share a name, else inertias)."""
+    kind = scenario["kind"]
+    if kind == "step":
+        names = [c.get("name") for c in scenario["cases"] if isinstance(c, dict)]
+        return "cases" if len(set(names)) < len(names) else "inertias"
+    return {"stability": "controllers", "hysteresis": "settings"}.get(kind, "kind")
 
 
 def _shown(value) -> str:

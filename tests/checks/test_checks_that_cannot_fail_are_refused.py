@@ -11,7 +11,7 @@ from cosim.checks.catalog import METRIC_RANGE, METRICS
 from cosim.checks.evaluate import evaluate
 from cosim.checks.execute import RunRecord
 from cosim.checks.spec import ExpectationError, read_expectations
-from cosim.checks.vacuous import LARGEST, LARGEST_RTOL
+from cosim.checks.vacuous import LARGEST, LARGEST_RATIO, LARGEST_RTOL
 
 STEP = {"name": "S", "kind": "step", "inertias": [1.0, 2.0], "target": 1.0, "nominal_inertia": 1.0,
         "simulation": {"step": 1e-3, "stop_time": 1.0},
@@ -41,18 +41,15 @@ HUGE = [LARGEST * f for f in (1.0 + 1e-9, 10.0, RNG.uniform(2, 9) * 1e100)] + [1
 
 
 @pytest.mark.parametrize("huge", HUGE)
-@pytest.mark.parametrize("entry,key", [
-    ({"metric": "overshoot_pct", "near": 30.0, "tol": "{x}"}, "tol"),
-    ({"metric": "overshoot_pct", "near": "predicted", "tol": "{x}"}, "tol"),
-    ({"metric": "overshoot_pct", "max": "{x}"}, "max"),
-    ({"metric": "overshoot_pct", "min": "{-x}"}, "min"),
-    ({"metric": "overshoot_pct", "min": "{-x}", "max": "{x}"}, "min"),
-    ({"metric": "overshoot_pct", "converged": "{x}"}, "converged"),
+@pytest.mark.parametrize("entry,key", [   # energy_J: a metric without a physical bound, judged by LARGEST
+    ({"metric": "energy_J", "near": 30.0, "tol": "{x}"}, "tol"),
+    ({"metric": "energy_J", "max": "{x}"}, "max"),
+    ({"metric": "energy_J", "min": "{-x}", "max": "{x}"}, "min"),
+    ({"metric": "energy_J", "converged": "{x}"}, "converged"),
     ({"hosts_agree": "{x}"}, "hosts_agree"),
-    ({"metric": "overshoot_pct", "spread": {"max": "{x}"}}, "spread.max"),
-    ({"metric": "overshoot_pct", "spread_ratio": {"of": ["PHD", "PD"], "max": "{x}"}}, "spread_ratio.max"),
+    ({"metric": "energy_J", "spread": {"max": "{x}"}}, "spread.max"),
 ])
-def test_numbers_beyond_any_metric_are_refused(entry, key, huge):
+def test_numbers_beyond_any_metric_of_open_range_are_refused(entry, key, huge):
     refused(STEP, _fill(entry, huge), key, f"{huge:g}", "cannot fail")
     assert read(STEP, _fill(entry, LARGEST))  # the contrast: the largest allowed magnitude is read (and can fail)
 
@@ -83,6 +80,8 @@ BOUNDED = sorted(m for m in METRIC_RANGE if any(m in METRICS[k] for k in ("step"
 def test_bounds_that_hold_every_value_of_the_metric_are_refused(metric):
     scenario = STEP if metric in METRICS["step"] else FREQUENCY
     lo, hi = METRIC_RANGE[metric]
+    if metric in ("peak_time_s", "settling_time_s"):
+        hi = STEP["simulation"]["stop_time"]     # an instant of the run
     refused(scenario, {"metric": metric, "min": lo}, "min", "cannot fail")
     refused(scenario, {"metric": metric, "min": lo - 3.5}, "min", "cannot fail")
     refused(scenario, {"metric": metric, "max": lo - 0.25}, "max", "no value can pass")
@@ -100,8 +99,67 @@ def test_bounds_that_hold_every_value_of_the_metric_are_refused(metric):
 
 
 def test_a_metric_of_any_real_value_takes_any_finite_bound_within_the_limit():
-    assert read(STEP, {"metric": "overshoot_pct", "min": -LARGEST})
+    assert read(STEP, {"metric": "energy_J", "max": LARGEST})
     assert read(STEP, {"metric": "overshoot_pct", "min": -50.0, "max": 50.0})
+
+
+# overshoot is 100 (peak/step - 1) with the peak at least the start (>= -100 %) and, for a loop that has not
+# diverged, at most 100 steps (<= 1e4 %): width 10 100 %. A tolerance of that width holds every value.
+OVERSHOOT = (-100.0, 1e4)
+
+
+@pytest.mark.parametrize("entry,key", [
+    ({"metric": "overshoot_pct", "where": {"controller": "PHD"}, "near": "predicted", "tol": "{w}"}, "tol"),
+    ({"metric": "overshoot_pct", "where": {"controller": "PHD"}, "near": {"run": "A/PD/1"}, "tol": "{w}"}, "tol"),
+    ({"metric": "overshoot_pct", "converged": "{w}"}, "converged"),
+    ({"metric": "overshoot_pct", "spread": {"max": "{w}"}}, "spread.max"),
+    ({"metric": "overshoot_pct", "min": "{-w}", "max": "{w}"}, "max"),
+    ({"metric": "overshoot_pct", "near": 30.0, "tol": "{w}"}, "tol"),
+])
+@pytest.mark.parametrize("factor", [1.0, 1.5, 1e7, 1e7 * 1.0e4 / 1.01e4])  # the last: the attacker's 1e11
+def test_tolerances_that_cover_the_metrics_physical_range_are_refused(entry, key, factor):
+    width = OVERSHOOT[1] - OVERSHOOT[0]
+    big = {"{w}": width * factor, "{-w}": -width * factor}
+    refused(STEP, _fill_map(entry, big), key, "cannot fail")
+    small = {"{w}": width * 0.4, "{-w}": -width * 0.4}   # the contrast: a tolerance inside the range can fail
+    assert read(STEP, _fill_map(entry, small))
+
+
+def _fill_map(value, table: dict):
+    if isinstance(value, dict):
+        return {k: _fill_map(v, table) for k, v in value.items()}
+    return table.get(value, value) if isinstance(value, str) else value
+
+
+def test_times_are_bounded_by_the_stop_time():
+    stop = STEP["simulation"]["stop_time"]
+    for metric in ("peak_time_s", "settling_time_s"):
+        refused(STEP, {"metric": metric, "max": stop}, "max", "cannot fail")
+        refused(STEP, {"metric": metric, "spread": {"max": stop}}, "spread.max", "cannot fail")
+        refused(STEP, {"metric": metric, "min": stop + 1e-3}, "min", "no value can pass")
+        assert read(STEP, {"metric": metric, "max": stop * 0.9})
+        longer = {**STEP, "simulation": {**STEP["simulation"], "stop_time": 2 * stop}}
+        assert read(longer, {"metric": metric, "max": stop})   # the same bound can fail in a longer run
+
+
+def test_a_spread_ratio_of_a_controller_over_itself_or_beyond_its_limit_is_refused():
+    refused(STEP, {"metric": "overshoot_pct", "spread_ratio": {"of": ["PHD", "PHD"], "max": 1.5}},
+            "spread_ratio.of", "always 1")
+    refused(STEP, {"metric": "overshoot_pct", "spread_ratio": {"of": ["PD", "PHD"], "max": LARGEST_RATIO * 1.01}},
+            "spread_ratio.max", "bounds nothing")
+    assert read(STEP, {"metric": "overshoot_pct", "spread_ratio": {"of": ["PD", "PHD"], "max": LARGEST_RATIO}})
+    assert read(STEP, {"metric": "overshoot_pct", "spread_ratio": {"of": ["PHD", "PD"], "max": 1.5}})
+
+
+@pytest.mark.parametrize("inertias", [[1.0, 1.0], [0.2, 0.2000000000000001], [1.0, 2.0, 1.0]])
+def test_a_run_made_twice_is_refused(inertias):
+    with pytest.raises(ExpectationError) as caught:
+        read({**STEP, "inertias": inertias}, {"metric": "overshoot_pct", "spread": {"max": 0.5}})
+    assert str(caught.value).startswith(f"{SOURCE}: inertias: ") and "twice" in str(caught.value)
+    twin = {**STEP, "cases": STEP["cases"] * 2}
+    with pytest.raises(ExpectationError, match=r": cases: .*twice"):
+        read(twin, {"metric": "overshoot_pct", "spread": {"max": 0.5}})
+    assert read({**STEP, "inertias": [1.0, 1.001]}, {"metric": "overshoot_pct", "spread": {"max": 0.5}})
 
 
 def test_a_run_compared_with_itself_when_it_is_the_only_run_is_refused():
