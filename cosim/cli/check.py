@@ -98,7 +98,7 @@ def _inputs(args: argparse.Namespace, checked: list) -> list:
     return files
 
 
-def _check_outputs(args: argparse.Namespace, inputs: list) -> None:
+def _check_outputs(args: argparse.Namespace, inputs: list, checked: list = ()) -> None:
     """Every report path and --out, before anything runs (OutputPathError, one line)."""
     from cosim.platform.output_path import check_output_folder, check_report_file
 
@@ -107,6 +107,27 @@ def _check_outputs(args: argparse.Namespace, inputs: list) -> None:
         check_report_file(path, option, inputs, others=dict(list(given.items())[:i]))
     if args.out is not None:
         check_output_folder(args.out)
+        _check_not_owned(given, args.out, checked)
+
+
+def _check_not_owned(reports: dict, out: str, checked: list) -> None:
+    """No report is a file the tool owns inside --out: a figure this check writes there (it would replace the
+    report) or the folder's lock file (removed when the check ends); OutputPathError, one line."""
+    from cosim.experiments.figures import figure_names
+    from cosim.platform.folder_lock import LOCK_NAME
+    from cosim.platform.output_path import OutputPathError, own_stream
+
+    folder = Path(os.path.realpath(out))
+    owned = {folder / LOCK_NAME: f"the lock file of --out {out}, removed when the check ends"}
+    for c in checked:
+        for name in figure_names(c.scenario.get("kind"), str(c.scenario.get("name", "")),
+                                 c.scenario.get("inertias") or ()):
+            owned.setdefault(folder / name, f"the figure {name} this check writes into --out {out} (after the "
+                                            f"reports, replacing them)")
+    for option, path in reports.items():
+        if own_stream(path) is None and Path(os.path.realpath(path)) in owned:
+            raise OutputPathError(f"{option} {path}: is {owned[Path(os.path.realpath(path))]}; give the report a "
+                                  f"file of its own")
 
 
 def run_check_holding_out(args: argparse.Namespace) -> int:
@@ -145,7 +166,7 @@ def run_check(args: argparse.Namespace) -> int:
     try:
         skipped: list[str] = []
         checked = load_checks(args.paths, args.pattern, skipped)
-        _check_outputs(args, _inputs(args, checked))
+        _check_outputs(args, _inputs(args, checked), checked)
     except (ScenarioError, FileNotFoundError, OutputPathError) as error:
         return _fail(str(error), EXIT_BAD_INPUT)
     cores = _usable_cores()

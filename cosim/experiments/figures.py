@@ -152,21 +152,36 @@ def bode(result: dict, path: Path) -> Path:
     return save_figure(fig, path)
 
 
+def figure_names(kind: str, name: str, inertias=()) -> list[str]:
+    """The file names figures_for gives the figures of a scenario of this kind and name (a step scenario with two
+    distinct `inertias` draws the invariance figure), known before it runs; [] for a kind without figures."""
+    if kind == "hysteresis":
+        return ["fig1_hysteresis_loops.png", "fig2_phases.png"]
+    if kind == "step" and len({float(i) for i in inertias}) == 2:
+        return [f"fig6_{_slug(name)}_inertia_invariance.png"]
+    if kind == "step":
+        return [f"fig5_{_slug(name)}_steps.png"]
+    if kind == "frequency":
+        return [f"fig7_{_slug(name)}_impedance.png"]
+    return []  # stability: its margins are in report.md; the design maps draw the regions (names from results)
+
+
 def figures_for(result: dict, out: Path) -> list[Path]:
     """Every figure a scenario result has, written into `out`."""
     out.mkdir(parents=True, exist_ok=True)
     kind, name = result["kind"], result["scenario"]
-    if kind == "hysteresis":
-        return [hysteresis_loops(result, out / "fig1_hysteresis_loops.png"), phases(result, out / "fig2_phases.png")]
-    if kind == "step" and len({t["inertia"] for t in result["traces"]}) == 2:
-        return [inertia_invariance(result, out / f"fig6_{_slug(name)}_inertia_invariance.png")]
-    if kind == "step":
-        return [step_grid(result, out / f"fig5_{_slug(name)}_steps.png")]
-    if kind == "frequency":
-        return [bode(result, out / f"fig7_{_slug(name)}_impedance.png")]
     if kind == "sweep":
         return [design_map(m, out / f"map_{_slug(m['scenario'])}.png") for m in result["maps"] if m["figure"]]
-    return []  # stability: its margins are in report.md; the design maps draw the regions
+    names = figure_names(kind, name, [t["inertia"] for t in result.get("traces", [])])
+    if kind == "hysteresis":
+        return [hysteresis_loops(result, out / names[0]), phases(result, out / names[1])]
+    if kind == "step" and names[0].startswith("fig6_"):
+        return [inertia_invariance(result, out / names[0])]
+    if kind == "step":
+        return [step_grid(result, out / names[0])]
+    if kind == "frequency":
+        return [bode(result, out / names[0])]
+    return []
 
 
 def _slug(name: str) -> str:
