@@ -133,14 +133,17 @@ def _constant_nodes(root) -> set[int]:
 
 
 def _evaluate_constants(node, text: str, constant: set[int]) -> None:
-    """Evaluate each largest subexpression made of numbers only, once, so that 1/0 or 10 ** 10 ** 10 is refused
-    here instead of failing every run; a NaN (log(-1)) is a legitimate answer and stays."""
+    """Evaluate each largest subexpression made of numbers only, once, so that 1/0, 10 ** 10 ** 10, log(-1) or
+    exp(exp(exp(100))) (NaN or infinite: every run's value would be, or be made of, a non-number) is refused here
+    instead of failing every run."""
     if id(node) in constant:
         try:
             with np.errstate(all="ignore"):
                 value = _eval(node, None)
             if isinstance(value, complex):  # Python's (-8.0) ** 0.5
                 raise ValueError("the result is not a real number")
+            if not np.isfinite(value):
+                raise ValueError(f"it is {float(value)}, not a finite number")
         except (ZeroDivisionError, OverflowError, ValueError) as error:
             reason = error.args[-1] if error.args else type(error).__name__
             part = ast.unparse(node)

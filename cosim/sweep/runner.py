@@ -57,7 +57,8 @@ def run_values(plan: SweepPlan, values: dict) -> tuple[dict, float, float]:
 
 
 def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
-    """One run's metrics and status: {metric: float, 'status': 'ok' | 'failed', 'error': text}."""
+    """One run's metrics and status: {metric: float, 'status': 'ok' | 'failed', 'error': text}; an expression whose
+    value is NaN or infinite fails the run (its value NaN, the error naming it; the other metrics kept)."""
     starts, target, step_time = run_values(plan, values)
     component, _, variable = plan.step_input.partition(".")
     signals = dict(plan.system.signals)
@@ -69,18 +70,23 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
                        for c in plan.system.components)
     system = replace(plan.system, components=components, signals=signals)
     names = list(plan.metrics) + list(plan.expressions)
-    kept = {}
+    kept, nonfinite = {}, []
 
     def keep(record, error) -> None:  # the row exists before the instances end (their end may crash or hang)
         if error is None:
             row = compute_metrics(record, plan.metrics, plan.observe, target, step_time, plan.settle)
             for name, text in plan.expressions.items():
                 row[name] = evaluate(parse_expression(text), record)
+                if not math.isfinite(row[name]):  # stored as a failed run's metric: NaN, the error says which
+                    nonfinite.append(f"expression {name} = {row[name]} ({text}), not a finite number")
+                    row[name] = math.nan
             kept.update(row)
 
     try:
         simulate(system, SimulationConfig(stop_time=plan.stop_time, step=plan.step, algorithm=plan.algorithm,
                                           progress=False), keep=keep)
+        if nonfinite:
+            return {**kept, "status": "failed", "error": " ".join("; ".join(nonfinite).split())}
         return {**kept, "status": "ok", "error": ""}
     except Exception as error:  # noqa: BLE001 - a failing run is a row, the sweep goes on
         if "KeyboardInterrupt" in str(error):  # Ctrl-C landed in a pythonfmu FMU: not the run's failure

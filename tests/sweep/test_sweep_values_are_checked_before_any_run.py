@@ -148,6 +148,9 @@ def test_the_bundled_maps_pass_the_value_checks(tmp_path, loop):
     ("max(plant.q) * 10 ** 10 ** 10", "10 ** 10 ** 10 cannot be computed"),
     ("max(plant.q) + (-8) ** 0.5", "not a real number"),
     ("max(plant.q) + max", "max is a function"),
+    ("exp(exp(exp(1e2)))", "it is inf, not a finite number"),      # overflow by numpy: inf, not an error
+    ("max(plant.q) + log(-1)", "log(-1) cannot be computed: it is nan"),
+    ("max(plant.q) * -exp(1e3)", "-exp(1000.0) cannot be computed: it is -inf"),
 ])
 def test_an_expression_that_cannot_give_a_number_is_refused_when_parsed(text, message):
     with pytest.raises(ExpressionError) as caught:
@@ -168,7 +171,7 @@ def test_nan_answers_come_without_numpy_warnings():
     record["plant.q"] = [1e200, -1.0, 0.0]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert np.isnan(evaluate(parse_expression("log(-1)"), record))
+        assert np.isnan(evaluate(parse_expression("log(min(plant.q))"), record))
         assert np.isnan(evaluate(parse_expression("max(log(plant.q))"), record))  # log(-1) in a series
         assert evaluate(parse_expression("max(plant.q * plant.q)"), record) == np.inf  # overflow
         assert evaluate(parse_expression("integral(1)"), record) == 2.0
