@@ -164,16 +164,26 @@ class FrequencyController(StartValues):
     beta: Number
 
 
+# a prescribed sine's physical range (hysteresis loops, the frequency scenario's position input): omega [rad/s] from
+# 1e-3 (a period of 1.7 h) to 1e6 (6.3 us, beyond any joint actuator), amplitude [rad] up to 1e3 (160 turns);
+# outside them the run's times or torques leave what a joint controller is tested on (omega 1e-300: a period of
+# 6e300 s; amplitude 1e300: torques beyond float range)
+SINE_OMEGA = (1e-3, 1e6)
+SINE_AMPLITUDE = 1e3
+Omega = Annotated[Number, Field(ge=SINE_OMEGA[0], le=SINE_OMEGA[1])]
+Amplitude = Annotated[Number, Field(gt=0, le=SINE_AMPLITUDE)]
+
+
 class Omegas(Schema):
-    start: Positive = Field(alias="from")
-    end: Positive = Field(alias="to")
+    start: Omega = Field(alias="from")
+    end: Omega = Field(alias="to")
     count: Annotated[Integer, Field(ge=1, le=MAX_COUNT)]
 
 
 class PositionInput(Schema):
     """Sine inputs of amplitude [rad] at `count` log-spaced frequencies [rad/s]."""
 
-    amplitude: Positive
+    amplitude: Amplitude
     omegas: Omegas
     samples_per_period: Annotated[Integer, Field(ge=8)]
     periods: Annotated[Integer, Field(ge=1)]
@@ -236,8 +246,8 @@ class Setting(StartValues):
 
 class HysteresisScenario(_Scenario):
     kind: Literal["hysteresis"]
-    amplitude: Positive
-    omega: Positive
+    amplitude: Amplitude
+    omega: Omega
     samples_per_period: Annotated[Integer, Field(ge=8, le=MAX_STEPS)]
     settings: entries(Setting)
 
