@@ -36,15 +36,24 @@ METRIC_RANGE = {
     "overshoot_pct": (-100.0, 1e4),
 }
 TIMES = ("peak_time_s", "settling_time_s")   # instants of a run: within [0, stop_time]
+SEARCHED = {"lowest_bandwidth_hz": "bandwidth_hz", "largest_delay_s": "delay_s"}   # bisected within [low, high]
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def metric_range(metric: str | None, scenario: dict) -> tuple:
     """The values `metric` can take in any run of this scenario: METRIC_RANGE, with the times of a run cut at its
-    stop time [s]; (-inf, inf) for metrics not listed."""
+    stop time [s] and a stability boundary cut to its search bracket [low, high]; (-inf, inf) for metrics not
+    listed."""
     low, high = METRIC_RANGE.get(metric, (-INF, INF))
-    stop = (scenario.get("simulation") or {}).get("stop_time") if isinstance(scenario, dict) else None
-    if metric in TIMES and isinstance(stop, (int, float)) and not isinstance(stop, bool):
+    stop = (scenario.get("simulation") or {}).get("stop_time")
+    if metric in TIMES and _number(stop):
         high = min(high, float(stop))
+    search = scenario.get(SEARCHED.get(metric, ""))
+    if isinstance(search, dict) and _number(search.get("low")) and _number(search.get("high")):
+        low, high = max(low, float(search["low"])), min(high, float(search["high"]))
     return low, high
 FREQUENCY_RUNS = ("position_input", "position_input_ideal", "torque_input", "torque_input_hardware")
 # kinds whose runs can be exported as SSP and run in ecos and libcosim

@@ -237,3 +237,19 @@ def test_a_reference_or_prediction_without_a_finite_value_fails(bad):
                   {"metric": "dissipated_energy_J", "where": {"setting": "b"}, "near": "predicted", "rtol": 0.5}):
         es = read_expectations({**HYSTERESIS, "expect": [entry]}, "s.yaml")
         assert [v.status for v in evaluate(es, data, ("master",))] == ["FAIL"], entry
+
+
+STABILITY = {"name": "T", "kind": "stability", "controllers": {"PHD": {}, "PD": {}},
+             "bandwidth_hz": {"low": 1.0, "high": 60.0, "iterations": 8},
+             "delay_s": {"low": 0.0, "high": 0.06, "iterations": 8}}
+
+
+@pytest.mark.parametrize("metric,low,high", [("lowest_bandwidth_hz", 1.0, 60.0), ("largest_delay_s", 0.0, 0.06)])
+def test_a_stability_boundary_is_bounded_by_its_search_bracket(metric, low, high):
+    """Bisection returns a value of [low, high] (or none): a bound holding the whole bracket cannot fail."""
+    refused(STABILITY, {"metric": metric, "min": low, "max": high}, "max", "cannot fail")
+    refused(STABILITY, {"metric": metric, "max": high}, "max", "cannot fail")
+    refused(STABILITY, {"metric": metric, "min": high * 1.01}, "min", "no value can pass")
+    refused(STABILITY, {"metric": metric, "spread": {"max": high - low}}, "spread.max", "cannot fail")
+    assert read(STABILITY, {"metric": metric, "max": high * 0.9})
+    assert read(STABILITY, {"metric": metric, "spread": {"max": (high - low) * 0.5}})
