@@ -168,8 +168,9 @@ class _Reader:
         self.run_names = [r.name for r in self.runs]
         twice = sorted({n for n in self.run_names if self.run_names.count(n) > 1})
         if twice:   # two runs with one name are one run made twice: a spread over them is always 0
-            self.fail(_listing_key(scenario), f"makes the run {twice[0]!r} twice; each run must differ "
-                                               f"(as reports show them: inertias to 6 digits, distinct names)")
+            how = " (a step run is named case/controller/inertia, the inertia to 6 digits)" \
+                if self.kind == "step" else ""
+            self.fail(_listing_key(scenario), f"makes the run {twice[0]!r} twice{how}; give each run its own name")
 
     def fail(self, key: str, message: str):
         raise ExpectationError(f"{self.source}: {key}: {message}")

@@ -253,3 +253,10 @@ def test_a_stability_boundary_is_bounded_by_its_search_bracket(metric, low, high
     refused(STABILITY, {"metric": metric, "spread": {"max": high - low}}, "spread.max", "cannot fail")
     assert read(STABILITY, {"metric": metric, "max": high * 0.9})
     assert read(STABILITY, {"metric": metric, "spread": {"max": (high - low) * 0.5}})
+
+
+def test_two_hysteresis_settings_of_one_name_are_refused():
+    twice = {**HYSTERESIS, "settings": [HYSTERESIS["settings"][0]] * 2}
+    with pytest.raises(ExpectationError, match=r"^dir with space/s.yaml: settings: makes the run 'a' twice"):
+        read(twice, {"metric": "dissipated_energy_J", "spread": {"max": 1.0}})
+    assert read(HYSTERESIS, {"metric": "dissipated_energy_J", "spread": {"max": 1.0}})
