@@ -56,9 +56,30 @@ def run_values(plan: SweepPlan, values: dict) -> tuple[dict, float, float]:
     return starts, target, step_time
 
 
+# metrics that exist for every run: NaN in them is not "does not exist" (as for a settling time) but a non-number
+ALWAYS_DEFINED = ("stable", "max_abs_torque", "energy_J", "final_error")
+
+
+def not_finite(row: dict, metrics, expressions: dict) -> list[str]:
+    """What in a run's row is not a number: an expression that is NaN or infinite, a metric that is infinite or
+    NaN where it always exists (ALWAYS_DEFINED; a step metric's NaN says it does not exist, e.g. no settling).
+    Each such value becomes NaN in `row`, as a failed run's metrics are; the list says which, in order."""
+    found = []
+    for name in metrics:
+        if math.isinf(row[name]) or (math.isnan(row[name]) and name in ALWAYS_DEFINED):
+            found.append(f"metric {name} = {row[name]}, not a finite number (the run diverged?)")
+            row[name] = math.nan
+    for name, text in expressions.items():
+        if not math.isfinite(row[name]):
+            found.append(f"expression {name} = {row[name]} ({text}), not a finite number")
+            row[name] = math.nan
+    return found
+
+
 def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
     """One run's metrics and status: {metric: float, 'status': 'ok' | 'failed', 'error': text}; an expression whose
-    value is NaN or infinite fails the run (its value NaN, the error naming it; the other metrics kept)."""
+    value is NaN or infinite, or a metric that is infinite (or NaN where it always exists: ALWAYS_DEFINED), fails
+    the run (that value NaN, the error naming it; the other metrics kept)."""
     starts, target, step_time = run_values(plan, values)
     component, _, variable = plan.step_input.partition(".")
     signals = dict(plan.system.signals)
@@ -77,9 +98,7 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
             row = compute_metrics(record, plan.metrics, plan.observe, target, step_time, plan.settle)
             for name, text in plan.expressions.items():
                 row[name] = evaluate(parse_expression(text), record)
-                if not math.isfinite(row[name]):  # stored as a failed run's metric: NaN, the error says which
-                    nonfinite.append(f"expression {name} = {row[name]} ({text}), not a finite number")
-                    row[name] = math.nan
+            nonfinite.extend(not_finite(row, plan.metrics, plan.expressions))
             kept.update(row)
 
     try:

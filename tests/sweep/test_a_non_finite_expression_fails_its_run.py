@@ -48,3 +48,20 @@ def test_a_non_finite_expression_fails_its_run_and_a_finite_one_does_not(tmp_pat
     good = sweep(tmp_path / "good", loop, {"x": "sqrt(10 - min(plant.q))"})
     assert good["status"].tolist() == ["ok", "ok"] and all(np.isfinite(good["x"]) & (good["x"] >= math.sqrt(10)))
     assert np.array_equal(bad["final_error"], good["final_error"]) and all(np.isfinite(good["final_error"]))
+
+
+def test_which_values_of_a_row_are_not_numbers():
+    """An infinite metric (a diverged run's energy) fails the row; a step metric's NaN says it does not exist
+    (no settling) and is kept; NaN in a metric every run has (energy, torque, final error, stable) is not."""
+    from cosim.sweep.runner import not_finite
+
+    row = {"settling_time_s": math.nan, "overshoot_pct": 12.5, "energy_J": math.inf, "final_error": math.nan,
+           "max_abs_torque": 3.0, "x": -math.inf}
+    found = not_finite(row, ["settling_time_s", "overshoot_pct", "energy_J", "final_error", "max_abs_torque"],
+                       {"x": "1 / (final(plant.q) * 0)"})
+    assert found == ["metric energy_J = inf, not a finite number (the run diverged?)",
+                     "metric final_error = nan, not a finite number (the run diverged?)",
+                     "expression x = -inf (1 / (final(plant.q) * 0)), not a finite number"]
+    assert math.isnan(row["energy_J"]) and math.isnan(row["x"]) and row["overshoot_pct"] == 12.5
+    finite = {"settling_time_s": math.nan, "energy_J": 4.0}
+    assert not_finite(finite, ["settling_time_s", "energy_J"], {}) == [] and finite["energy_J"] == 4.0
