@@ -165,6 +165,9 @@ def problem(rule: str, metric: str | None, params: dict, key: str, selected: lis
             found = _wider(params.get("max"), domain, keys["max"], "the spread of its values", metric)
             if found:
                 return found
+            if _is_number(params.get("min")) and params["min"] > _width(domain):
+                return (keys["min"], params["min"], f"is above the width {_g(_width(domain))} of {metric}'s range "
+                                                    f"{_range_text(domain)}: no spread can reach it, no value can pass")
         if rule == "spread" and len(selected) < 2:
             return (f"{key}.spread", {b: params[b] for b in ("min", "max") if b in params},
                     f"selects {len(selected)} run; a spread needs two or more (of one run it is always 0)")

@@ -251,6 +251,8 @@ def test_a_stability_boundary_is_bounded_by_its_search_bracket(metric, low, high
     refused(STABILITY, {"metric": metric, "max": high}, "max", "cannot fail")
     refused(STABILITY, {"metric": metric, "min": high * 1.01}, "min", "no value can pass")
     refused(STABILITY, {"metric": metric, "spread": {"max": high - low}}, "spread.max", "cannot fail")
+    refused(STABILITY, {"metric": metric, "spread": {"min": (high - low) * 1.01}}, "spread.min", "no value can pass")
+    assert read(STABILITY, {"metric": metric, "spread": {"min": (high - low) * 0.99}})
     assert read(STABILITY, {"metric": metric, "max": high * 0.9})
     assert read(STABILITY, {"metric": metric, "spread": {"max": (high - low) * 0.5}})
 
