@@ -56,8 +56,30 @@ def run_values(plan: SweepPlan, values: dict) -> tuple[dict, float, float]:
     return starts, target, step_time
 
 
+# metrics that exist for every run: NaN in them is not "does not exist" (as for a settling time) but a non-number
+ALWAYS_DEFINED = ("stable", "max_abs_torque", "energy_J", "final_error")
+
+
+def not_finite(row: dict, metrics, expressions: dict) -> list[str]:
+    """What in a run's row is not a number: an expression that is NaN or infinite, a metric that is infinite or
+    NaN where it always exists (ALWAYS_DEFINED; a step metric's NaN says it does not exist, e.g. no settling).
+    Each such value becomes NaN in `row`, as a failed run's metrics are; the list says which, in order."""
+    found = []
+    for name in metrics:
+        if math.isinf(row[name]) or (math.isnan(row[name]) and name in ALWAYS_DEFINED):
+            found.append(f"metric {name} = {row[name]}, not a finite number (the run diverged?)")
+            row[name] = math.nan
+    for name, text in expressions.items():
+        if not math.isfinite(row[name]):
+            found.append(f"expression {name} = {row[name]} ({text}), not a finite number")
+            row[name] = math.nan
+    return found
+
+
 def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
-    """One run's metrics and status: {metric: float, 'status': 'ok' | 'failed', 'error': text}."""
+    """One run's metrics and status: {metric: float, 'status': 'ok' | 'failed', 'error': text}; an expression whose
+    value is NaN or infinite, or a metric that is infinite (or NaN where it always exists: ALWAYS_DEFINED), fails
+    the run (that value NaN, the error naming it; the other metrics kept)."""
     starts, target, step_time = run_values(plan, values)
     component, _, variable = plan.step_input.partition(".")
     signals = dict(plan.system.signals)
@@ -69,18 +91,21 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
                        for c in plan.system.components)
     system = replace(plan.system, components=components, signals=signals)
     names = list(plan.metrics) + list(plan.expressions)
-    kept = {}
+    kept, nonfinite = {}, []
 
     def keep(record, error) -> None:  # the row exists before the instances end (their end may crash or hang)
         if error is None:
             row = compute_metrics(record, plan.metrics, plan.observe, target, step_time, plan.settle)
             for name, text in plan.expressions.items():
                 row[name] = evaluate(parse_expression(text), record)
+            nonfinite.extend(not_finite(row, plan.metrics, plan.expressions))
             kept.update(row)
 
     try:
         simulate(system, SimulationConfig(stop_time=plan.stop_time, step=plan.step, algorithm=plan.algorithm,
                                           progress=False), keep=keep)
+        if nonfinite:
+            return {**kept, "status": "failed", "error": " ".join("; ".join(nonfinite).split())}
         return {**kept, "status": "ok", "error": ""}
     except Exception as error:  # noqa: BLE001 - a failing run is a row, the sweep goes on
         if "KeyboardInterrupt" in str(error):  # Ctrl-C landed in a pythonfmu FMU: not the run's failure
