@@ -133,13 +133,15 @@ class Coupling:
         self.step_order = [c for group in component_groups(n, wires, stepping) for c in group]
         position = {c: p for p, c in enumerate(self.step_order)}
         loops = variable_cycles(wires, stepping)
-        on_loop = [set(loop) for loop in loops]
+        loop_of = {variable: k for k, loop in enumerate(loops) for variable in loop}  # loops are disjoint (SCCs)
         self.broken = [w for w in wires if position[w.source] >= position[w.target]
-                       and any((w.source, w.output) in s and (w.target, w.input) in s for s in on_loop)]
+                       and loop_of.get((w.source, w.output), -1) == loop_of.get((w.target, w.input), -2)]
         self.settle = settle_pulls(self.step_order, wires, stepping, set(self.broken))
-        for loop in loops:
+        cuts: list[list[str]] = [[] for _ in loops]  # per loop, its broken connections (wire order)
+        for w in self.broken:
+            cuts[loop_of[(w.source, w.output)]].append(w.label)
+        for loop, cut in zip(loops, cuts):
             names = ", ".join(f"{slaves[c].name}.{v}" for c, v in loop)
-            cut = [w.label for w in self.broken if (w.source, w.output) in loop]
             how = (f"Gauss-Seidel breaks it at {', '.join(cut)} (that input takes the value of the previous "
                    "communication point)" if self.algorithm == "gauss-seidel" else
                    f"{self.algorithm} does not solve it (every input takes the value of the previous communication "

@@ -30,13 +30,19 @@ def feedthrough(md, initialization: bool) -> dict[str, set[str]]:
     if initialization and md.initialUnknowns:  # an output not among the initial unknowns is exact: no dependency
         listed = {u.variable.name: u.dependencies for u in md.initialUnknowns}
         declared = {name: listed.get(name, []) for name in outputs}
-    return {name: set(inputs) if declared.get(name) is None else {d.name for d in declared[name] if d.name in inputs}
+    every = frozenset(inputs)  # one set shared by the outputs that declare nothing: memory linear, not outputs x inputs
+    return {name: every if declared.get(name) is None else {d.name for d in declared[name] if d.name in inputs}
             for name in outputs}
 
 
 def direct_inputs(feed: dict[str, set[str]]) -> set[str]:
-    """Inputs that some output depends on directly."""
-    return set().union(*feed.values()) if feed else set()
+    """Inputs that some output depends on directly (a set shared by several outputs is counted once)."""
+    return set().union(*distinct_sets(feed).values()) if feed else set()
+
+
+def distinct_sets(feed: dict[str, set[str]]) -> dict[int, set[str]]:
+    """The input sets of `feed` by identity, each once (feedthrough shares one for the outputs that declare nothing)."""
+    return {id(ins): ins for ins in feed.values()}
 
 
 def strongly_connected(nodes: list, edges: dict) -> list[list]:
@@ -88,20 +94,40 @@ def variable_cycles(wires: list[Wire], feeds: list[dict[str, set[str]]]) -> list
     for w in wires:
         edges.setdefault((w.source, w.output), []).append((w.target, w.input))
     for c, feed in enumerate(feeds):
+        sharing: dict[int, list[str]] = {}
         for out, ins in feed.items():
+            sharing.setdefault(id(ins), []).append(out)
+        for out, ins in feed.items():
+            if len(sharing[id(ins)]) > 1 and len(ins) > 1:  # many outputs on one input set: edges through a hub
+                continue
             for i in ins:
                 edges.setdefault((c, i), []).append((c, out))
+        for key, ins in distinct_sets(feed).items():  # inputs -> hub -> outputs: |ins| + |outs| edges, not the product
+            outs = sharing[key]
+            if len(outs) > 1 and len(ins) > 1:
+                hub = (c, Hub(key))
+                for i in ins:
+                    edges.setdefault((c, i), []).append(hub)
+                edges[hub] = [(c, out) for out in outs]
     nodes = sorted(set(edges) | {n for targets in edges.values() for n in targets}, key=str)
-    return [sorted(scc, key=str) for scc in strongly_connected(nodes, edges)
-            if len(scc) > 1 or scc[0] in edges.get(scc[0], ())]
+    sccs = [[n for n in scc if not isinstance(n[1], Hub)] for scc in strongly_connected(nodes, edges)]
+    return [sorted(scc, key=str) for scc in sccs if len(scc) > 1 or (scc and scc[0] in edges.get(scc[0], ()))]
+
+
+@dataclass(frozen=True)
+class Hub:
+    """A node standing for one input set that several outputs share (never in a result: it only carries edges)."""
+
+    key: int
 
 
 def component_groups(n: int, wires: list[Wire], feeds: list[dict[str, set[str]]]) -> list[list[int]]:
     """Components in strongly connected groups, the groups in dependency order (a component comes after the
     sources of the inputs its outputs depend on), declaration order within a group and between independent ones."""
     needs: dict[int, set[int]] = {c: set() for c in range(n)}
+    direct = [direct_inputs(feed) for feed in feeds]  # once per component: linear in wires + dependencies
     for w in wires:
-        if w.input in direct_inputs(feeds[w.target]):
+        if w.input in direct[w.target]:
             needs[w.target].add(w.source)
     edges = {c: sorted(needs[c]) for c in range(n)}  # c -> the components it must come after
     groups = [sorted(g) for g in strongly_connected(list(range(n)), edges)]  # sources before their targets
@@ -127,17 +153,21 @@ def settle_pulls(order: list[int], wires: list[Wire], feeds: list[dict[str, set[
     into: dict[int, list[Wire]] = {}
     for w in wires:
         into.setdefault(w.target, []).append(w)
+    direct = {c: direct_inputs(feeds[c]) for c in into}  # once per component, not once per pull
     stepped: set[int] = set()
     final_out: dict[tuple, bool] = {}
     final_in: dict[Wire, bool] = {}
 
     def pull(c: int) -> None:
-        direct = direct_inputs(feeds[c])
-        for w in into.get(c, ()):
-            final_in[w] = (w.input not in direct or w in lagging
+        wired = into.get(c, ())
+        for w in wired:
+            final_in[w] = (w.input not in direct[c] or w in lagging
                            or (w.source in stepped and final_out.get((w.source, w.output), True)))
+        # an output is final unless it depends on a wired input that is not: one set per pull, then each output
+        # meets it in min(its inputs, stale inputs) lookups (linear, not outputs x wires)
+        stale_inputs = {w.input for w in wired if not final_in[w]}
         for out, ins in feeds[c].items():  # outputs follow the inputs they depend on, before and after the step
-            final_out[(c, out)] = all(final_in[w] for w in into.get(c, ()) if w.input in ins)
+            final_out[(c, out)] = stale_inputs.isdisjoint(ins)
 
     for c in order:
         pull(c)
