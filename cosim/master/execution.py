@@ -24,6 +24,7 @@ from cosim.master.fmi import instantiate
 from cosim.master.fmu_interface import FmuInstance, StepWatch
 from cosim.master.instance_end import end_instances, end_reusable_deferred, end_seconds
 from cosim.master.system import System
+from cosim.master.table_bound import bounded_table
 from cosim.master.time_grid import TimeGrid, bounded_steps
 
 
@@ -161,7 +162,7 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
     with run_flag(config.timeout, watch.describe) as stop:
         try:
             coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse, watch,
-                                                   algorithm)
+                                                   algorithm, config.record_every, config.step)
             recorder = Recorder(coupling, names, config.record_every)
             recorder.sample(config.start_time)
             retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
@@ -256,7 +257,7 @@ def _rows_so_far(recorder) -> np.ndarray:
 
 
 def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstance], reuse: bool = True,
-                watch: StepWatch | None = None, algorithm=None):
+                watch: StepWatch | None = None, algorithm=None, record_every: int | None = None, step: float = 0.0):
     """Instantiate every component into `slaves` (so the caller frees them whatever happens), each reporting its
     steps to `watch`, check the system against the FMUs, and initialize: start values and signals at t0, then the
     algorithm propagates the initial values and lets each instance leave initialization (cosim.master.initialization;
@@ -266,6 +267,8 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstanc
         if watch is not None:
             slaves[-1].watch = watch
     names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
+    if record_every is not None:  # before the coupling is planned and any instance initializes
+        bounded_table(n_steps, record_every, len(names), step)
     coupling = Coupling(system, slaves, names, getattr(algorithm, "name", "gauss-seidel"))
     for component in system.components:
         if n_steps % component.step_multiple:

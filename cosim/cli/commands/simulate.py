@@ -154,6 +154,7 @@ def prepare_system(system, experiment, args: argparse.Namespace, signals_source=
     from cosim.formats.metadata import run_metadata
     from cosim.cli.run_options import expand_record, input_table_signals, qualified_sets
     from cosim.master.time_grid import TooManySteps, whole_multiple
+    from cosim.master.table_bound import bounded_table
     from cosim.formats.units import discrete_names, units_of
 
     from cosim.master.dry_run import dry_initialize
@@ -194,10 +195,11 @@ def prepare_system(system, experiment, args: argparse.Namespace, signals_source=
     if n % every:
         raise ValueError(f"--output-interval {interval!r} s does not divide the run of {n} steps of {step!r} s")
     system = check_system(system, signals_source)  # start values, signals and recorded names against the FMUs
+    names = list(record) or _default_record(system)
+    bounded_table(n, every, len(names), step, args.system)  # the table fits in memory, before any FMU runs
     dry_initialize(system, config.start_time)       # and the FMUs' own checks of their start values
     metadata = run_metadata(system, config)
     fmus = {c.name: c.fmu for c in system.components}
-    names = list(record) or _default_record(system)
     metadata["units"] = units_of(fmus, ["time", *names])
     metadata["discrete"] = discrete_names(fmus, names)
     return system, config, metadata
