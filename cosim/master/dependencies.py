@@ -7,6 +7,7 @@ variables is an algebraic loop; a cycle between components whose variables do no
 """
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass
 
 
@@ -132,15 +133,24 @@ def component_groups(n: int, wires: list[Wire], feeds: list[dict[str, set[str]]]
     edges = {c: sorted(needs[c]) for c in range(n)}  # c -> the components it must come after
     groups = [sorted(g) for g in strongly_connected(list(range(n)), edges)]  # sources before their targets
     group_of = {c: gi for gi, g in enumerate(groups) for c in g}
-    # Kahn over the condensation, the lowest component index first, so independent groups keep declaration order.
+    # Kahn over the condensation, the lowest component index first, so independent groups keep declaration order;
+    # a heap of the ready groups and a count of each group's unfinished predecessors (linear, not groups^2)
     after = {gi: {group_of[s] for c in g for s in needs[c]} - {gi} for gi, g in enumerate(groups)}
-    done: set[int] = set()
+    waiting = {gi: len(before) for gi, before in after.items()}
+    followers: dict[int, list[int]] = {}
+    for gi, before in after.items():
+        for b in before:
+            followers.setdefault(b, []).append(gi)
+    ready = [(groups[gi][0], gi) for gi in range(len(groups)) if not waiting[gi]]
+    heapq.heapify(ready)
     ordered = []
-    while len(ordered) < len(groups):
-        ready = [gi for gi in range(len(groups)) if gi not in done and after[gi] <= done]
-        gi = min(ready, key=lambda k: groups[k][0])
-        done.add(gi)
+    while ready:
+        _, gi = heapq.heappop(ready)
         ordered.append(groups[gi])
+        for f in followers.get(gi, ()):
+            waiting[f] -= 1
+            if not waiting[f]:
+                heapq.heappush(ready, (groups[f][0], f))
     return ordered
 
 

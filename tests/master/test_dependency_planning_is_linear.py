@@ -76,6 +76,30 @@ def test_planning_is_not_quadratic_in_the_connections():
         assert large < 20 * max(small, 1e-3), (kind, ring, small, large)
 
 
+def chain_of_components(n: int) -> list[list[int]]:
+    """n components, each y on its u, wired c_{k+1}.y -> c_k.u (declared backwards): the order is n-1, ..., 0."""
+    links = [Wire(k + 1, "y", k, "u", f"c{k + 1}.y -> c{k}.u") for k in range(n - 1)]
+    return component_groups(n, links, [{"y": {"u"}}] * n)
+
+
+def test_ordering_many_components_is_not_quadratic():
+    def seconds(n: int, repeat: int) -> float:
+        best = float("inf")
+        for _ in range(repeat):
+            gc.disable()
+            try:
+                start = time.process_time()
+                chain_of_components(n)
+                best = min(best, time.process_time() - start)
+            finally:
+                gc.enable()
+        return best
+
+    assert chain_of_components(5) == [[4], [3], [2], [1], [0]]
+    small, large = seconds(2000, 5), seconds(20000, 2)
+    assert large < 20 * max(small, 1e-3), (small, large)
+
+
 def test_the_orders_follow_the_closed_forms():
     """One way without feedthrough: a then b, no loop. Diagonal ring: n loops {a.u_i, a.y_i, b.u_i, b.y_i}, each
     broken at b.y_i -> a.u_i. Undeclared ring: one loop of all 4n variables, broken at every b.y_i -> a.u_i."""
