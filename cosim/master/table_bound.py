@@ -47,14 +47,16 @@ def table_bytes(steps: int, every: int, columns: int) -> int:
     return (steps // every + 1) * (columns + 1) * 8
 
 
-def bounded_table(steps: int, every: int, columns: int, step: float, what: str = "") -> int:
+def bounded_table(steps: int, every: int, columns: int, step: float, what: str = "",
+                  remedy: str = "record fewer variables or rows: record_every, --output-interval") -> int:
     """table_bytes(...), refused with TableTooLarge above max_table_bytes() (what: who asks, put in front of the
-    message). The single place the table bound lives: every run (command line, API, sweeps) checks here."""
+    message; remedy: what the asker can change). The single place the table bound lives: every run (command line,
+    API, sweeps) checks here."""
     need, bound = table_bytes(steps, every, columns), max_table_bytes()
     if need > bound:
         interval = f"every {every} steps ({every * step!r} s)" if every > 1 else "every step"
         raise TableTooLarge(f"{what + ': ' if what else ''}{steps} macro steps recorded {interval} is "
                             f"{steps // every + 1} rows x {columns + 1} columns (time and {columns} variables) x 8 "
-                            f"bytes = {need / 1e6:.6g} MB; at most {bound / 1e6:.6g} MB per run (record fewer "
-                            f"variables or rows: record_every, --output-interval; or set {VARIABLE})")
+                            f"bytes = {need / 1e6:.6g} MB; at most {bound / 1e6:.6g} MB per run ({remedy}; or "
+                            f"set {VARIABLE})")
     return need

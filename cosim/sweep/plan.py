@@ -10,6 +10,7 @@ from pathlib import Path
 from cosim.fmus.choose import loop_fmus
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.system import System
+from cosim.master.table_bound import bounded_table
 from cosim.sweep.expressions import parse_expression, variables
 from cosim.sweep.metrics import recorded_for
 from cosim.sweep.parameters import parameter_columns
@@ -125,6 +126,7 @@ def _make_plan(spec: dict, fmu_dir: Path, fmus: dict | None, reuse: bool) -> tup
     check_values(spec, replace(system, components=tuple(replace(c, start_values={**c.start_values,
                                                                                  **fixed.get(c.name, {})})
                                                         for c in system.components)), step_input)
+    _check_table(spec, system, record)
     plan = SweepPlan(name=spec["name"], system=replace(system, components=components, record=tuple(sorted(record))),
                      stop_time=float(sim["stop_time"]), step=float(sim["step"]),
                      algorithm=sim.get("algorithm", "gauss-seidel"), step_input=step_input,
@@ -176,3 +178,15 @@ def _check_figure_axes(spec: dict) -> None:
     if figure["x"]["parameter"] == figure["y"]["parameter"]:
         raise ValueError(f"{spec['source']}: figure.y.parameter: must differ from figure.x.parameter, found "
                          f"{figure['y']['parameter']!r} for both")
+
+
+def _check_table(spec: dict, system: System, record) -> None:
+    """Each run's recorded table (its metrics' and expressions' variables, or every output when none) within the
+    master's bound (cosim.master.table_bound), refused before any run; one line naming the file."""
+    from cosim.master.coupling import default_record
+    from cosim.master.start_values import fmu_variables
+
+    columns = len(record) or sum(len(default_record(c.name, fmu_variables(c.fmu).values())) for c in system.components)
+    sim = spec["simulation"]
+    bounded_table(round(sim["stop_time"] / sim["step"]), 1, columns, sim["step"], f"{spec['source']}: each run",
+                  "a sweep records every step of its runs: shorten them, lengthen the step or record fewer variables")

@@ -204,3 +204,16 @@ def test_a_refused_ssp_sweep_creates_nothing_in_its_output_folder(tmp_path, stat
     assert run.returncode == 0 and run.stderr == "", run.stderr
     assert [p.suffix for p in (out / "fmu").rglob("*.fmu")] == [".fmu"]  # moved in once the file was good
     assert read_results(out)["y_final"].tolist() == [1.0, 1.0]
+
+
+def test_a_run_table_beyond_the_bound_is_refused_before_any_run(tmp_path, loop, monkeypatch):
+    """50 steps: 51 rows x (columns + 1) x 8 bytes >= 816 bytes, over a bound of 100 bytes (0.0001 MB); the same file
+    plans under the default bound (4 GB)."""
+    from cosim.master.table_bound import VARIABLE
+
+    monkeypatch.setenv(VARIABLE, "0.0001")
+    text = refusal(tmp_path, loop, lambda d: None)
+    assert text.startswith("each run: 50 macro steps recorded every step is 51 rows x "), text
+    assert "at most 0.0001 MB" in text and VARIABLE in text, text
+    monkeypatch.delenv(VARIABLE)
+    make_plan(load_scenario(sweep_file(tmp_path, lambda d: None)), tmp_path / "ok" / "fmu", fmus=loop)
