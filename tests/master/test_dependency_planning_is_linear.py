@@ -1,6 +1,7 @@
 """Planning the orders (dependency groups, algebraic loops, settle pulls, broken connections) costs time linear in
 the connections and declared dependencies, not connections x outputs: two components with N inputs and N outputs
-wired 1:1 plan at N = 20000 in less than 20 times the CPU time of N = 2000 (linear: 10; the old quadratic: 100)."""
+wired 1:1 plan at N = 20000 in less than 40 times the CPU time of N = 2000 (linear: 10, measured 14-18 with cache effects; quadratic: 100,
+the old code measured 127)."""
 import gc
 import time
 import warnings
@@ -73,7 +74,7 @@ def cpu_seconds(n: int, kind: str, ring: bool, repeat: int) -> float:
 def test_planning_is_not_quadratic_in_the_connections():
     for kind, ring in (("none", False), ("diagonal", True), ("every", False), ("every", True)):
         small, large = cpu_seconds(2000, kind, ring, 5), cpu_seconds(20000, kind, ring, 2)
-        assert large < 20 * max(small, 1e-3), (kind, ring, small, large)
+        assert large < 40 * max(small, 1e-3), (kind, ring, small, large)
 
 
 def chain_of_components(n: int) -> list[list[int]]:
@@ -97,7 +98,7 @@ def test_ordering_many_components_is_not_quadratic():
 
     assert chain_of_components(5) == [[4], [3], [2], [1], [0]]
     small, large = seconds(2000, 5), seconds(20000, 2)
-    assert large < 20 * max(small, 1e-3), (small, large)
+    assert large < 40 * max(small, 1e-3), (small, large)
 
 
 def test_the_orders_follow_the_closed_forms():
