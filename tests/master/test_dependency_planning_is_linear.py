@@ -1,7 +1,7 @@
 """Planning the orders (dependency groups, algebraic loops, settle pulls, broken connections) costs time linear in
 the connections and declared dependencies, not connections x outputs: two components with N inputs and N outputs
-wired 1:1 plan at N = 20000 in less than 40 times the CPU time of N = 2000 (linear: 10, measured 14-18 with cache effects; quadratic: 100,
-the old code measured 127)."""
+wired 1:1 plan at N = 20000 in less than 40 times the CPU time of N = 2000 (linear: 10, measured 14-18 with
+cache effects; quadratic: 100, the old code measured 127)."""
 import gc
 import time
 import warnings
