@@ -20,6 +20,7 @@ from cosim.experiments.loader import load_scenario
 from cosim.formats.file_kinds import other_file_kind
 from cosim.formats.ssp import SspError
 from cosim.formats.yaml_files import load_yaml_file
+from cosim.platform.bounded_read import regular_file_problem
 from cosim.platform.globs import check_pattern, glob_matches, is_glob
 from cosim.platform.process_pool import run_jobs
 
@@ -54,10 +55,10 @@ def _files(paths) -> list[tuple[Path, bool]]:
         if p.is_dir():
             for f in sorted(f for f in p.rglob("*") if f.suffix in (".yaml", ".yml") and f.is_file()):
                 files.setdefault(f, True)
-        elif p.is_file():
+        elif regular_file_problem(p) is None:
             files[p] = False
-        else:
-            raise FileNotFoundError(f"{p}: no such file or folder")
+        else:  # missing, or a device, pipe or socket: said which
+            raise FileNotFoundError(f"{p}: {regular_file_problem(p)}")
     return list(files.items())
 
 

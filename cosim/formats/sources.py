@@ -9,6 +9,7 @@ from pathlib import Path
 from cosim.master.system import Component, System
 from cosim.formats.signals_file import signals_file_experiment
 from cosim.formats.system_file import Experiment, read_system_file
+from cosim.platform.bounded_read import regular_file_problem
 
 DEFAULT_STEPS = 500  # a single FMU without a DefaultExperiment stepSize is run in this many steps
 
@@ -19,8 +20,9 @@ def kind_of(path) -> str:
     kinds = {".fmu": "fmu", ".ssp": "ssp", ".yaml": "system", ".yml": "system"}
     if suffix not in kinds:
         raise ValueError(f"{path}: expected an .fmu, an .ssp or a system file (.yaml), not {suffix or 'no suffix'!r}")
-    if not Path(path).is_file():
-        raise ValueError(f"{path} does not exist")
+    problem = regular_file_problem(path)
+    if problem:
+        raise ValueError(f"{path} {problem}")
     return kinds[suffix]
 
 

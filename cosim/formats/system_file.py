@@ -29,6 +29,7 @@ from cosim.formats.signals_file import Signal
 from cosim.formats.yaml_files import load_yaml_file
 from cosim.master.signals import signal_from_dict
 from cosim.master.system import Component, Connection, System
+from cosim.platform.bounded_read import regular_file_problem
 
 
 class SystemFileError(ValueError):
@@ -113,8 +114,9 @@ def read_system_file(path) -> tuple[System, Experiment]:
         where = f"{path}: components.{name}"
         fmu = Path(spec["fmu"])
         fmu = fmu if fmu.is_absolute() else path.parent / fmu
-        if not fmu.is_file():
-            raise SystemFileError(f"{where}.fmu: {fmu} does not exist")
+        problem = regular_file_problem(fmu)
+        if problem:
+            raise SystemFileError(f"{where}.fmu: {fmu} {problem}")
         try:
             components.append(Component(str(name), fmu, dict(spec.get("start") or {}), spec.get("step_multiple", 1)))
         except ValueError as error:

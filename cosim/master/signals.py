@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+from cosim.platform.bounded_read import regular_file_problem
 from cosim.platform.csv_rows import read_csv_rows
 
 EPS = 1e-12
@@ -240,9 +241,9 @@ def table_csv_path(text, base_dir: Path | None, allow_outside: bool = False) -> 
     if not allow_outside and not path.resolve().is_relative_to(Path(base_dir).resolve()):
         raise ValueError(f"table csv {text!r} is outside the folder {base_dir} of the file that names it; only "
                          "files in that folder or below are read (--allow-outside-paths allows others)")
-    if not path.is_file():
-        raise ValueError(f"table csv {text!r}: {path} is not a regular file" if path.exists() else
-                         f"table csv {text!r}: {path} does not exist")
+    problem = regular_file_problem(path)
+    if problem:
+        raise ValueError(f"table csv {text!r}: {path} {problem}")
     return path
 
 

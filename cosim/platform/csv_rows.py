@@ -1,27 +1,34 @@
 """The one reader of CSV files from users (signal tables, --input tables, result files handed to plot): every
 problem the csv module or the file raises (a field over the csv field limit, a NUL byte, text that is not UTF-8,
-a file that cannot be read) becomes one ValueError naming the file and the line."""
+a file that cannot be read, a device or folder, more than PHD_COSIM_CSV_MAX_MB) becomes one ValueError naming the
+file and the line. The file is read in bounded chunks: `--input` naming /dev/zero, or a link to it, is refused."""
 from __future__ import annotations
 
 import csv
-from pathlib import Path
+import io
+
+from cosim.platform.bounded_read import read_bounded_bytes, size_limit_from_environment
+
+MAX_MB_VARIABLE = "PHD_COSIM_CSV_MAX_MB"
+DEFAULT_MAX_MB = 256  # [MB = 10**6 bytes]: 10**6 rows of 10 columns of full-precision numbers is about 200 MB
 
 
 def read_csv_rows(path, where: str | None = None) -> list[list[str]]:
     """Every row of the CSV file at `path` as lists of cells (`where` names it in messages, default its path)."""
     where = where or str(path)
     rows: list[list[str]] = []
+    data = read_bounded_bytes(path, size_limit_from_environment(MAX_MB_VARIABLE, DEFAULT_MAX_MB), where,
+                              kind="CSV file", limit_hint=f"set {MAX_MB_VARIABLE} to raise it if you trust this file")
     try:
-        with Path(path).open(newline="", encoding="utf-8") as f:
-            reader = csv.reader(f)
-            try:
-                rows.extend(reader)
-            except csv.Error as error:
-                raise ValueError(f"{where}: line {reader.line_num + 1}: not a CSV row: {error}") from None
+        text = data.decode("utf-8")
     except UnicodeDecodeError as error:
         raise ValueError(f"{where}: is not UTF-8 text (byte {error.start}); a table is a text (CSV) file") from None
-    except OSError as error:
-        raise ValueError(f"{where}: cannot be read: {error.strerror or error}") from None
+    del data
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        rows.extend(reader)
+    except csv.Error as error:
+        raise ValueError(f"{where}: line {reader.line_num + 1}: not a CSV row: {error}") from None
     return rows
 
 

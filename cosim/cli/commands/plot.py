@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from cosim.platform.bounded_read import regular_file_problem
 from cosim.platform.text_forms import one_line
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
@@ -29,8 +30,9 @@ def read_result(path) -> tuple:
     from cosim.formats.results import read_csv, read_npz
 
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{path} does not exist")
+    problem = regular_file_problem(path)
+    if problem:
+        raise ValueError(f"{path} {problem}")
     try:
         if path.suffix.lower() == ".npz":
             result, metadata = read_npz(path)

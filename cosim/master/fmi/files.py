@@ -16,6 +16,7 @@ from cosim.platform.interrupts import on_hard_stop
 from cosim.platform.model_description import ModelDescriptionError, read_model_description
 from cosim.platform.safe_zip import ArchiveError, extract_archive, open_archive
 from cosim.platform.tool_files import remove_temporary_folder
+from cosim.platform.bounded_read import regular_file_problem
 
 C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # what FMI 2.0 allows as modelIdentifier (and binary name)
 _EXTRACTED: dict[tuple, str] = {}  # (path, size, mtime) -> folder: one copy (and one loaded binary) per FMU file
@@ -72,8 +73,9 @@ def open_fmu(name: str, fmu_path) -> tuple:
 
 
 def _open_fmu(name: str, path: Path) -> tuple:
-    if not path.is_file():
-        raise ConfigurationError(f"component {name!r}: FMU {path} does not exist")
+    problem = regular_file_problem(path)  # a folder, /dev/null or a link to a device is said to be one
+    if problem:
+        raise ConfigurationError(f"component {name!r}: FMU {path} {problem}")
     if not zipfile.is_zipfile(path):
         raise ConfigurationError(f"component {name!r}: {path} is not an FMU (not a zip archive)")
     try:
