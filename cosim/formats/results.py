@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from cosim.platform.csv_rows import read_csv_rows
-from cosim.platform.npz_files import open_npz
+from cosim.platform.json_text import loads_json
+from cosim.platform.npz_files import npz_array, open_npz
 from cosim.formats.csv_lines import csv_line
 from cosim.platform.tool_files import STDOUT, output_file
 
@@ -110,7 +111,9 @@ def read_npz(path) -> tuple[np.ndarray, dict]:
     """(structured array, metadata) of a file written by write_npz, however many columns (headers up to
     NPZ_HEADER_LIMIT bytes): the fields keep their types."""
     with open_npz(path, max_header_size=NPZ_HEADER_LIMIT) as data:  # a zip from anyone: archive limits first
-        return data["result"], json.loads(str(data["metadata"]))
+        result = npz_array(data, "result", str(path), NPZ_HEADER_LIMIT)  # shape checked against its bytes
+        metadata = loads_json(str(npz_array(data, "metadata", str(path), NPZ_HEADER_LIMIT)), f"{path}: metadata")
+        return result, metadata
 
 
 def write_result(result: np.ndarray, path, metadata: dict) -> Path:

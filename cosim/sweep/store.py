@@ -21,7 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.platform.npz_files import open_npz
+from cosim.platform.bounded_read import read_bounded_bytes
+from cosim.platform.json_text import loads_json
+from cosim.platform.npz_files import npz_array, open_npz
 from cosim.platform.number_text import number_from_text
 from cosim.formats.csv_lines import csv_line
 from cosim.platform.tool_files import atomic_path
@@ -52,6 +54,7 @@ class SweepOutputError(ValueError):
 
 
 IDENTITY = "identity"  # the extra array of every part: the spec_hash it was written under
+MANIFEST_MAX_BYTES = 64 * 10 ** 6  # a sweep.json is a few kB; its identity lists the FMUs' hashes
 _DAMAGED = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile)
 
 
@@ -85,7 +88,8 @@ class ResultStore:
         from cosim.sweep.identity import what_changed
 
         try:
-            old = json.loads(path.read_text())
+            text = read_bounded_bytes(path, MANIFEST_MAX_BYTES, kind="sweep.json").decode("utf-8")
+            old = loads_json(text, str(path))  # a folder anyone could write in: bounded size and depth
         except (OSError, ValueError) as error:
             raise SweepOutputError(f"{path}: --resume: cannot be read as a sweep.json ({error}); use a new --out, "
                                    f"or run without --resume to start again") from None
@@ -123,8 +127,8 @@ class ResultStore:
         if missing or extra:
             raise self._refused(part, f"columns {missing} are missing" if missing else f"unknown columns {extra}")
         try:
-            identity = data[IDENTITY]
-            columns = {name: data[name] for name in names}
+            identity = npz_array(data, IDENTITY, str(part))  # each shape checked against its bytes first
+            columns = {name: npz_array(data, name, str(part)) for name in names}
         except _DAMAGED as error:
             raise self._refused(part, f"cannot be read ({' '.join(str(error).split())})") from None
         if identity.shape != () or identity.dtype.kind != "U" or str(identity) != self.manifest["spec_hash"]:
@@ -245,5 +249,5 @@ def _text(value) -> str:
 def read_results(out) -> dict[str, np.ndarray]:
     """The final table of a sweep folder as {column: array}, in run order."""
     with open_npz(Path(out) / "results.npz") as data:
-        return {name: data[name] for name in data.files}
+        return {name: npz_array(data, name, str(Path(out) / "results.npz")) for name in data.files}
 

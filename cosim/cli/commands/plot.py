@@ -39,7 +39,8 @@ def read_result(path) -> tuple:
             return result, dict(metadata.get("units") or {}), list(metadata.get("discrete") or ())
         return read_csv(path), {}, []
     except (ValueError, KeyError, OSError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path}: not a result file of phd-cosim: {' '.join(str(error).split())}") from None
+        text = " ".join(str(error).split()).removeprefix(f"{path}: ")  # said once
+        raise ValueError(f"{path}: not a result file of phd-cosim: {text}") from None
 
 
 def csv_units(result, csv_path, sources) -> tuple[dict, list, list]:
