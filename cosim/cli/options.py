@@ -15,7 +15,7 @@ from cosim.platform.number_text import integer_from_text, number_from_text
 from cosim.platform.text_forms import one_line
 
 # '-1e-3', '-.5', '-inf': argparse's own pattern ('-1', '-0.5') takes these for options
-_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+_NUMBER = re.compile(r"^-([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
 class OneLineParser(argparse.ArgumentParser):

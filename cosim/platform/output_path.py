@@ -91,7 +91,7 @@ def _name_max(folder: Path) -> int:
 
 
 # /dev/stdout, /dev/stderr, /dev/fd/N, /proc/self/fd/N: one of this process's own open files
-_OWN_FD = re.compile(r"^/proc/(?:self|thread-self|(\d+))/fd/(\d+)$")
+_OWN_FD = re.compile(r"^/proc/(?:self|thread-self|([0-9]+))/fd/([0-9]+)$")  # ASCII digits (\d matches any script's)
 _NAMED_STREAMS = {"/dev/stdin": 0, "/dev/stdout": 1, "/dev/stderr": 2}
 
 

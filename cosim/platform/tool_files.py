@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import IO, Iterator
 
 STDOUT = "-"
-_PART = re.compile(r"^\..+\.phd-cosim\.(\d+)\.[0-9a-f]{8}\.part$")
+_PART = re.compile(r"^\..+\.phd-cosim\.([0-9]+)\.[0-9a-f]{8}\.part$")
 
 
 def _take_lock(path) -> int | None:
@@ -188,7 +188,7 @@ def output_file(path, mode: str = "w") -> Iterator[IO]:
 
 
 
-_PATTERN = re.compile(r"^phd-cosim-[a-z]+\.(\d+)\.[A-Za-z0-9_]+$")
+_PATTERN = re.compile(r"^phd-cosim-[a-z]+\.([0-9]+)\.[A-Za-z0-9_]+$")
 _LOCK = ".lock"  # suffix of the lock file beside each temporary folder
 _swept = False
 _LIVE: dict[str, tuple[int, int]] = {}  # this process's folders not yet removed -> (lock descriptor, owner pid)

@@ -12,7 +12,7 @@ import struct
 import threading
 import time
 
-from cosim.platform.number_text import number_from_text
+from cosim.platform.number_text import integer_from_text, number_from_text
 
 SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
 CONNECT_SECONDS = 5.0  # each stage: the TCP connection, the scheduler's handshake, dask's Client
@@ -25,7 +25,7 @@ STALL_SECONDS = 120.0  # (or 10 times the longest task in flight): then the swee
 WORKERS_PER_CORE = 4
 _HANDSHAKE_LIMIT = 1 << 16  # bytes: a dask handshake is ~100; an HTTP reply read as a length is ~10^18
 _TCP_LIKE = ("tcp", "tls", "ws", "wss", "ucx")
-_HOST_PORT = re.compile(r"^(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+)(?::(\d+))?/?$")
+_HOST_PORT = re.compile(r"^(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+)(?::([0-9]+))?/?$")
 
 
 class ClusterInputError(ValueError):
@@ -66,7 +66,7 @@ def check_address(text: str, where: str) -> str:
         raise ClusterInputError(f"{where} {text!r}: {allowed}")
     if match.group(2) is None:
         raise ClusterInputError(f"{where} {text!r}: no port; {allowed}")
-    port = int(match.group(2))
+    port = integer_from_text(match.group(2))  # the one number reader: ASCII digits only
     if not 1 <= port <= 65535:
         raise ClusterInputError(f"{where} {text!r}: port {port} is not in 1-65535")
     return text
@@ -117,7 +117,7 @@ def _seconds_from(variable: str, default: float) -> float:
 
 def _host_port(address: str) -> tuple[str, int]:
     match = _HOST_PORT.match(address.partition("://")[2])
-    return match.group(1).strip("[]"), int(match.group(2))
+    return match.group(1).strip("[]"), integer_from_text(match.group(2))
 
 
 def probe(address: str, where: str, seconds: float = CONNECT_SECONDS) -> None:
