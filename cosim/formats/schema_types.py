@@ -88,7 +88,14 @@ def _number(value):
     return value
 
 
+WHOLE_FLOAT_LIMIT = 2 ** 53  # a float below it that is a whole number is that integer exactly
+
+
 def _integer(value):
+    """An int; a whole float such as 1e3 (a YAML 1.2 float) is its integer, so a bound (Field(le=...), a step
+    budget) says a too large count is too large instead of "not an integer"."""
+    if isinstance(value, float) and value.is_integer() and abs(value) < WHOLE_FLOAT_LIMIT:
+        return int(value)
     if isinstance(value, bool) or not isinstance(value, int):
         raise wrong("a finite integer", value)
     return value

@@ -308,8 +308,10 @@ def _expression(text):
 
 def _new_names(expressions):
     for name in expressions:
-        if name in METRICS or not name.isidentifier():
-            raise refused("must be a new identifier, not a metric's name", key=name)
+        if name in METRICS:
+            raise refused("is a metric's name; an expression needs a new one", key=name)
+        if not name.isidentifier():
+            raise refused("must be an identifier (letters, digits and _, not starting with a digit)", key=name)
     return expressions
 
 

@@ -65,7 +65,11 @@ def edited(change) -> dict:
     (lambda d: d.update(step={"target": math.inf}), "step.target", "must be a finite number"),
     (lambda d: d.update(expressions={"e": "__import__('os').system('true')"}), "expressions.e",
      "only the functions"),
-    (lambda d: d.update(expressions={"stable": "max(plant.q)"}), "expressions.stable", "new identifier"),
+    (lambda d: d.update(expressions={"stable": "max(plant.q)"}), "expressions.stable", "is a metric's name"),
+    (lambda d: d.update(expressions={"2x": "max(plant.q)"}), "expressions.2x", "must be an identifier"),
+    # a whole float (YAML 1.2 `1e9`) is its integer, so its bound speaks (it was "must be a finite integer")
+    (lambda d: d["parameters"]["grid"].update({"plant.J": {"linspace": {"from": 0.1, "to": 2, "count": 1e9}}}),
+     "parameters.grid.plant.J.linspace.count", "must be at most 10000000"),
     (lambda d: d["controllers"]["PD"].update(b="big"), "controllers.PD.b", "must be a finite number"),
     (lambda d: d.update(batch_size=0), "batch_size", "must be >= 1"),
     (lambda d: d.update(fmus="c"), "fmus", "must be auto (native C FMUs when gcc builds them), native or python"),
