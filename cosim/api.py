@@ -30,6 +30,18 @@ KEYWORD_OF_OPTION = {"--set": "start_values", "--start-values": "start_values", 
 _OPTION = re.compile(r"(?<![\w-])(" + "|".join(map(re.escape, sorted(KEYWORD_OF_OPTION, key=len, reverse=True)))
                      + r")(?![\w-])")
 INTERPOLATIONS = ("auto", "hold", "linear")
+# fmpy.simulate_fmu's keywords this master has no use for (a co-simulation master with its own checks, no solver,
+# no event recording): named as such when given (tests/cli/test_python_simulate_is_one_call.py compares fmpy's)
+FMPY_ONLY_KEYWORDS = ("validate", "solver", "relative_tolerance", "record_events", "fmi_type",
+                      "apply_default_start_values", "debug_logging", "visible", "logger", "fmi_call_logger",
+                      "step_finished", "model_description", "fmu_instance", "set_input_derivatives", "remote_platform",
+                      "early_return_allowed", "use_event_mode", "initialize", "terminate", "fmu_state",
+                      "set_stop_time")
+
+
+class UnknownKeywordError(ConfigurationError, TypeError):
+    """simulate() was given a keyword it does not take (a TypeError, as Python's own, and a ConfigurationError);
+    the message names it, says when it is an fmpy option, else suggests close keywords."""
 
 
 def simulate(source, config: SimulationConfig | None = None, observers: Sequence = (), *,
@@ -37,7 +49,7 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
              output_interval: float | None = None, start_values: Mapping | None = None, input=None,
              output: Sequence[str] | str | None = None, algorithm: str | None = None, signals=None,
              interpolation: str = "auto", discard_retries: int | None = None, timeout: float | None = None,
-             progress: bool | None = None, allow_outside_paths: bool = False) -> SimulationResult:
+             progress: bool | None = None, allow_outside_paths: bool = False, **unknown) -> SimulationResult:
     """Run an .fmu, an .ssp (with X.signals.yaml beside it, if any) or a system file (str or Path), or a System,
     and return the recorded rows with their units.
 
@@ -60,6 +72,8 @@ def simulate(source, config: SimulationConfig | None = None, observers: Sequence
     allowed, before any step; a failed run raises PartialResultError with the rows so far (`.result`)."""
     from cosim.cli.commands import simulate as command
 
+    if unknown:
+        raise UnknownKeywordError(_unknown_keywords(unknown))
     start_time, stop_time, step_size, output_interval, timeout = _check_numbers(
         start_time=start_time, stop_time=stop_time, step_size=step_size, output_interval=output_interval,
         timeout=timeout).values()
@@ -168,14 +182,36 @@ def _settings(config: SimulationConfig, discard_retries, timeout, progress) -> S
     return config
 
 
+def _unknown_keywords(unknown: dict) -> str:
+    """One line on the keywords simulate() does not take: fmpy's own, or the close keywords it does take."""
+    import inspect
+
+    from cosim.platform.did_you_mean import did_you_mean
+
+    taken = [n for n, p in inspect.signature(simulate).parameters.items() if p.kind is not p.VAR_KEYWORD]
+    parts = []
+    for name in unknown:
+        if name in FMPY_ONLY_KEYWORDS:
+            parts.append(f"{name!r} is an option of fmpy.simulate_fmu that this co-simulation master does not take")
+        else:
+            parts.append(f"{name!r} is not a keyword of simulate(){did_you_mean(name, taken)}")
+    return f"cosim.simulate(): {'; '.join(parts)} (its keywords: {', '.join(taken[3:])})"
+
+
 def _check_numbers(**values) -> dict:
     """The keywords' values, numpy scalars as Python numbers; ConfigurationError for one that is no finite number
-    (or not > 0 where it must be)."""
+    (an int too large for a float, 10**400, included) or not > 0 where it must be."""
     for name, value in values.items():
         if value is None:
             continue
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                or not math.isfinite(value):
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ConfigurationError(f"{name} = {_short(value)} is not allowed; it must be a finite number")
+        try:
+            finite = math.isfinite(value)
+        except OverflowError:  # an int over 1.8e308
+            raise ConfigurationError(f"{name} = an integer of {len(str(abs(value)))} digits is not allowed; it must "
+                                     "be a finite number (at most 1.8e308)") from None
+        if not finite:
             raise ConfigurationError(f"{name} = {value!r} is not allowed; it must be a finite number")
         if name in ("step_size", "output_interval", "timeout") and not value > 0:
             raise ConfigurationError(f"{name} = {value!r} is not allowed; it must be > 0")

@@ -18,9 +18,11 @@ def kind_of(path) -> str:
     """'fmu', 'ssp' or 'system' by the file's suffix; ValueError names what is allowed."""
     suffix = Path(path).suffix.lower()
     kinds = {".fmu": "fmu", ".ssp": "ssp", ".yaml": "system", ".yml": "system"}
+    problem = regular_file_problem(path)
+    if problem and problem != "does not exist":  # a folder, a device (/dev/null), an empty path: said first
+        raise ValueError(f"{path!r} {problem}" if not str(path) else f"{path} {problem}")
     if suffix not in kinds:
         raise ValueError(f"{path}: expected an .fmu, an .ssp or a system file (.yaml), not {suffix or 'no suffix'!r}")
-    problem = regular_file_problem(path)
     if problem:
         raise ValueError(f"{path} {problem}")
     return kinds[suffix]

@@ -112,6 +112,8 @@ def read_system_file(path) -> tuple[System, Experiment]:
     components = []
     for name, spec in data["components"].items():
         where = f"{path}: components.{name}"
+        if not str(spec["fmu"]).strip():  # Path("") is ".", the file's own folder
+            raise SystemFileError(f"{where}.fmu: is empty; give the path of an .fmu file")
         fmu = Path(spec["fmu"])
         fmu = fmu if fmu.is_absolute() else path.parent / fmu
         problem = regular_file_problem(fmu)

@@ -114,6 +114,10 @@ def test_a_system_runs_with_or_without_a_config(chain):
     ({"output_interval": 0.15}, ["output_interval 0.15", "whole multiple"]),
     ({"config": "fast"}, ["config = 'fast'", "SimulationConfig"]),
     ({"progress": "yes"}, ["progress = 'yes'", "True or False"]),
+    ({"stop_time": 10 ** 400}, ["stop_time = an integer of 401 digits", "finite number"]),  # was OverflowError
+    ({"timeout": -10 ** 400}, ["timeout = an integer of 401 digits", "finite number"]),
+    ({"stop_tme": 1.0}, ["'stop_tme' is not a keyword of simulate()", "did you mean 'stop_time'"]),  # was TypeError
+    ({"relative_tolerance": 1e-6}, ["'relative_tolerance' is an option of fmpy.simulate_fmu"]),
 ])
 def test_a_bad_argument_is_one_line_naming_it_and_what_is_allowed(chain, keywords, words):
     with pytest.raises(ConfigurationError) as caught:
@@ -124,9 +128,28 @@ def test_a_bad_argument_is_one_line_naming_it_and_what_is_allowed(chain, keyword
         assert word in message, (word, message)
 
 
+def test_an_unknown_keyword_is_a_type_error_too_and_fmpy_only_keywords_are_fmpys():
+    """Every keyword of fmpy.simulate_fmu is taken here or named as fmpy's (read from fmpy's own signature)."""
+    import inspect
+
+    import fmpy
+
+    from cosim.api import FMPY_ONLY_KEYWORDS
+
+    ours = set(inspect.signature(cosim.simulate).parameters)
+    theirs = set(inspect.signature(fmpy.simulate_fmu).parameters) - {"filename"}
+    assert set(FMPY_ONLY_KEYWORDS) == theirs - ours and not set(FMPY_ONLY_KEYWORDS) & ours
+    for name in ("validate", "record_events", "debug_logging"):
+        with pytest.raises(TypeError, match=f"'{name}' is an option of fmpy.simulate_fmu"):
+            cosim.simulate("any.fmu", **{name: True})
+
+
 def test_a_source_that_is_no_file_or_system_is_refused(tmp_path):
+    (tmp_path / "adir.fmu").mkdir()
     for source, words in ((42, "source = 42"), (tmp_path / "chain.yaml", "does not exist"),
-                          (tmp_path / "x.txt", "expected an .fmu, an .ssp or a system file")):
+                          (tmp_path / "x.txt", "expected an .fmu, an .ssp or a system file"),
+                          ("", "is an empty path"), (tmp_path / "adir.fmu", "is a folder"),
+                          ("/dev/null", "is a character device")):
         if source == tmp_path / "x.txt":
             source.write_text("")
         with pytest.raises(ConfigurationError, match=words):

@@ -163,3 +163,12 @@ def test_json_depth_counts_brackets_outside_strings():
     assert loads_json('["\\"[["]', "t") == ['"[[']
     with pytest.raises(ValueError, match="t: JSON nested more than 2"):
         loads_json(json.dumps([[[1]]]), "t", max_depth=2)
+
+
+@pytest.mark.parametrize("fmu,words", [('""', "components.a.fmu: is empty"), ("adir.fmu", "adir.fmu is a folder"),
+                                       ("/dev/null", "/dev/null is a character device")])
+def test_a_system_files_fmu_that_is_no_file_says_what_it_is(tmp_path, capsys, fmu, words):
+    (tmp_path / "adir.fmu").mkdir()
+    system = tmp_path / "s.yaml"
+    system.write_text(f"components:\n  a:\n    fmu: {fmu}\nexperiment: {{stop_time: 1.0, step: 0.1}}\n")
+    refused(capsys, ["simulate", system, "--out", tmp_path / "r.csv"], str(system), words)
