@@ -69,7 +69,7 @@ def test_a_table_that_is_not_a_regular_file_is_refused(downloaded, capsys):
     os.mkfifo(downloaded.parent / "pipe.csv")  # reading it would block forever
     signals = downloaded.with_name("loop.signals.yaml")
     signals.write_text(TABLE.format(csv="pipe.csv"))
-    assert_refused(*simulate(capsys, downloaded), str(signals), "'pipe.csv'", "not a regular file")
+    assert_refused(*simulate(capsys, downloaded), str(signals), "'pipe.csv'", "is a pipe, not a file")
 
 
 HOSTILE_SCENARIO = """name: "{name}"
