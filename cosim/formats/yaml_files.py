@@ -73,8 +73,9 @@ class Yaml12Loader(yaml.SafeLoader):
                 return int(text[2:], 8 if text[1] == "o" else 16)
             return int(text, 10)
         except ValueError:
-            raise yaml.constructor.ConstructorError(None, None, f"an integer of {len(str(node.value))} characters "
-                                                    "is too long to be a number", node.start_mark) from None
+            problem = (f"an integer of {len(text)} characters is too long to be a number" if YAML12_INT.match(text)
+                       else f"{text!r} is not a YAML 1.2 integer")  # an explicit !!int 0b11, say
+            raise yaml.constructor.ConstructorError(None, None, problem, node.start_mark) from None
 
 
     def construct_yaml_bool(self, node):

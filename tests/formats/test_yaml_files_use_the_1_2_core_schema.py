@@ -43,6 +43,13 @@ def test_yaml_1_1_forms_are_text(tmp_path, text):
     assert load_yaml_file(path)["k"] == text
 
 
+def test_an_explicit_int_tag_on_a_1_1_form_is_refused_at_its_place(tmp_path):
+    path = tmp_path / "k.yaml"
+    path.write_text("k: !!int 0b11\n")
+    with pytest.raises(ValueError, match="line 1, column 4: .*'0b11' is not a YAML 1.2 integer"):
+        load_yaml_file(path)
+
+
 def test_nan_is_a_float(tmp_path):
     (tmp_path / "k.yaml").write_text("k: .nan\n")
     assert math.isnan(load_yaml_file(tmp_path / "k.yaml")["k"])
