@@ -9,6 +9,7 @@ from pathlib import Path
 from cosim.master.system import Component, System
 from cosim.formats.signals_file import signals_file_experiment
 from cosim.formats.system_file import Experiment, read_system_file
+from cosim.platform.bounded_read import regular_file_problem
 
 DEFAULT_STEPS = 500  # a single FMU without a DefaultExperiment stepSize is run in this many steps
 
@@ -17,10 +18,13 @@ def kind_of(path) -> str:
     """'fmu', 'ssp' or 'system' by the file's suffix; ValueError names what is allowed."""
     suffix = Path(path).suffix.lower()
     kinds = {".fmu": "fmu", ".ssp": "ssp", ".yaml": "system", ".yml": "system"}
+    problem = regular_file_problem(path)
+    if problem and problem != "does not exist":  # a folder, a device (/dev/null), an empty path: said first
+        raise ValueError(f"{path!r} {problem}" if not str(path) else f"{path} {problem}")
     if suffix not in kinds:
         raise ValueError(f"{path}: expected an .fmu, an .ssp or a system file (.yaml), not {suffix or 'no suffix'!r}")
-    if not Path(path).is_file():
-        raise ValueError(f"{path} does not exist")
+    if problem:
+        raise ValueError(f"{path} {problem}")
     return kinds[suffix]
 
 

@@ -29,6 +29,7 @@ from cosim.formats.signals_file import Signal
 from cosim.formats.yaml_files import load_yaml_file
 from cosim.master.signals import signal_from_dict
 from cosim.master.system import Component, Connection, System
+from cosim.platform.bounded_read import regular_file_problem
 
 
 class SystemFileError(ValueError):
@@ -111,10 +112,13 @@ def read_system_file(path) -> tuple[System, Experiment]:
     components = []
     for name, spec in data["components"].items():
         where = f"{path}: components.{name}"
+        if not str(spec["fmu"]).strip():  # Path("") is ".", the file's own folder
+            raise SystemFileError(f"{where}.fmu: is empty; give the path of an .fmu file")
         fmu = Path(spec["fmu"])
         fmu = fmu if fmu.is_absolute() else path.parent / fmu
-        if not fmu.is_file():
-            raise SystemFileError(f"{where}.fmu: {fmu} does not exist")
+        problem = regular_file_problem(fmu)
+        if problem:
+            raise SystemFileError(f"{where}.fmu: {fmu} {problem}")
         try:
             components.append(Component(str(name), fmu, dict(spec.get("start") or {}), spec.get("step_multiple", 1)))
         except ValueError as error:

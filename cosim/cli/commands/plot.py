@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from cosim.platform.bounded_read import regular_file_problem
 from cosim.platform.text_forms import one_line
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
@@ -29,15 +30,17 @@ def read_result(path) -> tuple:
     from cosim.formats.results import read_csv, read_npz
 
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{path} does not exist")
+    problem = regular_file_problem(path)
+    if problem:
+        raise ValueError(f"{path} {problem}")
     try:
         if path.suffix.lower() == ".npz":
             result, metadata = read_npz(path)
             return result, dict(metadata.get("units") or {}), list(metadata.get("discrete") or ())
         return read_csv(path), {}, []
     except (ValueError, KeyError, OSError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path}: not a result file of phd-cosim: {' '.join(str(error).split())}") from None
+        text = " ".join(str(error).split()).removeprefix(f"{path}: ")  # said once
+        raise ValueError(f"{path}: not a result file of phd-cosim: {text}") from None
 
 
 def csv_units(result, csv_path, sources) -> tuple[dict, list, list]:
