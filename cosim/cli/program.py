@@ -113,7 +113,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
     try:
         parse_sets(args.set)
-        check_output_file(args.out, suffixes=(".ssp",))
+        check_output_file(args.out, suffixes=(".ssp",), inputs=(args.signals,))
         if args.signals_beside and not args.signals:
             raise ValueError("--signals-beside needs --signals FILE (the signals to keep beside the SSP)")
         if args.signals_beside:

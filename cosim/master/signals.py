@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_left, bisect_right
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -133,6 +133,8 @@ class Table:
     times: tuple
     values: tuple
     interpolation: str = "hold"
+    # the CSV file the table was read from (an input no output may replace); not part of the signal's value
+    source: Path | None = field(default=None, compare=False, repr=False, metadata={"identity": False})
 
     def __post_init__(self):
         if self.interpolation not in ("hold", "linear"):
@@ -148,7 +150,7 @@ class Table:
     @classmethod
     def from_csv(cls, path, column: str | None = None, interpolation: str = "hold") -> "Table":
         """First column time [s]; `column` (default: the second) the values (`True`/`False` cells: 1.0/0.0)."""
-        return cls(*_csv_columns(path, read_csv_rows(path), column), interpolation)
+        return cls(*_csv_columns(path, read_csv_rows(path), column), interpolation, source=Path(path))
 
     def __call__(self, t: float) -> float:
         """The value from t [s] on: a repeated time's last row (its first only at or before the first time, as

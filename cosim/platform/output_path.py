@@ -166,6 +166,15 @@ def _same_path(a: Path, b: Path) -> bool:
         return a == b  # neither exists yet: the same name is the same file
 
 
+def check_not_an_input(path, inputs, option: str = "--out") -> None:
+    """Refuse `path` (as given to `option`) when it is one of `inputs`, once the command knows every file it reads
+    (the FMUs a system file names, its CSV tables); '-' (stdout) is never an input."""
+    text = os.fspath(path)
+    if text == "-" or own_stream(text) is not None:
+        return
+    _check_not_an_input(Path(text), f"{option} {text}", inputs)
+
+
 def _check_not_an_input(path: Path, where: str, inputs) -> None:
     """Refuse writing over a file the command reads (the same file by inode, through any link)."""
     if not path.exists() or _special(path):

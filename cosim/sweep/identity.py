@@ -28,7 +28,8 @@ def canonical(value):
     memory addresses; floats by repr, arrays by dtype, shape and bytes)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {"@": type(value).__name__,
-                **{f.name: canonical(getattr(value, f.name)) for f in dataclasses.fields(value)}}
+                **{f.name: canonical(getattr(value, f.name)) for f in dataclasses.fields(value)
+                   if f.metadata.get("identity", True)}}
     if isinstance(value, dict):
         return {"@dict": sorted(([canonical(k), canonical(v)] for k, v in value.items()), key=json.dumps)}
     if isinstance(value, (list, tuple)):

@@ -140,9 +140,21 @@ def prepare(args: argparse.Namespace, fmu_dir):
 
     system, experiment, kind, signals_source = open_source(args.system, fmu_dir, args.signals,
                                                            args.allow_outside_paths)
+    _check_out_reads_nothing(args, system, signals_source)
     system, config, metadata = prepare_system(system, experiment, args, signals_source)
     metadata["source"] = {"file": Path(args.system).name, "kind": kind}
     return system, config, metadata
+
+
+def _check_out_reads_nothing(args: argparse.Namespace, system, signals_source) -> None:
+    """--out is none of the files the run reads: the system file, the FMUs it names, the signals file and its CSV
+    tables, --input (the same file through any link); OutputPathError (a ValueError) names both."""
+    from cosim.master.input_files import system_input_files
+    from cosim.platform.output_path import check_not_an_input
+
+    out = getattr(args, "out", None)
+    if out is not None:
+        check_not_an_input(out, [args.system, args.input, args.signals, signals_source, *system_input_files(system)])
 
 
 def prepare_system(system, experiment, args: argparse.Namespace, signals_source=None):

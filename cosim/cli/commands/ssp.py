@@ -33,7 +33,8 @@ def run(args: argparse.Namespace) -> int:
     from cosim.formats.system_file import read_system_file
     from cosim.master.dry_run import dry_initialize
     from cosim.master.start_values import check_system
-    from cosim.platform.output_path import check_output_file
+    from cosim.master.input_files import system_input_files
+    from cosim.platform.output_path import check_not_an_input, check_output_file
     from cosim.platform.tool_files import temporary_folder
 
     out = Path(args.out)
@@ -44,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             check_names(system)
             system = check_system(system)  # start values typed (an Enumeration's item name is its number)
+            check_not_an_input(out, [args.system, *system_input_files(system)])  # its FMUs, its CSV tables
             check_writable(system, Path(args.system).stem, experiment.start_time or 0.0, experiment.stop_time)
         except ValueError as error:
             raise ValueError(f"{args.system}: {error}") from None
