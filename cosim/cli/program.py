@@ -308,6 +308,51 @@ def _sigterm_unwinds(exiting: bool):
         signal.signal(signal.SIGTERM, signal.SIG_IGN if exiting else previous)
 
 
+class _StdoutNamingErrors:
+    """sys.stdout as it is, except that a failed write or flush (a full disk under `> file`) raises an
+    OutputWriteError naming standard output; a reader gone (BrokenPipeError) stays what it is."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def _named(self, call, *args):
+        from cosim.platform.tool_files import OutputWriteError
+
+        try:
+            return call(*args)
+        except (BrokenPipeError, OutputWriteError, ValueError):
+            raise
+        except OSError as error:
+            raise OutputWriteError("-", error) from error
+
+    def write(self, text):
+        return self._named(self._stream.write, text)
+
+    def writelines(self, lines):
+        return self._named(self._stream.writelines, lines)
+
+    def flush(self):
+        return self._named(self._stream.flush)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+@contextmanager
+def _stdout_named_on_failure():
+    """sys.stdout wrapped in _StdoutNamingErrors for the command; the stream itself is back afterwards."""
+    original = sys.stdout
+    sys.stdout = _StdoutNamingErrors(original)
+    try:
+        yield
+    finally:
+        if isinstance(sys.stdout, _StdoutNamingErrors):
+            try:
+                sys.stdout.flush()  # what is still buffered fails here, named, while the handlers are in place
+            finally:
+                sys.stdout = original
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a subcommand; anything unexpected is one line on stderr and exit code 1, never a traceback (set
     PHD_COSIM_TRACEBACK=1 to see it).
@@ -372,13 +417,14 @@ def _main(argv: Sequence[str] | None) -> int:
         if args.command in INTERRUPTIBLE:
             from cosim.cli.exit_policy import end_if_stuck
 
-            code = run_interruptible(args.run, args, f"phd-cosim {args.command}")
+            with _stdout_named_on_failure():
+                code = run_interruptible(args.run, args, f"phd-cosim {args.command}")
             return end_if_stuck(f"phd-cosim {args.command}", code, as_program)
         held = release_signals()
         if held:  # a signal arrived before the command began
             return held
-        with _sigterm_unwinds(exiting=as_program):  # like Ctrl-C: temporary folders and .part files are removed on the way out
-            return args.run(args)
+        with _sigterm_unwinds(exiting=as_program), _stdout_named_on_failure():  # like Ctrl-C: temporary folders
+            return args.run(args)                                 # and .part files are removed on the way out
     except KeyboardInterrupt:
         print(f"phd-cosim {args.command}: interrupted", file=sys.stderr)
         return 130
@@ -390,5 +436,15 @@ def _main(argv: Sequence[str] | None) -> int:
     except Exception as error:  # noqa: BLE001 - the last line of defence of a command-line tool
         if os.environ.get("PHD_COSIM_TRACEBACK"):
             raise
-        print(f"phd-cosim {args.command}: {type(error).__name__}: {one_line(error)}", file=sys.stderr)
+        print(f"phd-cosim {args.command}: {_last_resort_text(error)}", file=sys.stderr)
         return EXIT_FAILED
+
+
+def _last_resort_text(error: Exception) -> str:
+    """The line for an error no command handled: a failed write names its output (OutputWriteError: '/dev/full:
+    not written: No space left on device'); anything else its type and text."""
+    from cosim.platform.tool_files import OutputWriteError
+
+    if isinstance(error, OutputWriteError):
+        return one_line(error)
+    return f"{type(error).__name__}: {one_line(error)}"

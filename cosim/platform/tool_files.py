@@ -40,6 +40,31 @@ from pathlib import Path
 from typing import IO, Iterator
 
 STDOUT = "-"
+
+
+class OutputWriteError(OSError):
+    """Writing an output failed (a full disk, a quota, an I/O error): the message names the output, then the
+    reason, in one line: '/dev/full: not written: No space left on device'."""
+
+    def __init__(self, output, cause: OSError):
+        super().__init__(cause.errno, cause.strerror or str(cause))
+        self.output = os.fspath(output) if os.fspath(output) != STDOUT else "standard output"
+
+    def __str__(self) -> str:
+        return f"{self.output}: not written: {self.strerror}"
+
+
+@contextmanager
+def _naming_the_output(output) -> Iterator[None]:
+    """An OSError while `output` is written becomes an OutputWriteError that names it."""
+    try:
+        yield
+    except OutputWriteError:
+        raise
+    except (FileNotFoundError, IsADirectoryError, PermissionError, BrokenPipeError):
+        raise  # raised with their own file name; a reader gone is its own exit (cosim.cli.program.main)
+    except OSError as error:
+        raise OutputWriteError(output, error) from error
 _PART = re.compile(r"^\..+\.phd-cosim\.(\d+)\.[0-9a-f]{8}\.part$")
 
 
@@ -150,7 +175,8 @@ def atomic_path(path) -> Iterator[Path]:
         raise ValueError("'-' (standard output) is only allowed for CSV results")
     target, atomic = resolve_output(path)
     if not atomic:
-        yield target
+        with _naming_the_output(path):
+            yield target
         return
     target.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_parts(target.parent)
@@ -163,8 +189,9 @@ def atomic_path(path) -> Iterator[Path]:
         _OWN_PARTS.add(temporary)
         if keep_mode is not None:
             os.fchmod(fd, keep_mode)
-        yield Path(temporary)
-        os.fsync(fd)  # on disk before it takes the name
+        with _naming_the_output(path):
+            yield Path(temporary)
+            os.fsync(fd)  # on disk before it takes the name
         os.replace(temporary, target)
     finally:
         _OWN_PARTS.discard(temporary)
@@ -180,8 +207,9 @@ def output_file(path, mode: str = "w") -> Iterator[IO]:
     """An open file for `path` under the module's rules; `-` is standard output (text or binary by `mode`)."""
     if os.fspath(path) == STDOUT:
         stream = sys.stdout if "b" not in mode else sys.stdout.buffer
-        yield stream
-        stream.flush()
+        with _naming_the_output(STDOUT):
+            yield stream
+            stream.flush()
         return
     with atomic_path(path) as temporary, open(temporary, mode) as f:
         yield f
