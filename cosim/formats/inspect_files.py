@@ -110,19 +110,41 @@ def fmi_text(value) -> str:
     return str(value)
 
 
+COLUMN_MAX = 60  # display columns a padded column may take; a longer cell is on its own line, cut in the row
+
+
 def columns(header: list[str], rows: list[list[str]], right: set[int] = frozenset(), indent: str = "  ") -> list[str]:
-    """Header and rows as lines of columns each as wide as its widest cell in terminal columns (long and wide names
-    widen their column, the others stay aligned); columns whose index is in `right` are right-aligned; the last
+    """Header and rows as lines of columns each as wide as its widest cell in terminal columns, at most COLUMN_MAX
+    (wide names widen their column, the others stay aligned); a cell wider than that is written whole on a line of
+    its own above its row (after its header's name, except in the first column) and cut to the column with '…' in
+    the row, so one long name never pads every row. Columns whose index is in `right` are right-aligned; the last
     column is left as it is. Control characters in cells are shown escaped."""
     table = [[shown(cell) for cell in r] for r in [header, *rows]]
-    widths = [max(display_width(r[i]) for r in table) for i in range(len(header) - 1)]
+    widths = [max([display_width(r[i]) for r in table if display_width(r[i]) <= COLUMN_MAX] or [1])
+              for i in range(len(header) - 1)]
 
-    def line(cells: list[str]) -> str:
+    def line(cells: list[str]) -> list[str]:
+        whole = [(i, cell) for i, cell in enumerate(cells[:-1]) if display_width(cell) > widths[i]]
+        cells = [_cut(cell, widths[i]) if display_width(cell) > widths[i] else cell for i, cell in
+                 enumerate(cells[:-1])] + cells[-1:]
         parts = [" " * (w - display_width(cell)) + cell if i in right else cell + " " * (w - display_width(cell))
                  for i, (cell, w) in enumerate(zip(cells, widths))]
-        return (indent + " ".join(parts) + "  " + cells[-1]).rstrip()
+        above = [indent + (cell if i == 0 else f"{table[0][i]} {cell}") for i, cell in whole]
+        return above + [(indent + " ".join(parts) + "  " + cells[-1]).rstrip()]
 
-    return [line(r) for r in table]
+    return [text for r in table for text in line(r)]
+
+
+def _cut(text: str, width: int) -> str:
+    """`text` cut to `width` display columns, its last one '…'."""
+    kept, used = [], 0
+    for c in text:
+        w = display_width(c)
+        if used + w > width - 1:
+            break
+        kept.append(c)
+        used += w
+    return "".join(kept) + "…"
 
 
 def format_fmu(info: dict) -> str:
@@ -150,8 +172,10 @@ def format_system(info: dict) -> str:
     """The text `phd-cosim info X.ssp|system.yaml` prints."""
     lines = [f"{info['file']}: {'SSP' if info['kind'] == 'ssp' else 'system file'} with "
              f"{len(info['components'])} components", "  components"]
-    width = max([12] + [display_width(shown(c["name"])) for c in info["components"]])
-    padded = {c["name"]: shown(c["name"]) + " " * (width - display_width(shown(c["name"]))) for c in info["components"]}
+    width = max([12] + [display_width(shown(c["name"])) for c in info["components"]
+                        if display_width(shown(c["name"])) <= COLUMN_MAX])  # one long name pads no other
+    padded = {c["name"]: shown(c["name"]) + " " * max(0, width - display_width(shown(c["name"])))
+              for c in info["components"]}
     lines += [f"    {padded[c['name']]} {c['fmu']} ({c['modelIdentifier']}, FMI {c['fmiVersion']}, GUID {c['guid']})"
               + (f", every {c['step_multiple']} steps" if c["step_multiple"] != 1 else "")
               for c in info["components"]]

@@ -77,15 +77,23 @@ def table(text: str) -> tuple[str, list[str]]:
 
 
 def test_columns_stay_aligned_with_a_120_character_name(counted):
+    """A name over COLUMN_MAX (60) columns is whole on a line of its own above its row and cut with '…' in the
+    row: the columns stay as wide as the other names need, not 120 characters."""
     run = cli("info", counted)
     assert run.returncode == 0, run.stderr
-    header, rows = table(run.stdout)
+    header, lines = table(run.stdout)
     info = json.loads(cli("info", counted, "--json").stdout)
+    assert info["variables"][4]["name"] == LONG and len(LONG) > 60  # --json keeps the whole name
+    assert lines[4] == "  " + LONG  # the whole name on its own line, above its row
+    rows = lines[:4] + lines[5:]
     assert len(rows) == len(info["variables"]) == 8
     starts = {word: header.index(word) for word in ("causality", "variability", "type", "unit")}
+    assert starts["causality"] < 2 + 60  # the name column is bounded
     vr_end = header.index(" vr") + 3
+    width = max(len(n) for n in ["variable", *(v["name"] for v in info["variables"])] if len(n) <= 60)
     for row, v in zip(rows, info["variables"]):
-        assert row[2:].startswith(v["name"] + " "), row
+        shown = v["name"] if len(v["name"]) <= 60 else v["name"][:width - 1] + "…"
+        assert row[2:].startswith(shown + " "), row
         for word, key in (("causality", "causality"), ("variability", "variability"), ("type", "type")):
             assert row[starts[word]:].split(" ")[0] == v[key], (word, row)
         assert row[:vr_end].endswith(f" {v['valueReference']}"), row  # value references, right-aligned
