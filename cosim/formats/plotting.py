@@ -21,11 +21,26 @@ def has_display() -> bool:
     return sys.platform in ("win32", "darwin") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+MAX_LINES = 200  # lines in one figure: 2000 took 8.6 s to draw, 11,111 over a minute, and no legend reads them
+
+
+def check_line_count(names: Sequence[str], where: str) -> None:
+    """ValueError (one line, naming `where` and the count) when `names` are more lines than one figure takes."""
+    if len(names) > MAX_LINES:
+        raise ValueError(f"{where}: {len(names)} lines to draw; a figure takes at most {MAX_LINES}: choose the "
+                         "columns with VAR patterns (e.g. phd-cosim plot RESULT 'plant.*' 'ctrl.tau')")
+
+
 def choose(result: np.ndarray, patterns: Sequence[str] = ()) -> list[str]:
     """The columns to plot: names or glob patterns, default every column but time; ValueError on no match."""
+    return choose_names(result.dtype.names, patterns)
+
+
+def choose_names(names: Sequence[str], patterns: Sequence[str] = ()) -> list[str]:
+    """choose() on a result's column names (its header alone)."""
     from cosim.platform.globs import glob_filter
 
-    columns = [n for n in result.dtype.names if n != "time"]
+    columns = [n for n in names if n != "time"]
     if not patterns:
         return columns
     chosen: dict[str, None] = {}  # ordered and linear: `*` over 100,000 columns
@@ -53,6 +68,7 @@ def plot_result(result: np.ndarray, units=None, path=None, variables: Sequence[s
     names = choose(result, variables)
     if not names:
         raise ValueError(f"{path or 'the result'}: the result has no columns besides time; nothing to plot")
+    check_line_count(names, f"figure {path}" if path is not None else "the figure")
     units, found_discrete = resolve_units(result, units)
     steps = set(found_discrete if discrete is None else discrete) | {
         name for name in names if result.dtype[name].kind not in "fc"}

@@ -40,6 +40,20 @@ def read_result(path) -> tuple:
         raise ValueError(f"{path}: not a result file of phd-cosim: {' '.join(str(error).split())}") from None
 
 
+def _check_line_count_from_header(path, patterns) -> None:
+    """A CSV's chosen columns counted from its header alone, before any row is read: more than a figure takes is
+    one line (cosim.formats.plotting.MAX_LINES); an .npz is counted by plot_result once loaded."""
+    from cosim.formats.plotting import check_line_count, choose_names
+    from cosim.formats.results import read_csv_header
+
+    path = Path(path)
+    if path.suffix.lower() == ".npz" or not path.is_file():
+        return
+    names = read_csv_header(path)
+    if names and names[0] == "time":
+        check_line_count(choose_names(names, patterns), str(path))
+
+
 def csv_units(result, csv_path, sources) -> tuple[dict, list, list]:
     """(units, discrete names, components without an FMU) of a CSV's columns from the FMUs its header names:
     --units-from files, else COMPONENT.fmu beside the CSV or in the current folder."""
@@ -80,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
         for pattern in args.variables:  # bad input before any work (PatternError is a ValueError)
             check_pattern(pattern, "variable")
         check_output_file(out, suffixes=FORMATS, inputs=(args.result,), what="figure")
+        _check_line_count_from_header(args.result, args.variables)
         result, units, discrete = read_result(args.result)
         if len(result) == 0:
             raise ValueError(f"{args.result}: the result has no rows")

@@ -87,6 +87,10 @@ def run(args: argparse.Namespace) -> int:
         remove_on_hard_stop(fmu_dir)
         try:
             system, config, metadata = prepare(args, fmu_dir)
+            if args.plot:  # the figure's line count before the run, not after it
+                from cosim.formats.plotting import check_line_count
+
+                check_line_count(list(system.record) or _default_record(system), f"--plot {Path(args.out).with_suffix('.png')}")
         except (SspError, ValueError, OSError) as error:
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         def keep(rows, error) -> None:
