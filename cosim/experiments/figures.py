@@ -169,8 +169,19 @@ def figures_for(result: dict, out: Path) -> list[Path]:
     return []  # stability: its margins are in report.md; the design maps draw the regions
 
 
+SLUG_MAX = 80  # characters of a scenario name in a figure's file name: with the prefix, the suffix and the
+# temporary twin's extra (cosim.platform.tool_files) it stays far within a file system's 255-byte name limit
+
+
 def _slug(name: str) -> str:
-    return "".join(c if c.isascii() and c.isalnum() else "_" for c in name).strip("_").lower()
+    """`name` as a lower-case ASCII slug; one over SLUG_MAX characters is cut and ends in '_' and 8 hex digits of
+    the whole slug's sha256, so long names that differ anywhere still give different file names."""
+    import hashlib
+
+    slug = "".join(c if c.isascii() and c.isalnum() else "_" for c in name).strip("_").lower()
+    if len(slug) <= SLUG_MAX:
+        return slug
+    return slug[:SLUG_MAX - 9].rstrip("_") + "_" + hashlib.sha256(slug.encode()).hexdigest()[:8]
 
 
 def figure_key(scenario: dict) -> str | None:
