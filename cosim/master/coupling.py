@@ -33,8 +33,9 @@ FMPY_ORDER = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}
 def default_record(component: str, variables) -> list[str]:
     """`component.variable` for every output of a recordable type among `variables` (model description order), as
     fmpy records by default: the Reals, then the Integers and Enumerations, then the Booleans, each group in the
-    given order; a variable named `time` is left out (the result's time column is the simulation time)."""
-    outputs = [v for v in variables if v.causality == "output" and v.type in FMPY_ORDER and v.name != "time"]
+    given order. An output named `time` is recorded too: its column is `component.time`, apart from the result's
+    `time` column (the simulation time), where fmpy's unprefixed columns have no room for it and drop it."""
+    outputs = [v for v in variables if v.causality == "output" and v.type in FMPY_ORDER]
     return [f"{component}.{v.name}" for v in sorted(outputs, key=lambda v: FMPY_ORDER[v.type])]
 
 
