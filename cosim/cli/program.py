@@ -136,7 +136,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
                 from cosim.fmus.signal_sources import signals_file_as_sources
 
                 system = signals_file_as_sources(system, args.signals, build)
-            dry_initialize(system)  # the FMUs' own checks: no SSP that cannot run is written
+            dry_initialize(system, couple=True)  # the run's checks and the FMUs' own: no SSP that cannot run is written
             print(write_ssp(system, args.out, name="phd_closed_loop", stop_time=args.stop_time))
             if beside is not None:
                 from cosim.formats.signals_file import signals_file_for, write_signals_file

@@ -25,10 +25,15 @@ def fmu_reason(log, fallback: str) -> str:
     return "; ".join(said) if said else " ".join(fallback.split())
 
 
-def dry_initialize(system: System, start_time: float = 0.0) -> None:
+def dry_initialize(system: System, start_time: float = 0.0, couple: bool = False) -> None:
     """Initialize every component alone with its start values, its end deferred (instance_end.defer: ended with the next
     run's instances, after that run's rows are kept); InitializationRefused on the first refusal. Connected inputs keep
-    their declared start values (the run would set them from the connections)."""
+    their declared start values (the run would set them from the connections). With `couple` (a whole system that
+    is written, not run: ssp, export-ssp), first the checks a run makes when it couples the instances: every
+    connection (units, types, causality, an input connected twice, gains on discrete ones), every recorded name and
+    every signal (ConfigurationError, a ValueError, naming the connection or variable)."""
+    if couple:
+        check_coupling(system)
     for component in system.components:
         slave = instantiate(component.name, component.fmu)
         try:
@@ -41,4 +46,26 @@ def dry_initialize(system: System, start_time: float = 0.0) -> None:
             defer(slave)  # ended after the next run's rows are kept (cosim.master.instance_end)
 
 
-__all__ = ["InitializationRefused", "dry_initialize", "fmu_reason"]
+def check_coupling(system: System) -> None:
+    """The checks of cosim.master.execution's coupling step on fresh instances of `system`'s components (each
+    ended as dry_initialize's are): the same messages as `simulate` gives, before any step."""
+    import warnings
+
+    from cosim.master.coupling import AlgebraicLoopWarning, Coupling, default_record
+    from cosim.master.manipulators import InputSignals
+
+    slaves = []
+    try:
+        for component in system.components:
+            slaves.append(instantiate(component.name, component.fmu))
+        names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AlgebraicLoopWarning)  # the run that follows says it
+            coupling = Coupling(system, slaves, names)
+        InputSignals(slaves, system.signals, coupling.connected_inputs)
+    finally:
+        for slave in slaves:
+            defer(slave)
+
+
+__all__ = ["InitializationRefused", "check_coupling", "dry_initialize", "fmu_reason"]

@@ -134,7 +134,7 @@ class Table:
     values: tuple
     interpolation: str = "hold"
     # the CSV file the table was read from (an input no output may replace); not part of the signal's value
-    source: Path | None = field(default=None, compare=False, repr=False, metadata={"identity": False})
+    source: Path | None = field(default=None, compare=False, repr=False, metadata={"value": False})
 
     def __post_init__(self):
         if self.interpolation not in ("hold", "linear"):
@@ -270,7 +270,9 @@ def signal_to_dict(signal) -> dict:
     for kind, cls in KINDS.items():
         if type(signal) is cls:
             data = {"kind": kind}
-            for name in signal.__dataclass_fields__:
+            for name, spec in signal.__dataclass_fields__.items():
+                if not spec.metadata.get("value", True):
+                    continue  # where it came from (Table.source), not what it is
                 value = getattr(signal, name)
                 data[name] = list(value) if isinstance(value, tuple) else value
             return data

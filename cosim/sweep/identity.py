@@ -29,7 +29,7 @@ def canonical(value):
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {"@": type(value).__name__,
                 **{f.name: canonical(getattr(value, f.name)) for f in dataclasses.fields(value)
-                   if f.metadata.get("identity", True)}}
+                   if f.metadata.get("value", True)}}
     if isinstance(value, dict):
         return {"@dict": sorted(([canonical(k), canonical(v)] for k, v in value.items()), key=json.dumps)}
     if isinstance(value, (list, tuple)):

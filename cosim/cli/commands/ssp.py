@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from cosim.formats.ssp import write_ssp
     from cosim.formats.ssp.writer import check_writable
     from cosim.formats.system_file import read_system_file
-    from cosim.master.dry_run import dry_initialize
+    from cosim.master.dry_run import check_coupling, dry_initialize
     from cosim.master.start_values import check_system
     from cosim.master.input_files import system_input_files
     from cosim.platform.output_path import check_not_an_input, check_output_file
@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
             check_names(system)
             system = check_system(system)  # start values typed (an Enumeration's item name is its number)
             check_not_an_input(out, [args.system, *system_input_files(system)])  # its FMUs, its CSV tables
+            check_coupling(system)  # what simulate checks when it couples the FMUs: units, types, causality...
             check_writable(system, Path(args.system).stem, experiment.start_time or 0.0, experiment.stop_time)
         except ValueError as error:
             raise ValueError(f"{args.system}: {error}") from None
