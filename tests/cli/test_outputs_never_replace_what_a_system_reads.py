@@ -64,3 +64,12 @@ def test_ssp_refuses_to_replace_a_table_or_an_fmu_the_system_file_names(folder: 
     done = cli("ssp", "s.yaml", "--out", "fresh.ssp", cwd=folder)  # contrast
     assert done.returncode == 0, done.stderr
     assert (folder / "fresh.ssp").is_file()
+
+
+def test_simulate_plot_refuses_a_figure_that_is_an_fmu_the_system_file_names(folder: Path):
+    fmu, table = (folder / "G.fmu").read_bytes(), (folder / "tt.csv").read_text()
+    os.symlink("G.fmu", folder / "r.png")
+    done = cli("simulate", "s.yaml", "--out", "r.csv", "--plot", "--quiet", cwd=folder)
+    assert done.returncode == 2 and f"--plot {folder / 'r.png'}: is the input {folder / 'G.fmu'}" in done.stderr
+    _intact(folder, fmu, table)
+    assert not (folder / "r.csv").exists()  # refused before the run

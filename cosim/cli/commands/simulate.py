@@ -157,8 +157,11 @@ def _check_out_reads_nothing(args: argparse.Namespace, system, signals_source) -
     from cosim.platform.output_path import check_not_an_input
 
     out = getattr(args, "out", None)
+    inputs = [args.system, args.input, args.signals, signals_source, *system_input_files(system)]
     if out is not None:
-        check_not_an_input(out, [args.system, args.input, args.signals, signals_source, *system_input_files(system)])
+        check_not_an_input(out, inputs)
+    if out not in (None, "-") and getattr(args, "plot", False):  # the figure beside it: OUT with the suffix .png
+        check_not_an_input(Path(out).with_suffix(".png"), inputs, "--plot")
 
 
 def prepare_system(system, experiment, args: argparse.Namespace, signals_source=None):
