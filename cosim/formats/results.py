@@ -35,20 +35,6 @@ def write_csv(result: np.ndarray, path) -> Path:
     return Path(path)
 
 
-def read_csv_header(path) -> list[str]:
-    """The column names of a result CSV (its first record alone, read as by the csv module); ValueError names the
-    file. For checks before the rows are read (plot's line count)."""
-    import csv
-
-    try:
-        with Path(path).open(newline="", encoding="utf-8") as f:
-            return next(csv.reader(f), [])
-    except (csv.Error, UnicodeDecodeError) as error:
-        raise ValueError(f"{path}: line 1: not a CSV header: {' '.join(str(error).split())}") from None
-    except OSError as error:
-        raise ValueError(f"{path}: cannot be read: {error.strerror or error}") from None
-
-
 def read_csv(path) -> np.ndarray:
     """A table written by write_csv, as the same structured array: the header is read as by the csv module; `time`
     is float64; another column is bool when every cell is `True` or `False`, int32 when every cell is an integer

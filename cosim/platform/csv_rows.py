@@ -25,4 +25,20 @@ def read_csv_rows(path, where: str | None = None) -> list[list[str]]:
     return rows
 
 
-__all__ = ["read_csv_rows"]
+def read_csv_header(path, where: str | None = None) -> list[str]:
+    """The first row of the CSV file at `path` alone (a result's column names, for checks before its rows are
+    read); the same one-line ValueErrors as read_csv_rows."""
+    where = where or str(path)
+    try:
+        with Path(path).open(newline="", encoding="utf-8") as f:
+            try:
+                return next(csv.reader(f), [])
+            except csv.Error as error:
+                raise ValueError(f"{where}: line 1: not a CSV row: {error}") from None
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{where}: is not UTF-8 text (byte {error.start}); a table is a text (CSV) file") from None
+    except OSError as error:
+        raise ValueError(f"{where}: cannot be read: {error.strerror or error}") from None
+
+
+__all__ = ["read_csv_header", "read_csv_rows"]

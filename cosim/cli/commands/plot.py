@@ -44,7 +44,7 @@ def _check_line_count_from_header(path, patterns) -> None:
     """A CSV's chosen columns counted from its header alone, before any row is read: more than a figure takes is
     one line (cosim.formats.plotting.MAX_LINES); an .npz is counted by plot_result once loaded."""
     from cosim.formats.plotting import check_line_count, choose_names
-    from cosim.formats.results import read_csv_header
+    from cosim.platform.csv_rows import read_csv_header
 
     path = Path(path)
     if path.suffix.lower() == ".npz" or not path.is_file():
