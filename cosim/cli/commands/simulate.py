@@ -87,6 +87,10 @@ def run(args: argparse.Namespace) -> int:
         remove_on_hard_stop(fmu_dir)
         try:
             system, config, metadata = prepare(args, fmu_dir)
+            if args.plot:  # the figure's line count before the run, not after it
+                from cosim.formats.plotting import check_line_count
+
+                check_line_count(list(system.record) or _default_record(system), f"--plot {Path(args.out).with_suffix('.png')}")
         except (SspError, ValueError, OSError) as error:
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         def keep(rows, error) -> None:
@@ -140,9 +144,24 @@ def prepare(args: argparse.Namespace, fmu_dir):
 
     system, experiment, kind, signals_source = open_source(args.system, fmu_dir, args.signals,
                                                            args.allow_outside_paths)
+    _check_out_reads_nothing(args, system, signals_source)
     system, config, metadata = prepare_system(system, experiment, args, signals_source)
     metadata["source"] = {"file": Path(args.system).name, "kind": kind}
     return system, config, metadata
+
+
+def _check_out_reads_nothing(args: argparse.Namespace, system, signals_source) -> None:
+    """--out is none of the files the run reads: the system file, the FMUs it names, the signals file and its CSV
+    tables, --input (the same file through any link); OutputPathError (a ValueError) names both."""
+    from cosim.master.input_files import system_input_files
+    from cosim.platform.output_path import check_not_an_input
+
+    out = getattr(args, "out", None)
+    inputs = [args.system, args.input, args.signals, signals_source, *system_input_files(system)]
+    if out is not None:
+        check_not_an_input(out, inputs)
+    if out not in (None, "-") and getattr(args, "plot", False):  # the figure beside it: OUT with the suffix .png
+        check_not_an_input(Path(out).with_suffix(".png"), inputs, "--plot")
 
 
 def prepare_system(system, experiment, args: argparse.Namespace, signals_source=None):
