@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import csv
 import io
+from pathlib import Path
 
-from cosim.platform.bounded_read import read_bounded_bytes, size_limit_from_environment
+from cosim.platform.bounded_read import read_bounded_bytes, regular_file_problem, size_limit_from_environment
 
 MAX_MB_VARIABLE = "PHD_COSIM_CSV_MAX_MB"
 DEFAULT_MAX_MB = 256  # [MB = 10**6 bytes]: 10**6 rows of 10 columns of full-precision numbers is about 200 MB
@@ -36,6 +37,9 @@ def read_csv_header(path, where: str | None = None) -> list[str]:
     """The first row of the CSV file at `path` alone (a result's column names, for checks before its rows are
     read); the same one-line ValueErrors as read_csv_rows."""
     where = where or str(path)
+    problem = regular_file_problem(path)  # a device or pipe has no end to read a first line from
+    if problem:
+        raise ValueError(f"{where}: {problem}")
     try:
         with Path(path).open(newline="", encoding="utf-8") as f:
             try:
