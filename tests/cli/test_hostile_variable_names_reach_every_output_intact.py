@@ -116,7 +116,11 @@ def test_npz_with_1100_fields_reads_back(hostile_fmu, results):
         result = data["result"]
     assert list(result.dtype.names) == expected_columns(hostile_fmu)
     done = cli("plot", results[".npz"], "--out", results[".npz"].with_suffix(".png"))
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 2 and "1100 lines to draw; a figure takes at most 200" in done.stderr, done.stderr
+    from cosim.formats.plotting import plot_result
+
+    some = result[list(result.dtype.names[:151])]  # time and 150 hostile names: within a figure's 200 lines
+    plot_result(some, {}, results[".npz"].with_suffix(".png"), [])
     assert results[".npz"].with_suffix(".png").stat().st_size > 0
 
 
