@@ -5,7 +5,12 @@ usually lands inside an FMU's code and comes back as fmi2Fatal. Here the handler
 that the step loop reads between macro steps; the run then raises `Interrupted` carrying the rows so far. A second
 SIGINT within HARD_STOP_WINDOW seconds (exit 130), or a second SIGTERM at any time (exit 143), stops the process at
 once, even while an FMU is stuck in one doStep: a watcher thread reads the signals from the interpreter's wake-up pipe,
-removes the registered temporary files and folders, kills child processes and exits.
+removes the registered temporary files and folders, kills child processes and exits. The watcher needs the GIL;
+when one C call holds it (a pythonfmu FMU's long builtin call), the handlers are one-shot at the C level
+(cosim.platform.one_shot_handlers, Linux/glibc): the first signal gives the signal its default action back, the
+watcher arms the handler again when it runs, and a second signal the watcher cannot see ends the process by the
+signal's default action (killed by SIGTERM / SIGINT; its temporary files are left to the next run's stale cleanup).
+PHD_COSIM_ONE_SHOT_HANDLERS=0 turns that off (the handler stays Python's: a second signal then waits for the GIL).
 """
 from __future__ import annotations
 
@@ -15,6 +20,8 @@ import threading
 import time
 from contextlib import contextmanager
 from typing import Callable, Iterator
+
+from cosim.platform import one_shot_handlers
 
 EXIT_CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
 HARD_STOP_WINDOW = 1.0  # [s] a second SIGINT within this time of the first stops at once
@@ -112,6 +119,7 @@ def forget(function: Callable[[], None]) -> None:
 _TERMS = [0]  # SIGTERMs the watchers read while an outermost stop_on_signals is active
 _WORKER = [False]  # a worker process of this package: its parent stops it (SIGTERM, then SIGKILL), no hard stop
 _DEPTH = [0]  # stop_on_signals contexts active (nested: a sweep's inside its command's)
+_ONE_SHOT: dict[int, object] = {}  # signum -> the one-shot sigaction to arm again (while a watcher is active)
 _HARD_STOPPING = threading.Event()  # set once a hard stop began: the main thread must not finish first
 
 
@@ -146,6 +154,7 @@ def _watch(read_fd: int) -> None:
         if not data:
             return
         for signum in data:
+            _arm_again(signum)  # the first signal reset it to its default action: Python's handler again
             if signum == signal.SIGTERM and not _WORKER[0]:
                 _TERMS[0] += 1  # counted across nested stop_on_signals (a sweep's inside its command's)
                 if _TERMS[0] >= 2:
@@ -155,6 +164,31 @@ def _watch(read_fd: int) -> None:
                 if last_int is not None and now - last_int <= HARD_STOP_WINDOW:
                     _hard_stop(EXIT_CODES[signal.SIGINT])
                 last_int = now
+
+
+def _one_shot_wanted() -> bool:
+    return (one_shot_handlers.SUPPORTED and not _WORKER[0]
+            and os.environ.get("PHD_COSIM_ONE_SHOT_HANDLERS", "1") != "0")
+
+
+def _make_one_shot() -> None:
+    """SIGINT and SIGTERM handlers one-shot at the C level, remembered for the watcher to arm again."""
+    for s in EXIT_CODES:
+        if one_shot_handlers.make_one_shot(s):
+            _ONE_SHOT[s] = one_shot_handlers.snapshot(s)
+
+
+def _arm_again(signum: int) -> None:
+    action = _ONE_SHOT.get(signum)
+    if action is not None:
+        one_shot_handlers.install_again(signum, action)
+
+
+def keep_one_shot(signum: int) -> None:
+    """After `signum`'s handler was installed again (cosim.platform.signal_guard.rearm): one-shot again while a
+    hard-stop watcher is active in this process."""
+    if signum in _ONE_SHOT and signal.getsignal(signum) is _handler and _one_shot_wanted():
+        one_shot_handlers.make_one_shot(signum)
 
 
 @contextmanager
@@ -172,16 +206,22 @@ def stop_on_signals(hard_stop: bool = True) -> Iterator[None]:
         os.set_blocking(pipe[1], False)
         old_fd = signal.set_wakeup_fd(pipe[1], warn_on_full_buffer=False)
         threading.Thread(target=_watch, args=(pipe[0],), name="phd-cosim-hard-stop", daemon=True).start()
+        if _one_shot_wanted():
+            _make_one_shot()
     try:
         yield
     finally:
         if _HARD_STOPPING.is_set():  # the watcher is removing files under our feet and will exit the process
             time.sleep(60)
         for s, handler in previous.items():
-            signal.signal(s, handler)
+            signal.signal(s, handler)  # without SA_RESETHAND
         _DEPTH[0] -= 1
         if not _DEPTH[0]:
             _TERMS[0] = 0
+        if _DEPTH[0] and _ONE_SHOT and _one_shot_wanted():  # an outer context's watcher is still active
+            _make_one_shot()
+        elif not _DEPTH[0]:
+            _ONE_SHOT.clear()
         if pipe:
             signal.set_wakeup_fd(old_fd)
             os.close(pipe[1])  # the watcher reads end-of-file and ends
@@ -218,6 +258,7 @@ def ignore_interrupts_in_worker() -> None:
     and the wake-up pipe inherited through fork is let go (else the parent's watcher would count the workers'
     SIGTERMs as its own second one); then both are unblocked."""
     _WORKER[0] = True  # a second SIGTERM is the parent's business (seen once: a worker's own "interrupted twice" line)
+    _ONE_SHOT.clear()  # inherited through fork: a worker's handlers stay Python's (signal.signal: no SA_RESETHAND)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _handler)
     if threading.current_thread() is threading.main_thread():

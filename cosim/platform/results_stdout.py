@@ -5,7 +5,10 @@ Inside `ResultsOnStdout(True)` file descriptor 1 (and so sys.stdout, C's stdout 
 error; `writing()` points sys.stdout at the original standard output while the results are written. On leaving,
 the pooled instances are freed first (their fmi2FreeInstance would otherwise run at exit and could print after the
 CSV; cosim.platform.instance_pool) and C's stdio buffers flushed (what an FMU printed without flushing goes to
-standard error, not to standard output at exit), then file descriptor 1 is put back.
+standard error, not to standard output at exit), and the copy of the original standard output is closed.
+File descriptor 1 is not put back: it points to standard error for the rest of the process, so what runs after the
+command (a pythonfmu FMU's atexit hook, a C library's atexit/destructor printf, stdio flushed at exit, the
+interpreter's own shutdown) cannot reach standard output after the CSV either.
 """
 from __future__ import annotations
 
@@ -58,8 +61,11 @@ class ResultsOnStdout:
             sys.stdout.flush()
             _flush_c_streams()
         finally:
-            os.dup2(self.saved, 1)
-            os.close(self.saved)
+            try:
+                self.stream.flush()  # the CSV through the copy; nothing of it waits in a buffer
+            except (OSError, ValueError):  # a reader that went away is the caller's (cosim.cli) business
+                pass
+            os.close(self.saved)  # fd 1 stays on standard error: the reader sees end of file now
 
 
 def _flush_c_streams() -> None:

@@ -3,12 +3,15 @@
 An FMU can call C's signal(SIGINT, SIG_IGN) (in a library constructor, fmi2Instantiate, ...), which Ctrl-C then no
 longer reaches, while Python's own table still names the tool's handler (signal.getsignal cannot see the change).
 `rearm()` installs again, at the C level, what Python's table holds: two sigaction calls (~1 us), so it runs after
-the calls that set an FMU up and tear it down, and every few thousand macro steps (cosim.master.observers.host_state).
+the calls that set an FMU up and tear it down, and every few thousand macro steps (cosim.master.observers.host_state). While a hard-stop watcher is active, the handlers stay one-shot at the C level
+(SA_RESETHAND, cosim.platform.one_shot_handlers).
 """
 from __future__ import annotations
 
 import signal
 import threading
+
+from cosim.platform import interrupts
 
 GUARDED = (signal.SIGINT, signal.SIGTERM)
 
@@ -22,3 +25,4 @@ def rearm() -> None:
         handler = signal.getsignal(signum)
         if handler is not None:  # None: installed outside Python; nothing of ours to put back
             signal.signal(signum, handler)
+            interrupts.keep_one_shot(signum)  # signal.signal drops SA_RESETHAND (cosim.platform.one_shot_handlers)
