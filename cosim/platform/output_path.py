@@ -80,7 +80,10 @@ def _check_folder(folder: Path, where: str) -> None:
         os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
     except OSError as error:
         raise OutputPathError(f"{where}: the folder {folder} is not writable ({error.strerror})") from None
-    os.unlink(probe)
+    try:
+        os.unlink(probe)
+    except FileNotFoundError:  # another process's stale cleanup took it (it holds no lock): it was written
+        pass
 
 
 def _name_max(folder: Path) -> int:
