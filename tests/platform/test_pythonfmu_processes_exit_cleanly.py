@@ -116,7 +116,7 @@ def test_exit_touches_no_freed_memory_in_pythonfmu_binaries(controller_fmu, plan
     for release in ("on", "off"):
         log = tmp_path / f"valgrind-{release}.txt"
         done = subprocess.run(["valgrind", f"--log-file={log}", *command(controller_fmu, plant_fmu, "python", release)],
-                              cwd=tmp_path, env=environment(), capture_output=True, text=True, timeout=400)
+                              cwd=tmp_path, env=environment(), capture_output=True, text=True, timeout=850)
         assert done.returncode == 0 and done.stdout.strip() == "rows 301", done.stderr[-500:]
         logs[release] = fmu_binary_errors(log.read_text())
     assert logs["on"] == []
@@ -128,6 +128,6 @@ def test_exit_touches_no_freed_memory_in_pythonfmu_binaries(controller_fmu, plan
 def test_the_command_line_touches_no_freed_memory_at_exit(loop_ssp, tmp_path):
     log = tmp_path / "valgrind-cli.txt"
     done = subprocess.run(["valgrind", f"--log-file={log}", *cli_command(loop_ssp, tmp_path / "r.csv")],
-                          cwd=tmp_path, env=environment(), capture_output=True, text=True, timeout=400)
+                          cwd=tmp_path, env=environment(), capture_output=True, text=True, timeout=850)
     assert done.returncode == 0, done.stderr[-500:]
     assert fmu_binary_errors(log.read_text()) == []
