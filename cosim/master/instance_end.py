@@ -15,6 +15,7 @@ import threading
 from typing import Sequence
 
 from cosim.errors import ConfigurationError
+from cosim.platform.number_text import number_from_text
 
 ENV = "PHD_COSIM_END_SECONDS"
 END_SECONDS = 10.0  # [s] the wait for a run's instances to terminate and be freed (default)
@@ -45,7 +46,7 @@ def end_seconds() -> float:
     if text is None or not text.strip():
         return END_SECONDS
     try:
-        value = float(text)
+        value = number_from_text(text)  # the one reader of typed numbers: ASCII digits, no '_'
     except ValueError:
         value = math.nan
     if not (0 < value < math.inf):
