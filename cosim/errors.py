@@ -2,6 +2,26 @@
 from __future__ import annotations
 
 
+def _rebuilt(cls, args: tuple, state: dict):
+    """An exception of `cls` as it was pickled: its args and attributes, without calling its own __init__ (the
+    built-in base's runs with the args: OSError's sets errno and strerror from them)."""
+    error = cls.__new__(cls, *args)
+    builtin = next(k for k in cls.__mro__ if k.__module__ == "builtins" and issubclass(k, BaseException))
+    builtin.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
+
+
+class PicklableError:
+    """Mixed into exceptions whose __init__ takes other arguments than their args: BaseException pickles
+    (type, args, attributes) and unpickling calls type(*args), which such an __init__ refuses (seen: a sweep
+    interrupted in a process pool's worker arrived in the parent as BrokenProcessPool, exit 1 instead of 130).
+    These pickle their args and attributes and are rebuilt without calling __init__."""
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(self.__dict__))
+
+
 class SimulationError(RuntimeError):
     """A co-simulation failed; the message names the component, the variable or function, and the time [s]."""
 
@@ -10,7 +30,7 @@ class DiscardError(SimulationError):
     """An FMU returned fmi2Discard: it could not complete the call (a step it may manage in smaller pieces)."""
 
 
-class TerminateRequest(SimulationError):
+class TerminateRequest(PicklableError, SimulationError):
     """An FMU returned fmi2Discard and fmi2Terminated: it asks to end the simulation (its model's normal end)."""
 
     def __init__(self, component: str, t: float, end_time: float, message: str = ""):

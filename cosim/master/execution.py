@@ -19,7 +19,7 @@ from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder, StepObserver
 from cosim.master.observers.host_state import HostStateWatch
 from cosim.master.rollback import DiscardRetry
-from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
+from cosim.errors import ConfigurationError, PicklableError, SimulationError, TerminateRequest
 from cosim.master.fmi import instantiate
 from cosim.master.fmu_interface import FmuInstance, StepWatch
 from cosim.master.instance_end import end_instances, end_seconds
@@ -115,7 +115,7 @@ class SimulationResult(np.ndarray):
             setattr(self, name, value)
 
 
-class PartialResultError(SimulationError):
+class PartialResultError(PicklableError, SimulationError):
     """A run stopped early; `result` holds every row recorded before the failure."""
 
     def __init__(self, message: str, result: np.ndarray):

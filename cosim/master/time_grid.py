@@ -13,10 +13,12 @@ from math import lcm
 
 import numpy as np
 
+from cosim.errors import PicklableError
+
 MAX_STEPS = 10_000_000  # macro steps of one run: every recorded row is held in memory (and 1e300 s never ends)
 
 
-class TooManySteps(ValueError):
+class TooManySteps(PicklableError, ValueError):
     """A run of more than MAX_STEPS macro steps; `steps` (a float, possibly huge) says how many were asked."""
 
     def __init__(self, message: str, steps: float):

@@ -21,13 +21,14 @@ import time
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
+from cosim.errors import PicklableError
 from cosim.platform import one_shot_handlers
 
 EXIT_CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
 HARD_STOP_WINDOW = 1.0  # [s] a second SIGINT within this time of the first stops at once
 
 
-class Interrupted(KeyboardInterrupt):
+class Interrupted(PicklableError, KeyboardInterrupt):
     """The run was stopped by SIGINT or SIGTERM at a step boundary; `result` holds the rows recorded so far.
     A KeyboardInterrupt (not an Exception), so code that handles failed runs lets it through."""
 
@@ -194,11 +195,15 @@ def keep_one_shot(signum: int) -> None:
 @contextmanager
 def stop_on_signals(hard_stop: bool = True) -> Iterator[None]:
     """While active (main thread only), SIGINT and SIGTERM set every running simulation's StopFlag instead of
-    raising; with hard_stop, a second SIGINT within HARD_STOP_WINDOW exits at once."""
+    raising; with hard_stop, a second SIGINT within HARD_STOP_WINDOW exits at once. In a worker process of this
+    package (ignore_interrupts_in_worker) only SIGTERM is taken: SIGINT stays ignored."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {s: signal.signal(s, _handler) for s in EXIT_CODES}
+    # a worker process keeps ignoring SIGINT (its parent decides, and stops it with SIGTERM): a sweep run inside a
+    # process pool's worker took the terminal's Ctrl-C as its own and ended before the parent had decided
+    taken = (signal.SIGTERM,) if _WORKER[0] else tuple(EXIT_CODES)
+    previous = {s: signal.signal(s, _handler) for s in taken}
     _DEPTH[0] += 1
     pipe = None
     if hard_stop:

@@ -39,10 +39,12 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Iterator
 
+from cosim.errors import PicklableError
+
 STDOUT = "-"
 
 
-class OutputWriteError(OSError):
+class OutputWriteError(PicklableError, OSError):
     """Writing an output failed (a full disk, a quota, an I/O error): the message names the output, then the
     reason, in one line: '/dev/full: not written: No space left on device'."""
 
