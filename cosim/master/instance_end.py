@@ -2,8 +2,9 @@
 
 The end runs FMU code after the results exist, so it must not cost them: the front ends keep the rows (on disk)
 before it begins (cosim.master.execution.simulate's `keep`), and here the instances end in a daemon thread the
-caller waits for at most END_SECONDS. An instance whose end has not returned by then is left as it is (its thread
-stays blocked in the FMU) and recorded in `stuck()`; the command line then says so in one line and exits
+caller waits for at most END_SECONDS: one long-lived worker per process, fed by a queue (starting and joining a
+thread per run cost more than a short run's stepping). An instance whose end has not returned by then is left as it is (its thread
+stays blocked in the FMU; later ends go to a new worker) and recorded in `stuck()`; the command line then says so in one line and exits
 (cosim.cli.exit_policy), as no later call into that FMU could be trusted. A crash in the end (SIGSEGV) ends the
 process, the rows already kept.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import queue
 import threading
 from typing import Sequence
 
@@ -55,8 +57,8 @@ def end_seconds() -> float:
 
 
 def end_instances(instances: Sequence, seconds: float | None = None, keep_deferred: int = 0) -> list[str]:
-    """free() each instance in turn (then the deferred ones), in one daemon thread waited for at most `seconds` [s]
-    (default end_seconds()), all but the newest `keep_deferred` deferred ones;
+    """free() each instance in turn (then the deferred ones but the newest `keep_deferred`) on the end worker thread,
+    waited for at most `seconds` [s] (default end_seconds());
     returns the descriptions of the instances that did not end in time (also kept in stuck()). Exceptions of
     free() are not the caller's: the results are what counts."""
     cut = max(0, len(_DEFERRED) - keep_deferred)
@@ -70,29 +72,61 @@ def end_instances(instances: Sequence, seconds: float | None = None, keep_deferr
             seconds = end_seconds()
         except ConfigurationError:  # reported by the run that checks it first; the end still needs a bound
             seconds = END_SECONDS
-    bound = seconds
-    current = [None]
-
-    def end_all():
-        for instance in pending:
-            current[0] = instance
-            try:
-                instance.free()
-            except Exception:  # noqa: BLE001 - freeing the others matters more
-                pass
-        current[0] = None
-
-    worker = threading.Thread(target=end_all, name="phd-cosim-end", daemon=True)
-    worker.start()
-    worker.join(bound)
-    if not worker.is_alive():
+    worker = _worker()
+    done = threading.Lock()
+    done.acquire()  # released by the worker when every pending instance has ended
+    worker.jobs.put((pending, done))
+    if done.acquire(timeout=seconds):
         return []
-    instance = current[0]
+    global _WORKER
+    _WORKER = None  # this one stays blocked in the FMU: the next end gets a new worker
+    instance = worker.current
     call = getattr(instance, "ending", "") or "its end"
-    what = (f"component {getattr(instance, 'name', '?')!r} did not return from {call} within {bound:g} s "
+    what = (f"component {getattr(instance, 'name', '?')!r} did not return from {call} within {seconds:g} s "
             f"({ENV} sets the wait)")
     _STUCK.append(what)
     return [what]
+
+
+class _EndWorker:
+    """A daemon thread that frees the instances of each job (pending, done) in turn and releases `done`;
+    `current` is the instance whose free() runs (None between jobs)."""
+
+    def __init__(self):
+        self.jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self.current = None
+        self.pid = os.getpid()
+        self.thread = threading.Thread(target=self._serve, name="phd-cosim-end", daemon=True)
+        self.thread.start()
+
+    def _serve(self) -> None:
+        while True:
+            pending, done = self.jobs.get()
+            try:
+                for instance in pending:
+                    self.current = instance
+                    try:
+                        instance.free()
+                    except BaseException:  # noqa: BLE001 - freeing the others (and serving later ends) matters more
+                        pass
+            finally:
+                self.current = None
+                done.release()
+
+
+_WORKER: _EndWorker | None = None
+_WORKER_LOCK = threading.Lock()
+
+
+def _worker() -> _EndWorker:
+    """This process's end worker, started on first use (again after one got stuck, or in a forked child, which
+    inherits the object but not the thread)."""
+    global _WORKER
+    with _WORKER_LOCK:
+        worker = _WORKER
+        if worker is None or worker.pid != os.getpid() or not worker.thread.is_alive():
+            worker = _WORKER = _EndWorker()
+        return worker
 
 
 def stuck() -> list[str]:
