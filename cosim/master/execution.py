@@ -155,6 +155,7 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
 def _run(system: System, config: SimulationConfig, observers, n_steps: int, slaves: list) -> SimulationResult:
     """simulate's run, its instances left in `slaves` for the caller to end."""
     reuse = instance_pool.reuse_enabled(config.reuse_instances)  # checks PHD_COSIM_REUSE_INSTANCES before any work
+    instance_pool.trusted_identifiers()  # and PHD_COSIM_TRUST_RESET
     algorithm = ALGORITHMS[config.algorithm]()
     recorder = None
     watch = StepWatch()  # which component is stepping, for the timeout's message

@@ -8,18 +8,24 @@ value). So a run that ended healthy hands its instances to this pool (after fmi2
 next run of the same FMU file under the same instance name takes them instead of instantiating: repeated runs in
 one process (API loops, sweeps) allocate no new instance at all.
 
-Only pythonfmu FMUs are pooled: FMUs from other tools must implement fmi2Reset too, but some implement it as a
-no-op, and their instantiation leaks nothing of the kind. Only instances whose every call returned OK or Warning
-are pooled. Turn it off with SimulationConfig(reuse_instances=False) or the environment variable
+The same reuse spares a C FMU its fmi2FreeInstance + fmi2Instantiate (and its setup in the host) per run, but only
+where fmi2Reset is trusted to restore the start state (`reset_trusted`): pythonfmu FMUs, this project's native twins
+(cosim.fmus.native_build writes generationTool "phd-cosim native twin ..."; their fmi2Reset releases the model and
+sets every start value again), and FMUs the user names in PHD_COSIM_TRUST_RESET (model identifiers, comma-separated).
+Other C FMUs are freed after each run: some third-party FMUs implement fmi2Reset as a no-op, and a reused instance
+would then start where the last run ended. Only instances whose every call returned OK or Warning are pooled. Turn it off with SimulationConfig(reuse_instances=False) or the environment variable
 PHD_COSIM_REUSE_INSTANCES=0; free_pooled_instances() frees what the pool holds (it also runs at interpreter exit).
 """
 from __future__ import annotations
 
 import os
+import re
 import threading
 from collections import OrderedDict
 
 ENV = "PHD_COSIM_REUSE_INSTANCES"
+TRUST_ENV = "PHD_COSIM_TRUST_RESET"
+NATIVE_TWIN_TOOL = "phd-cosim native twin"  # how cosim.fmus.native_build's model descriptions begin generationTool
 MAX_PER_KEY = 8   # instances of one FMU under one name (a system rarely holds more at once)
 MAX_TOTAL = 64    # all pooled instances; the least recently returned are freed first
 
@@ -27,6 +33,7 @@ _lock = threading.Lock()
 _pool: "OrderedDict[tuple, list]" = OrderedDict()  # key -> fmpy FMU2Slave objects, reset, ready to initialize
 
 
+_C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _ON, _OFF = ("1", "true", "yes", "on"), ("0", "false", "no", "off")
 
 
@@ -38,6 +45,26 @@ def reuse_enabled(requested: bool = True) -> bool:
         raise ValueError(f"environment variable {ENV} = {value!r} is not allowed; use 1 or 0 (also true/false, "
                          "yes/no, on/off)")
     return bool(requested) and value.strip().lower() in _ON
+
+
+def reset_trusted(md, pythonfmu: bool) -> bool:
+    """Whether fmi2Reset of the FMU with model description `md` is trusted to restore its start state: pythonfmu
+    FMUs (`pythonfmu`), this project's native twins, and the model identifiers PHD_COSIM_TRUST_RESET lists;
+    ValueError names the variable when a listed name is not a C identifier."""
+    if pythonfmu or str(getattr(md, "generationTool", "") or "").startswith(NATIVE_TWIN_TOOL):
+        return True
+    return md.coSimulation.modelIdentifier in trusted_identifiers()
+
+
+def trusted_identifiers() -> frozenset:
+    """The model identifiers PHD_COSIM_TRUST_RESET lists (comma-separated; empty or unset: none)."""
+    text = os.environ.get(TRUST_ENV, "")
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    for name in names:
+        if not _C_IDENTIFIER.fullmatch(name):
+            raise ValueError(f"environment variable {TRUST_ENV} = {text!r} is not allowed: {name!r} is not a model "
+                             "identifier; list model identifiers (letters, digits, '_'), comma-separated")
+    return frozenset(names)
 
 
 def take(key: tuple):
@@ -99,4 +126,5 @@ def _free(fmu) -> None:
         pass
 
 
-__all__ = ["ENV", "free_pooled_instances", "pooled_count", "pooled_names", "reuse_enabled"]
+__all__ = ["ENV", "TRUST_ENV", "free_pooled_instances", "pooled_count", "pooled_names", "reset_trusted",
+           "reuse_enabled"]

@@ -37,13 +37,13 @@ class FmuSlave(FmuInstance):
 
     def __init__(self, name: str, fmu_path, reuse: bool = True):
         """reuse: take a pooled instance of the same FMU file and name when there is one, and give this one back
-        to the pool when it is freed healthy (cosim.platform.instance_pool; pythonfmu FMUs only)."""
+        to the pool when it is freed healthy (cosim.platform.instance_pool: FMUs whose fmi2Reset is trusted)."""
         self.name = name
         self.kept = KeptDirectory()  # an FMU call that chdir()s is undone after it (cosim.platform.working_directory)
         self.md, self.unzipped = open_fmu(name, fmu_path)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
-        self.reuse = self.pythonfmu and instance_pool.reuse_enabled(reuse)
+        self.reuse = instance_pool.reuse_enabled(reuse) and instance_pool.reset_trusted(self.md, self.pythonfmu)
         self.pool_key = (self.unzipped, self.md.guid, self.md.coSimulation.modelIdentifier, name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
         self.fmu = instance_pool.take(self.pool_key) if self.reuse else None
@@ -228,7 +228,7 @@ class FmuSlave(FmuInstance):
 
     @property
     def can_reset(self) -> bool:
-        """pythonfmu instances with reuse on (cosim.platform.instance_pool): fmi2Reset instead of freeing."""
+        """Reuse on and fmi2Reset trusted (cosim.platform.instance_pool.reset_trusted): reset instead of freeing."""
         return self.reuse
 
     @property
