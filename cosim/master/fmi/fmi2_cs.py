@@ -79,7 +79,10 @@ class FmuSlave(FmuInstance):
     def _instantiate(self, name: str) -> None:
         identifier = self.md.coSimulation.modelIdentifier
         try:
-            self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
+            # one loaded binary for all instances (FMI 2.0 allows it unless the FMU says otherwise); pythonfmu's
+            # binaries load and unload as fmpy does (cosim.platform.pythonfmu_exit handles their exit)
+            share = not self.pythonfmu and not self.md.coSimulation.canBeInstantiatedOnlyOncePerProcess
+            self.fmu = FMU2SlaveFastLoad(share=share, guid=self.md.guid, unzipDirectory=self.unzipped,
                                          modelIdentifier=identifier, instanceName=name)
         except AttributeError as error:  # ctypes: "<library>: undefined symbol: fmi2DoStep" (Windows: "function
             named = re.findall(r"fmi2\w+", str(error))  # 'fmi2DoStep' not found")
