@@ -141,6 +141,20 @@ class CompiledLoop:
             stop=np.zeros(1, dtype=np.int8),  # StopFlag.mirror: 1 stops before the next step
             err=new_error_array())
 
+    def again(self, signals, recorder) -> "CompiledLoop":
+        """This loop for another run of the same instances and system shape (cosim.master.prepared_run): the
+        fixed arrays kept, the per-run ones (values, times, flags, error) new, the run's signals and recorder."""
+        a = self.arrays
+        self.signals, self.recorder = signals, recorder
+        drives = signals.drives if signals else []
+        self.sig_functions = [f for _, _, functions in drives for f in functions]
+        n = len(a.comps)
+        self.arrays = a._replace(out_vals=np.zeros_like(a.out_vals), fresh=np.zeros(n, dtype=np.int8),
+                                 in_vals=np.zeros_like(a.in_vals), drec_vals=np.zeros_like(a.drec_vals),
+                                 slave_time=np.zeros(n), due=np.ones(n, dtype=np.int64),
+                                 stop=np.zeros(1, dtype=np.int8), err=new_error_array())
+        return self
+
     def _load_state(self) -> None:
         """Copy the Python loop's view (fresh published values, slave times) into the arrays."""
         a, c = self.arrays, self.coupling

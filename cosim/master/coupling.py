@@ -150,6 +150,11 @@ class Coupling:
             warnings.warn(AlgebraicLoopWarning(
                 f"algebraic loop between communication points through {names}: {how}"), stacklevel=3)
 
+    def forget_values(self) -> None:
+        """Forget every published value read (a new run of the same instances begins: cosim.master.prepared_run)."""
+        self._fresh = [False] * len(self.slaves)
+        self._values = [None] * len(self.slaves)
+
     def due(self, n: int) -> list[int]:
         """Components that step at macro step n."""
         if self._single_rate:

@@ -2,15 +2,19 @@
 into one row (parameters, metrics, status, error text, wall time); a failing run records its error."""
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import pickle
 import time
+from collections import OrderedDict
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.master.prepared_run import PreparedSystem
 from cosim.master.signals import Step
 from cosim.platform.tool_files import new_temporary_folder
 from cosim.sweep.expressions import evaluate, parse_expression
@@ -76,10 +80,44 @@ def not_finite(row: dict, metrics, expressions: dict) -> list[str]:
     return found
 
 
-def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
+def run_config(plan: SweepPlan) -> SimulationConfig:
+    return SimulationConfig(stop_time=plan.stop_time, step=plan.step, algorithm=plan.algorithm, progress=False)
+
+
+MAX_PREPARED = 8  # prepared systems a process keeps (one per plan and step shape); the oldest are closed first
+_PREPARED: "OrderedDict[tuple, PreparedSystem]" = OrderedDict()
+
+
+class PreparedRuns:
+    """The prepared systems of one plan in this process (cosim.master.prepared_run), one per set of driven inputs (a
+    step at t = 0 is a start value, not a signal), made on first use and kept for later batches of the plan."""
+
+    def __init__(self, plan: SweepPlan, files: dict):
+        self.plan, self.files = plan, files
+        self.key = hashlib.sha256(pickle.dumps((plan, sorted(files)))).hexdigest()
+
+    def system(self, signal_inputs: tuple) -> PreparedSystem:
+        key = (self.key, signal_inputs)
+        prepared = _PREPARED.get(key)
+        if prepared is None:
+            plan = self.plan
+            components = tuple(replace(c, fmu=Path(local_fmu(str(c.fmu), self.files[str(c.fmu)])))
+                               for c in plan.system.components)
+            signals = {name: plan.system.signals.get(name) for name in signal_inputs}
+            system = replace(plan.system, components=components, signals=signals)
+            prepared = _PREPARED[key] = PreparedSystem(system, run_config(plan))
+            while len(_PREPARED) > MAX_PREPARED:
+                _PREPARED.popitem(last=False)[1].close()
+        _PREPARED.move_to_end(key)
+        return prepared
+
+
+def run_one(plan: SweepPlan, files: dict, values: dict, prepared: PreparedRuns | None = None) -> dict:
     """One run's metrics and status: {metric: float, 'status': 'ok' | 'failed', 'error': text}; an expression whose
     value is NaN or infinite, or a metric that is infinite (or NaN where it always exists: ALWAYS_DEFINED), fails
-    the run (that value NaN, the error naming it; the other metrics kept)."""
+    the run (that value NaN, the error naming it; the other metrics kept). With `prepared`, the run reuses that
+    plan's prepared system (instances reset, coupling and loop kept: the same rows bit for bit); without, it runs
+    a fresh simulate()."""
     starts, target, step_time = run_values(plan, values)
     component, _, variable = plan.step_input.partition(".")
     signals = dict(plan.system.signals)
@@ -87,9 +125,16 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
         starts.setdefault(component, {})[variable] = target  # a step at t = 0 is the input's start value
     else:
         signals[plan.step_input] = Step(step_time, after=target)
-    components = tuple(replace(c, fmu=Path(local_fmu(str(c.fmu), files[str(c.fmu)])), start_values=starts[c.name])
-                       for c in plan.system.components)
-    system = replace(plan.system, components=components, signals=signals)
+    if prepared is None:
+        components = tuple(replace(c, fmu=Path(local_fmu(str(c.fmu), files[str(c.fmu)])),
+                                   start_values=starts[c.name]) for c in plan.system.components)
+        system = replace(plan.system, components=components, signals=signals)
+
+        def execute(keep):
+            simulate(system, run_config(plan), keep=keep)
+    else:
+        def execute(keep):
+            prepared.system(tuple(signals)).run(start_values=starts, signals=signals, keep=keep)
     names = list(plan.metrics) + list(plan.expressions)
     kept, nonfinite = {}, []
 
@@ -102,8 +147,7 @@ def run_one(plan: SweepPlan, files: dict, values: dict) -> dict:
             kept.update(row)
 
     try:
-        simulate(system, SimulationConfig(stop_time=plan.stop_time, step=plan.step, algorithm=plan.algorithm,
-                                          progress=False), keep=keep)
+        execute(keep)
         if nonfinite:
             return {**kept, "status": "failed", "error": " ".join("; ".join(nonfinite).split())}
         return {**kept, "status": "ok", "error": ""}
@@ -124,6 +168,7 @@ def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_st
     from cosim.platform.interrupts import Interrupted
 
     count = len(next(iter(columns.values()))) if columns else 1
+    prepared = PreparedRuns(plan, files) if prepared_enabled() else None
     rows = []
     for i in range(count):
         if rows and should_stop and should_stop():
@@ -131,7 +176,7 @@ def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_st
         values = {name: _plain(column[i]) for name, column in columns.items()}
         start = time.perf_counter()
         try:
-            row = run_one(plan, files, values)
+            row = run_one(plan, files, values, prepared)
         except Interrupted:
             break
         rows.append({**row, "wall_time_s": time.perf_counter() - start})
@@ -143,6 +188,18 @@ def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_st
     for key in rows[0]:
         batch[key] = np.array([r[key] for r in rows], dtype=object if key in ("status", "error") else float)
     return batch
+
+
+PREPARED_ENV = "PHD_COSIM_PREPARED_RUNS"
+
+
+def prepared_enabled() -> bool:
+    """Whether batches reuse prepared systems: PHD_COSIM_PREPARED_RUNS unset or 1; 0 runs every run through a fresh
+    simulate() (the old path, for comparison); ValueError names the variable for anything else."""
+    value = os.environ.get(PREPARED_ENV, "1").strip()
+    if value not in ("0", "1"):
+        raise ValueError(f"environment variable {PREPARED_ENV} = {value!r} is not allowed; use 1 or 0")
+    return value == "1"
 
 
 def _plain(value):

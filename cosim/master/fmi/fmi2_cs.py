@@ -295,6 +295,37 @@ class FmuSlave(FmuInstance):
         finally:
             self._undo_host_changes(f"component {self.name!r}: fmi2FreeInstance")
 
+    def recycle(self) -> bool:
+        """End this run of the instance so that the same object runs again (cosim.master.prepared_run): when reuse
+        is on and trusted (`reuse`) and every call returned OK or Warning, fmi2Terminate (if initialized) and
+        fmi2Reset: True, the instance as just instantiated. Otherwise, or when either call fails, free() as after
+        any run (never pooled) and False."""
+        if self.freed:
+            return False
+        healthy = self.reuse and not (self.failure or self.in_doubt or self.broken or self.terminated)
+        if healthy and self.initialized:
+            self.ending = "fmi2Terminate"
+            try:
+                self.fmu.terminate()
+            except FMICallException as error:
+                self.failure = max(self.failure, error.status)
+            finally:
+                self._undo_host_changes(f"component {self.name!r}: fmi2Terminate")
+            self.initialized = False  # terminated: free() must not terminate again
+        if healthy and not self.failure:
+            self.ending = "fmi2Reset"
+            try:
+                reset = self._reset()
+            finally:
+                self._undo_host_changes(f"component {self.name!r}: fmi2Reset")
+            if reset:
+                self.ending, self.time, self.no_prior_state = "", 0.0, 1
+                self.log.clear()
+                return True
+        self.reuse = False  # whatever happened, this one is freed, not pooled
+        self.free()
+        return False
+
     def _reset(self) -> bool:
         """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
         reset = self.fmu.dll.fmi2Reset

@@ -34,9 +34,25 @@ class InputSignals:
         index = {s.name: i for i, s in enumerate(slaves)}
         self._groups = [(index[c], by_name[c].reals_in([v for v, _, _ in pairs]), [s for _, s, _ in pairs])
                         for (c, kind), pairs in groups.items() if kind == "Real"]
+        self._real_targets = [[f"{c}.{v}" for v, _, _ in pairs]
+                              for (c, kind), pairs in groups.items() if kind == "Real"]
         self._discrete = [(index[c], by_name[c].discretes_in([v for v, _, _ in pairs]),
                            [(f"{c}.{v}", s, t) for v, s, t in pairs])
                           for (c, kind), pairs in groups.items() if kind != "Real"]
+
+    def replace_signals(self, signals: dict) -> None:
+        """Take `signals` ({input: signal}, the same inputs in the same order as at construction) for the next run:
+        the writers stay (cosim.master.prepared_run); ConfigurationError as at construction for a bad discrete one."""
+        self._groups = [(i, access, [signals[target] for target in targets])
+                        for (i, access, _), targets in zip(self._groups, self._real_targets)]
+        discrete = []
+        for i, access, entries in self._discrete:
+            for target, signal, kind in entries:
+                problem = signal_problem(signals[target], kind)
+                if problem:
+                    raise ConfigurationError(f"signal on {target}: {problem}")
+            discrete.append((i, access, [(target, signals[target], kind) for target, _, kind in entries]))
+        self._discrete = discrete
 
     @property
     def drives(self) -> list[tuple]:

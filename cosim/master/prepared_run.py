@@ -1,0 +1,248 @@
+"""Runs of one system shape that change only values, paying once what is the same for every run.
+
+`PreparedSystem(system, config)` runs the system like cosim.master.execution.simulate, with the start values and
+signal functions of each run given to `run(...)`. Between runs it keeps its instances (terminated and reset with
+fmi2Reset, cosim.master.fmi: FmuSlave.recycle), the Coupling (dependency order, value references, wiring), the time
+grid and the compiled loop's arrays (cosim.master.compiled_loop.CompiledLoop.again); each run then only sets up the
+experiment, sets its start values, initializes and steps. Every rule of simulate holds: keep(rows, error) before any
+instance ends, interrupts and the timeout stop within a step, the end is bounded (cosim.master.instance_end). A run
+that fails (or is interrupted) ends its instances as simulate does, and the next run starts from fresh ones; an
+instance whose reset is not trusted (cosim.platform.instance_pool.reset_trusted) or that returned Discard, Error or
+Fatal is freed, never run again. Results equal simulate's bit for bit (tests/master/test_prepared_runs_equal_fresh_runs).
+"""
+from __future__ import annotations
+
+import atexit
+import weakref
+from dataclasses import replace
+from typing import Callable, Sequence
+
+import numpy as np
+
+from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
+from cosim.master.algorithms import ALGORITHMS
+from cosim.master.compiled_loop import choose as choose_loop
+from cosim.master.coupling import Coupling, default_record
+from cosim.master.execution import (PartialResultError, SimulationConfig, SimulationResult, _record_end,
+                                    _rows_so_far, _stopped)
+from cosim.master.fmi import instantiate
+from cosim.master.fmu_interface import StepWatch
+from cosim.master.instance_end import end_instances, end_seconds
+from cosim.master.manipulators import InputSignals
+from cosim.master.observers import ProgressBar, Recorder
+from cosim.master.observers.host_state import HostStateWatch
+from cosim.master.rollback import DiscardRetry
+from cosim.master.system import System
+from cosim.master.table_bound import bounded_table
+from cosim.master.time_grid import TimeGrid
+from cosim.platform import instance_pool
+from cosim.platform.fmpy_logging import logging_callbacks
+from cosim.platform.interrupts import Interrupted, run_flag
+
+_LIVE: "weakref.WeakSet[PreparedSystem]" = weakref.WeakSet()  # their instances are freed at interpreter exit
+
+
+class PreparedSystem:
+    """`system` (its components' FMUs, connections, recorded variables and signal inputs: the shape) under `config`;
+    run(...) any number of times with other start values and signal functions."""
+
+    def __init__(self, system: System, config: SimulationConfig):
+        self.system, self.config = system, config
+        self.n_steps = config.steps()  # every field checked before any work
+        self.grid = TimeGrid(config.start_time, config.step)
+        self.signal_inputs = tuple(system.signals)
+        self._slaves: list = []       # the instances held between runs (reset), empty when the next run is fresh
+        self._shape = None            # (coupling, signals, names, compiled loop) planned for _slaves
+        _LIVE.add(self)
+
+    def run(self, start_values: dict | None = None, signals: dict | None = None,
+            keep: Callable[[np.ndarray, BaseException | None], None] | None = None) -> SimulationResult:
+        """One run: `start_values` {component: {variable: value}} replaces those components' start values (the
+        others keep the system's), `signals` {input: signal} replaces the system's signals (the same inputs, in the
+        same order); keep(rows, error) as for simulate. Returns the recorded rows (SimulationResult)."""
+        end_seconds()  # PHD_COSIM_END_SECONDS checked before any work
+        reuse = instance_pool.reuse_enabled(self.config.reuse_instances)
+        instance_pool.trusted_identifiers()  # PHD_COSIM_TRUST_RESET checked too
+        signals = dict(self.system.signals if signals is None else signals)
+        if tuple(signals) != self.signal_inputs:
+            raise ValueError(f"signals on {', '.join(signals) or 'no input'}: this prepared system drives "
+                             f"{', '.join(self.signal_inputs) or 'no input'} (in that order)")
+        starts = [dict(c.start_values) if c.name not in (start_values or {}) else dict(start_values[c.name])
+                  for c in self.system.components]
+        try:
+            result = self._run(starts, signals, reuse)
+        except BaseException as error:
+            self._drop(error, keep)
+            raise
+        try:
+            if keep is not None:
+                keep(result, None)
+        except BaseException:
+            self.close()  # the caller's failure: the instances end as after any run, none held
+            raise
+        self._recycle()
+        return result
+
+    def close(self) -> None:
+        """Free the instances held (bounded as every end)."""
+        held, self._slaves, self._shape = self._slaves, [], None
+        for slave in held:
+            slave.reuse = False
+        end_instances(held)
+
+    def _drop(self, error: BaseException, keep) -> None:
+        """After a failed or interrupted run: its rows kept (Interrupted, PartialResultError), then every instance
+        ended as simulate ends them, none run again."""
+        try:
+            if keep is not None and isinstance(error, (Interrupted, PartialResultError)):
+                keep(error.result if error.result is not None else np.empty(0), error)
+        finally:
+            held, self._slaves, self._shape = self._slaves, [], None
+            for slave in held:
+                slave.reuse = False
+            end_instances(held)
+
+    def _recycle(self) -> None:
+        """After a run whose rows are kept: each instance terminated and reset on the end worker (bounded); all kept
+        when every one came back reset, else all freed (the next run instantiates and plans again)."""
+        held = self._slaves
+        recycling = [_Recycling(slave) for slave in held]
+        stuck = end_instances(recycling)
+        if stuck or not all(r.reset for r in recycling):
+            self._slaves, self._shape = [], None
+            for slave in held:
+                slave.reuse = False
+            if not stuck:
+                end_instances(held)
+
+    def _prepare(self, starts: list[dict], signals: dict, reuse: bool) -> None:
+        """Instantiate every component and plan the coupling, the signals and the loop (as simulate does)."""
+        slaves = self._slaves
+        for component in self.system.components:
+            slaves.append(instantiate(component.name, component.fmu, reuse))
+        system = replace(self.system, signals=signals)
+        names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
+        bounded_table(self.n_steps, self.config.record_every, len(names), self.config.step)
+        coupling = Coupling(system, slaves, names, self.config.algorithm)
+        for component in system.components:
+            if self.n_steps % component.step_multiple:
+                raise ConfigurationError(f"component {component.name}: step_multiple = {component.step_multiple} "
+                                         f"does not divide the {self.n_steps} macro steps")
+        self._shape = [coupling, InputSignals(slaves, signals, coupling.connected_inputs), names, None]
+
+    def _run(self, starts: list[dict], signals: dict, reuse: bool) -> SimulationResult:
+        config, n_steps = self.config, self.n_steps
+        algorithm = ALGORITHMS[config.algorithm]()
+        recorder = retry = None
+        watch = StepWatch()
+        with run_flag(config.timeout, watch.describe) as stop:
+            try:
+                if self._shape is None:
+                    self._prepare(starts, signals, reuse)
+                    fresh = True
+                else:
+                    fresh = False
+                    for slave in self._slaves:  # its messages come here again (another system may use the name)
+                        logging_callbacks(slave.name, slave.log)
+                coupling, inputs, names, compiled = self._shape
+                slaves = self._slaves
+                if not fresh:
+                    coupling.forget_values()
+                    inputs.replace_signals(signals)
+                for slave in slaves:
+                    slave.watch = watch
+                for slave, values in zip(slaves, starts):
+                    slave.enter_initialization(config.start_time)
+                    slave.set_start_values(values)
+                inputs.apply(config.start_time, coupling, initial=True)
+                algorithm.initialize(coupling)
+                recorder = Recorder(coupling, names, config.record_every)
+                recorder.sample(config.start_time)
+                retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
+                for slave in slaves:
+                    slave.no_prior_state = 0 if retry else 1
+                if fresh:
+                    compiled = choose_loop(config.loop, coupling, algorithm, inputs, recorder, config.record_every,
+                                           retry)
+                    self._shape[3] = compiled
+                elif compiled is not None:
+                    compiled = compiled.again(inputs, recorder)
+                self._step(coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps)
+                result = recorder.result().view(SimulationResult)
+                result.events = retry.events if retry else []
+                return result
+            except TerminateRequest as request:
+                if recorder is not None:
+                    _record_end(recorder, recorder.coupling, request)
+                result = recorder.result().view(SimulationResult)
+                result.events = (retry.events if retry else []) + [request.event()]
+                for slave in self._slaves:
+                    slave.reuse = False  # the model ended itself: fresh instances for the next run
+                return result
+            except (ConfigurationError, PartialResultError):
+                raise
+            except SimulationError as error:
+                raise PartialResultError(str(error), _rows_so_far(recorder)) from error
+            finally:
+                watch.instance = None
+
+    def _step(self, coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps: int) -> None:
+        """The macro steps, as simulate takes them (the compiled loop, or the Python loop)."""
+        config, grid, h = self.config, self.grid, self.config.step
+        signals_after = algorithm.exchanges_after_step
+
+        def take(n: int, t: float, step: float, t_end: float) -> None:
+            if inputs and not signals_after:
+                inputs.apply(t, coupling)
+            algorithm.step(coupling, n, t, step)
+            if inputs and signals_after:
+                inputs.apply(t_end, coupling)
+
+        plain = algorithm.step if not (retry or inputs) else None
+        t_next = grid(0)
+        with ProgressBar(n_steps, config.progress) as bar:
+            watchers = [HostStateWatch(), bar]
+            if compiled:
+                compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t),
+                             watch=watch)
+            after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
+            for n in range(0 if compiled else n_steps):
+                t, t_next = t_next, grid(n + 1)
+                if stop.stop:
+                    _stopped(stop, recorder, t)
+                if plain:
+                    plain(coupling, n, t, h)
+                elif retry:
+                    retry.step(take, n, t, h, t_next)
+                else:
+                    take(n, t, h, t_next)
+                done = n + 1
+                for every, observe in after_step:
+                    if done % every == 0:
+                        observe(done, t_next)
+
+
+class _Recycling:
+    """What the end worker ends for a held instance: its recycle() (terminate, reset), named as its calls are."""
+
+    def __init__(self, slave):
+        self.slave, self.name, self.reset = slave, slave.name, False
+
+    @property
+    def ending(self) -> str:
+        return self.slave.ending
+
+    def free(self) -> None:
+        self.reset = self.slave.recycle()
+
+
+@atexit.register
+def _close_all() -> None:
+    for prepared in list(_LIVE):
+        try:
+            prepared.close()
+        except Exception:  # noqa: BLE001 - the others still end
+            pass
+
+
+__all__ = ["PreparedSystem"]
