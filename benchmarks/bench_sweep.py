@@ -4,13 +4,16 @@ worker processes (127.0.0.1), and the scheduling overhead: the share of the work
 and load imbalance at the end.
 
     python benchmarks/bench_sweep.py [--runs 2000] [--stop-time 1.0] [--rounds 3] [--load] [--fmus native|python]
+                                     [--serial-only]
 
 Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Each round measures the three engines one after the
 other (interleaved), and the table gives the median and the range (min-max) over the rounds. Goal on 2 idle
 cores: 2 workers >= 1.7x 1 worker, overhead under 5 %. The clusters are started before the clock starts and
 warmed up by one sweep each; the FMUs are built once. --load also measures every engine with one core kept busy
 by a process the benchmark starts (and stops by its PID), and prints both tables. --fmus native (default): the C
-twins, what sweeps use when gcc builds them.
+twins, what sweeps use when gcc builds them. Below the table: where a serial run's time goes (instantiate, initialize,
+step, metrics, end, the runner and the engine around the runs), measured by perf_counter stamps in each run
+(cosim.master.prepared_run.time_spent). PHD_COSIM_PREPARED_RUNS=0 measures the old path (a fresh simulate() per run).
 """
 from __future__ import annotations
 
@@ -41,15 +44,46 @@ def measure(data: dict, fmus: dict, out: Path, scheduler: str | None, workers: i
     from cosim.sweep.engine import run_sweep
     from cosim.sweep.store import read_results
 
+    from cosim.master.prepared_run import time_spent
+
+    time_spent(clear=True)
     if scheduler is None:
         summary = run_sweep(data, out, serial=True, progress=False, fmus=fmus)
     else:
         summary = run_sweep(data, out, scheduler=scheduler, progress=False, fmus=fmus)
     table = read_results(out)
     busy = float(np.sum(table["wall_time_s"]))
+    spent = time_spent(clear=True) if scheduler is None else {}  # the runs of this process (serial) only
     return {"seconds": summary["seconds"], "rate": summary["runs"] / summary["seconds"],
             "overhead": 1.0 - busy / (workers * summary["seconds"]), "batch": summary["batch_size"],
-            "run_s": busy / summary["runs"]}
+            "run_s": busy / summary["runs"], "spent": spent, "runs": summary["runs"]}
+
+
+PHASE_NAMES = {"instances": "instantiate + plan (fresh runs only)", "initialize": "setup, start values, initialize",
+               "step": "step (kernel) + table", "keep": "metrics (the runner's keep)",
+               "end": "end: terminate + reset (or free)"}
+
+
+def phases(measurements: list[dict]) -> str:
+    """Where a serial run's time goes, measured (perf_counter stamps of cosim.master.prepared_run, the runs' wall
+    times and the sweep's elapsed time), median over the rounds [us per run]."""
+    rows = {}
+    for m in measurements:
+        spent, runs = m["spent"], m["runs"]
+        if not spent.get("runs"):
+            return "(no prepared runs measured: PHD_COSIM_PREPARED_RUNS=0?)"
+        per = {PHASE_NAMES[k]: spent.get(k, 0.0) / spent["runs"] for k in PHASE_NAMES}
+        inside = sum(per.values())
+        per["runner: values, row (outside the master)"] = m["run_s"] - inside
+        per["engine: batches, store, results table"] = m["seconds"] / runs - m["run_s"]
+        for name, value in per.items():
+            rows.setdefault(name, []).append(value)
+    total = sum(statistics.median(v) for v in rows.values())
+    lines = ["| where a serial run's time goes | us per run | share [%] |", "|---|---|---|"]
+    for name, values in rows.items():
+        lines.append(f"| {name} | {spread([1e6 * v for v in values], '.0f')} | "
+                     f"{100 * statistics.median(values) / total:.0f} |")
+    return "\n".join(lines)
 
 
 def rounds(data: dict, fmus: dict, folder: Path, clusters: dict, count: int) -> dict:
@@ -76,12 +110,15 @@ def table(results: dict, state: str, runs: int) -> str:
                      f"{spread([m['seconds'] for m in ms], '.2f')} | {spread([1e3 * m['run_s'] for m in ms], '.1f')} | "
                      f"{ms[0]['batch']} | {spread([100 * m['overhead'] for m in ms], '.1f')} |")
     rate = {label: statistics.median(m["rate"] for m in ms) for label, ms in results.items()}
+    if "2 workers" not in results:  # --serial-only
+        return "\n".join(lines + ["", phases(results["serial"])])
     pairs = [results["2 workers"][k]["rate"] / results["1 worker"][k]["rate"] for k in range(len(results["serial"]))]
     lines += ["", f"- 2 workers / 1 worker = {rate['2 workers'] / rate['1 worker']:.2f} (per round: "
                   f"{min(pairs):.2f}-{max(pairs):.2f})   [goal >= 1.7 on 2 idle cores]",
               f"- 1 worker / serial = {rate['1 worker'] / rate['serial']:.2f}",
               f"- overhead, 2 workers = {statistics.median(100 * m['overhead'] for m in results['2 workers']):.1f} %"
-              "   [goal < 5 %]"]
+              "   [goal < 5 %]", "", phases(results["serial"]),
+              "", "(the workers' transfer to the client is in their overhead: the share of their time not in runs)"]
     return "\n".join(lines)
 
 
@@ -105,6 +142,7 @@ def main() -> None:
                         help="also measure with one core kept busy by a load process, and print both tables")
     parser.add_argument("--fmus", choices=["native", "python"], default="native",
                         help="the C twins (what sweeps use when gcc builds them) or the pythonfmu FMUs")
+    parser.add_argument("--serial-only", action="store_true", help="measure the serial engine only (no clusters)")
     args = parser.parse_args()
     from distributed import LocalCluster
 
@@ -115,7 +153,8 @@ def main() -> None:
         fmus = loop_fmus(args.fmus, folder / "fmu")
         data = spec(args.runs, args.stop_time, args.fmus)
         clusters = {}
-        for label, n in (("1 worker", 1), ("2 workers", 2)):
+        measure(data, fmus, folder / "warm-serial", None, 1)  # this process's imports, FMUs, numba cache
+        for label, n in () if args.serial_only else (("1 worker", 1), ("2 workers", 2)):
             cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                        host="127.0.0.1", dashboard_address="127.0.0.1:0"))
             measure(data, fmus, folder / f"warm-{n}", cluster.scheduler_address, n)  # imports, FMUs, numba cache

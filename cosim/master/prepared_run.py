@@ -13,7 +13,9 @@ Fatal is freed, never run again. Results equal simulate's bit for bit (tests/mas
 from __future__ import annotations
 
 import atexit
+import time
 import weakref
+from collections import Counter
 from dataclasses import replace
 from typing import Callable, Sequence
 
@@ -40,6 +42,19 @@ from cosim.platform.fmpy_logging import logging_callbacks
 from cosim.platform.interrupts import Interrupted, run_flag
 
 _LIVE: "weakref.WeakSet[PreparedSystem]" = weakref.WeakSet()  # their instances are freed at interpreter exit
+PHASES = ("instances", "initialize", "step", "keep", "end")
+_SPENT: Counter = Counter()  # phase -> seconds spent in this process's prepared runs (perf_counter), and "runs"
+
+
+def time_spent(clear: bool = False) -> dict[str, float]:
+    """Where this process's prepared runs spent their time [s]: instances (instantiate and plan: a fresh run only),
+    initialize (setup, start values, initialization, first row), step (the macro steps and the table), keep (the
+    caller's keep: a sweep's metrics), end (terminate and reset, or free); "runs" counts the runs. clear: start
+    counting again."""
+    spent = dict(_SPENT)
+    if clear:
+        _SPENT.clear()
+    return spent
 
 
 class PreparedSystem:
@@ -53,6 +68,7 @@ class PreparedSystem:
         self.signal_inputs = tuple(system.signals)
         self._slaves: list = []       # the instances held between runs (reset), empty when the next run is fresh
         self._shape = None            # (coupling, signals, names, compiled loop) planned for _slaves
+        self._stamps: list[float] = []  # perf_counter at the phases of the run under way (time_spent)
         _LIVE.add(self)
 
     def run(self, start_values: dict | None = None, signals: dict | None = None,
@@ -69,6 +85,7 @@ class PreparedSystem:
                              f"{', '.join(self.signal_inputs) or 'no input'} (in that order)")
         starts = [dict(c.start_values) if c.name not in (start_values or {}) else dict(start_values[c.name])
                   for c in self.system.components]
+        stamps = self._stamps = [time.perf_counter()]
         try:
             result = self._run(starts, signals, reuse)
         except BaseException as error:
@@ -80,7 +97,13 @@ class PreparedSystem:
         except BaseException:
             self.close()  # the caller's failure: the instances end as after any run, none held
             raise
+        stamps.append(time.perf_counter())
         self._recycle()
+        stamps.append(time.perf_counter())
+        if len(stamps) == 6:
+            for phase, start, end in zip(PHASES, stamps, stamps[1:]):
+                _SPENT[phase] += end - start
+            _SPENT["runs"] += 1
         return result
 
     def close(self) -> None:
@@ -146,6 +169,7 @@ class PreparedSystem:
                         logging_callbacks(slave.name, slave.log)
                 coupling, inputs, names, compiled = self._shape
                 slaves = self._slaves
+                self._stamps.append(time.perf_counter())
                 if not fresh:
                     coupling.forget_values()
                     inputs.replace_signals(signals)
@@ -167,9 +191,11 @@ class PreparedSystem:
                     self._shape[3] = compiled
                 elif compiled is not None:
                     compiled = compiled.again(inputs, recorder)
+                self._stamps.append(time.perf_counter())
                 self._step(coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps)
                 result = recorder.result().view(SimulationResult)
                 result.events = retry.events if retry else []
+                self._stamps.append(time.perf_counter())
                 return result
             except TerminateRequest as request:
                 if recorder is not None:
@@ -245,4 +271,4 @@ def _close_all() -> None:
             pass
 
 
-__all__ = ["PreparedSystem"]
+__all__ = ["PHASES", "PreparedSystem", "time_spent"]

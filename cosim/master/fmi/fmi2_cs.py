@@ -64,6 +64,7 @@ class FmuSlave(FmuInstance):
         for f in (self.raw_get_integer, self.raw_get_boolean):
             f.argtypes, f.restype = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
                                      ctypes.POINTER(ctypes.c_int)], ctypes.c_int
+        self._one_vr, self._one_real, self._one_int = (fmi2ValueReference * 1)(), (fmi2Real * 1)(), (ctypes.c_int * 1)()
         self.freed = False
         self.in_doubt = False     # a call ended in a Python exception: the instance's state is unknown
         self.initialized = False  # left initialization mode: fmi2Terminate is allowed
@@ -164,18 +165,57 @@ class FmuSlave(FmuInstance):
         raise error(f"{self.name}: {what} returned {label} at t = {self.time!r} s" + (f": {said}" if said else ""))
 
     def set_start_values(self, values: dict) -> None:
-        for name, value in values.items():
-            v = self.variable(name)
-            if v.type == "Real":
-                self._call(f"fmi2SetReal({name})", self.fmu.setReal, [v.valueReference], [float(value)])
-            elif v.type in ("Integer", "Enumeration"):
-                self._call(f"fmi2SetInteger({name})", self.fmu.setInteger, [v.valueReference], [int(value)])
-            elif v.type == "Boolean":
-                self._call(f"fmi2SetBoolean({name})", self.fmu.setBoolean, [v.valueReference], [bool(value)])
-            elif v.type == "String":
-                self._call(f"fmi2SetString({name})", self.fmu.setString, [v.valueReference], [str(value)])
-            else:
-                raise ConfigurationError(f"{self.name}.{name} is {article(v.type)}; only numbers and text can be set")
+        """One fmi2Set* call per value, in the given order, straight into the binary (Strings through fmpy); the
+        working directory and the signal handlers are checked once after all of them (and after a failure)."""
+        try:
+            for name, value in values.items():
+                v = self.variable(name)
+                if v.type == "Real":
+                    self._set_one(f"fmi2SetReal({name})", self.raw_set_real, self._one_real, v, float(value))
+                elif v.type in ("Integer", "Enumeration"):
+                    self._set_one(f"fmi2SetInteger({name})", self._raw_set_integer(), self._one_int, v, int(value))
+                elif v.type == "Boolean":
+                    self._set_one(f"fmi2SetBoolean({name})", self._raw_set_boolean(), self._one_int, v,
+                                  1 if bool(value) else 0)
+                elif v.type == "String":
+                    self.log.clear()
+                    try:
+                        self.fmu.setString([v.valueReference], [str(value)])
+                    except FMICallException as error:
+                        self.fail(f"fmi2SetString({name})", error.status)
+                    except BaseException:
+                        self.in_doubt = True
+                        raise
+                else:
+                    raise ConfigurationError(f"{self.name}.{name} is {article(v.type)}; only numbers and text can be "
+                                             "set")
+        finally:
+            self._undo_host_changes(f"component {self.name!r}: setting start values")
+
+    def _set_one(self, what: str, function, buffer, variable, value) -> None:
+        """`function`(component, [vr], 1, [value]) with `buffer` holding the value; a failure raised as _call does."""
+        self.log.clear()
+        self._one_vr[0], buffer[0] = variable.valueReference, value
+        try:
+            status = function(self.component, self._one_vr, 1, buffer)
+        except BaseException:
+            self.in_doubt = True
+            raise
+        if status > 1:
+            self.fail(what, status)
+
+    def _raw_set_integer(self):
+        return self._raw_int_setter("fmi2SetInteger")
+
+    def _raw_set_boolean(self):
+        return self._raw_int_setter("fmi2SetBoolean")
+
+    def _raw_int_setter(self, name: str):
+        function = getattr(self.fmu.dll, name)
+        function.argtypes = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
+                             ctypes.POINTER(ctypes.c_int)]
+        function.restype = ctypes.c_int
+        return function
 
     def enter_initialization(self, start_time: float) -> None:
         self.time = start_time
