@@ -36,6 +36,11 @@ def defer(instance) -> None:
         end_instances([], keep_deferred=MAX_DEFERRED)
 
 
+def deferred_count() -> int:
+    """How many deferred instances wait for their end."""
+    return len(_DEFERRED)
+
+
 def end_deferred(seconds: float | None = None) -> list[str]:
     """End every deferred instance now, bounded as end_instances; returns what did not end in time."""
     return end_instances([], seconds)
@@ -134,5 +139,5 @@ def stuck() -> list[str]:
     return list(_STUCK)
 
 
-__all__ = ["END_SECONDS", "ENV", "defer", "end_deferred", "end_instances", "end_seconds",
+__all__ = ["END_SECONDS", "ENV", "defer", "deferred_count", "end_deferred", "end_instances", "end_seconds",
            "stuck"]

@@ -29,7 +29,7 @@ from cosim.master.execution import (PartialResultError, SimulationConfig, Simula
                                     _rows_so_far, _stopped)
 from cosim.master.fmi import instantiate
 from cosim.master.fmu_interface import StepWatch
-from cosim.master.instance_end import end_instances, end_seconds
+from cosim.master.instance_end import deferred_count, end_instances, end_seconds
 from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder
 from cosim.master.observers.host_state import HostStateWatch
@@ -126,11 +126,22 @@ class PreparedSystem:
             end_instances(held)
 
     def _recycle(self) -> None:
-        """After a run whose rows are kept: each instance terminated and reset on the end worker (bounded); all kept
-        when every one came back reset, else all freed (the next run instantiates and plans again)."""
+        """After a run whose rows are kept: each instance terminated and reset on the end worker (bounded; this
+        project's native twins, whose end cannot block, in this thread); all kept when every one came back reset,
+        else all freed (the next run instantiates and plans again)."""
         held = self._slaves
         recycling = [_Recycling(slave) for slave in held]
-        stuck = end_instances(recycling)
+        if all(getattr(slave, "ends_promptly", False) for slave in held):
+            stuck = []  # this project's C twins: their end is straight-line C, ended here (a thread's wake-up
+            for recycle in recycling:  # costs more than the whole end on a busy machine)
+                try:
+                    recycle.free()
+                except Exception:  # noqa: BLE001 - as on the end worker: not reset, so not run again
+                    recycle.reset = False
+            if deferred_count():  # a dry run's instances end after this run's rows, as with simulate
+                end_instances([])  # (one stuck there is its own line; the held instances are reset)
+        else:
+            stuck = end_instances(recycling)
         if stuck or not all(r.reset for r in recycling):
             self._slaves, self._shape = [], None
             for slave in held:

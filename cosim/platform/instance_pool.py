@@ -47,11 +47,17 @@ def reuse_enabled(requested: bool = True) -> bool:
     return bool(requested) and value.strip().lower() in _ON
 
 
+def is_native_twin(md) -> bool:
+    """Built by cosim.fmus.native_build (its generationTool): this project's C twin, whose fmi2Terminate, fmi2Reset
+    and fmi2FreeInstance are straight-line C that returns (no wait, no I/O)."""
+    return str(getattr(md, "generationTool", "") or "").startswith(NATIVE_TWIN_TOOL)
+
+
 def reset_trusted(md, pythonfmu: bool) -> bool:
     """Whether fmi2Reset of the FMU with model description `md` is trusted to restore its start state: pythonfmu
     FMUs (`pythonfmu`), this project's native twins, and the model identifiers PHD_COSIM_TRUST_RESET lists;
     ValueError names the variable when a listed name is not a C identifier."""
-    if pythonfmu or str(getattr(md, "generationTool", "") or "").startswith(NATIVE_TWIN_TOOL):
+    if pythonfmu or is_native_twin(md):
         return True
     return md.coSimulation.modelIdentifier in trusted_identifiers()
 
@@ -126,5 +132,6 @@ def _free(fmu) -> None:
         pass
 
 
-__all__ = ["ENV", "TRUST_ENV", "free_pooled_instances", "pooled_count", "pooled_names", "reset_trusted",
+__all__ = ["ENV", "TRUST_ENV", "free_pooled_instances", "is_native_twin", "pooled_count", "pooled_names",
+           "reset_trusted",
            "reuse_enabled"]

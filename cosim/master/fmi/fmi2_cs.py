@@ -44,6 +44,7 @@ class FmuSlave(FmuInstance):
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
         self.reuse = instance_pool.reuse_enabled(reuse) and instance_pool.reset_trusted(self.md, self.pythonfmu)
+        self.ends_promptly = instance_pool.is_native_twin(self.md)  # its end cannot block: no bounded wait needed
         self.pool_key = (self.unzipped, self.md.guid, self.md.coSimulation.modelIdentifier, name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
         self.fmu = instance_pool.take(self.pool_key) if self.reuse else None
