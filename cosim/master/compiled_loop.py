@@ -148,11 +148,10 @@ class CompiledLoop:
         self.signals, self.recorder = signals, recorder
         drives = signals.drives if signals else []
         self.sig_functions = [f for _, _, functions in drives for f in functions]
-        n = len(a.comps)
-        self.arrays = a._replace(out_vals=np.zeros_like(a.out_vals), fresh=np.zeros(n, dtype=np.int8),
-                                 in_vals=np.zeros_like(a.in_vals), drec_vals=np.zeros_like(a.drec_vals),
-                                 slave_time=np.zeros(n), due=np.ones(n, dtype=np.int64),
-                                 stop=np.zeros(1, dtype=np.int8), err=new_error_array())
+        for array in (a.out_vals, a.fresh, a.in_vals, a.drec_vals, a.slave_time, a.stop):
+            array.fill(0)  # in place: no row of an earlier run refers to these arrays
+        a.due.fill(1)
+        a.err[:] = new_error_array()
         return self
 
     def _load_state(self) -> None:

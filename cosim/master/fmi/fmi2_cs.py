@@ -141,7 +141,9 @@ class FmuSlave(FmuInstance):
     def describe_stepping(self, t: float) -> str:
         return f"component {self.name!r} was stepping (fmi2DoStep at t = {t!r} s)"
 
-    def _call(self, what: str, function, *args):
+    def _call(self, what: str, function, *args, undo: bool = True):
+        """function(*args) with failures raised as SimulationError naming `what`; then (undo) the host's working
+        directory and signal handlers checked (a caller that makes several calls in a row may check once after)."""
         self.log.clear()
         try:
             return function(*args)
@@ -151,7 +153,8 @@ class FmuSlave(FmuInstance):
             self.in_doubt = True
             raise
         finally:
-            self._undo_host_changes(f"component {self.name!r}: {what}")
+            if undo:
+                self._undo_host_changes(f"component {self.name!r}: {what}")
 
     def fail(self, what: str, status: int):
         """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
@@ -213,15 +216,17 @@ class FmuSlave(FmuInstance):
 
     def _raw_int_setter(self, name: str):
         function = getattr(self.fmu.dll, name)
-        function.argtypes = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
-                             ctypes.POINTER(ctypes.c_int)]
-        function.restype = ctypes.c_int
+        if function.restype is not ctypes.c_int or tuple(function.argtypes or ()) != _INT_ARGS:
+            function.argtypes, function.restype = _INT_ARGS, ctypes.c_int
         return function
 
     def enter_initialization(self, start_time: float) -> None:
         self.time = start_time
-        self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time)
-        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+        try:
+            self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time, undo=False)
+            self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode, undo=False)
+        finally:
+            self._undo_host_changes(f"component {self.name!r}: fmi2SetupExperiment or fmi2EnterInitializationMode")
 
     def exit_initialization(self) -> None:
         self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
@@ -344,25 +349,25 @@ class FmuSlave(FmuInstance):
         if self.freed:
             return False
         healthy = self.reuse and not (self.failure or self.in_doubt or self.broken or self.terminated)
-        if healthy and self.initialized:
-            self.ending = "fmi2Terminate"
-            try:
-                self.fmu.terminate()
-            except FMICallException as error:
-                self.failure = max(self.failure, error.status)
-            finally:
-                self._undo_host_changes(f"component {self.name!r}: fmi2Terminate")
-            self.initialized = False  # terminated: free() must not terminate again
-        if healthy and not self.failure:
-            self.ending = "fmi2Reset"
-            try:
+        reset = False
+        try:
+            if healthy and self.initialized:
+                self.ending = "fmi2Terminate"
+                try:
+                    self.fmu.terminate()
+                except FMICallException as error:
+                    self.failure = max(self.failure, error.status)
+                self.initialized = False  # terminated: free() must not terminate again
+            if healthy and not self.failure:
+                self.ending = "fmi2Reset"
                 reset = self._reset()
-            finally:
-                self._undo_host_changes(f"component {self.name!r}: fmi2Reset")
-            if reset:
-                self.ending, self.time, self.no_prior_state = "", 0.0, 1
-                self.log.clear()
-                return True
+        finally:
+            if healthy:
+                self._undo_host_changes(f"component {self.name!r}: fmi2Terminate or fmi2Reset")
+        if reset:
+            self.ending, self.time, self.no_prior_state = "", 0.0, 1
+            self.log.clear()
+            return True
         self.reuse = False  # whatever happened, this one is freed, not pooled
         self.free()
         return False
@@ -370,13 +375,17 @@ class FmuSlave(FmuInstance):
     def _reset(self) -> bool:
         """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
         reset = self.fmu.dll.fmi2Reset
-        reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
+        if reset.restype is not ctypes.c_int or reset.argtypes is None:  # the same object for every instance
+            reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
         status = reset(self.component)
         if status <= 1:  # (after a failed reset nothing more is called: see free)
             self._drain_log_queue()
         if status > 1:
             self.failure = max(self.failure, status)
         return status <= 1
+
+
+_INT_ARGS = (ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t, ctypes.POINTER(ctypes.c_int))
 
 
 def _address(function) -> int:

@@ -3,6 +3,7 @@ int32 for Integers and Enumerations, bool for Booleans."""
 from __future__ import annotations
 
 from array import array
+from functools import lru_cache
 
 import numpy as np
 
@@ -22,7 +23,7 @@ class Recorder(StepObserver):
         self.coupling = self._coupling = coupling
         self._slots = coupling.record_slots
         self._groups = [reader for _, reader in coupling.record_groups]
-        self.dtype = np.dtype([("time", np.float64)] + list(zip(self.columns, coupling.record_types)))
+        self.dtype = _row_dtype(tuple(self.columns), tuple(coupling.record_types))
         self._data = array("d")
         self._blocks: list[np.ndarray] = []  # rows recorded before _data's, in order (the compiled loop's)
 
@@ -65,3 +66,9 @@ class Recorder(StepObserver):
         for k, name in enumerate(self.dtype.names):
             typed[name] = rows[:, k]  # exact: each value was an int32 or 0/1 (a Boolean: any non-zero is true)
         return typed
+
+
+@lru_cache(maxsize=64)
+def _row_dtype(columns: tuple, types: tuple) -> np.dtype:
+    """The structured dtype of a table: `time`, then each column in its type (made once per set of columns)."""
+    return np.dtype([("time", np.float64)] + list(zip(columns, types)))
