@@ -94,11 +94,16 @@ class PreparedRuns:
 
     def __init__(self, plan: SweepPlan, files: dict):
         self.plan, self.files = plan, files
-        self.key = hashlib.sha256(pickle.dumps((plan, sorted(files)))).hexdigest()
+        where = [(key, str(source) if isinstance(source, (str, os.PathLike)) else "bytes")
+                 for key, source in sorted(files.items())]  # an FMU's path, or its bytes written by local_fmu
+        self.key = hashlib.sha256(pickle.dumps((plan, where))).hexdigest()
 
     def system(self, signal_inputs: tuple) -> PreparedSystem:
         key = (self.key, signal_inputs)
         prepared = _PREPARED.get(key)
+        if prepared is not None and not all(os.path.isfile(c.fmu) for c in prepared.system.components):
+            _PREPARED.pop(key).close()  # a file it was prepared from is gone (an earlier sweep's folder)
+            prepared = None
         if prepared is None:
             plan = self.plan
             components = tuple(replace(c, fmu=Path(local_fmu(str(c.fmu), self.files[str(c.fmu)])))
