@@ -13,6 +13,7 @@ Fatal is freed, never run again. Results equal simulate's bit for bit (tests/mas
 from __future__ import annotations
 
 import atexit
+import contextlib
 import time
 import weakref
 from collections import Counter
@@ -237,8 +238,8 @@ class PreparedSystem:
 
         plain = algorithm.step if not (retry or inputs) else None
         t_next = grid(0)
-        with ProgressBar(n_steps, config.progress) as bar:
-            watchers = [HostStateWatch(), bar]
+        with ProgressBar(n_steps, True) if config.progress else contextlib.nullcontext() as bar:
+            watchers = [HostStateWatch(), bar] if bar else [HostStateWatch()]  # no tqdm made for a sweep's run
             if compiled:
                 compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t),
                              watch=watch)
