@@ -2,7 +2,7 @@
 
 `PreparedSystem(system, config)` runs the system like cosim.master.execution.simulate, with the start values and
 signal functions of each run given to `run(...)`. Between runs it keeps its instances (terminated and reset with
-fmi2Reset, cosim.master.fmi: FmuSlave.recycle), the Coupling (dependency order, value references, wiring), the time
+the FMU interface's reset, cosim.master.fmi: FmuSlave.recycle), the Coupling (dependency order, value references, wiring), the time
 grid and the compiled loop's arrays (cosim.master.compiled_loop.CompiledLoop.again); each run then only sets up the
 experiment, sets its start values, initializes and steps. Every rule of simulate holds: keep(rows, error) before any
 instance ends, interrupts and the timeout stop within a step, the end is bounded (cosim.master.instance_end). A run
