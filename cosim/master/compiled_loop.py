@@ -141,6 +141,19 @@ class CompiledLoop:
             stop=np.zeros(1, dtype=np.int8),  # StopFlag.mirror: 1 stops before the next step
             err=new_error_array())
 
+    def again(self, signals, recorder) -> "CompiledLoop":
+        """This loop for another run of the same instances and system shape (cosim.master.prepared_run): the
+        fixed arrays kept, the per-run ones (values, times, flags, error) new, the run's signals and recorder."""
+        a = self.arrays
+        self.signals, self.recorder = signals, recorder
+        drives = signals.drives if signals else []
+        self.sig_functions = [f for _, _, functions in drives for f in functions]
+        for array in (a.out_vals, a.fresh, a.in_vals, a.drec_vals, a.slave_time, a.stop):
+            array.fill(0)  # in place: no row of an earlier run refers to these arrays
+        a.due.fill(1)
+        a.err[:] = new_error_array()
+        return self
+
     def _load_state(self) -> None:
         """Copy the Python loop's view (fresh published values, slave times) into the arrays."""
         a, c = self.arrays, self.coupling

@@ -37,13 +37,14 @@ class FmuSlave(FmuInstance):
 
     def __init__(self, name: str, fmu_path, reuse: bool = True):
         """reuse: take a pooled instance of the same FMU file and name when there is one, and give this one back
-        to the pool when it is freed healthy (cosim.platform.instance_pool; pythonfmu FMUs only)."""
+        to the pool when it is freed healthy (cosim.platform.instance_pool: FMUs whose fmi2Reset is trusted)."""
         self.name = name
         self.kept = KeptDirectory()  # an FMU call that chdir()s is undone after it (cosim.platform.working_directory)
         self.md, self.unzipped = open_fmu(name, fmu_path)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.guarded, self.pythonfmu = guards_itself(self.unzipped), is_pythonfmu(self.unzipped)
-        self.reuse = self.pythonfmu and instance_pool.reuse_enabled(reuse)
+        self.reuse = instance_pool.reuse_enabled(reuse) and instance_pool.reset_trusted(self.md, self.pythonfmu)
+        self.ends_promptly = instance_pool.is_native_twin(self.md)  # its end cannot block: no bounded wait needed
         self.pool_key = (self.unzipped, self.md.guid, self.md.coSimulation.modelIdentifier, name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
         self.fmu = instance_pool.take(self.pool_key) if self.reuse else None
@@ -64,6 +65,7 @@ class FmuSlave(FmuInstance):
         for f in (self.raw_get_integer, self.raw_get_boolean):
             f.argtypes, f.restype = [ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t,
                                      ctypes.POINTER(ctypes.c_int)], ctypes.c_int
+        self._one_vr, self._one_real, self._one_int = (fmi2ValueReference * 1)(), (fmi2Real * 1)(), (ctypes.c_int * 1)()
         self.freed = False
         self.in_doubt = False     # a call ended in a Python exception: the instance's state is unknown
         self.initialized = False  # left initialization mode: fmi2Terminate is allowed
@@ -79,7 +81,10 @@ class FmuSlave(FmuInstance):
     def _instantiate(self, name: str) -> None:
         identifier = self.md.coSimulation.modelIdentifier
         try:
-            self.fmu = FMU2SlaveFastLoad(guid=self.md.guid, unzipDirectory=self.unzipped,
+            # one loaded binary for all instances (FMI 2.0 allows it unless the FMU says otherwise); pythonfmu's
+            # binaries load and unload as fmpy does (cosim.platform.pythonfmu_exit handles their exit)
+            share = not self.pythonfmu and not self.md.coSimulation.canBeInstantiatedOnlyOncePerProcess
+            self.fmu = FMU2SlaveFastLoad(share=share, guid=self.md.guid, unzipDirectory=self.unzipped,
                                          modelIdentifier=identifier, instanceName=name)
         except AttributeError as error:  # ctypes: "<library>: undefined symbol: fmi2DoStep" (Windows: "function
             named = re.findall(r"fmi2\w+", str(error))  # 'fmi2DoStep' not found")
@@ -136,7 +141,9 @@ class FmuSlave(FmuInstance):
     def describe_stepping(self, t: float) -> str:
         return f"component {self.name!r} was stepping (fmi2DoStep at t = {t!r} s)"
 
-    def _call(self, what: str, function, *args):
+    def _call(self, what: str, function, *args, undo: bool = True):
+        """function(*args) with failures raised as SimulationError naming `what`; then (undo) the host's working
+        directory and signal handlers checked (a caller that makes several calls in a row may check once after)."""
         self.log.clear()
         try:
             return function(*args)
@@ -146,7 +153,8 @@ class FmuSlave(FmuInstance):
             self.in_doubt = True
             raise
         finally:
-            self._undo_host_changes(f"component {self.name!r}: {what}")
+            if undo:
+                self._undo_host_changes(f"component {self.name!r}: {what}")
 
     def fail(self, what: str, status: int):
         """Raise SimulationError for `what` having returned `status` (> Warning), with the FMU's recent messages."""
@@ -161,23 +169,64 @@ class FmuSlave(FmuInstance):
         raise error(f"{self.name}: {what} returned {label} at t = {self.time!r} s" + (f": {said}" if said else ""))
 
     def set_start_values(self, values: dict) -> None:
-        for name, value in values.items():
-            v = self.variable(name)
-            if v.type == "Real":
-                self._call(f"fmi2SetReal({name})", self.fmu.setReal, [v.valueReference], [float(value)])
-            elif v.type in ("Integer", "Enumeration"):
-                self._call(f"fmi2SetInteger({name})", self.fmu.setInteger, [v.valueReference], [int(value)])
-            elif v.type == "Boolean":
-                self._call(f"fmi2SetBoolean({name})", self.fmu.setBoolean, [v.valueReference], [bool(value)])
-            elif v.type == "String":
-                self._call(f"fmi2SetString({name})", self.fmu.setString, [v.valueReference], [str(value)])
-            else:
-                raise ConfigurationError(f"{self.name}.{name} is {article(v.type)}; only numbers and text can be set")
+        """One fmi2Set* call per value, in the given order, straight into the binary (Strings through fmpy); the
+        working directory and the signal handlers are checked once after all of them (and after a failure)."""
+        try:
+            for name, value in values.items():
+                v = self.variable(name)
+                if v.type == "Real":
+                    self._set_one(f"fmi2SetReal({name})", self.raw_set_real, self._one_real, v, float(value))
+                elif v.type in ("Integer", "Enumeration"):
+                    self._set_one(f"fmi2SetInteger({name})", self._raw_set_integer(), self._one_int, v, int(value))
+                elif v.type == "Boolean":
+                    self._set_one(f"fmi2SetBoolean({name})", self._raw_set_boolean(), self._one_int, v,
+                                  1 if bool(value) else 0)
+                elif v.type == "String":
+                    self.log.clear()
+                    try:
+                        self.fmu.setString([v.valueReference], [str(value)])
+                    except FMICallException as error:
+                        self.fail(f"fmi2SetString({name})", error.status)
+                    except BaseException:
+                        self.in_doubt = True
+                        raise
+                else:
+                    raise ConfigurationError(f"{self.name}.{name} is {article(v.type)}; only numbers and text can be "
+                                             "set")
+        finally:
+            self._undo_host_changes(f"component {self.name!r}: setting start values")
+
+    def _set_one(self, what: str, function, buffer, variable, value) -> None:
+        """`function`(component, [vr], 1, [value]) with `buffer` holding the value; a failure raised as _call does."""
+        self.log.clear()
+        self._one_vr[0], buffer[0] = variable.valueReference, value
+        try:
+            status = function(self.component, self._one_vr, 1, buffer)
+        except BaseException:
+            self.in_doubt = True
+            raise
+        if status > 1:
+            self.fail(what, status)
+
+    def _raw_set_integer(self):
+        return self._raw_int_setter("fmi2SetInteger")
+
+    def _raw_set_boolean(self):
+        return self._raw_int_setter("fmi2SetBoolean")
+
+    def _raw_int_setter(self, name: str):
+        function = getattr(self.fmu.dll, name)
+        if function.restype is not ctypes.c_int or tuple(function.argtypes or ()) != _INT_ARGS:
+            function.argtypes, function.restype = _INT_ARGS, ctypes.c_int
+        return function
 
     def enter_initialization(self, start_time: float) -> None:
         self.time = start_time
-        self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time)
-        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+        try:
+            self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, start_time, undo=False)
+            self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode, undo=False)
+        finally:
+            self._undo_host_changes(f"component {self.name!r}: fmi2SetupExperiment or fmi2EnterInitializationMode")
 
     def exit_initialization(self) -> None:
         self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
@@ -228,7 +277,7 @@ class FmuSlave(FmuInstance):
 
     @property
     def can_reset(self) -> bool:
-        """pythonfmu instances with reuse on (cosim.platform.instance_pool): fmi2Reset instead of freeing."""
+        """Reuse on and fmi2Reset trusted (cosim.platform.instance_pool.reset_trusted): reset instead of freeing."""
         return self.reuse
 
     @property
@@ -292,16 +341,51 @@ class FmuSlave(FmuInstance):
         finally:
             self._undo_host_changes(f"component {self.name!r}: fmi2FreeInstance")
 
+    def recycle(self) -> bool:
+        """End this run of the instance so that the same object runs again (cosim.master.prepared_run): when reuse
+        is on and trusted (`reuse`) and every call returned OK or Warning, fmi2Terminate (if initialized) and
+        fmi2Reset: True, the instance as just instantiated. Otherwise, or when either call fails, free() as after
+        any run (never pooled) and False."""
+        if self.freed:
+            return False
+        healthy = self.reuse and not (self.failure or self.in_doubt or self.broken or self.terminated)
+        reset = False
+        try:
+            if healthy and self.initialized:
+                self.ending = "fmi2Terminate"
+                try:
+                    self.fmu.terminate()
+                except FMICallException as error:
+                    self.failure = max(self.failure, error.status)
+                self.initialized = False  # terminated: free() must not terminate again
+            if healthy and not self.failure:
+                self.ending = "fmi2Reset"
+                reset = self._reset()
+        finally:
+            if healthy:
+                self._undo_host_changes(f"component {self.name!r}: fmi2Terminate or fmi2Reset")
+        if reset:
+            self.ending, self.time, self.no_prior_state = "", 0.0, 1
+            self.log.clear()
+            return True
+        self.reuse = False  # whatever happened, this one is freed, not pooled
+        self.free()
+        return False
+
     def _reset(self) -> bool:
         """fmi2Reset; True when it returned OK or Warning (`failure` records anything worse)."""
         reset = self.fmu.dll.fmi2Reset
-        reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
+        if reset.restype is not ctypes.c_int or reset.argtypes is None:  # the same object for every instance
+            reset.argtypes, reset.restype = [ctypes.c_void_p], ctypes.c_int
         status = reset(self.component)
         if status <= 1:  # (after a failed reset nothing more is called: see free)
             self._drain_log_queue()
         if status > 1:
             self.failure = max(self.failure, status)
         return status <= 1
+
+
+_INT_ARGS = (ctypes.c_void_p, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t, ctypes.POINTER(ctypes.c_int))
 
 
 def _address(function) -> int:
