@@ -4,6 +4,7 @@ record; nothing of the user's text is ever passed to eval."""
 from __future__ import annotations
 
 import ast
+import functools
 import operator
 
 import numpy as np
@@ -35,9 +36,19 @@ def _shown(text: str) -> str:
 def parse_expression(text: str) -> ast.Expression:
     """The checked tree; ExpressionError says what is not allowed (only numbers, `component.variable` names,
     `time`, + - * / **, and the functions in FUNCTIONS), or that the text is longer than MAX_CHARACTERS or its
-    tree larger than MAX_NODES. Linear in the size of the text."""
+    tree larger than MAX_NODES. Linear in the size of the text, and paid once per text and process: the checked
+    tree is kept (PARSED_KEPT of them), so a sweep's runs only evaluate (the tree is never changed by evaluation)."""
     if not isinstance(text, str):
         raise ExpressionError(f"{text!r} is not an expression (text)")
+    return _parsed(text)
+
+
+PARSED_KEPT = 256  # checked trees kept per process (most recently used), a few per sweep
+
+
+@functools.lru_cache(maxsize=PARSED_KEPT)
+def _parsed(text: str) -> ast.Expression:
+    """parse_expression's work for one text (a refused text raises each time: errors are not kept)."""
     if len(text) > MAX_CHARACTERS:
         raise ExpressionError(f"{_shown(text)}: {len(text)} characters, more than the limit of {MAX_CHARACTERS} "
                               "for one expression")

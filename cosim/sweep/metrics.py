@@ -1,12 +1,16 @@
 """Metrics of one sweep run, computed from its record: the step metrics of cosim.analysis, `stable` (the
-settling criterion of the stability scenarios), peak torque and actuator energy."""
+settling criterion of the stability scenarios), peak torque and actuator energy.
+
+Each metric is computed on the record's arrays with only the operations its definition needs (a run's metrics
+cost a few numpy calls on its columns, not the record again per metric), in the same order of floating-point
+operations as `cosim.analysis.step_response`, so the values are those of its functions bit for bit."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from cosim.analysis.step_response import settles, step_metrics
+from cosim.analysis.step_response import damped_frequency, normalised, overshoot_and_peak, settles, settling_time
 
 # name -> what it is; the units are in the name
 METRICS = {
@@ -19,6 +23,8 @@ METRICS = {
     "energy_J": "actuator work integral of |actuator torque * velocity| dt [J]",
     "final_error": "|response - target| at the stop time [rad]",
 }
+STEP_METRICS = ("overshoot_pct", "peak_time_s", "settling_time_s", "damped_frequency")
+SETTLING_BAND = 0.02  # of the step size, for settling_time_s
 
 
 def recorded_for(metrics, observe: dict) -> set[str]:
@@ -33,31 +39,70 @@ def recorded_for(metrics, observe: dict) -> set[str]:
 
 def compute_metrics(record: np.ndarray, metrics, observe: dict, target: float, step_time: float,
                     settle: dict) -> dict[str, float]:
-    """{metric: value} of one run (float; `stable` is 1.0 or 0.0; NaN where a metric does not exist)."""
-    def column(name: str) -> np.ndarray:  # an Integer or Boolean column as numbers (a Real's is not copied)
-        return np.asarray(record[name], dtype=np.float64)
+    """{metric: value} of one run (float; `stable` is 1.0 or 0.0; NaN where a metric does not exist). `record`:
+    a structured array with `time` [s] (increasing, as the master records it) and the variables `recorded_for`
+    names."""
+    with np.errstate(all="ignore"):  # a diverged run's metrics are inf or NaN: the values say it, not warnings
+        return _values(record, metrics, observe, target, step_time, settle)
 
-    t, q = record["time"], column(observe["response"])
-    after = t >= step_time
+
+def _values(record, metrics, observe, target, step_time, settle) -> dict[str, float]:
+    t, q = record["time"], _column(record, observe["response"])
+    step = _step_values(t, q, target, step_time, metrics) if any(n in STEP_METRICS for n in metrics) else {}
     values: dict[str, float] = {}
-    step = None
-    if {"overshoot_pct", "peak_time_s", "settling_time_s", "damped_frequency"} & set(metrics):
-        start = float(q[after][0])
-        step = step_metrics(t[after] - step_time, q[after], target, start=start) if target != start else None
     for name in metrics:
-        if name == "stable":
+        if name in step:
+            values[name] = step[name]
+        elif name == "stable":
             values[name] = 1.0 if settles(t, q, target, settle["band"], settle["window"]) else 0.0
         elif name == "max_abs_torque":
-            values[name] = float(np.max(np.abs(column(observe["torque"]))))
+            values[name] = float(np.abs(_column(record, observe["torque"])).max())
         elif name == "energy_J":
-            with np.errstate(over="ignore", invalid="ignore"):  # a diverged run's energy is inf or NaN, no warning
-                power = np.abs(column(observe["actuator_torque"]) * column(observe["velocity"]))
-                values[name] = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
+            values[name] = _energy(t, _column(record, observe["actuator_torque"]), _column(record, observe["velocity"]))
         elif name == "final_error":
             values[name] = float(abs(q[-1] - target))
         else:
-            field = {"overshoot_pct": "overshoot_pct", "peak_time_s": "peak_time", "settling_time_s": "settling_time",
-                     "damped_frequency": "damped_frequency"}[name]
-            value = getattr(step, field) if step is not None else None
-            values[name] = math.nan if value is None else float(value)
+            raise ValueError(f"unknown metric {name!r}; the metrics are {sorted(METRICS)}")
     return values
+
+
+def _column(record: np.ndarray, name: str) -> np.ndarray:
+    """A recorded variable as float64 (an Integer or Boolean column converted; a Real's is not copied)."""
+    return np.asarray(record[name], dtype=np.float64)
+
+
+def _step_values(t: np.ndarray, q: np.ndarray, target: float, step_time: float, metrics) -> dict[str, float]:
+    """The step metrics asked for, from the samples at t >= step_time (times from the step), measured from the
+    first of them toward `target`; all NaN when that first sample is the target (a step of size 0)."""
+    if step_time <= t[0]:  # a step at or before the first sample (t increasing): every sample is after it
+        t_after, q_after = t, q
+    else:
+        after = t >= step_time
+        t_after, q_after = t[after], q[after]
+    start = float(q_after[0])
+    if target == start:
+        return {name: math.nan for name in STEP_METRICS}
+    x = normalised(q_after, start, target)
+    values = {}
+    if "overshoot_pct" in metrics or "peak_time_s" in metrics:
+        values["overshoot_pct"], peak = overshoot_and_peak(x)
+        values["peak_time_s"] = float(t_after[peak] - step_time)
+    if "settling_time_s" in metrics or "damped_frequency" in metrics:
+        times = t_after - step_time if step_time != 0.0 else t_after  # t - 0.0 is t, bit for bit
+        error = x - 1.0
+        settling = settling_time(times, error, SETTLING_BAND) if "settling_time_s" in metrics else None
+        frequency = damped_frequency(times, error) if "damped_frequency" in metrics else None
+        values["settling_time_s"] = math.nan if settling is None else settling
+        values["damped_frequency"] = math.nan if frequency is None else float(frequency)
+    return values
+
+
+def _energy(t: np.ndarray, torque: np.ndarray, velocity: np.ndarray) -> float:
+    """Trapezoidal integral of |torque * velocity| over t [J]: sum(0.5 * (p[1:] + p[:-1]) * diff(t)), evaluated in
+    that order (in place, no other temporaries)."""
+    power = np.multiply(torque, velocity)
+    np.abs(power, out=power)
+    trapezoids = np.add(power[1:], power[:-1])
+    np.multiply(0.5, trapezoids, out=trapezoids)
+    np.multiply(trapezoids, np.subtract(t[1:], t[:-1]), out=trapezoids)
+    return float(trapezoids.sum())
