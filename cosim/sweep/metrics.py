@@ -7,6 +7,7 @@ operations as `cosim.analysis.step_response`, so the values are those of its fun
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -25,6 +26,10 @@ METRICS = {
 }
 STEP_METRICS = ("overshoot_pct", "peak_time_s", "settling_time_s", "damped_frequency")
 SETTLING_BAND = 0.02  # of the step size, for settling_time_s
+# computed by cosim.sweep.metrics_kernel in one compiled pass when numba is loaded (None: then; False: never)
+COMPILED = ("overshoot_pct", "peak_time_s", "stable", "max_abs_torque", "energy_J")
+use_kernel: bool | None = None
+_KERNEL = None
 
 
 def recorded_for(metrics, observe: dict) -> set[str]:
@@ -43,7 +48,54 @@ def compute_metrics(record: np.ndarray, metrics, observe: dict, target: float, s
     a structured array with `time` [s] (increasing, as the master records it) and the variables `recorded_for`
     names."""
     with np.errstate(all="ignore"):  # a diverged run's metrics are inf or NaN: the values say it, not warnings
-        return _values(record, metrics, observe, target, step_time, settle)
+        kernel = _kernel() if len(record) >= 2 and any(n in COMPILED for n in metrics) else None
+        values = _compiled_values(kernel, record, metrics, observe, target, step_time, settle) if kernel else None
+        return values if values is not None else _values(record, metrics, observe, target, step_time, settle)
+
+
+def _kernel():
+    """cosim.sweep.metrics_kernel.one_pass when it is to be used (`use_kernel`, by default where numba is
+    already loaded: a short run that never loaded numba does not pay its start-up for a few metrics), else None."""
+    global _KERNEL
+    if use_kernel is False or (use_kernel is None and "numba" not in sys.modules):
+        return None
+    if _KERNEL is None:
+        try:
+            from cosim.sweep import metrics_kernel
+        except ImportError:  # numba is not installed
+            return None
+        _KERNEL = metrics_kernel.one_pass
+    return _KERNEL
+
+
+def _compiled_values(kernel, record, metrics, observe, target, step_time, settle) -> dict[str, float] | None:
+    """compute_metrics with the COMPILED metrics from the kernel, the others as in `_values`; None where the
+    numpy forms must say what is wrong (no sample after the step, an empty settling window)."""
+    t, q = record["time"], _column(record, observe["response"])
+    step = "overshoot_pct" in metrics or "peak_time_s" in metrics
+    stable, peak_torque, energy = "stable" in metrics, "max_abs_torque" in metrics, "energy_J" in metrics
+    torque = _column(record, observe["torque"]) if peak_torque else t
+    actuator_torque = _column(record, observe["actuator_torque"]) if energy else t
+    velocity = _column(record, observe["velocity"]) if energy else t
+    trapezoids = np.empty(len(t) - 1 if energy else 0)
+    overshoot, peak, start, count, within, largest = kernel(
+        t, q, torque, actuator_torque, velocity, trapezoids, target, step_time,
+        float(settle["band"]) * abs(target) if stable else 0.0, float(settle["window"]) if stable else 0.0,
+        step, stable, peak_torque, energy)
+    if (step and peak < 0 and math.isnan(start)) or (stable and count == 0):
+        return None
+    rest = [n for n in metrics if n not in COMPILED]
+    values = _values(record, rest, observe, target, step_time, settle) if rest else {}
+    if step:
+        values["overshoot_pct"] = overshoot if peak >= 0 else math.nan  # peak < 0: the step has size 0
+        values["peak_time_s"] = float(t[peak] - step_time) if peak >= 0 else math.nan
+    if stable:
+        values["stable"] = 1.0 if within else 0.0
+    if peak_torque:
+        values["max_abs_torque"] = largest
+    if energy:
+        values["energy_J"] = float(trapezoids.sum())
+    return {name: values[name] for name in metrics}
 
 
 def _values(record, metrics, observe, target, step_time, settle) -> dict[str, float]:

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+import cosim.sweep.metrics as sweep_metrics
 from cosim.sweep.metrics import METRICS, compute_metrics
 
 OBSERVE = {"response": "p.q", "torque": "c.tau", "actuator_torque": "p.tau_act", "velocity": "p.qd"}
@@ -115,6 +116,17 @@ def runs(draw):
     return record_of(t, q, *columns), target, step_time, band, window
 
 
+@pytest.fixture(params=["numpy", "compiled"])
+def form(request, monkeypatch):
+    """Each test runs on both forms: numpy's, and the compiled one pass (cosim.sweep.metrics_kernel) that sweeps
+    use where numba is loaded."""
+    monkeypatch.setattr(sweep_metrics, "use_kernel", request.param == "compiled")
+    if request.param == "compiled":
+        pytest.importorskip("numba")
+        assert sweep_metrics._kernel() is not None
+    return request.param
+
+
 def check(record, target, step_time, band, window, metrics=tuple(METRICS)):
     expected = reference(record, target, step_time, band, window)
     got = compute_metrics(record, list(metrics), OBSERVE, target, step_time, {"band": band, "window": window})
@@ -123,7 +135,7 @@ def check(record, target, step_time, band, window, metrics=tuple(METRICS)):
     assert not wrong, wrong
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(runs())
 @example((record_of([0.0, 0.1, 0.2], [0.0, 1.0, 1.0], [1.0, -2.0, 0.5], [1.0, 1.0, 1.0], [0.0, 1.0, 2.0]), 1.0, 0.0,
           0.05, 0.1))
@@ -133,17 +145,19 @@ def check(record, target, step_time, band, window, metrics=tuple(METRICS)):
           0.05, 0.1))  # two crossings interpolated to the same time: an infinite damped frequency
 @example((record_of([0.0, 0.1, 0.2, 0.3], [0.0, 1.02005, 1.0, 1.0], [0.0] * 4, [0.0] * 4, [0.0] * 4), 1.0, 0.0,
           0.05, 0.1))  # 2.005 % off the target: outside the 2 % settling band
-def test_every_metric_is_its_definition_bit_for_bit(run):
+@example((record_of([0.0, 0.1, 0.2], [0.0, 1.0, 2.0], [0.0] * 3, [0.0] * 3, [0.0] * 3), math.inf, 0.0, 0.05, 1.0))
+# an infinite target: |q - target| is inf, not within an infinite band (not stable)
+def test_every_metric_is_its_definition_bit_for_bit(form, run):
     check(*run)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(runs(), st.lists(st.sampled_from(list(METRICS)), min_size=1, max_size=4, unique=True))
-def test_any_subset_of_metrics_gives_the_same_values(run, metrics):
+def test_any_subset_of_metrics_gives_the_same_values(form, run, metrics):
     check(*run, metrics=metrics)
 
 
-def test_the_definition_would_catch_a_changed_sum_order():
+def test_the_definition_would_catch_a_changed_sum_order(form):
     """The energy's np.sum is pairwise: summed left to right it differs in the last bits on this record, so the
     bitwise comparison above checks the order, not just the value."""
     t = np.arange(1001) * 1e-3
@@ -158,7 +172,7 @@ def test_the_definition_would_catch_a_changed_sum_order():
 
 
 @pytest.mark.parametrize("zeta,wn,step_time", [(0.2, 4.0, 0.0), (0.4, 12.0, 0.3), (0.6, 1.8, 1.0)])
-def test_the_second_order_step_response_gives_its_closed_forms(zeta, wn, step_time):
+def test_the_second_order_step_response_gives_its_closed_forms(form, zeta, wn, step_time):
     """x(s) = 1 - exp(-zeta wn s) (cos wd s + zeta wn / wd sin wd s) from 0.3 to 2.3 at `step_time`: overshoot
     100 exp(-zeta pi / sqrt(1 - zeta^2)) % (to 1e-6 %), peak at pi / wd and the damped frequency wd (to dt)."""
     dt = 1e-5
@@ -178,7 +192,7 @@ def test_the_second_order_step_response_gives_its_closed_forms(zeta, wn, step_ti
     assert m["stable"] == 1.0
 
 
-def test_energy_and_peak_torque_of_closed_forms():
+def test_energy_and_peak_torque_of_closed_forms(form):
     """torque sin(t) on velocity cos(t) over [0, pi]: work of |sin t cos t| = 1 (trapezoids: to dt^2), peak 1."""
     t = np.linspace(0.0, math.pi, 100_001)
     record = record_of(t, np.ones_like(t), np.sin(t), np.sin(t), np.cos(t))
@@ -188,10 +202,35 @@ def test_energy_and_peak_torque_of_closed_forms():
     assert m["final_error"] == 0.0
 
 
-def test_a_ringing_response_is_not_stable_and_never_settles():
+def test_a_ringing_response_is_not_stable_and_never_settles(form):
     t = np.linspace(0, 10, 1001)
     record = record_of(t, 1 - np.cos(2 * t), t, t, t)
     m = compute_metrics(record, ["stable", "settling_time_s", "damped_frequency"], OBSERVE, 1.0, 0.0,
                         {"band": 0.05, "window": 1.0})
     assert m["stable"] == 0.0 and math.isnan(m["settling_time_s"])
     assert m["damped_frequency"] == pytest.approx(2.0, rel=1e-4)  # crossings pi / 2 apart
+
+
+def test_the_compiled_form_is_used_only_where_numba_is_loaded(monkeypatch):
+    """By default (use_kernel None) a process that never imported numba computes with numpy and does not import
+    it for its metrics (a short run would pay numba's start-up for a few microseconds of work)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; import cosim.sweep.metrics as m; r = np.zeros(3, dtype=[('time', float), "
+            "('q', float)]); r['time'] = [0, 1, 2]; m.compute_metrics(r, ['stable', 'overshoot_pct'], "
+            "{'response': 'q'}, 1.0, 0.0, {'band': 0.1, 'window': 1.0}); print('numba' in sys.modules)")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.stdout.strip() == "False", run.stderr
+    pytest.importorskip("numba")
+    monkeypatch.setattr(sweep_metrics, "use_kernel", None)
+    assert sweep_metrics._kernel() is not None  # numba is loaded in this process (the test imported it)
+
+
+def test_odd_records_fail_alike_in_both_forms(form):
+    """No sample at or after the step, or an empty settling window: the numpy forms' errors, in both forms."""
+    record = record_of([0.0, 1.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(IndexError):
+        compute_metrics(record, ["overshoot_pct"], OBSERVE, 1.0, 5.0, {"band": 0.1, "window": 1.0})
+    with pytest.raises(ValueError):
+        compute_metrics(record, ["stable"], OBSERVE, 1.0, 0.0, {"band": 0.1, "window": -1.0})

@@ -1,0 +1,76 @@
+"""The common sweep metrics of one record in one compiled pass (numba, cached on disk): the overshoot and its peak,
+`stable`, the peak |torque| and the energy's trapezoids, with the same floating-point operations in the same
+order as the numpy forms in cosim.sweep.metrics, so the values are equal bit for bit (the trapezoids are summed
+by numpy there, pairwise as before). Imported only where numba is already loaded (sweeps)."""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+NO_PEAK = -1  # peak index when no step metric was asked for, or the step has size 0
+
+
+@numba.njit(cache=True, nogil=True)
+def one_pass(t, q, torque, actuator_torque, velocity, trapezoids, target, step_time, bound, window,
+             step, stable, peak_torque, energy):
+    """(overshoot [%], record index of its peak (the first maximum at t >= step_time), start, samples in the settling window,
+    all of them within `bound` of the target and finite, max |torque|). Only the parts asked for (step, stable,
+    peak_torque, energy) are computed; `trapezoids` (len(t) - 1) receives 0.5 * (p[i+1] + p[i]) * (t[i+1] - t[i])
+    of p = |actuator_torque * velocity| when energy is asked for."""
+    n = len(t)
+    overshoot, peak, start = math.nan, NO_PEAK, math.nan
+    if step:
+        first = -1
+        for i in range(n):
+            if t[i] >= step_time:
+                first = i
+                break
+        if first >= 0:
+            start = q[first]
+            if target != start:
+                size = target - start
+                best = 0.0
+                for i in range(first, n):
+                    if t[i] >= step_time:
+                        x = (q[i] - start) / size
+                        if x != x:  # numpy's argmax: the first NaN
+                            best, peak = x, i
+                            break
+                        if peak == NO_PEAK or x > best:
+                            best, peak = x, i
+                overshoot = 100.0 * (best - 1.0)
+    count, within = 0, True
+    if stable:
+        limit = t[n - 1] - window
+        for i in range(n):
+            if t[i] >= limit:
+                count += 1
+                e = abs(q[i] - target)
+                if not (math.isfinite(e) and e <= bound):
+                    within = False
+    largest = math.nan
+    if peak_torque:
+        largest = abs(torque[0])
+        for i in range(n):
+            a = abs(torque[i])
+            if a != a:
+                largest = a
+                break
+            if a > largest:
+                largest = a
+    if energy:
+        before = abs(actuator_torque[0] * velocity[0])
+        for i in range(n - 1):
+            after = abs(actuator_torque[i + 1] * velocity[i + 1])
+            trapezoids[i] = 0.5 * (after + before) * (t[i + 1] - t[i])
+            before = after
+    return overshoot, peak, start, count, within, largest
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) for float64 columns, contiguous or strided (a record's fields)."""
+    record = np.zeros(3, dtype=[("t", np.float64), ("q", np.float64)])
+    for t in (np.arange(3.0), record["t"]):
+        one_pass(t, t, t, t, t, np.empty(2), 1.0, 0.0, 0.1, 0.1, True, True, True, True)
