@@ -9,6 +9,7 @@ import time
 import numpy as np
 import pytest
 
+from cosim.sweep import expressions
 from cosim.sweep.expressions import MAX_CHARACTERS, MAX_NODES, ExpressionError, evaluate, parse_expression
 
 
@@ -27,6 +28,7 @@ def record(names: int) -> np.ndarray:
 
 def test_an_expression_of_300_names_is_checked_quickly_and_evaluates_to_the_closed_form():
     n = 300
+    expressions._parsed.cache_clear()  # timed: the check itself, not a tree kept by an earlier test
     started = time.perf_counter()
     tree = parse_expression(sum_of(n))
     assert time.perf_counter() - started < 1.0
