@@ -135,7 +135,8 @@ def check(record, target, step_time, band, window, metrics=tuple(METRICS)):
     assert not wrong, wrong
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=300, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(runs())
 @example((record_of([0.0, 0.1, 0.2], [0.0, 1.0, 1.0], [1.0, -2.0, 0.5], [1.0, 1.0, 1.0], [0.0, 1.0, 2.0]), 1.0, 0.0,
           0.05, 0.1))
