@@ -16,9 +16,9 @@ NO_PEAK = -1  # peak index when no step metric was asked for, or the step has si
 def one_pass(t, q, torque, actuator_torque, velocity, trapezoids, target, step_time, bound, window,
              step, stable, peak_torque, energy):
     """(overshoot [%], record index of its peak (the first maximum at t >= step_time), start, samples in the
-    settling window, all of them within `bound` of the target and finite, max |torque|). Only the parts asked for (step, stable,
-    peak_torque, energy) are computed; `trapezoids` (len(t) - 1) receives 0.5 * (p[i+1] + p[i]) * (t[i+1] - t[i])
-    of p = |actuator_torque * velocity| when energy is asked for."""
+    settling window, all of them within `bound` of the target and finite, max |torque|). Only the parts asked for
+    (step, stable, peak_torque, energy) are computed; `trapezoids` (len(t) - 1) receives
+    0.5 * (p[i+1] + p[i]) * (t[i+1] - t[i]) of p = |actuator_torque * velocity| when energy is asked for."""
     n = len(t)
     overshoot, peak, start = math.nan, NO_PEAK, math.nan
     if step:
