@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 NO_PEAK = -1  # peak index when no step metric was asked for, or the step has size 0
 
@@ -68,9 +67,3 @@ def one_pass(t, q, torque, actuator_torque, velocity, trapezoids, target, step_t
             before = after
     return overshoot, peak, start, count, within, largest
 
-
-def warm_up() -> None:
-    """Compile (or load from numba's cache) for float64 columns, contiguous or strided (a record's fields)."""
-    record = np.zeros(3, dtype=[("t", np.float64), ("q", np.float64)])
-    for t in (np.arange(3.0), record["t"]):
-        one_pass(t, t, t, t, t, np.empty(2), 1.0, 0.0, 0.1, 0.1, True, True, True, True)
