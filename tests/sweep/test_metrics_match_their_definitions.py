@@ -235,3 +235,21 @@ def test_odd_records_fail_alike_in_both_forms(form):
         compute_metrics(record, ["overshoot_pct"], OBSERVE, 1.0, 5.0, {"band": 0.1, "window": 1.0})
     with pytest.raises(ValueError):
         compute_metrics(record, ["stable"], OBSERVE, 1.0, 0.0, {"band": 0.1, "window": -1.0})
+
+
+def test_integer_and_boolean_columns_are_read_as_numbers(form):
+    """An Integer response and torque, a Boolean velocity: converted to float64 (no wrap-around), in both forms."""
+    n = 50
+    t = np.arange(n) * 0.01
+    record = np.zeros(n, dtype=[("time", float), ("p.q", np.int32), ("c.tau", np.int32), ("p.tau_act", float),
+                                ("p.qd", bool)])
+    record["p.q"] = np.minimum(np.arange(n) * 7, 200)
+    record["c.tau"] = [2 ** 31 - 1 if k == 7 else -(2 ** 31) if k == 9 else k for k in range(n)]
+    record["time"], record["p.tau_act"], record["p.qd"] = t, np.sin(t), np.arange(n) % 3 == 0
+    floats = record_of(t, record["p.q"].astype(float), record["c.tau"].astype(float), record["p.tau_act"],
+                       record["p.qd"].astype(float))
+    settle = {"band": 0.05, "window": 0.1}
+    got = compute_metrics(record, list(METRICS), OBSERVE, 200.0, 0.0, settle)
+    expected = reference(floats, 200.0, 0.0, 0.05, 0.1)
+    assert got["max_abs_torque"] == 2.0 ** 31 and got["stable"] == 1.0
+    assert all(same(got[name], expected[name]) for name in METRICS), (got, expected)
