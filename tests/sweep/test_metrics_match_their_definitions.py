@@ -30,6 +30,7 @@ def record_of(t, q, tau, tau_act, qd) -> np.ndarray:
 def reference(record: np.ndarray, target: float, step_time: float, band: float, window: float) -> dict:
     """Every metric from its definition, one sample at a time in Python floats."""
     t, q = [float(v) for v in record["time"]], [float(v) for v in record["p.q"]]
+    target, step_time = float(target), float(step_time)  # Python floats throughout (no numpy scalar)
     values = {}
     after = [i for i in range(len(t)) if t[i] >= step_time]
     times = [t[i] - step_time for i in after]  # from the step
