@@ -27,7 +27,7 @@ METRICS = {
 STEP_METRICS = ("overshoot_pct", "peak_time_s", "settling_time_s", "damped_frequency")
 SETTLING_BAND = 0.02  # of the step size, for settling_time_s
 # computed by cosim.sweep.metrics_kernel in one compiled pass when numba is loaded (None: then; False: never)
-COMPILED = ("overshoot_pct", "peak_time_s", "stable", "max_abs_torque", "energy_J")
+COMPILED = STEP_METRICS + ("stable", "max_abs_torque", "energy_J")
 use_kernel: bool | None = None
 _KERNEL = None
 
@@ -69,26 +69,32 @@ def _kernel():
 
 
 def _compiled_values(kernel, record, metrics, observe, target, step_time, settle) -> dict[str, float] | None:
-    """compute_metrics with the COMPILED metrics from the kernel, the others as in `_values`; None where the
-    numpy forms must say what is wrong (no sample after the step, an empty settling window)."""
+    """compute_metrics with the COMPILED metrics from the kernel (final_error is one subtraction); None where the
+    numpy forms must say what is wrong (no sample after the step, an empty settling window, an unknown name)."""
+    if any(n not in METRICS for n in metrics):
+        return None  # the numpy forms name it
     t, q = record["time"], _column(record, observe["response"])
-    step = "overshoot_pct" in metrics or "peak_time_s" in metrics
+    step = any(n in STEP_METRICS for n in metrics)
     stable, peak_torque, energy = "stable" in metrics, "max_abs_torque" in metrics, "energy_J" in metrics
     torque = _column(record, observe["torque"]) if peak_torque else t
     actuator_torque = _column(record, observe["actuator_torque"]) if energy else t
     velocity = _column(record, observe["velocity"]) if energy else t
     trapezoids = np.empty(len(t) - 1 if energy else 0)
-    overshoot, peak, start, count, within, largest = kernel(
-        t, q, torque, actuator_torque, velocity, trapezoids, target, step_time,
+    overshoot, peak, start, settled_at, crossings, first, second, count, within, largest = kernel(
+        t, q, torque, actuator_torque, velocity, trapezoids, target, step_time, SETTLING_BAND,
         float(settle["band"]) * abs(target) if stable else 0.0, float(settle["window"]) if stable else 0.0,
         step, stable, peak_torque, energy)
     if (step and peak < 0 and math.isnan(start)) or (stable and count == 0):
         return None
-    rest = [n for n in metrics if n not in COMPILED]
-    values = _values(record, rest, observe, target, step_time, settle) if rest else {}
-    if step:
-        values["overshoot_pct"] = overshoot if peak >= 0 else math.nan  # peak < 0: the step has size 0
-        values["peak_time_s"] = float(t[peak] - step_time) if peak >= 0 else math.nan
+    values = {"final_error": float(abs(q[-1] - target))} if "final_error" in metrics else {}
+    if step and peak < 0:  # the step has size 0: no step metric exists
+        values.update({name: math.nan for name in STEP_METRICS})
+    elif step:
+        values["overshoot_pct"] = overshoot
+        values["peak_time_s"] = float(t[peak] - step_time)
+        values["settling_time_s"] = float(t[settled_at] - step_time) if settled_at >= 0 else math.nan
+        gap = second - first  # the damped frequency as cosim.analysis.step_response.damped_frequency gives it
+        values["damped_frequency"] = math.nan if crossings < 2 else math.pi / gap if gap != 0.0 else math.inf
     if stable:
         values["stable"] = 1.0 if within else 0.0
     if peak_torque:
