@@ -1,9 +1,10 @@
 """Metrics of one sweep run, computed from its record: the step metrics of cosim.analysis, `stable` (the
 settling criterion of the stability scenarios), peak torque and actuator energy.
 
-Each metric is computed on the record's arrays with only the operations its definition needs (a run's metrics
-cost a few numpy calls on its columns, not the record again per metric), in the same order of floating-point
-operations as `cosim.analysis.step_response`, so the values are those of its functions bit for bit."""
+Two forms give the same floats bit for bit: numpy's, each metric with only the array operations its definition
+needs, in the order of `cosim.analysis.step_response`'s functions; and where numba is already loaded (sweeps
+running the compiled loop), one compiled pass over the record (cosim.sweep.metrics_kernel) doing the same
+floating-point operations in the same order."""
 from __future__ import annotations
 
 import math
@@ -26,7 +27,7 @@ METRICS = {
 }
 STEP_METRICS = ("overshoot_pct", "peak_time_s", "settling_time_s", "damped_frequency")
 SETTLING_BAND = 0.02  # of the step size, for settling_time_s
-# computed by cosim.sweep.metrics_kernel in one compiled pass when numba is loaded (None: then; False: never)
+# computed by cosim.sweep.metrics_kernel; use_kernel: None where numba is loaded, True always, False never
 COMPILED = STEP_METRICS + ("stable", "max_abs_torque", "energy_J")
 use_kernel: bool | None = None
 _KERNEL = None
