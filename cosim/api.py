@@ -141,7 +141,7 @@ def _arguments(source, config, folder, *, start_time, stop_time, step_size, outp
     import argparse
 
     from cosim.cli.commands import simulate as command
-    from cosim.formats.experiment_block import Experiment
+    from cosim.formats.experiment_defaults import Experiment
 
     parser = argparse.ArgumentParser()
     command.register(parser.add_subparsers())

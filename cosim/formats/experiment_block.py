@@ -1,25 +1,13 @@
 """The `experiment` block of system and signals files: a run's defaults [s] where the file gives them."""
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Annotated, ClassVar
 
 from pydantic import Field
 
 from cosim.formats.schema_types import Number, Schema, one_of
+from cosim.formats.experiment_defaults import Experiment  # noqa: F401 - read with the spec by the file readers
 from cosim.master.algorithms import ALGORITHM_NAMES
-
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """Defaults for a run [s]; None where the file does not say."""
-
-    start_time: float | None = None
-    stop_time: float | None = None
-    step: float | None = None
-    algorithm: str | None = None
-    output_interval: float | None = None
 
 
 class ExperimentSpec(Schema):

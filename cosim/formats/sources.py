@@ -6,10 +6,12 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+from cosim.formats.experiment_defaults import Experiment
 from cosim.master.system import Component, System
-from cosim.formats.signals_file import signals_file_experiment
-from cosim.formats.system_file import Experiment, read_system_file
 from cosim.platform.bounded_read import regular_file_problem
+
+# The readers of system and signals files (pydantic, yaml: about 0.1 s to import) are imported where a run has such
+# a file, so a single FMU opens without them.
 
 DEFAULT_STEPS = 500  # a single FMU without a DefaultExperiment stepSize is run in this many steps
 
@@ -71,7 +73,7 @@ def system_experiment(system: System) -> Experiment:
 def ssp_system(path, fmu_dir, signals_path=None, allow_outside_paths: bool = False):
     """(System, Experiment, signals file or None) of the SSP with the signals file (given, or X.signals.yaml beside
     X.ssp when present) applied; its optional `experiment` key holds what SSP 1.0 cannot say (the step)."""
-    from cosim.formats.signals_file import default_signals_file, read_signals_file
+    from cosim.formats.signals_file import default_signals_file, read_signals_file, signals_file_experiment
     from cosim.formats.ssp import read_ssp
     from cosim.formats.ssp.reader import default_experiment
 
@@ -109,14 +111,19 @@ def _merge(base: Experiment, override: Experiment) -> Experiment:
 def open_source(path, fmu_dir, signals_path=None, allow_outside_paths: bool = False):
     """(System, Experiment, kind, signals file or None) for an .fmu, .ssp or system .yaml file; a signals file
     given adds its signals and replaces the recorded names."""
-    from cosim.formats.signals_file import read_signals_file
-
     kind = kind_of(path)
     if kind == "ssp":
         system, experiment, signals_path = ssp_system(path, fmu_dir, signals_path, allow_outside_paths)
         return system, experiment, kind, signals_path
-    system, experiment = single_fmu(path) if kind == "fmu" else read_system_file(path)
+    if kind == "fmu":
+        system, experiment = single_fmu(path)
+    else:
+        from cosim.formats.system_file import read_system_file
+
+        system, experiment = read_system_file(path)
     if signals_path:
+        from cosim.formats.signals_file import read_signals_file, signals_file_experiment
+
         signals, record = read_signals_file(signals_path, allow_outside_paths)
         if kind == "fmu":
             name = system.components[0].name

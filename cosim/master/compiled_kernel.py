@@ -1,7 +1,8 @@
 """numba kernel of cosim.master.compiled_loop: one chunk of macro steps, mirroring cosim.master.coupling.Coupling
 (outputs_of, pull, gather, send), cosim.master.algorithms (Gauss-Seidel, both Jacobis),
 cosim.master.manipulators.InputSignals.apply and cosim.master.observers.Recorder.sample call for call, through the
-components' NativeCalls (cosim.master.fmu_interface). Imported only when the compiled loop runs (it needs numba).
+components' NativeCalls (cosim.master.fmu_interface). Imported only when the compiled loop runs (it needs numba);
+numba caches it in the user's cache folder (cosim.platform.numba_cache).
 
 The run's fixed arrays come as one record (cosim.master.compiled_layout.KernelArrays), unpacked once per chunk
 into the helpers' arguments: passing the record itself to the inlined helpers made the first compilation take
@@ -17,6 +18,9 @@ from numba.extending import intrinsic
 from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
                                           GET_DISCRETE_FAILED, GET_FAILED, NAN_OUTPUT, SET_FAILED, SIGNAL_SET_FAILED,
                                           STEP_FAILED, STOPPED)
+from cosim.platform.numba_cache import in_user_cache
+
+njit = in_user_cache(njit)  # the cache files in the user's cache folder, not beside the package
 
 
 @intrinsic

@@ -18,6 +18,8 @@ says why.
 """
 from __future__ import annotations
 
+import importlib.util
+import sys
 import time
 from typing import Callable, Sequence
 
@@ -32,11 +34,13 @@ from cosim.master.signal_arrays import signal_on_grid
 
 
 def numba_available() -> bool:
+    """Whether numba can be imported, found without importing it (importing it takes about 0.4 s)."""
+    if "numba" in sys.modules:
+        return True
     try:
-        import numba  # noqa: F401
-    except ImportError:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):
         return False
-    return True
 
 
 _KERNEL = None
@@ -80,14 +84,53 @@ FIRST_CHUNK = 1024    # steps of the first chunk
 MAX_CHUNK = 2 ** 20   # steps per chunk at most (the chunk's signal values and rows are held in memory)
 
 
-def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry) -> "CompiledLoop | None":
-    """The compiled loop for this run, or None for the Python loop: mode 'python' always, 'auto' and 'compiled'
-    when `unsupported` finds nothing ('compiled' without numba is refused: it was asked for explicitly)."""
+# What the rule of `choose` weighs (measured on this project's 2-core machine, idle; README "Speed and long runs"):
+NUMBA_START_S = 0.6     # importing numba (0.4 s, scipy.linalg through its BLAS check included) and loading the
+                        # cached kernel (0.2 s): what the first compiled run of a process pays before its first step [s]
+PYTHON_STEP_S = 5e-6    # what the Python loop costs more than the compiled one per component per macro step [s]
+                        # (native twins 9.5 against 0.2 us, pythonfmu 22.0 against 9.7 us per step of two components)
+MANY_RUN_MODULES = ("cosim.sweep.runner",)  # a process that loaded one of these runs many runs (a sweep's worker)
+_PROCESS = {"python_s": 0.0, "expected_s": 0.0}  # Python-loop seconds paid so far, compiled-loop work announced
+
+
+def expect_work(component_steps: int) -> None:
+    """Announce work this process will run (component-steps: macro steps x components, summed over runs), e.g. a
+    sweep before its runs: the runs of `loop='auto'` then take the compiled loop from the first one when it pays."""
+    _PROCESS["expected_s"] += max(0, int(component_steps)) * PYTHON_STEP_S
+
+
+def pays_off(component_steps: int) -> str:
+    """'' when the compiled loop pays for its start-up on a run of `component_steps` (macro steps x components),
+    else why the Python loop is quicker (one sentence). The rule, in this order: numba already loaded in this
+    process (nothing left to pay); a process that runs many runs (a sweep's, MANY_RUN_MODULES); the Python loop's
+    extra cost of this run plus what the Python loop already cost this process plus the work announced
+    (expect_work) reaches NUMBA_START_S: pay the start-up once, as a ski rental (never more than twice the best
+    choice over a process's runs)."""
+    if "numba" in sys.modules or any(name in sys.modules for name in MANY_RUN_MODULES):
+        return ""
+    extra = component_steps * PYTHON_STEP_S
+    if extra + _PROCESS["python_s"] + _PROCESS["expected_s"] >= NUMBA_START_S:
+        return ""
+    return (f"{component_steps} component-steps cost the Python loop about {extra * 1e3:.1f} ms more, less than "
+            f"numba's start-up ({NUMBA_START_S:g} s)")
+
+
+def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry,
+           n_steps: int | None = None) -> "CompiledLoop | None":
+    """The compiled loop for this run, or None for the Python loop: mode 'python' always; 'compiled' when
+    `unsupported` finds nothing ('compiled' without numba is refused: it was asked for explicitly); 'auto' as
+    'compiled', and only where the run's n_steps macro steps make up for numba's start-up (`pays_off`; None:
+    unknown, taken as paying). Both loops give the same results bit for bit, so the choice changes only the time."""
     if mode == "python":
         return None
     reason = unsupported(coupling, algorithm, retry, signals)
     if reason == "numba is not installed" and mode == "compiled":
         raise ValueError("loop = 'compiled' needs numba: pip install numba (or use loop = 'auto' or 'python')")
+    if not reason and mode == "auto" and n_steps is not None:
+        component_steps = n_steps * len(coupling.slaves)
+        reason = pays_off(component_steps)
+        if reason:
+            _PROCESS["python_s"] += component_steps * PYTHON_STEP_S
     return None if reason else CompiledLoop(coupling, algorithm, signals, recorder, every)
 
 

@@ -180,7 +180,8 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
             grid, h = TimeGrid(config.start_time, config.step), config.step
             plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
             t_next = grid(0)
-            compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, config.record_every, retry)
+            compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, config.record_every, retry,
+                                   n_steps)
             with ProgressBar(n_steps, config.progress) as bar:
                 watchers = [HostStateWatch(), bar, *observers]  # the compiled loop records by itself
                 if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do

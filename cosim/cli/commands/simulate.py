@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     from cosim.master.execution import PartialResultError, simulate
     from cosim.formats.results import write_result
     from cosim.errors import SimulationError
-    from cosim.formats.ssp import SspError
+    from cosim.formats.ssp.values import SspError  # not the package: a run of an FMU reads no SSP
 
     from cosim.platform.output_path import check_output_file
 

@@ -15,18 +15,23 @@ class ProgressBar(StepObserver):
     exact = False
 
     def __init__(self, n_steps: int, show: bool):
-        from tqdm import tqdm  # only a run loads it
+        self.bar = None  # no bar to show: tqdm (and the multiprocessing lock it makes) is not even imported
+        if show and sys.stderr.isatty():
+            from tqdm import tqdm  # only a run that may show it loads it
 
-        self.bar = tqdm(total=n_steps, unit="step", delay=1.0, leave=False, disable=not (show and sys.stderr.isatty()))
+            self.bar = tqdm(total=n_steps, unit="step", delay=1.0, leave=False)
         self.done = 0  # steps the bar shows
 
     def observe(self, steps_done: int, t: float) -> None:
-        self.bar.update(steps_done - self.done)
+        if self.bar is not None:
+            self.bar.update(steps_done - self.done)
         self.done = steps_done
 
     def __enter__(self) -> "ProgressBar":
-        self.bar.__enter__()
+        if self.bar is not None:
+            self.bar.__enter__()
         return self
 
     def __exit__(self, *exc) -> None:
-        self.bar.__exit__(*exc)
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
