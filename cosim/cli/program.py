@@ -215,9 +215,22 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+class _VersionAction(argparse.Action):
+    """--version: argparse's version action with the version read only when asked for (installed, importlib.metadata
+    scans site-packages: about 0.1 s that a run does not need)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=default,
+                         help=help or "show program's version number and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser._print_message(version_text() + "\n", sys.stdout)
+        parser.exit()
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="phd-cosim", description="PHD impedance controller co-simulation")
-    parser.add_argument("--version", action="version", version=version_text())
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     build = sub.add_parser("build", help="build PHDController.fmu, ArmPlant.fmu and SignalSource.fmu")

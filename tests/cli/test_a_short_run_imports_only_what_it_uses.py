@@ -1,0 +1,70 @@
+"""`phd-cosim simulate X.fmu` for 1 s (1000 steps) imports none of the heavy libraries a short run does not use:
+numba (and scipy, which numba imports), matplotlib, dask, distributed, pydantic, yaml, tqdm (no progress bar
+without a terminal). The same check on a run long enough for the compiled loop (loop 'auto' picks it where it pays
+for numba's start-up: cosim.master.compiled_loop.pays_off) sees numba, so the check is not vacuous; and with a
+system file (which needs pydantic and yaml to read it) it sees those."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cosim.master.compiled_loop import NUMBA_START_S, PYTHON_STEP_S, numba_available
+
+ROOT = Path(__file__).resolve().parents[2]
+HEAVY = ["numba", "llvmlite", "scipy", "matplotlib", "dask", "distributed", "pydantic", "yaml", "tqdm"]
+
+# the CLI in this interpreter; at exit (after main's SystemExit) the heavy modules loaded go to the file argv[1]
+SCRIPT = """
+import atexit, json, runpy, sys
+report, heavy = sys.argv[1], json.loads(sys.argv[2])
+
+
+def loaded():
+    with open(report, "w") as out:
+        json.dump(sorted({m.split(".")[0] for m in sys.modules} & set(heavy)), out)
+
+
+atexit.register(loaded)
+sys.argv = ["phd-cosim", *sys.argv[3:]]
+runpy.run_module("cosim.cli", run_name="__main__")
+"""
+
+
+def heavy_after(tmp_path: Path, *args) -> list[str]:
+    """The heavy top-level modules a `phd-cosim ARGS` process holds when it exits (it must exit 0)."""
+    report = tmp_path / "loaded.json"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(report), json.dumps(HEAVY), *map(str, args)],
+                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=240)
+    assert done.returncode == 0, done.stderr
+    return json.loads(report.read_text())
+
+
+@pytest.mark.parametrize("kind", ["native", "pythonfmu"])
+def test_a_one_second_run_loads_no_heavy_library(kind, request, tmp_path):
+    fmu = request.getfixturevalue("plant_native_fmu" if kind == "native" else "plant_fmu")
+    assert heavy_after(tmp_path, "simulate", fmu.path, "--stop-time", "1", "--out", "r.csv", "--quiet") == []
+    assert len((tmp_path / "r.csv").read_text().splitlines()) == 1 + 1001  # header, t = 0 .. 1 s every 1 ms
+
+
+@pytest.mark.skipif(not numba_available(), reason="needs numba")
+def test_a_run_long_enough_for_the_compiled_loop_loads_numba(plant_native_fmu, tmp_path):
+    seconds = math.ceil(2 * NUMBA_START_S / PYTHON_STEP_S / 1000)  # 1 ms steps: twice the work where it pays
+    loaded = heavy_after(tmp_path, "simulate", plant_native_fmu.path, "--stop-time", seconds,
+                         "--output-interval", "1", "--out", "r.csv", "--quiet")
+    assert "numba" in loaded
+
+
+def test_a_system_file_loads_its_readers(controller_native_fmu, plant_native_fmu, tmp_path):
+    (tmp_path / "loop.yaml").write_text(
+        f"components:\n  ctrl: {{fmu: {controller_native_fmu.path}}}\n  plant: {{fmu: {plant_native_fmu.path}}}\n"
+        "connections:\n  - {from: plant.q_meas, to: ctrl.q}\n  - {from: plant.qd_meas, to: ctrl.qd}\n"
+        "  - {from: ctrl.tau, to: plant.tau_cmd}\nexperiment: {stop_time: 0.1, step: 0.001}\n")
+    loaded = heavy_after(tmp_path, "simulate", "loop.yaml", "--out", "r.csv", "--quiet")
+    assert {"pydantic", "yaml"} <= set(loaded) and "numba" not in loaded
