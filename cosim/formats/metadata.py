@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import platform
-from importlib.metadata import PackageNotFoundError, version
+import sys
 
 from cosim.master.execution import SimulationConfig
 from cosim.master.fmi.files import open_fmu
@@ -10,6 +10,14 @@ from cosim.master.system import System
 
 
 def _version(package: str) -> str | None:
+    """The installed version of `package`: its module's __version__ when the run loaded it (fmpy, numpy and
+    pythonfmu set it to their distribution's version), else from the installed distribution (importlib.metadata,
+    which scans every folder of sys.path: about 10 ms a package)."""
+    loaded = sys.modules.get(package.replace("-", "_"))
+    if package != "phd-cosim" and isinstance(getattr(loaded, "__version__", None), str):
+        return loaded.__version__
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
         return version(package)
     except PackageNotFoundError:

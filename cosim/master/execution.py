@@ -38,8 +38,10 @@ class SimulationConfig:
     (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
     timeout: wall-clock limit of the run [s] (None: none), checked between macro steps (RunTimeout names the
     component that was stepping when it passed);
-    loop: 'auto' (the compiled loop of cosim.master.compiled_loop where it can run the system, else the Python loop),
-    'python', or 'compiled' (as auto, but numba must be installed); all three give identical results;
+    loop: 'auto' (the compiled loop of cosim.master.compiled_loop where it can run the system and pays for numba's
+    start-up, compiled_loop.pays_off; else the Python loop),
+    'python', or 'compiled' (wherever it can run the system, whatever the run's length; numba must be installed);
+    all three give identical results;
     reuse_instances: take pythonfmu instances a previous run left healthy (reset) instead of instantiating, and
     leave this run's for the next (cosim.platform.instance_pool; results are identical, and repeated runs in one process
     allocate nothing new); PHD_COSIM_REUSE_INSTANCES=0 turns it off for the process."""

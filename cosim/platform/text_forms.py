@@ -4,17 +4,25 @@ an escaped character is written as Python writes it in a string (`\\x1b`, `\\n`,
 and is never taken for markup, a line break or a terminal command."""
 from __future__ import annotations
 
+import functools
 import math
 import re
 import unicodedata
 
 # XML 1.0 Char: #x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | [#x10000-#x10FFFF] (no other control
 # character, no lone surrogate, not U+FFFE or U+FFFF).
-_NOT_XML = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+_NOT_XML = "[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]"
 # ... and what XML 1.0 "discourages" as well (C1 controls, noncharacters): strict readers warn on them.
-_NOT_PLAIN_XML = re.compile("[^\t\n\r\x20-\x7e\xa0-\ud7ff\ue000-\ufdcf\ufdf0-\ufffd\U00010000-\U0010ffff]")
+_NOT_PLAIN_XML = "[^\t\n\r\x20-\x7e\xa0-\ud7ff\ue000-\ufdcf\ufdf0-\ufffd\U00010000-\U0010ffff]"
 # What ends a line for some reader: CR, LF, VT, FF, NEL, LINE and PARAGRAPH SEPARATOR (str.splitlines' set).
-_LINE_BREAK = re.compile("\r\n|[\n\r\v\f\x1c-\x1e\x85\u2028\u2029]")
+_LINE_BREAK = "\r\n|[\n\r\v\f\x1c-\x1e\x85\u2028\u2029]"
+
+
+@functools.cache
+def _pattern(text: str) -> re.Pattern:
+    """The compiled pattern, compiled on first use (these character classes take tens of ms to compile: a run that
+    writes no XML or Markdown does not pay for them)."""
+    return re.compile(text)
 
 
 def shown(text) -> str:
@@ -42,19 +50,19 @@ def display_width(text: str) -> int:
 def xml_text(text) -> str:
     """`text` with every character XML 1.0 cannot hold (controls, lone surrogates, U+FFFE/U+FFFF) or discourages
     (C1 controls, noncharacters) as its escape; markup characters are left to the XML serializer."""
-    return _NOT_PLAIN_XML.sub(lambda m: _escape(m[0]), str(text))
+    return _pattern(_NOT_PLAIN_XML).sub(lambda m: _escape(m[0]), str(text))
 
 
 def xml_problem(text) -> str | None:
     """Why `text` cannot be written as XML 1.0 at all ('U+0001 at position 3'), None when it can."""
-    found = _NOT_XML.search(str(text))
+    found = _pattern(_NOT_XML).search(str(text))
     return None if found is None else f"U+{ord(found[0]):04X} at position {found.start()}"
 
 
 def markdown_cell(text) -> str:
     """`text` as one cell of a Markdown (GitHub) table: line breaks as `<br>`, `|` as `\\|`, the
     other non-printable characters escaped; the cell never ends its row or splits into two cells."""
-    text = _LINE_BREAK.sub("<br>", str(text))
+    text = _pattern(_LINE_BREAK).sub("<br>", str(text))
     return shown(text).replace("|", "\\|")
 
 
