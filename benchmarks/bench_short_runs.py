@@ -73,8 +73,8 @@ def commands(fmus: dict[str, Path], system: Path, out: Path) -> dict[tuple[str, 
     return table
 
 
-def run_once(argv: list[str], cwd: Path) -> tuple[float, float]:
-    """(wall time [s], peak RSS [MB]) of one child process, which must succeed."""
+def run_once(argv: list[str], cwd: Path) -> tuple[float, float, float]:
+    """(wall time [s], peak RSS [MB], CPU time user + system [s]) of one child process, which must succeed."""
     started = time.perf_counter()
     child = subprocess.Popen(argv, cwd=cwd, env=child_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(child.pid, 0)
@@ -84,11 +84,11 @@ def run_once(argv: list[str], cwd: Path) -> tuple[float, float]:
     child.stderr.close()
     if child.returncode != 0:
         raise RuntimeError(f"{' '.join(argv)} exited {child.returncode}: {error.strip()}")
-    return wall, usage.ru_maxrss / 1024.0
+    return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
 def measure(table: dict, rounds: int, cwd: Path) -> dict:
-    """{key: [(wall, rss) per round]}, every command once per round (interleaved)."""
+    """{key: [(wall, rss, cpu) per round]}, every command once per round (interleaved)."""
     results: dict = {key: [] for key in table}
     for _ in range(rounds):
         for key, argv in table.items():
@@ -101,22 +101,26 @@ def _spread(values: list[float], fmt: str) -> str:
 
 
 def report(results: dict, title: str, rounds: int) -> str:
-    lines = [f"**{title}**: whole process, median (range) over {rounds} rounds", "",
-             "| run | phd-cosim s | fmpy s | phd-cosim MB | fmpy MB | phd-cosim / fmpy [goal] |",
-             "|---|---|---|---|---|---|"]
+    lines = [f"**{title}**: whole process, median (range) over {rounds} rounds; CPU = user + system time of the "
+             "child (less sensitive than wall time to other processes on the machine)", "",
+             "| run | phd-cosim wall s | fmpy wall s | phd-cosim CPU s | fmpy CPU s | phd-cosim MB | fmpy MB | "
+             "wall ratio [goal] | CPU ratio |",
+             "|---|---|---|---|---|---|---|---|---|"]
     cases = list(dict.fromkeys(case for case, _ in results))
     for case in cases:
         ours = results[(case, "phd-cosim")]
         theirs = results.get((case, "fmpy"))
-        wall, rss = [w for w, _ in ours], [m for _, m in ours]
+        wall, rss, cpu = ([r[k] for r in ours] for k in range(3))
         if theirs:
-            f_wall, f_rss = [w for w, _ in theirs], [m for _, m in theirs]
+            f_wall, f_rss, f_cpu = ([r[k] for r in theirs] for k in range(3))
             ratio = statistics.median(wall) / statistics.median(f_wall)
-            lines.append(f"| {case} | {_spread(wall, '.3f')} | {_spread(f_wall, '.3f')} | {_spread(rss, '.0f')} | "
-                         f"{_spread(f_rss, '.0f')} | {ratio:.2f} [<= {GOAL_RATIO}] |")
+            cpu_ratio = statistics.median(cpu) / statistics.median(f_cpu)
+            lines.append(f"| {case} | {_spread(wall, '.3f')} | {_spread(f_wall, '.3f')} | {_spread(cpu, '.3f')} | "
+                         f"{_spread(f_cpu, '.3f')} | {_spread(rss, '.0f')} | {_spread(f_rss, '.0f')} | "
+                         f"{ratio:.2f} [<= {GOAL_RATIO}] | {cpu_ratio:.2f} |")
         else:
-            lines.append(f"| {case} | {_spread(wall, '.3f')} | - | {_spread(rss, '.0f')} | - | "
-                         f"{statistics.median(wall):.3f} s [< {GOAL_SYSTEM_S} s] |")
+            lines.append(f"| {case} | {_spread(wall, '.3f')} | - | {_spread(cpu, '.3f')} | - | {_spread(rss, '.0f')} | "
+                         f"- | {statistics.median(wall):.3f} s [< {GOAL_SYSTEM_S} s] | - |")
     return "\n".join(lines)
 
 

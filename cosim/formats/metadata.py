@@ -10,18 +10,59 @@ from cosim.master.system import System
 
 
 def _version(package: str) -> str | None:
-    """The installed version of `package`: its module's __version__ when the run loaded it (fmpy, numpy and
-    pythonfmu set it to their distribution's version), else from the installed distribution (importlib.metadata,
-    which scans every folder of sys.path: about 10 ms a package)."""
-    loaded = sys.modules.get(package.replace("-", "_"))
+    """The installed version of `package`, found at the least cost: its module's __version__ when the run loaded it
+    (fmpy, numpy and pythonfmu set it to their distribution's version); else the version in the name of the one
+    `<name>-<version>.dist-info` folder beside the module (the wheel layout); for this package in a source tree, its
+    pyproject.toml; else from importlib.metadata (importing it takes about 15 ms: email, calendar, zipfile)."""
+    module = "cosim" if package == "phd-cosim" else package.replace("-", "_")
+    loaded = sys.modules.get(module)
     if package != "phd-cosim" and isinstance(getattr(loaded, "__version__", None), str):
         return loaded.__version__
+    found = _dist_info_version(package, module)
+    if found:
+        return found
+    if package == "phd-cosim":
+        from cosim.platform.version import package_version
+
+        version = package_version()
+        if version != "unknown":
+            return version
     from importlib.metadata import PackageNotFoundError, version
 
     try:
         return version(package)
     except PackageNotFoundError:
         return None
+
+
+def _dist_info_version(package: str, module: str) -> str | None:
+    """The version in the name of the single `<name>-<version>.dist-info` folder beside `module`'s package folder
+    (names compared as the wheel spec normalizes them: runs of -_. as _, any case); None when there is not exactly
+    one."""
+    import importlib.util
+    import os
+    import re
+
+    try:
+        spec = importlib.util.find_spec(module)
+    except (ImportError, ValueError):
+        return None
+    places = list(spec.submodule_search_locations or []) if spec else []
+    if not places and spec is not None and spec.origin:
+        places = [spec.origin]
+    if len(places) != 1:
+        return None
+    folder = os.path.dirname(os.path.abspath(places[0]))
+    def normalized(name: str) -> str:
+        return re.sub(r"[-_.]+", "_", name).lower()
+
+    try:
+        stems = [n[:-len(".dist-info")] for n in os.listdir(folder) if n.endswith(".dist-info")]
+    except OSError:
+        return None
+    versions = [version for name, _, version in (stem.partition("-") for stem in stems)
+                if version and normalized(name) == normalized(package)]
+    return versions[0] if len(versions) == 1 else None
 
 
 def run_metadata(system: System, config: SimulationConfig) -> dict:
