@@ -11,22 +11,17 @@ from cosim.master.system import System
 
 def _version(package: str) -> str | None:
     """The installed version of `package`, found at the least cost: its module's __version__ when the run loaded it
-    (fmpy, numpy and pythonfmu set it to their distribution's version); else the version in the name of the one
-    `<name>-<version>.dist-info` folder beside the module (the wheel layout); for this package in a source tree, its
-    pyproject.toml; else from importlib.metadata (importing it takes about 15 ms: email, calendar, zipfile)."""
+    (fmpy, numpy and pythonfmu set it to their distribution's version; this package's is its pyproject.toml's,
+    tests/project keeps them equal); else the version in the name of the one `<name>-<version>.dist-info` folder
+    beside the module (the wheel layout); else from importlib.metadata (importing it takes about 15 ms: email,
+    calendar, zipfile)."""
     module = "cosim" if package == "phd-cosim" else package.replace("-", "_")
     loaded = sys.modules.get(module)
-    if package != "phd-cosim" and isinstance(getattr(loaded, "__version__", None), str):
+    if isinstance(getattr(loaded, "__version__", None), str):
         return loaded.__version__
     found = _dist_info_version(package, module)
     if found:
         return found
-    if package == "phd-cosim":
-        from cosim.platform.version import package_version
-
-        version = package_version()
-        if version != "unknown":
-            return version
     from importlib.metadata import PackageNotFoundError, version
 
     try:

@@ -23,7 +23,7 @@ def test_each_version_is_importlib_metadatas(package, monkeypatch):
     assert metadata._version(package) == version(package)
 
 
-def test_this_source_tree_records_its_own_version():
+def test_this_source_tree_records_its_own_version():  # cosim.__version__, kept equal by tests/project
     assert metadata._version("phd-cosim") == tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
 
 
