@@ -131,6 +131,13 @@ def choose(mode: str, coupling, algorithm, signals, recorder, every: int, retry,
         reason = pays_off(component_steps)
         if reason:
             _PROCESS["python_s"] += component_steps * PYTHON_STEP_S
+    if not reason:
+        try:
+            _kernel()  # numba found (numba_available) but broken, e.g. built for another numpy: not a failed run
+        except ImportError as error:
+            if mode == "compiled":
+                raise ValueError(f"loop = 'compiled' needs numba, which cannot be imported: {error}") from None
+            reason = f"numba cannot be imported ({error})"
     return None if reason else CompiledLoop(coupling, algorithm, signals, recorder, every)
 
 

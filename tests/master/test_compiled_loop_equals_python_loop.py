@@ -125,7 +125,9 @@ def test_what_the_compiled_loop_cannot_do_runs_in_python(controller_native_fmu, 
 
 
 def test_auto_uses_the_compiled_loop(controller_native_fmu, plant_native_fmu, monkeypatch):
-    """Guards against a vacuous comparison: 'compiled' and 'auto' really run the kernel."""
+    """Guards against a vacuous comparison: 'compiled' and 'auto' really run the kernel ('auto' on this short run
+    because numba is loaded in this process: compiled_loop.pays_off; test_the_loop_is_chosen_by_the_work)."""
+    import cosim.master.compiled_kernel  # noqa: F401 - numba loaded, whatever ran before
     import cosim.master.compiled_loop as compiled_loop
 
     calls = []

@@ -36,6 +36,7 @@ def test_repeated_short_runs_switch_once_they_paid_the_start_up(fresh_process, m
 
     built = []
     monkeypatch.setattr(compiled_loop, "unsupported", lambda *args: "")
+    monkeypatch.setattr(compiled_loop, "_kernel", lambda: None)  # numba stays as the fixture left it
     monkeypatch.setattr(compiled_loop, "CompiledLoop", lambda *args: built.append(args) or "compiled")
     runs = [compiled_loop.choose("auto", Coupling(), None, None, None, 1, None, 1000) for _ in range(200)]
     first = runs.index("compiled")
@@ -43,6 +44,20 @@ def test_repeated_short_runs_switch_once_they_paid_the_start_up(fresh_process, m
     assert set(runs[:first]) == {None} and set(runs[first:]) == {"compiled"}
     assert compiled_loop.choose("python", Coupling(), None, None, None, 1, None, 10 ** 9) is None
     assert compiled_loop.choose("compiled", Coupling(), None, None, None, 1, None, 1) == "compiled"
+
+
+def test_a_broken_numba_falls_back_to_the_python_loop_unless_compiled_was_asked_for(fresh_process, monkeypatch):
+    class Coupling:
+        slaves = [object()]
+
+    def broken():
+        raise ImportError("numba 0.0 needs numpy < 1.0")
+
+    monkeypatch.setattr(compiled_loop, "unsupported", lambda *args: "")
+    monkeypatch.setattr(compiled_loop, "_kernel", broken)
+    assert compiled_loop.choose("auto", Coupling(), None, None, None, 1, None, 10 * BREAK_EVEN) is None
+    with pytest.raises(ValueError, match="numba, which cannot be imported: numba 0.0 needs numpy"):
+        compiled_loop.choose("compiled", Coupling(), None, None, None, 1, None, 1)
 
 
 def test_announced_work_takes_the_compiled_loop_from_the_first_run(fresh_process):
