@@ -8,7 +8,8 @@ with `python -m cosim.cli build [--native]`, and StairFmu.fmu, the C test FMU of
 Integer output, a 0.2 s step), compiled here with gcc. Each tool writes its CSV to a temporary file (--out /
 --output-file), so printing does not dominate. Each child is started as `python -m cosim.cli ...` (this source
 tree, PYTHONPATH) or `python -m fmpy.cli ...` (what the `fmpy` command runs) and timed from start to exit; its
-peak resident memory is the child's ru_maxrss (os.wait4). The rounds interleave every command; the tables give
+peak resident memory is the child's ru_maxrss and its CPU time ru_utime + ru_stime (os.wait4): CPU time is
+less disturbed than wall time by other processes on the machine. The rounds interleave every command; the tables give
 the median and the range (min-max) over the rounds and the ratio of medians with the goal in brackets
 (issue 22: phd-cosim <= 1.3x fmpy per FMU, the system file under 0.5 s).
 
