@@ -54,7 +54,8 @@ class Schema(BaseModel):
     """A mapping of known keys, of strict types: an unknown key is refused with its close candidates before any
     value is looked at."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    # defer_build: a model's validator is built when it first validates, not at import (a run reads one kind of file)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, defer_build=True)
     MAPPING: ClassVar[str] = "a mapping"  # what the refusal of a value that is no mapping asks for
     MISSING: ClassVar[str] = "needs {key}"  # the refusal of a missing required key ({key}, {keys})
 
