@@ -19,6 +19,8 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_each_version_is_importlib_metadatas(package, monkeypatch):
     assert metadata._version(package) == version(package)
     monkeypatch.delitem(sys.modules, package, raising=False)  # not loaded by the run: from its dist-info folder
+    # (the installed one: a pythonfmu FMU run earlier in this process put its own copy of pythonfmu on sys.path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if "site-packages" in p])
     assert metadata._dist_info_version(package, package) == version(package)
     assert metadata._version(package) == version(package)
 
