@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.platform import interrupts
+from cosim.sweep.batch_transfer import run_packed, unpack
 from cosim.sweep.batching import MeasuredRunTime, batch_size, batches, estimated_run_seconds
 from cosim.sweep.cluster import (STALL_VARIABLE, ClusterInputError, SweepStalledError, check_workers, connect,
                                  scheduler_address, stall_seconds)
@@ -177,7 +178,7 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     suspect = [None]          # (first, stop) of the suspect running now (at most one at a time)
 
     def submit(first: int, stop: int, tries: int):
-        future = client.submit(run_batch, inputs["plan"], inputs["files"], first, _slice(columns, first, stop),
+        future = client.submit(run_packed, inputs["plan"], inputs["files"], first, _slice(columns, first, stop),
                                retries=tries, pure=False, key=f"sweep-runs-{first}-{stop}-{time.time_ns()}")
         ranges[future.key] = (first, stop, tries)
         return future
@@ -201,7 +202,7 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
         status, result, error, again = future.status, None, None, False
         try:
             if status == "finished":
-                result = future.result()
+                result = unpack(future.result())  # status codes and the failed rows' errors (batch_transfer)
             elif status == "error":
                 error = future.exception()
         except Exception:  # noqa: BLE001 - cancelled or forgotten meanwhile: its inputs were lost
