@@ -137,15 +137,17 @@ def _slice(columns: dict, first: int, stop: int) -> dict:
 
 def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, store, bar) -> int:
     """Submit batches in a window of a few per worker, stream finished ones into the store. sizing: (estimated
-    seconds per run, fixed batch size or None); without a fixed size each batch is sized from the runs not yet submitted and the
-    measured seconds per run (see batching); returns the median runs per batch. A batch that fails as a whole (a worker
+    seconds per run, fixed batch size or None); without a fixed size each batch is sized from the runs not yet
+    submitted and the measured seconds per run (see batching); returns the median runs per batch. A task returns
+    its rows packed (batch_transfer: status codes, the failed rows' errors). A batch that fails as a whole (a worker
     died on every retry) is split into single runs, and a single run that still fails is run again alone: the window
     drains, it runs with nothing else in flight (so no other run's crash can be put on it), and only if it fails then
     too does it become a row with its error. The plan and the FMUs' bytes reach the workers as the results of two tasks
-    of this sweep (workers on other machines get the FMUs this way): when every worker holding them dies, the scheduler
-    computes them again from its own copy. Scattered data would be lost for good there, and scattering to every worker
-    does not keep the copies: the active memory manager drops all but one. When no task finishes for stall_seconds()
-    (and 10 times the longest task in flight), SweepStalledError ends the sweep."""
+    of this sweep (workers on other machines get the FMUs this way), fetched by each worker when it first needs them
+    (once or twice per worker over a 400-run sweep, counted in its transfer log): when every worker holding them
+    dies, the scheduler computes them again from its own copy. Scattered data would be lost for good there, and
+    scattering to every worker does not keep the copies: the active memory manager drops all but one. When no task
+    finishes for stall_seconds() (and 10 times the longest task in flight), SweepStalledError ends the sweep."""
     from distributed import as_completed
 
     payload = {key: Path(path).read_bytes() for key, path in files.items()}
