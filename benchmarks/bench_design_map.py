@@ -164,9 +164,10 @@ def idle_cpu_per_second(seconds: float = 3.0) -> float:
 def estimate(runs: int, run_s: float, fixed_s: float, client_run_s: float, idle: float, workers: int = 16) -> dict:
     """Elapsed seconds expected on `workers` workers with a core each and the client (with the scheduler) on a
     core of its own: fixed_s (the plan, the final table: serial, the same for any number of workers) + the runs at
-    the slower of the workers' rate (workers / run_s) and the client's ((1 - idle) / client_run_s: its CPU per run
-    for scheduling and collecting results, which more workers do not share, on the core its idle load leaves),
-    + one task's worth of imbalance at the end (MIN_TASK_SECONDS, the last tasks' size)."""
+    the slower of the workers' rate (workers / run_s) and the client's ((1 - idle) / client_run_s: its busy time
+    per run, its CPU for scheduling and collecting results plus its waits for each task's rows, one round trip per
+    task in turn, which more workers do not share; tasks are sized by time, so their number does not grow with the
+    workers), + one task's worth of imbalance at the end (MIN_TASK_SECONDS, the last tasks' size)."""
     from cosim.sweep.batching import MIN_TASK_SECONDS
 
     worker_rate = workers / run_s
@@ -198,7 +199,10 @@ def main() -> None:
         run_sweep(design_map_spec(8, args.fmus), Path(tmp) / "warm", scheduler=address, progress=False)
         task_s = scheduler_seconds_per_task(client)
         idle = idle_cpu_per_second()
+        import distributed
+
         clock.wrap(engine, "make_plan", "plan")
+        clock.wrap(distributed.Future, "result", "fetch")  # the client waits for each task's rows in turn
         for name in ("add", "flush", "finish"):
             clock.wrap(store.ResultStore, name, name)
         cpu, start = time.process_time(), time.perf_counter()
@@ -212,7 +216,7 @@ def main() -> None:
     seconds = clock.seconds
     fixed = seconds.get("plan", 0.0) + seconds.get("finish", 0.0)
     tasks = math.ceil(runs / max(1, summary["batch_size"]))
-    client_run_s = max(0.0, client_cpu - fixed - idle * elapsed) / runs
+    client_run_s = (max(0.0, client_cpu - fixed - idle * elapsed) + seconds.get("fetch", 0.0)) / runs
     model = estimate(runs, run_s, fixed, client_run_s, idle)
     path = draw(table, out / "map.png")
     grid = " x ".join(str(c) for c in grid_counts(args.runs))
@@ -225,11 +229,11 @@ def main() -> None:
           f"in add and the final table: {seconds.get('flush', 0):.2f} s), final table {seconds.get('finish', 0):.2f} "
           f"s; its CPU over the "
           f"sweep {client_cpu:.1f} s (client + scheduler, one process); {summary['batch_size']} runs per task "
-          f"(median), about {tasks} tasks; an empty task through the scheduler {1e3 * task_s:.2f} ms; idle, "
-          f"this process takes {100 * idle:.1f} % of a core")
+          f"(median), about {tasks} tasks; waiting for the tasks' rows {seconds.get('fetch', 0):.2f} s; an empty task "
+          f"through the scheduler {1e3 * task_s:.2f} ms; idle, this process takes {100 * idle:.1f} % of a core")
     print(f"16 workers (one core each, the client on its own): about {model['seconds']:.1f} s = fixed "
           f"{fixed:.1f} s + {runs} runs at min(workers: 16 / {1e3 * run_s:.3f} ms = {model['worker_rate']:.0f}/s, "
-          f"client: (1 - {idle:.3f}) / {1e6 * client_run_s:.1f} us of its CPU per run = "
+          f"client: (1 - {idle:.3f}) / {1e6 * client_run_s:.1f} us of its busy time per run = "
           f"{model['client_rate']:.0f}/s) + the last task ({model['bound']} bound)")
     print(f"map: {path}")
     sys.stdout.flush()
