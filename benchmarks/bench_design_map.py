@@ -202,7 +202,8 @@ def main() -> None:
         import distributed
 
         clock.wrap(engine, "make_plan", "plan")
-        clock.wrap(distributed.Future, "result", "fetch")  # the client waits for each task's rows in turn
+        clock.wrap(distributed.Future, "result", "fetch")  # the client waits for tasks' rows: one by one,
+        clock.wrap(distributed.Client, "gather", "fetch")  # or the finished ones together
         for name in ("add", "flush", "finish"):
             clock.wrap(store.ResultStore, name, name)
         cpu, start = time.process_time(), time.perf_counter()
