@@ -139,7 +139,8 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
     """Submit batches in a window of a few per worker, stream finished ones into the store. sizing: (estimated
     seconds per run, fixed batch size or None); without a fixed size each batch is sized from the runs not yet
     submitted and the measured seconds per run (see batching); returns the median runs per batch. A task returns
-    its rows packed (batch_transfer: status codes, the failed rows' errors). A batch that fails as a whole (a worker
+    its rows packed (batch_transfer: status codes, the failed rows' errors), and the tasks finished by the time the
+    client looks are fetched in one gather (_fetch). A batch that fails as a whole (a worker
     died on every retry) is split into single runs, and a single run that still fails is run again alone: the window
     drains, it runs with nothing else in flight (so no other run's crash can be put on it), and only if it fails then
     too does it become a row with its error. The plan and the FMUs' bytes reach the workers as the results of two tasks
@@ -198,49 +199,64 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
                 raise _stalled(client, store, limit)
             time.sleep(0.02)
             continue
-        future = next(running)
+        ready = running.next_batch(block=False)  # every task finished by now, their rows fetched together
         progress_at = time.monotonic()
-        first, stop, tries = ranges.pop(future.key)
-        status, result, error, again = future.status, None, None, False
-        try:
-            if status == "finished":
-                result = unpack(future.result())  # status codes and the failed rows' errors (batch_transfer)
-            elif status == "error":
-                error = future.exception()
-        except Exception:  # noqa: BLE001 - cancelled or forgotten meanwhile: its inputs were lost
-            status = "lost"
-        if result is not None:
-            per_run.add(result["wall_time_s"])
-            store.add(result)
-            bar.update(stop - first)
-        elif (status != "error" or _inputs_failed(inputs, error)) and lost.get((first, stop), 0) < 3:
-            # lost with its inputs, or failed because they did (a worker died computing them): not its own fault
-            lost[(first, stop)] = lost.get((first, stop), 0) + 1
-            share()
-            running.add(submit(first, stop, tries))
-            again = True
-        elif stop - first > 1:
-            for i in range(first, stop):
-                running.add(submit(i, i + 1, 0))
-        elif type(error).__name__ == "KilledWorker" and alone.get(first, 0) < ALONE_RETRIES:
-            alone[first] = alone.get(first, 0) + 1  # it may only have queued behind the run that kills workers:
-            suspects.append(first)                  # try again, one suspect at a time
-        else:
-            error = error or RuntimeError(f"the workers running it died on every attempt (task {status}): a crash "
-                                          "in an FMU?")
-            store.add(_failed_row(plan, columns, first, error))
-            bar.update(1)
-        future.release()
-        if suspect[0] == (first, stop) and not again:
-            suspect[0] = None
-        if suspects and suspect[0] is None and not ranges:  # alone on the cluster: a death now is its own
-            index = suspects.pop(0)
-            suspect[0] = (index, index + 1)
-            running.add(submit(index, index + 1, 0))
-        if not suspects and suspect[0] is None:  # no new work while a suspect waits for, or runs in, isolation
-            for r in _take(pending, window - len(ranges)):
-                running.add(submit(*r, retries))
+        fetched = _fetch(client, ready)
+        for future in ready:
+            first, stop, tries = ranges.pop(future.key)
+            status, result, error, again = future.status, None, None, False
+            try:
+                if status == "finished":  # status codes and the failed rows' errors (batch_transfer)
+                    result = unpack(fetched[future.key] if future.key in fetched else future.result())
+                elif status == "error":
+                    error = future.exception()
+            except Exception:  # noqa: BLE001 - cancelled or forgotten meanwhile: its inputs were lost
+                status = "lost"
+            if result is not None:
+                per_run.add(result["wall_time_s"])
+                store.add(result)
+                bar.update(stop - first)
+            elif (status != "error" or _inputs_failed(inputs, error)) and lost.get((first, stop), 0) < 3:
+                # lost with its inputs, or failed because they did (a worker died computing them): not its own fault
+                lost[(first, stop)] = lost.get((first, stop), 0) + 1
+                share()
+                running.add(submit(first, stop, tries))
+                again = True
+            elif stop - first > 1:
+                for i in range(first, stop):
+                    running.add(submit(i, i + 1, 0))
+            elif type(error).__name__ == "KilledWorker" and alone.get(first, 0) < ALONE_RETRIES:
+                alone[first] = alone.get(first, 0) + 1  # it may only have queued behind the run that kills workers:
+                suspects.append(first)                  # try again, one suspect at a time
+            else:
+                error = error or RuntimeError(f"the workers running it died on every attempt (task {status}): a crash "
+                                              "in an FMU?")
+                store.add(_failed_row(plan, columns, first, error))
+                bar.update(1)
+            future.release()
+            if suspect[0] == (first, stop) and not again:
+                suspect[0] = None
+            if suspects and suspect[0] is None and not ranges:  # alone on the cluster: a death now is its own
+                index = suspects.pop(0)
+                suspect[0] = (index, index + 1)
+                running.add(submit(index, index + 1, 0))
+            if not suspects and suspect[0] is None:  # no new work while a suspect waits for, or runs in, isolation
+                for r in _take(pending, window - len(ranges)):
+                    running.add(submit(*r, retries))
     return int(np.median(sizes)) if sizes else 0
+
+
+def _fetch(client, ready: list) -> dict:
+    """{key: result} of the finished tasks among `ready`, fetched in one gather (from every worker holding one at
+    once: one blocking round trip per group, not per task, so the client keeps up with many workers). Empty if
+    any of them cannot be fetched (lost meanwhile): each is then fetched, or found lost, on its own."""
+    finished = [future for future in ready if future.status == "finished"]
+    if len(finished) < 2:
+        return {}
+    try:
+        return dict(zip([future.key for future in finished], client.gather(finished)))
+    except Exception:  # noqa: BLE001 - cancelled or lost meanwhile
+        return {}
 
 
 def _inputs_failed(inputs: dict, error) -> bool:
