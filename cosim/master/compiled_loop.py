@@ -89,7 +89,6 @@ NUMBA_START_S = 0.6     # importing numba (0.4 s, scipy.linalg through its BLAS 
                         # cached kernel (0.2 s): what the first compiled run of a process pays before its first step [s]
 PYTHON_STEP_S = 5e-6    # what the Python loop costs more than the compiled one per component per macro step [s]
                         # (native twins 9.5 against 0.2 us, pythonfmu 22.0 against 9.7 us per step of two components)
-MANY_RUN_MODULES = ("cosim.sweep.runner",)  # a process that loaded one of these runs many runs (a sweep's worker)
 _PROCESS = {"python_s": 0.0, "expected_s": 0.0}  # Python-loop seconds paid so far, compiled-loop work announced
 
 
@@ -102,11 +101,11 @@ def expect_work(component_steps: int) -> None:
 def pays_off(component_steps: int) -> str:
     """'' when the compiled loop pays for its start-up on a run of `component_steps` (macro steps x components),
     else why the Python loop is quicker (one sentence). The rule, in this order: numba already loaded in this
-    process (nothing left to pay); a process that runs many runs (a sweep's, MANY_RUN_MODULES); the Python loop's
+    process (nothing left to pay); the Python loop's
     extra cost of this run plus what the Python loop already cost this process plus the work announced
     (expect_work) reaches NUMBA_START_S: pay the start-up once, as a ski rental (never more than twice the best
     choice over a process's runs)."""
-    if "numba" in sys.modules or any(name in sys.modules for name in MANY_RUN_MODULES):
+    if "numba" in sys.modules:
         return ""
     extra = component_steps * PYTHON_STEP_S
     if extra + _PROCESS["python_s"] + _PROCESS["expected_s"] >= NUMBA_START_S:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.master.execution import PartialResultError, SimulationConfig, simulate
+from cosim.master.compiled_loop import expect_work
 from cosim.master.prepared_run import PreparedSystem
 from cosim.master.signals import Step
 from cosim.platform.tool_files import new_temporary_folder
@@ -173,6 +174,7 @@ def run_batch(plan: SweepPlan, files: dict, first: int, columns: dict, should_st
     from cosim.platform.interrupts import Interrupted
 
     count = len(next(iter(columns.values()))) if columns else 1
+    expect_work(count * round(plan.stop_time / plan.step) * len(plan.system.components))  # loop='auto': compiled
     prepared = PreparedRuns(plan, files) if prepared_enabled() else None
     rows = []
     for i in range(count):

@@ -1,6 +1,6 @@
 """loop='auto' takes the compiled loop only where it pays for numba's start-up (cosim.master.compiled_loop.pays_off):
 a run's component-steps x PYTHON_STEP_S, plus what the Python loop already cost the process and the work announced
-with expect_work, against NUMBA_START_S; always once numba is loaded or in a sweep's process. The bounds are the
+with expect_work (a sweep's batch announces its runs), against NUMBA_START_S; always once numba is loaded. The bounds are the
 closed form NUMBA_START_S / PYTHON_STEP_S component-steps; results do not depend on the choice (both loops are equal
 bit for bit: test_compiled_loop_equals_python_loop)."""
 from __future__ import annotations
@@ -18,8 +18,7 @@ BREAK_EVEN = round(NUMBA_START_S / PYTHON_STEP_S)  # component-steps
 @pytest.fixture
 def fresh_process(monkeypatch):
     """As in a process that has not loaded numba or a sweep, and has run nothing yet."""
-    for name in ["numba", *compiled_loop.MANY_RUN_MODULES]:
-        monkeypatch.delitem(sys.modules, name, raising=False)
+    monkeypatch.delitem(sys.modules, "numba", raising=False)
     monkeypatch.setattr(compiled_loop, "_PROCESS", {"python_s": 0.0, "expected_s": 0.0})
 
 
@@ -66,8 +65,21 @@ def test_announced_work_takes_the_compiled_loop_from_the_first_run(fresh_process
     assert pays_off(2000) == ""
 
 
-@pytest.mark.parametrize("module", ["numba", *compiled_loop.MANY_RUN_MODULES])
-def test_numba_loaded_or_a_sweep_process_always_takes_it(fresh_process, monkeypatch, module):
+def test_numba_loaded_always_takes_it(fresh_process, monkeypatch):
     assert pays_off(1) != ""
-    monkeypatch.setitem(sys.modules, module, type(sys)(module))
+    monkeypatch.setitem(sys.modules, "numba", type(sys)("numba"))
     assert pays_off(1) == ""
+
+
+def test_a_sweep_batch_announces_its_runs(fresh_process, monkeypatch):
+    from cosim.sweep import runner
+
+    class Plan:  # what run_batch reads before its runs
+        stop_time, step = 1.0, 0.001
+        system = type("System", (), {"components": (0, 1)})()
+
+    monkeypatch.setattr(runner, "prepared_enabled", lambda: False)
+    monkeypatch.setattr(runner, "run_one", lambda *args: {"status": "ok", "error": ""})
+    assert pays_off(2000) != ""
+    runner.run_batch(Plan(), {}, 0, {"plant.J": [0.1] * 300})  # 300 runs of 2000 component-steps
+    assert pays_off(2000) == ""
