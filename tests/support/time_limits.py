@@ -2,7 +2,7 @@
 the larger ini `slow_timeout`), and every process a test starts that is still alive when the test ends (passed,
 failed or timed out) is stopped by PID: SIGTERM, then SIGKILL. The test process is made a child subreaper
 (Linux), so a grandchild whose parent died, or that started its own session, is still found among our
-descendants.
+descendants; and a SIGTERM or SIGHUP to the test run stops them all before it ends the run.
 
 Loaded by the repository's conftest.py; a pytest of its own loads it with `-p tests.support.time_limits` (the
 repository on the path). A test that is stuck where the limit's SIGALRM cannot reach it (inside C code) ends the
@@ -36,6 +36,20 @@ def pytest_configure(config):
         raise pytest.UsageError("the tests need pytest-timeout for their time limits: python3 -m pip install "
                                 "'.[test]'")
     _become_subreaper()
+    for signum in STOPPED_BY:
+        if signal.getsignal(signum) is signal.SIG_DFL:
+            signal.signal(signum, _stop_the_run)
+
+
+STOPPED_BY = (signal.SIGTERM, signal.SIGHUP)  # a CI's time limit, `timeout`, a closed terminal
+
+
+def _stop_the_run(signum, _frame) -> None:
+    """The test run itself is told to stop: every process it started is stopped by PID first (seen: a pytest
+    ended by `timeout` left its valgrind run going for 24 minutes), then the signal's default action ends it."""
+    stop_processes(list(_descendants().values()))
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)
 
 
 def _become_subreaper() -> None:
