@@ -37,7 +37,8 @@ def test_many_ends_run_on_one_thread_that_is_not_the_callers():
     assert len(end_threads()) <= max(1, before)
 
 
-def test_a_hung_end_is_reported_within_the_bound_and_later_ends_get_a_new_worker():
+def test_a_hung_end_is_reported_within_the_bound_and_later_ends_get_a_new_worker(monkeypatch):
+    monkeypatch.setattr(instance_end, "_STUCK", [])  # the process's record: later commands in it would report it
     release = threading.Event()
     try:
         hung = Ending("hangs", release)

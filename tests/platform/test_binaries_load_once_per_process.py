@@ -70,7 +70,7 @@ def test_an_fmu_instantiable_once_per_process_is_loaded_per_instance(stair_fmu, 
     for _ in range(3):
         simulate(system, FRESH)
     assert loads.count(binary(stair_fmu)) == 3
-    assert binary(stair_fmu) not in fmpy_fast_load.loaded_libraries()
+    assert fmpy_fast_load.loaded_libraries().get(binary(stair_fmu), 0) == 0  # (an earlier test may have shared it)
 
 
 def test_a_process_with_shared_binaries_exits_cleanly(controller_native_fmu, plant_native_fmu):
