@@ -171,40 +171,12 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
             for slave in slaves:  # noSetFMUStatePriorToCurrentPoint: true only when no rollback can follow
                 slave.no_prior_state = 0 if retry else 1
 
-            signals_after = algorithm.exchanges_after_step  # signals set with the inputs: after the step
-
-            def take(n: int, t: float, step: float, t_end: float) -> None:
-                if signals and not signals_after:
-                    signals.apply(t, coupling)
-                algorithm.step(coupling, n, t, step)
-                if signals and signals_after:
-                    signals.apply(t_end, coupling)
-
-            grid, h = TimeGrid(config.start_time, config.step), config.step
-            plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
-            t_next = grid(0)
+            grid = TimeGrid(config.start_time, config.step)
             compiled = choose_loop(config.loop, coupling, algorithm, signals, recorder, config.record_every, retry,
                                    n_steps)
             with ProgressBar(n_steps, config.progress) as bar:
-                watchers = [HostStateWatch(), bar, *observers]  # the compiled loop records by itself
-                if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
-                    compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t),
-                                 watch=watch)
-                after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
-                for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
-                    t, t_next = t_next, grid(n + 1)
-                    if stop.stop:  # a signal or the timeout, seen between macro steps only
-                        _stopped(stop, recorder, t)
-                    if plain:
-                        plain(coupling, n, t, h)
-                    elif retry:
-                        retry.step(take, n, t, h, t_next)
-                    else:
-                        take(n, t, h, t_next)
-                    done = n + 1
-                    for every, observe in after_step:
-                        if done % every == 0:
-                            observe(done, t_next)
+                take_macro_steps(grid, n_steps, config.step, coupling, signals, algorithm, recorder, retry, compiled,
+                                 stop, watch, [HostStateWatch(), bar, *observers])
             result = recorder.result().view(SimulationResult)
             result.events = retry.events if retry else []
             return result
@@ -220,6 +192,42 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
             raise PartialResultError(str(error), _rows_so_far(recorder)) from error
         finally:
             watch.instance = None
+
+
+def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling, signals, algorithm, recorder,
+                     retry, compiled, stop, watch: StepWatch, watchers: Sequence) -> None:
+    """Macro steps 0 .. n_steps-1 of h [s] on `grid`: in the compiled loop when `compiled` (a CompiledLoop; it
+    records by itself), else in the Python loop (signals, the algorithm's step or the discard retry, then the
+    recorder and the `watchers`, StepObservers, after each step). `stop` (StopFlag) is seen before every step and
+    ends the run at that step boundary (Interrupted or RunTimeout)."""
+    signals_after = algorithm.exchanges_after_step  # signals set with the inputs: after the step
+
+    def take(n: int, t: float, step: float, t_end: float) -> None:
+        if signals and not signals_after:
+            signals.apply(t, coupling)
+        algorithm.step(coupling, n, t, step)
+        if signals and signals_after:
+            signals.apply(t_end, coupling)
+
+    if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
+        compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t), watch=watch)
+    plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
+    t_next = grid(0)
+    after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
+    for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
+        t, t_next = t_next, grid(n + 1)
+        if stop.stop:  # a signal or the timeout, seen between macro steps only
+            _stopped(stop, recorder, t)
+        if plain:
+            plain(coupling, n, t, h)
+        elif retry:
+            retry.step(take, n, t, h, t_next)
+        else:
+            take(n, t, h, t_next)
+        done = n + 1
+        for every, observe in after_step:
+            if done % every == 0:
+                observe(done, t_next)
 
 
 def _record_end(recorder: Recorder, coupling: Coupling, request: TerminateRequest) -> None:
@@ -259,12 +267,12 @@ def _rows_so_far(recorder) -> np.ndarray:
         return np.empty(0)
 
 
-def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstance], reuse: bool = True,
-                watch: StepWatch | None = None, algorithm=None, record_every: int | None = None, step: float = 0.0):
+def plan_components(system: System, n_steps: int, slaves: list[FmuInstance], reuse: bool = True,
+                    watch: StepWatch | None = None, algorithm_name: str = "gauss-seidel",
+                    record_every: int | None = None, step: float = 0.0):
     """Instantiate every component into `slaves` (so the caller frees them whatever happens), each reporting its
-    steps to `watch`, check the system against the FMUs, and initialize: start values and signals at t0, then the
-    algorithm propagates the initial values and lets each instance leave initialization (cosim.master.initialization;
-    None: Gauss-Seidel's way). Returns (coupling, signals, recorded names)."""
+    steps to `watch`, bound the table (record_every not None), plan the coupling and check the system against the
+    FMUs. Returns (coupling, InputSignals, recorded names)."""
     for component in system.components:
         slaves.append(instantiate(component.name, component.fmu, reuse))
         if watch is not None:
@@ -272,12 +280,21 @@ def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstanc
     names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
     if record_every is not None:  # before the coupling is planned and any instance initializes
         bounded_table(n_steps, record_every, len(names), step)
-    coupling = Coupling(system, slaves, names, getattr(algorithm, "name", "gauss-seidel"))
+    coupling = Coupling(system, slaves, names, algorithm_name)
     for component in system.components:
         if n_steps % component.step_multiple:
             raise ConfigurationError(f"component {component.name}: step_multiple = {component.step_multiple} does "
                                      f"not divide the {n_steps} macro steps")
-    signals = InputSignals(slaves, system.signals, coupling.connected_inputs)
+    return coupling, InputSignals(slaves, system.signals, coupling.connected_inputs), names
+
+
+def _initialize(system: System, t0: float, n_steps: int, slaves: list[FmuInstance], reuse: bool = True,
+                watch: StepWatch | None = None, algorithm=None, record_every: int | None = None, step: float = 0.0):
+    """plan_components, then initialize: start values and signals at t0, then the algorithm propagates the initial
+    values and lets each instance leave initialization (cosim.master.initialization; None: Gauss-Seidel's way).
+    Returns (coupling, signals, recorded names)."""
+    coupling, signals, names = plan_components(system, n_steps, slaves, reuse, watch,
+                                               getattr(algorithm, "name", "gauss-seidel"), record_every, step)
     for slave, component in zip(slaves, system.components):
         slave.enter_initialization(t0)
         slave.set_start_values(component.start_values)

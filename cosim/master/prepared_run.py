@@ -18,25 +18,21 @@ import time
 import weakref
 from collections import Counter
 from dataclasses import replace
-from typing import Callable, Sequence
+from typing import Callable
 
 import numpy as np
 
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.compiled_loop import choose as choose_loop
-from cosim.master.coupling import Coupling, default_record
 from cosim.master.execution import (PartialResultError, SimulationConfig, SimulationResult, _record_end,
-                                    _rows_so_far, _stopped)
-from cosim.master.fmi import instantiate
+                                    _rows_so_far, plan_components, take_macro_steps)
 from cosim.master.fmu_interface import StepWatch
 from cosim.master.instance_end import deferred_count, end_instances, end_seconds
-from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder
 from cosim.master.observers.host_state import HostStateWatch
 from cosim.master.rollback import DiscardRetry
 from cosim.master.system import System
-from cosim.master.table_bound import bounded_table
 from cosim.master.time_grid import TimeGrid
 from cosim.platform import instance_pool
 from cosim.platform.fmpy_logging import logging_callbacks
@@ -150,20 +146,11 @@ class PreparedSystem:
             if not stuck:
                 end_instances(held)
 
-    def _prepare(self, starts: list[dict], signals: dict, reuse: bool) -> None:
+    def _prepare(self, signals: dict, reuse: bool, algorithm) -> None:
         """Instantiate every component and plan the coupling, the signals and the loop (as simulate does)."""
-        slaves = self._slaves
-        for component in self.system.components:
-            slaves.append(instantiate(component.name, component.fmu, reuse))
-        system = replace(self.system, signals=signals)
-        names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
-        bounded_table(self.n_steps, self.config.record_every, len(names), self.config.step)
-        coupling = Coupling(system, slaves, names, self.config.algorithm)
-        for component in system.components:
-            if self.n_steps % component.step_multiple:
-                raise ConfigurationError(f"component {component.name}: step_multiple = {component.step_multiple} "
-                                         f"does not divide the {self.n_steps} macro steps")
-        self._shape = [coupling, InputSignals(slaves, signals, coupling.connected_inputs), names, None]
+        planned = plan_components(replace(self.system, signals=signals), self.n_steps, self._slaves, reuse, None,
+                                  algorithm.name, self.config.record_every, self.config.step)
+        self._shape = [*planned, None]
 
     def _run(self, starts: list[dict], signals: dict, reuse: bool) -> SimulationResult:
         config, n_steps = self.config, self.n_steps
@@ -173,7 +160,7 @@ class PreparedSystem:
         with run_flag(config.timeout, watch.describe) as stop:
             try:
                 if self._shape is None:
-                    self._prepare(starts, signals, reuse)
+                    self._prepare(signals, reuse, algorithm)
                     fresh = True
                 else:
                     fresh = False
@@ -226,38 +213,10 @@ class PreparedSystem:
 
     def _step(self, coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps: int) -> None:
         """The macro steps, as simulate takes them (the compiled loop, or the Python loop)."""
-        config, grid, h = self.config, self.grid, self.config.step
-        signals_after = algorithm.exchanges_after_step
-
-        def take(n: int, t: float, step: float, t_end: float) -> None:
-            if inputs and not signals_after:
-                inputs.apply(t, coupling)
-            algorithm.step(coupling, n, t, step)
-            if inputs and signals_after:
-                inputs.apply(t_end, coupling)
-
-        plain = algorithm.step if not (retry or inputs) else None
-        t_next = grid(0)
-        with ProgressBar(n_steps, True) if config.progress else contextlib.nullcontext() as bar:
+        with ProgressBar(n_steps, True) if self.config.progress else contextlib.nullcontext() as bar:
             watchers = [HostStateWatch(), bar] if bar else [HostStateWatch()]  # no tqdm made for a sweep's run
-            if compiled:
-                compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t),
-                             watch=watch)
-            after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
-            for n in range(0 if compiled else n_steps):
-                t, t_next = t_next, grid(n + 1)
-                if stop.stop:
-                    _stopped(stop, recorder, t)
-                if plain:
-                    plain(coupling, n, t, h)
-                elif retry:
-                    retry.step(take, n, t, h, t_next)
-                else:
-                    take(n, t, h, t_next)
-                done = n + 1
-                for every, observe in after_step:
-                    if done % every == 0:
-                        observe(done, t_next)
+            take_macro_steps(self.grid, n_steps, self.config.step, coupling, inputs, algorithm, recorder, retry,
+                             compiled, stop, watch, watchers)
 
 
 class _Recycling:

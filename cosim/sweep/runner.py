@@ -89,6 +89,14 @@ MAX_PREPARED = 8  # prepared systems a process keeps (one per plan and step shap
 _PREPARED: "OrderedDict[tuple, PreparedSystem]" = OrderedDict()
 
 
+def close_prepared() -> int:
+    """Close every prepared system this process keeps (their instances freed); returns how many there were."""
+    count = len(_PREPARED)
+    while _PREPARED:
+        _PREPARED.popitem(last=False)[1].close()
+    return count
+
+
 class PreparedRuns:
     """The prepared systems of one plan in this process (cosim.master.prepared_run), one per set of driven inputs (a
     step at t = 0 is a start value, not a signal), made on first use and kept for later batches of the plan."""

@@ -54,6 +54,15 @@ def same(a: dict, b: dict) -> bool:
     return True
 
 
+@pytest.fixture(autouse=True)
+def nothing_held_after():
+    """Prepared systems and pooled instances are the process's: a test that skipped the reset must not hand its
+    stale instances to later tests (seen: the next tests' two loops then differed)."""
+    yield
+    runner.close_prepared()
+    instance_pool.free_pooled_instances()
+
+
 @pytest.fixture(params=["native", "python"])
 def fmus(request):
     names = {"native": ("controller_native_fmu", "plant_native_fmu"), "python": ("controller_fmu", "plant_fmu")}
