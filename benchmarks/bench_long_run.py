@@ -15,6 +15,7 @@ import argparse
 import os
 import tempfile
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -49,6 +50,9 @@ def many_runs(runs: int, reuse: bool = True) -> None:
         config = SimulationConfig(stop_time=0.1, step=H, progress=False, reuse_instances=reuse)
         for _ in range(20):  # warm-up: caches, first imports, extracted FMUs
             simulate(system, config)
+        # and the compiled loop's one-time load (numba, ~120 MB): loop='auto' would switch to it after a few hundred
+        # of these runs had paid its start-up (cosim.master.compiled_loop.pays_off), a step, not a growth per run
+        simulate(system, replace(config, loop="compiled"))
         gc.collect()
         base, classes, path = resident_mb(), slave_classes(), len(sys.path)
         for k in range(1, runs + 1):
