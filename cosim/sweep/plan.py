@@ -7,6 +7,8 @@ import shutil
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
+
 from cosim.fmus.choose import loop_fmus
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.system import System
@@ -127,6 +129,7 @@ def _make_plan(spec: dict, fmu_dir: Path, fmus: dict | None, reuse: bool) -> tup
                                                                                  **fixed.get(c.name, {})})
                                                         for c in system.components)), step_input)
     _check_table(spec, system, record)
+    _check_figure_cells(spec, columns)
     plan = SweepPlan(name=spec["name"], system=replace(system, components=components, record=tuple(sorted(record))),
                      stop_time=float(sim["stop_time"]), step=float(sim["step"]),
                      algorithm=sim.get("algorithm", "gauss-seidel"), step_input=step_input,
@@ -178,6 +181,20 @@ def _check_figure_axes(spec: dict) -> None:
     if figure["x"]["parameter"] == figure["y"]["parameter"]:
         raise ValueError(f"{spec['source']}: figure.y.parameter: must differ from figure.x.parameter, found "
                          f"{figure['y']['parameter']!r} for both")
+
+
+def _check_figure_cells(spec: dict, columns: dict) -> None:
+    """Each cell of the map is one run per controller (checked after the values, which get their own refusals):
+    any other varied parameter would put several runs in one cell, and the last drawn would hide the others."""
+    figure = spec.get("figure") or {}
+    if not figure:
+        return
+    axes = {figure["x"]["parameter"], figure["y"]["parameter"], "controller"}
+    others = [name for name, column in columns.items() if name not in axes and len(np.unique(column)) > 1]
+    if others:
+        raise ValueError(f"{spec['source']}: figure: a map is drawn over figure.x and figure.y only, one run per "
+                         f"cell and controller, but the sweep also varies {', '.join(map(repr, others))}; remove the "
+                         "figure (the table has every run) or those parameters")
 
 
 def _check_table(spec: dict, system: System, record) -> None:

@@ -110,9 +110,21 @@ def test_a_value_its_variable_cannot_take_is_refused_before_any_run(tmp_path, lo
      "parameters.grid.plant.sea_dealy: plant has no variable 'sea_dealy'; did you mean 'sea_delay'"),
     (lambda d: d["figure"]["y"].update(parameter="plant.sea_wn"), "figure.y.parameter: must differ from figure.x"),
     (lambda d: d["figure"]["y"].update(parameter="plant.J"), "figure.y.parameter: must be a numeric grid parameter"),
+    # a third varied parameter would put several runs in one cell of the map, the last drawn hiding the others
+    (grid(ctrl__beta=[0.5, 0.9]), "figure: a map is drawn over figure.x and figure.y only, one run per cell and "
+                                  "controller, but the sweep also varies 'ctrl.beta'"),
+    (lambda d: d["parameters"].update(zip={"plant.J": [0.1, 0.2], "ctrl.nu": [0.05, 0.1]}),
+     "figure: a map is drawn over figure.x and figure.y only, one run per cell and controller, but the sweep also "
+     "varies 'ctrl.nu', 'plant.J'"),
 ])
 def test_a_name_the_fmus_do_not_have_is_blamed_on_its_exact_key(tmp_path, loop, change, expected):
     assert refusal(tmp_path, loop, change).startswith(expected)
+
+
+def test_a_figure_beside_a_parameter_with_one_value_is_drawn(tmp_path, loop):
+    plan, _, columns = make_plan(load_scenario(sweep_file(tmp_path, grid(ctrl__beta=[0.9]))), tmp_path / "out" / "fmu",
+                                 fmus=loop)
+    assert len(columns["ctrl.beta"]) == 8 and set(columns["ctrl.beta"]) == {0.9}
 
 
 def test_a_good_file_moves_its_fmus_into_the_output_folder_only_when_known_good(tmp_path, loop):
