@@ -35,6 +35,15 @@ from cosim.fmus.native_build import build_controller_native  # noqa: E402
 from cosim.fmus.plant_build import build_plant, build_plant_native  # noqa: E402
 
 
+@pytest.fixture(autouse=True)
+def own_stuck_record(monkeypatch):
+    """Each test has its own record of ends that did not return (cosim.master.instance_end.stuck()): it is the
+    process's, and a command run in-process after a test whose FMU end hung reported that end too and exited 1."""
+    from cosim.master import instance_end
+
+    monkeypatch.setattr(instance_end, "_STUCK", [])
+
+
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("fmus")
