@@ -34,13 +34,14 @@ with hold_output_folder(sys.argv[1], sys.argv[2]):
 
 @pytest.fixture
 def slow(tmp_path, status_fmu):
-    """A sweep of RUNS runs of the C StatusFmu (y = u) that takes a few seconds serially."""
+    """A sweep of RUNS runs of the C StatusFmu (y = u) that takes a few seconds serially: 10^5 steps each (at 0.5 s
+    per run, prepared runs made the whole sweep end before a second process could start)."""
     system = System(components=(Component("s", status_fmu.path, {"fail_at": 10 ** 9, "status_at_fail": 3}),))
-    write_ssp(system, tmp_path / "tiny.ssp", name="tiny", stop_time=0.5)
+    write_ssp(system, tmp_path / "tiny.ssp", name="tiny", stop_time=50.0)
     path = tmp_path / "slow.yaml"
     path.write_text(yaml.safe_dump({
         "name": "slow", "kind": "sweep", "system": "tiny.ssp", "step": {"input": "s.u"}, "batch_size": 10,
-        "observe": {"response": "s.y"}, "simulation": {"stop_time": 0.5, "step": 0.0005},
+        "observe": {"response": "s.y"}, "simulation": {"stop_time": 50.0, "step": 0.0005},
         "parameters": {"grid": {"step.target": {"linspace": {"from": 1.0, "to": 2.0, "count": RUNS}}}},
         "metrics": ["final_error"], "expressions": {"y_final": "final(s.y)"}}))
     return path
