@@ -1,18 +1,21 @@
 """A sweep run's metrics in one compiled pass over its record (numba, cached on disk): the step metrics
 (overshoot and its peak, settling time, the first two crossings), `stable`, the peak |torque| and the energy's
 trapezoids, with the same floating-point operations in the same order as the numpy forms in cosim.sweep.metrics,
-so the values are equal bit for bit (the trapezoids are summed by numpy there, pairwise as before). Imported only where numba is already loaded (sweeps)."""
+so the values are equal bit for bit (the trapezoids are summed by numpy there, pairwise as before). Imported only where numba is already loaded (sweeps);
+cached in the user's cache folder as the master's kernel (cosim.platform.numba_cache)."""
 from __future__ import annotations
 
 import math
 
 import numba
 
+from cosim.platform.numba_cache import in_user_cache
+
 NO_PEAK = -1  # peak index when no step metric was asked for, or the step has size 0
 NOT_SETTLED = -1  # settled_at when the response is outside the settling band at the end
 
 
-@numba.njit(cache=True, nogil=True)
+@in_user_cache(numba.njit)(cache=True, nogil=True)
 def one_pass(t, q, torque, actuator_torque, velocity, trapezoids, target, step_time, settling_band, bound, window,
              step, stable, peak_torque, energy):
     """(overshoot [%], record index of its peak (the first maximum at t >= step_time), start, record index from

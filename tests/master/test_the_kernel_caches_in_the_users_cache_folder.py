@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = """
 import json, os
 from cosim.master import compiled_kernel
+from cosim.sweep import metrics_kernel
 from numba import njit
 
 
@@ -29,7 +30,8 @@ def users_own(x):
     return x + 1
 
 
-print(json.dumps({"kernel": compiled_kernel.run_chunk._cache.cache_path, "users": users_own._cache.cache_path}))
+print(json.dumps({"kernel": compiled_kernel.run_chunk._cache.cache_path, "users": users_own._cache.cache_path,
+                  "metrics": metrics_kernel.one_pass._cache.cache_path}))
 """
 
 
@@ -51,7 +53,7 @@ def under(path: str, folder: Path) -> bool:
 def test_the_kernel_cache_is_in_xdg_cache_home(tmp_path):
     paths = cache_paths(tmp_path, XDG_CACHE_HOME=str(tmp_path / "xdg"))
     folder = tmp_path / "xdg" / "phd-cosim" / "numba"
-    assert under(paths["kernel"], folder)
+    assert under(paths["kernel"], folder) and under(paths["metrics"], folder)  # the sweep's metrics pass too
     assert stat.S_IMODE(os.stat(folder).st_mode) == 0o700 and stat.S_IMODE(os.stat(folder.parent).st_mode) == 0o700
     assert under(paths["users"], tmp_path / "__pycache__")  # the user's own function: numba's default place
 
