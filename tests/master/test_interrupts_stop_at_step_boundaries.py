@@ -136,9 +136,24 @@ def test_an_interrupted_run_keeps_the_rows_up_to_the_step_boundary(long_loop, tm
     assert stopped_at == read_csv(tmp_path / "r.csv")["time"][-1], err  # the boundary the last row holds
 
 
+def has_loaded(pid: int, library: str) -> bool:
+    """Whether a shared object whose path contains `library` is mapped into the process."""
+    try:
+        with open(f"/proc/{pid}/maps") as f:
+            return any(library in line for line in f)
+    except OSError:
+        return False
+
+
 def test_a_second_sigint_within_a_second_stops_at_once(long_loop, tmp_path):
+    """Both signals come while the run steps: after numba's import (a C extension's start-up holds the GIL, and
+    the handlers are one-shot at the C level, so a second SIGINT then meets the default action: exit -2, seen on a
+    loaded machine when the signals came at a fixed 2 s)."""
     process, temporary = start(["simulate", long_loop, "--step", "1e-3", "--out", "r.csv", "--quiet"], tmp_path)
-    time.sleep(2.0)
+    deadline = time.monotonic() + 60
+    while process.poll() is None and not has_loaded(process.pid, "numba/_dispatcher") and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
     os.kill(process.pid, signal.SIGINT)
     time.sleep(0.02)
     os.kill(process.pid, signal.SIGINT)
