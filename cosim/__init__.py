@@ -11,7 +11,7 @@ The package is in layers, each importing only those below it: api, cli, checks, 
 formats, master, platform, errors (README, "Architecture")."""
 from __future__ import annotations
 
-import importlib
+from cosim.platform.lazy_exports import lazy_exports
 
 _EXPORTS = {"PartialResultError": "master.execution", "SimulationConfig": "master.execution",
             "simulate": "api", "plot_result": "api", "ConfigurationError": "errors", "SimulationError": "errors",
@@ -25,13 +25,4 @@ __version__ = "0.1.0"
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'cosim' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(list(globals()) + __all__)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -7,19 +7,10 @@ The names are imported on first use: a run that only catches SspError (cosim.for
 writer or XML library."""
 from __future__ import annotations
 
-import importlib
+from cosim.platform.lazy_exports import lazy_exports
 
 _EXPORTS = {"SspError": "values", "read_ssp": "reader", "write_ssp": "writer"}
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(list(globals()) + __all__)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
