@@ -181,11 +181,7 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
             result.events = retry.events if retry else []
             return result
         except TerminateRequest as request:  # the model's normal end: the rows so far and the values at its end
-            if recorder is not None:
-                _record_end(recorder, recorder.coupling, request)
-            result = recorder.result().view(SimulationResult)
-            result.events = (retry.events if retry else []) + [request.event()]
-            return result
+            return terminated_result(recorder, retry, request)
         except (ConfigurationError, PartialResultError):
             raise
         except SimulationError as error:
@@ -228,6 +224,16 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
         for every, observe in after_step:
             if done % every == 0:
                 observe(done, t_next)
+
+
+def terminated_result(recorder: Recorder, retry, request: TerminateRequest) -> SimulationResult:
+    """The result of a run an FMU ended (TerminateRequest): the rows so far, the values at its end (_record_end), and
+    the retried steps' events followed by the request's."""
+    if recorder is not None:
+        _record_end(recorder, recorder.coupling, request)
+    result = recorder.result().view(SimulationResult)
+    result.events = (retry.events if retry else []) + [request.event()]
+    return result
 
 
 def _record_end(recorder: Recorder, coupling: Coupling, request: TerminateRequest) -> None:

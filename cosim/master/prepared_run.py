@@ -25,8 +25,8 @@ import numpy as np
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.compiled_loop import choose as choose_loop
-from cosim.master.execution import (PartialResultError, SimulationConfig, SimulationResult, _record_end,
-                                    _rows_so_far, plan_components, take_macro_steps)
+from cosim.master.execution import (PartialResultError, SimulationConfig, SimulationResult, _rows_so_far,
+                                    plan_components, take_macro_steps, terminated_result)
 from cosim.master.fmu_interface import StepWatch
 from cosim.master.instance_end import deferred_count, end_instances, end_seconds
 from cosim.master.observers import ProgressBar, Recorder
@@ -197,10 +197,7 @@ class PreparedSystem:
                 self._stamps.append(time.perf_counter())
                 return result
             except TerminateRequest as request:
-                if recorder is not None:
-                    _record_end(recorder, recorder.coupling, request)
-                result = recorder.result().view(SimulationResult)
-                result.events = (retry.events if retry else []) + [request.event()]
+                result = terminated_result(recorder, retry, request)
                 for slave in self._slaves:
                     slave.reuse = False  # the model ended itself: fresh instances for the next run
                 return result
