@@ -4,6 +4,7 @@ this alone."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 
 @dataclass(frozen=True)
@@ -20,3 +21,12 @@ class Experiment:
     rtol: float | None = None
     atol: float | None = None
     rk4_step: float | None = None
+    # the default step [s] as a function of (start, stop) [s], where it depends on the run's length (fmpy's output
+    # interval for FMI 3.0 co-simulation and for model exchange); taken when neither an option nor `step` gives one
+    step_rule: Callable[[float, float], float | None] | None = None
+
+    def default_step(self, start: float, stop: float | None) -> float | None:
+        """`step`, else the rule's step for a run from start to stop [s]."""
+        if self.step is not None or self.step_rule is None or stop is None:
+            return self.step
+        return self.step_rule(start, stop)

@@ -117,7 +117,7 @@ def system_info(path, fmu_dir) -> dict:
         "signals": {target: _plain(signal_to_dict, s) for target, s in system.signals.items()},
         "record": list(system.record),
         "experiment": {k: getattr(experiment, k) for k in experiment.__dataclass_fields__
-                       if getattr(experiment, k) is not None},
+                       if getattr(experiment, k) is not None and k != "step_rule"},
     }
 
 

@@ -32,9 +32,11 @@ def kind_of(path) -> str:
 
 def single_fmu(path) -> tuple[System, Experiment]:
     """One component named after the FMU's model identifier; the experiment from its DefaultExperiment (FMI:
-    startTime, stopTime, stepSize), a missing stopTime is start + 1 s (as fmpy), a missing stepSize divides the run
-    into DEFAULT_STEPS steps. A model-exchange-only FMU runs on fmpy's output grid for ME (model_exchange_interval;
-    its stepSize, which fmpy ignores for ME, too)."""
+    startTime, stopTime, stepSize), a missing stopTime is start + 1 s (as fmpy). The step: for FMI 2.0
+    co-simulation, and FMI 3.0 with clocks (which fmpy never ticks; their ticks need the step), the stepSize as it is,
+    a missing one dividing the run into DEFAULT_STEPS steps; for FMI 3.0 co-simulation without clocks fmpy's output
+    interval of the run as given (fmpy_cs_interval); a model-exchange-only FMU runs on
+    fmpy's output grid for ME (model_exchange_interval, which ignores stepSize), of the run as given too."""
     from cosim.master.fmi.files import open_fmu
 
     md, _ = open_fmu(Path(path).stem, path)
@@ -45,28 +47,49 @@ def single_fmu(path) -> tuple[System, Experiment]:
     start = get("startTime") or 0.0
     stop = get("stopTime") if get("stopTime") is not None else start + 1.0
     step = get("stepSize")
+    component = System(components=(Component(name, Path(path), {}),))
     if md.coSimulation is None:  # model exchange only: fmpy's output grid for ME, which ignores stepSize
-        step = model_exchange_interval(start, stop)
-    if step is None:
-        from cosim.master.time_grid import exact
-        step = float((exact(stop) - exact(start)) / DEFAULT_STEPS)
-    return System(components=(Component(name, Path(path), {}),)), Experiment(start, stop, step)
+        return component, Experiment(start, stop, step_rule=lambda a, b: _whole_or_default(
+            model_exchange_interval(a, b), a, b))
+    if md.fmiVersion.startswith("3.") and not any(v.type == "Clock" for v in md.modelVariables):
+        fixed = getattr(md.coSimulation, "fixedInternalStepSize", None)
+        given = float(fixed) if fixed not in (None, "") else step
+        return component, Experiment(start, stop, step_rule=lambda a, b: fmpy_cs_interval(a, b, given))
+    return component, Experiment(start, stop, _whole_or_default(step, start, stop))
 
 
-def model_exchange_interval(start: float, stop: float) -> float | None:
-    """fmpy simulate's output interval for a model-exchange FMU [s] (fmpy.simulation.simulate_fmu and simulateME):
-    10**(round(log10(stop - start)) - 3), doubled while the run has more than 1000 intervals; None when that does
-    not divide the run into whole steps (the caller then takes DEFAULT_STEPS steps)."""
+def _whole_or_default(step: float | None, start: float, stop: float) -> float:
+    """`step`, or the run from start to stop [s] in DEFAULT_STEPS steps when there is none."""
+    if step is not None:
+        return step
+    from cosim.master.time_grid import exact
+    return float((exact(stop) - exact(start)) / DEFAULT_STEPS)
+
+
+def fmpy_cs_interval(start: float, stop: float, step_size: float | None) -> float:
+    """fmpy simulate's output interval (its communication step) for a co-simulation FMU [s] (fmpy 0.3.32,
+    simulation.simulate_fmu): step_size (fixedInternalStepSize, else the DefaultExperiment's stepSize) doubled while
+    the run has more than 1000 intervals; without one fmpy.util.auto_interval: 10**(round(log10(stop - start)) - 3)
+    scaled to give 500 to 1000 intervals."""
     import math
 
     span = stop - start
+    if step_size is not None:
+        interval = step_size
+        while span / interval > 1000:
+            interval *= 2
+        return interval
     if not span > 0:
-        return None
-    interval = 10.0 ** (round(math.log10(span)) - 3)
-    while span / interval > 1000:
-        interval *= 2
-    ratio = span / interval
-    return interval if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) else None
+        return _whole_or_default(None, start, stop)
+    h = 10.0 ** (round(math.log10(span)) - 3)
+    n = span / h
+    for bound, factor in ((2500, 5.0), (2000, 4.0), (1000, 2.0)):
+        if n >= bound:
+            return h * factor
+    for bound, divisor in ((200, 5.0), (250, 4.0), (500, 2.0)):
+        if n <= bound:
+            return h / divisor
+    return h
 
 
 def system_experiment(system: System) -> Experiment:

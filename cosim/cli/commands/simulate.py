@@ -206,7 +206,7 @@ def prepare_system(system, experiment, args: argparse.Namespace, signals_source=
     system = replace(system, record=record)
     start = _first(args.start_time, experiment.start_time, 0.0)
     stop = _first(args.stop_time, experiment.stop_time)
-    step = _first(args.step, experiment.step)
+    step = _first(args.step, experiment.default_step(start, stop))
     if stop is None:
         raise ValueError(f"{args.system} has no default stop time: give --stop-time")
     if step is None:
