@@ -82,7 +82,8 @@ class _Evaluator:
             return out
         for host in hosts:
             for record in self.selected(e, host):
-                out.append(self.one(e, record, host))
+                out.append(self.verdict(e, record.run, host, None, "", None, record.skipped) if record.skipped
+                           else self.one(e, record, host))
         return out
 
     def one(self, e: Expectation, record, host: str) -> Verdict:
@@ -140,6 +141,10 @@ class _Evaluator:
             if not records:
                 continue
             label = _group_label(e, records)
+            skipped = [r.skipped for r in records if r.skipped]
+            if skipped:  # the host ran none of the group's runs (one reason: the same FMUs for every run)
+                out.append(self.verdict(e, label, host, None, "", None, skipped[0]))
+                continue
             values = [r.metrics.get(e.metric) for r in records]
             p = e.params
             if not all(map(_finite, values)):  # a NaN would drop out of max() and min() unseen

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.checks.catalog import Run, runs_of
+from cosim.checks.host_support import HostCannotRun
 from cosim.checks.hosts import run_in_host
 
 RESPONSE = "plant.q"
@@ -28,6 +29,7 @@ class RunRecord:
     metrics: dict
     predicted: dict = field(default_factory=dict)
     trace: tuple | None = None
+    skipped: str = ""  # why the host did not run it (one line naming the host and the FMU); then no metrics
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,8 @@ def run_job(job: Job, fmus: dict) -> tuple[list[RunRecord], dict | None]:
     scenario = load_scenario(job.path)
     if job.variant == "halved":
         scenario = halved(scenario)
+    if fmus.get("sample_at_step") and scenario["kind"] == "step":  # the clocked controller samples at every step
+        scenario["controller"] = {**scenario.get("controller", {}), "sample_period": scenario["simulation"]["step"]}
     wanted = [r for r in runs_of(scenario) if job.runs is None or r.name in job.runs]
     if scenario["kind"] == "system":
         return [_system_record(scenario, fmus, wanted[0], job.host)], None
@@ -93,8 +97,11 @@ def _step_record(scenario: dict, fmus: dict, run: Run, host: str) -> RunRecord:
     inertia = run.fields["inertia"]
     system = step_system(fmus, scenario, params, inertia)
     sim = scenario["simulation"]
-    time, values = run_in_host("master" if host == "reference" else host, system, sim["stop_time"], sim["step"],
-                               (RESPONSE, "ctrl.tau"), _algorithm(scenario, host))
+    try:
+        time, values = run_in_host("master" if host == "reference" else host, system, sim["stop_time"],
+                                   sim["step"], (RESPONSE, "ctrl.tau"), _algorithm(scenario, host))
+    except HostCannotRun as why:
+        return RunRecord(run.name, run.fields, host, {}, skipped=str(why))
     metrics = response_metrics(time, values[RESPONSE], values["ctrl.tau"], scenario["target"])
     predicted = {"overshoot_pct": predicted_overshoot(run.fields["controller"], params, inertia),
                  "damped_frequency": predicted_damped_frequency(run.fields["controller"], params, inertia)}
@@ -181,8 +188,11 @@ def _system_record(scenario: dict, fmus: dict, run: Run, host: str) -> RunRecord
     with tempfile.TemporaryDirectory(prefix="phd_cosim_check_") as fmu_dir:
         system = system_of(scenario, fmu_dir)
         variables = system.record
-        time, values = run_in_host("master" if host == "reference" else host, system, sim["stop_time"],
-                                   sim["step"], variables, _algorithm(scenario, host), fmus.get("signal_source"))
+        try:
+            time, values = run_in_host("master" if host == "reference" else host, system, sim["stop_time"],
+                                       sim["step"], variables, _algorithm(scenario, host), fmus.get("signal_source"))
+        except HostCannotRun as why:
+            return RunRecord(run.name, run.fields, host, {}, skipped=str(why))
     q = values[response["variable"]]
     tau = values[response["torque"]] if response.get("torque") else np.full_like(q, math.nan)
     metrics = response_metrics(time, q, tau, response["target"])

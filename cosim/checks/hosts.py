@@ -5,7 +5,8 @@ not through their CSV writers (ecos's keeps 6 decimals). ecos and libcosim feed 
 any input is set; ecos's values are read after that exchange, libcosim's before it (an output with direct
 feedthrough shows one row later there). libcosim initializes on its first step, so its record starts at t = step.
 Signals cannot be expressed in SSP: for ecos and libcosim each one becomes a SignalSource.fmu instance
-(cosim.fmus.signal_sources).
+(cosim.fmus.signal_sources). Before a host loads anything, cosim.checks.host_support decides whether it can run every
+FMU of the system (HostCannotRun: libcosim and FMI 3.0, ecos and clocked FMI 3.0 FMUs).
 """
 from __future__ import annotations
 
@@ -24,7 +25,11 @@ class HostError(RuntimeError):
 def run_in_host(host: str, system, stop_time: float, step: float, variables, algorithm: str = "gauss-seidel",
                 signal_source=None):
     """(time [s], {variable: values}) of `variables` ('component.variable') on the grid n*step; signal_source:
-    SignalSource.fmu, which carries the system's signals into ecos and libcosim."""
+    SignalSource.fmu, which carries the system's signals into ecos and libcosim. HostCannotRun (one line naming the
+    host, the FMU and why) before anything is loaded when the host cannot run one of the system's FMUs."""
+    from cosim.checks.host_support import check_host_can_run
+
+    check_host_can_run(host, system)
     n_steps = round(stop_time / step)
     if host == "master":
         from cosim.master.execution import SimulationConfig, simulate

@@ -180,6 +180,8 @@ def run_checks(checked: list[CheckedScenario], fmus: dict, hosts: tuple = ("mast
         if result is not None and job.variant == "base" and job.host == "master":
             c.result = result
         records.setdefault((str(c.path), job.variant, job.host), []).extend(recs)
+        for reason in {r.skipped for r in recs if r.skipped} - set(report.notes):  # once each: host, FMU, why
+            report.notes.append(reason)
     match = matcher(pattern)
     for c in checked:
         verdicts = evaluate(c.expectations, records, tuple(hosts))

@@ -15,6 +15,9 @@ from cosim.platform.text_forms import one_line
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_NOTHING_CHECKED = 0, 1, 2, 3
 MAX_WORKERS = 64   # --workers above this is refused; above the usable cores it is lowered to them
 REPORTS = ("junit", "markdown", "json")
+FMI_CHOICES = ("2", "3", "3-clocked")
+FMU_NAMES = {"2": ("PHDController.fmu", "ArmPlant.fmu"), "3": ("PHDController_fmi3.fmu", "ArmPlant_fmi3.fmu"),
+             "3-clocked": ("PHDController_clocked.fmu", "ArmPlant_fmi3.fmu")}
 
 
 def add_parser(sub) -> None:
@@ -29,9 +32,15 @@ def add_parser(sub) -> None:
     check.add_argument("--markdown", metavar="FILE", help="write a Markdown summary (e.g. \"$GITHUB_STEP_SUMMARY\")")
     check.add_argument("--json", metavar="FILE", help="write the verdicts as JSON")
     check.add_argument("--out", metavar="DIR", help="also write each scenario's figures into DIR")
+    check.add_argument("--fmi", choices=FMI_CHOICES, default="2",
+                       help="the controller and plant of the step scenarios: 2 (PHDController.fmu, ArmPlant.fmu; "
+                            "default), 3 (PHDController_fmi3.fmu, ArmPlant_fmi3.fmu) or 3-clocked "
+                            "(PHDController_clocked.fmu, its clock's period set to the scenario's step, and "
+                            "ArmPlant_fmi3.fmu; step scenarios only); a host that cannot run them is skipped, saying "
+                            "why")
     check.add_argument("--fmu-dir", metavar="DIR",
-                       help="use DIR/PHDController.fmu, DIR/ArmPlant.fmu (and DIR/SignalSource.fmu) instead of "
-                            "building them")
+                       help="use DIR's controller and plant of --fmi (DIR/PHDController.fmu, DIR/ArmPlant.fmu, ...) "
+                            "and DIR/SignalSource.fmu instead of building them")
     check.add_argument("--workers", type=integer(1, MAX_WORKERS), default=2,
                        help=f"processes to run in (2; at most the usable cores, and at most {MAX_WORKERS})")
     check.set_defaults(run=run_check_holding_out)
@@ -42,19 +51,31 @@ def _fail(message: str, code: int) -> int:
     return code
 
 
-def _fmus(fmu_dir: str | None, build_dir: str) -> dict:
+def _fmus(fmu_dir: str | None, build_dir: str, fmi: str = "2") -> dict:
+    """{'controller', 'plant', 'signal_source'} of --fmi, from --fmu-dir or built; for 3-clocked also
+    'sample_at_step' (cosim.checks.execute sets the clock's period to each run's step)."""
     from cosim.fmus.build import build_signal_source
 
+    extra = {"sample_at_step": True} if fmi == "3-clocked" else {}
     if fmu_dir:
-        fmus = {"controller": str(Path(fmu_dir) / "PHDController.fmu"), "plant": str(Path(fmu_dir) / "ArmPlant.fmu")}
+        controller, plant = FMU_NAMES[fmi]
+        fmus = {"controller": str(Path(fmu_dir) / controller), "plant": str(Path(fmu_dir) / plant)}
         for path in fmus.values():
             if not Path(path).is_file():
                 raise FileNotFoundError(f"--fmu-dir {fmu_dir}: {Path(path).name} is not there")
         source = Path(fmu_dir) / "SignalSource.fmu"
-        return {**fmus, "signal_source": str(source if source.is_file() else build_signal_source(build_dir))}
-    from cosim.fmus.choose import build_fmus
+        return {**fmus, "signal_source": str(source if source.is_file() else build_signal_source(build_dir)),
+                **extra}
+    if fmi == "2":
+        from cosim.fmus.choose import build_fmus
 
-    return {**build_fmus(Path(build_dir)), "signal_source": str(build_signal_source(build_dir))}
+        fmus = build_fmus(Path(build_dir))
+    else:
+        from cosim.fmus.native_fmi3 import build_controller_clocked, build_controller_fmi3, build_plant_fmi3
+
+        controller = build_controller_clocked if fmi == "3-clocked" else build_controller_fmi3
+        fmus = {"controller": str(controller(build_dir)), "plant": str(build_plant_fmi3(build_dir))}
+    return {**fmus, "signal_source": str(build_signal_source(build_dir)), **extra}
 
 
 def _write(path: str, data) -> None:
@@ -94,7 +115,7 @@ def _inputs(args: argparse.Namespace, checked: list) -> list:
         if c.scenario.get("ssp"):
             files.append(c.path.parent / c.scenario["ssp"])
     if args.fmu_dir:
-        files += [Path(args.fmu_dir) / name for name in ("PHDController.fmu", "ArmPlant.fmu", "SignalSource.fmu")]
+        files += [Path(args.fmu_dir) / name for name in (*FMU_NAMES[args.fmi], "SignalSource.fmu")]
     return files
 
 
@@ -179,6 +200,12 @@ def run_check(args: argparse.Namespace) -> int:
         which = f" matching -k {shown_pattern(args.pattern)}" if args.pattern else \
             " (scenario files state them under expect:)"
         return _fail(f"no expectations found in {where}{which}", EXIT_BAD_INPUT)
+    if args.fmi == "3-clocked":  # the clock's period follows the step of a step scenario's runs only
+        other = next((c for c in checked if c.scenario["kind"] not in ("step", "system")), None)
+        if other is not None:
+            return _fail(f"{other.path}: --fmi 3-clocked runs step scenarios (and system scenarios, whose SSP names "
+                         f"its FMUs) only, as the clock's period is set to the scenario's step; this is a "
+                         f"{other.scenario['kind']} scenario: check it with --fmi 2 or 3", EXIT_BAD_INPUT)
     if args.out:
         from cosim.experiments.figures import check_distinct_figures
 
@@ -189,7 +216,7 @@ def run_check(args: argparse.Namespace) -> int:
     hosts = ("master", "ecos", "libcosim") if args.host == "all" else (args.host,)
     with tempfile.TemporaryDirectory(prefix="phd_cosim_check_fmus_") as build:
         try:
-            fmus = _fmus(args.fmu_dir, build)
+            fmus = _fmus(args.fmu_dir, build, args.fmi)
             report = run_checks(checked, fmus, hosts, workers=workers, pattern=args.pattern)
         except CheckRunError as error:
             return _fail(str(error), EXIT_BAD_INPUT if error.bad_input else EXIT_FAILED)
