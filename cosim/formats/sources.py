@@ -92,6 +92,22 @@ def fmpy_cs_interval(start: float, stop: float, step_size: float | None) -> floa
     return h
 
 
+def model_exchange_interval(start: float, stop: float) -> float | None:
+    """fmpy simulate's output interval for a model-exchange FMU [s] (fmpy.simulation.simulate_fmu and simulateME):
+    10**(round(log10(stop - start)) - 3), doubled while the run has more than 1000 intervals; None when that does
+    not divide the run into whole steps (the caller then takes DEFAULT_STEPS steps)."""
+    import math
+
+    span = stop - start
+    if not span > 0:
+        return None
+    interval = 10.0 ** (round(math.log10(span)) - 3)
+    while span / interval > 1000:
+        interval *= 2
+    ratio = span / interval
+    return interval if abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) else None
+
+
 def system_experiment(system: System) -> Experiment:
     """The defaults of a System built in Python: one component's as for a single FMU (single_fmu); for several,
     each of start, stop and step that every FMU declaring it in its DefaultExperiment agrees on (None where they

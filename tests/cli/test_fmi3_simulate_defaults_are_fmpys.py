@@ -98,3 +98,15 @@ def test_fmi2_fmus_keep_their_step_size_as_it_is(tmp_path, plant_native_fmu):
     ours = _ours(tmp_path, plant_native_fmu.path)
     assert len(ours) == 2001 and len(simulate_fmu(str(plant_native_fmu.path))) == 1001
     shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def test_the_model_exchange_grid_follows_the_stop_time_given_as_fmpys(tmp_path, me_oscillator_fmu):
+    """A sibling: fmpy's ME output interval is of the run as given; --stop-time 2 gives 2 ms (1001 rows), not the
+    grid of the DefaultExperiment's stop time."""
+    fmu = me_oscillator_fmu.path
+    theirs = simulate_fmu(str(fmu), stop_time=2.0, record_events=False)
+    done = cli("simulate", fmu, "--stop-time", "2", "--out", tmp_path / "me.csv", "--quiet")
+    assert done.returncode == 0, done.stderr
+    ours = read_csv(tmp_path / "me.csv")
+    assert len(theirs) == 1001 and len(ours) == len(theirs)
+    assert np.allclose(ours["time"], theirs["time"], rtol=0, atol=1e-12)
