@@ -203,15 +203,21 @@ def _container(folder, controller, plant, fmi: str):
     return folder / f"{name}.fmu", done.stdout + done.stderr
 
 
-def test_a_container_of_the_plain_fmi3_controller_is_the_fmi2_controllers_bit_for_bit(
-        tmp_path, controller_fmi3_fmu, controller_native_fmu, plant_fmi3_fmu):
+def test_containers_of_the_plain_fmi3_twins_are_the_fmi2_twins_bit_for_bit(
+        tmp_path, controller_fmi3_fmu, controller_native_fmu, plant_fmi3_fmu, plant_native_fmu):
+    """FMI 3.0 containers of: both FMI 3.0 twins, the FMI 2.0 controller with the FMI 3.0 plant, both FMI 2.0
+    twins: the same q and tau, bit for bit."""
     runs = []
-    for controller in (controller_fmi3_fmu.path, controller_native_fmu.path):
-        fmu, _ = _container(tmp_path, controller, plant_fmi3_fmu.path, "3")
+    pairs = ((controller_fmi3_fmu, plant_fmi3_fmu), (controller_native_fmu, plant_fmi3_fmu),
+             (controller_native_fmu, plant_native_fmu))
+    for i, (controller, plant) in enumerate(pairs):
+        folder = tmp_path / str(i)
+        folder.mkdir()
+        fmu, _ = _container(folder, controller.path, plant.path, "3")
         runs.append(simulate_fmu(str(fmu), stop_time=0.2, output_interval=0.001, start_values={"q_des": 1.0}))
-    fmi3, fmi2 = runs
-    assert len(fmi3) == 201 and fmi3["q"][-1] > 1.0  # the arm moved
-    assert fmi3["q"].tobytes() == fmi2["q"].tobytes() and fmi3["tau"].tobytes() == fmi2["tau"].tobytes()
+    assert len(runs[0]) == 201 and runs[0]["q"][-1] > 1.0  # the arm moved
+    for other in runs[1:]:
+        assert runs[0]["q"].tobytes() == other["q"].tobytes() and runs[0]["tau"].tobytes() == other["tau"].tobytes()
 
 
 def test_a_container_cannot_expose_the_clocked_controllers_ports(tmp_path, controller_clocked_fmu, plant_fmi3_fmu):
