@@ -18,7 +18,7 @@ def _clocks(md) -> list[str]:
 
 def refusal(host: str, component: str, fmu) -> str | None:
     """One line why `host` cannot run the FMU `fmu` of component `component`, or None when it can."""
-    from fmpy import read_model_description
+    from cosim.platform.model_description import read_model_description
 
     if host == "master":
         return None

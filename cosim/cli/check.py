@@ -24,7 +24,8 @@ def add_parser(sub) -> None:
     check = sub.add_parser("check", help="run the expectations of scenario files (CI checks) and report them")
     check.add_argument("paths", nargs="+", metavar="PATH", help="scenario files or folders (searched recursively)")
     check.add_argument("--host", default="master", choices=["master", "ecos", "libcosim", "all"],
-                       help="where the runs go: this project's master (default), ecos, libcosim, or all three")
+                       help="where the runs go: this project's master (default), ecos, libcosim, or all three (a host "
+                            "that cannot run an FMU is skipped, one line saying which and why)")
     check.add_argument("-k", dest="pattern", metavar="PATTERN",
                        help="only expectations whose 'scenario :: run :: expectation' contains PATTERN "
                             "(case-insensitive; * ? [ make it a glob of the whole name)")
