@@ -1,24 +1,27 @@
 """The master runs FMI 3.0 co-simulation FMUs without clocks (cosim.master.fmi.fmi3_cs): the plain FMI 3.0 twins
-give the FMI 2.0 twins' closed loops bit for bit (standard loop with each algorithm, FMI 2.0 and 3.0 mixed, T.1 and
-T.4), a terminate request (terminateSimulation) ends the run with the rows FMI 2.0's fmi2Terminated gives, an
+give the FMI 2.0 twins' closed loops bit for bit (standard loop with each algorithm, FMI 2.0 and 3.0 mixed,
+T.1-T.4), a terminate request (terminateSimulation) ends the run with the rows FMI 2.0's fmi2Terminated gives, an
 Error names the FMU, the FMI 3.0 function and the time, states save, restore and serialize, and the clocked
 controller, an FMI 3.0 model-exchange request and arrays are refused by name."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import cosim.master.fmi as fmi
 from cosim.errors import ConfigurationError, SimulationError
+from cosim.experiments.loader import bundled_scenarios
 from cosim.experiments.run import run_scenario
 from cosim.fmus.standard_loop import standard_closed_loop
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.master.fmi.fmi3_cs import FmuSlave3
 from cosim.master.signals import FromCallable, Step
 from cosim.master.start_values import OptionText, StartValueError, check_system
-from tests.models.test_native_closed_loops_are_bit_identical import differences, first_case_of
+from tests.models.test_native_closed_loops_are_bit_identical import differences
 from tests.support.fmi3_fixtures import controller_clocked_fmu, controller_fmi3_fmu, plant_fmi3_fmu  # noqa: F401
 
 pytestmark = pytest.mark.gcc
@@ -89,24 +92,37 @@ def test_one_bit_off_is_seen(controller_native_fmu, plant_native_fmu):
     assert not same_bits(a, b)
 
 
+# (bundled scenario file, index of its case): T.1, T.2, T.3 and T.4
+CASES = [("t1_t3_steps.yaml", 0), ("t1_t3_steps.yaml", 1), ("t1_t3_steps.yaml", 2), ("t4_hardware_steps.yaml", 0)]
+
+
+def case_of(name: str, index: int, folder) -> Path:
+    """A copy of the bundled scenario file `name` with only its case number `index` (its name in the file name)."""
+    source = next(p for p in bundled_scenarios() if p.name == name)
+    data = yaml.safe_load(source.read_text())
+    data["cases"] = data["cases"][index:index + 1]
+    assert data["cases"], f"{name} has no case {index}"
+    path = folder / f"{data['cases'][0]['name']}_{name}"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["t1_t3_steps.yaml", "t4_hardware_steps.yaml"])
-def test_t1_and_t4_with_the_fmi3_twins_equal_the_fmi2_twins(tmp_path, controller_native_fmu, plant_native_fmu,
-                                                             controller_fmi3_fmu, plant_fmi3_fmu, name):
-    path = first_case_of(name, tmp_path)
+@pytest.mark.parametrize("name, index", CASES, ids=["T.1", "T.2", "T.3", "T.4"])
+def test_t1_to_t4_with_the_fmi3_twins_equal_the_fmi2_twins(tmp_path, controller_native_fmu, plant_native_fmu,
+                                                           controller_fmi3_fmu, plant_fmi3_fmu, name, index):
+    path = case_of(name, index, tmp_path)
     fmi2 = run_scenario(path, {"controller": str(controller_native_fmu.path), "plant": str(plant_native_fmu.path)})
     fmi3 = run_scenario(path, {"controller": str(controller_fmi3_fmu.path), "plant": str(plant_fmi3_fmu.path)})
     assert fmi2["traces"] and differences(fmi3, fmi2) == []
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["t1_t3_steps.yaml", "t4_hardware_steps.yaml"])
-def test_t1_and_t4_with_the_clocked_controller_equal_the_fmi2_twins(tmp_path, controller_native_fmu, plant_native_fmu,
-                                                                    controller_clocked_fmu, plant_fmi3_fmu, name):
+@pytest.mark.parametrize("name, index", CASES, ids=["T.1", "T.2", "T.3", "T.4"])
+def test_t1_to_t4_with_the_clocked_controller_equal_the_fmi2_twins(tmp_path, controller_native_fmu, plant_native_fmu,
+                                                                   controller_clocked_fmu, plant_fmi3_fmu, name, index):
     """The clock's period set to the scenario's step, the FMI 2.0 controller's sample period (T.1: 0.2 ms)."""
-    import yaml
-
-    path = first_case_of(name, tmp_path)
+    path = case_of(name, index, tmp_path)
     fmi2 = run_scenario(path, {"controller": str(controller_native_fmu.path), "plant": str(plant_native_fmu.path)})
     data = yaml.safe_load(path.read_text())
     data["controller"] = {**(data.get("controller") or {}), "sample_period": data["simulation"]["step"]}
