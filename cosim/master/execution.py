@@ -14,6 +14,7 @@ from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.algorithms import ALGORITHM_NAMES, ALGORITHMS
 from cosim.master.compiled_loop import LOOPS, choose as choose_loop
 from cosim.master.coupling import Coupling, default_record
+from cosim.master.event_points import EventPoints, ticks_checked_before_run
 from cosim.platform.interrupts import Interrupted, run_flag
 from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder, StepObserver
@@ -185,6 +186,7 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
     watch = StepWatch()  # which component is stepping, for the timeout's message
     with run_flag(config.timeout, watch.describe) as stop:
         try:
+            ticks_checked_before_run(system, config.step)  # a tick off the grid that cannot be split: no instance
             coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse, watch,
                                                    algorithm, config.record_every, config.step,
                                                    config.solver_options)
@@ -218,7 +220,9 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
     """Macro steps 0 .. n_steps-1 of h [s] on `grid`: in the compiled loop when `compiled` (a CompiledLoop; it
     records by itself), else in the Python loop (signals, the algorithm's step or the discard retry, then the
     recorder and the `watchers`, StepObservers, after each step). `stop` (StopFlag) is seen before every step and
-    ends the run at that step boundary (Interrupted or RunTimeout)."""
+    ends the run at that step boundary (Interrupted or RunTimeout). Components in Event Mode may need
+    communication points inside a macro step (cosim.master.event_points): the step is then taken in pieces, the
+    observers still called at t_{n+1} only."""
     signals_after = algorithm.exchanges_after_step  # signals set with the inputs: after the step
 
     def take(n: int, t: float, step: float, t_end: float) -> None:
@@ -228,9 +232,12 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
         if signals and signals_after:
             signals.apply(t_end, coupling)
 
+    points = None if compiled else EventPoints.of(coupling, h)  # (compiled: no component in Event Mode)
+    if points:
+        take = points.splitting(take)
     if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
         compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t), watch=watch)
-    plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
+    plain = algorithm.step if not (retry or signals or points) else None  # the common case, one call less per step
     t_next = grid(0)
     after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
     for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
@@ -304,7 +311,8 @@ def plan_components(system: System, n_steps: int, slaves: list[FmuInstance], reu
     `watch`, bound the table (record_every not None), plan the coupling and check the system against the FMUs.
     Returns (coupling, InputSignals, recorded names)."""
     for component in system.components:
-        slaves.append(instantiate(component.name, component.fmu, reuse, component.interface, solver))
+        slaves.append(instantiate(component.name, component.fmu, reuse, component.interface, solver,
+                                  component.event_mode))
         if watch is not None:
             slaves[-1].watch = watch
     names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]

@@ -25,6 +25,7 @@ import numpy as np
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.compiled_loop import choose as choose_loop
+from cosim.master.event_points import ticks_checked_before_run
 from cosim.master.execution import (PartialResultError, SimulationConfig, SimulationResult, _rows_so_far,
                                     plan_components, take_macro_steps, terminated_result)
 from cosim.master.fmu_interface import StepWatch
@@ -148,6 +149,7 @@ class PreparedSystem:
 
     def _prepare(self, signals: dict, reuse: bool, algorithm) -> None:
         """Instantiate every component and plan the coupling, the signals and the loop (as simulate does)."""
+        ticks_checked_before_run(self.system, self.config.step)
         planned = plan_components(replace(self.system, signals=signals), self.n_steps, self._slaves, reuse, None,
                                   algorithm.name, self.config.record_every, self.config.step,
                                   self.config.solver_options)

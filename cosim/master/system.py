@@ -19,6 +19,9 @@ class Component:
     interface: which interface of the FMU runs, 'co-simulation' or 'model-exchange' (the master integrates its
     states, the model-exchange adapter of cosim.master.fmi); None: co-simulation when the FMU has it, else model
     exchange.
+    event_mode: an FMI 3.0 co-simulation FMU that declares hasEventMode runs with Event Mode (eventModeUsed = true:
+    the time events it announces by nextEventTime and the events its steps ask for are handled by the master,
+    cosim.master.event_points); False: as FMPy runs it, without. FMUs with clocks always run with Event Mode.
     """
 
     name: str
@@ -26,6 +29,7 @@ class Component:
     start_values: dict = field(default_factory=dict)
     step_multiple: int = 1
     interface: str | None = None
+    event_mode: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "fmu", Path(os.fspath(self.fmu)))
@@ -36,6 +40,9 @@ class Component:
         if self.interface not in INTERFACES:
             raise ValueError(f"component {self.name}: interface = {self.interface!r} is not known; choose one of "
                              f"{', '.join(i for i in INTERFACES if i)}")
+        if not isinstance(self.event_mode, bool):
+            raise ValueError(f"component {self.name}: event_mode = {self.event_mode!r} is not allowed; it must be "
+                             "true or false")
         if not (isinstance(self.step_multiple, int) and self.step_multiple >= 1):
             raise ValueError(f"component {self.name}: step_multiple = {self.step_multiple!r} is not allowed; "
                              "it must be an integer >= 1")

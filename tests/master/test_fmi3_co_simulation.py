@@ -5,6 +5,8 @@ Error names the FMU, the FMI 3.0 function and the time, states save, restore and
 controller, an FMI 3.0 model-exchange request and arrays are refused by name."""
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import numpy as np
@@ -209,16 +211,35 @@ def test_the_master_equals_an_independent_clocked_loop(controller_clocked_fmu, p
         assert ours[name].tobytes() == np.ascontiguousarray(theirs[:, k]).tobytes(), name
 
 
-@pytest.mark.parametrize("start, says", [({"sample_period": 0.0015}, "interval 0.0015 s"),
-                                         ({"sample_shift": 0.0005}, "shift 0.0005 s")])
-def test_a_tick_between_communication_points_is_a_named_error_before_any_step(controller_clocked_fmu, plant_native_fmu,
-                                                                            start, says):
-    with pytest.raises(SimulationError) as raised:
-        run(loop(controller_clocked_fmu, plant_native_fmu, ctrl={**PD, **start}))
-    assert str(raised.value).splitlines()[0] == (
-        f"ctrl: clock sample has {says}, not a whole number of its communication step 0.001 s, so its ticks would "
-        "fall between communication points; choose a step that divides the clock's interval and shift")
-    assert isinstance(raised.value, ConfigurationError)  # a configuration error: no rows, as before a run
+@pytest.mark.parametrize("start, ticks", [({"sample_period": 0.0015}, lambda k: 1.5e-3 * k),
+                                          ({"sample_shift": 0.0005}, lambda k: 0.5e-3 + 1e-3 * k)])
+def test_a_tick_between_communication_points_splits_the_step(controller_clocked_fmu, plant_native_fmu, start, ticks):
+    # both FMUs take variable steps: each macro step is split at the ticks inside it (cosim.master.event_points),
+    # so the held torque changes from row n-1 to row n exactly when a tick lies in [t_{n-1}, t_n) (the plant moves)
+    r = run(loop(controller_clocked_fmu, plant_native_fmu, ctrl={**PD, **start, "q_des": 1.0}, signals={}),
+            stop_time=0.05)
+    t = r["time"]
+    tick_times = [ticks(k) for k in range(60) if ticks(k) < 0.05 - 1e-12]
+    moved = int(np.argmax(r["plant.q"] != 0))  # before the plant moves, a tick computes the same torque again
+    assert 0 < moved <= 3
+    expected = [any(t[n - 1] - 1e-12 <= tick < t[n] - 1e-12 for tick in tick_times) for n in range(moved, len(t))]
+    changed = list(np.diff(r["ctrl.tau"][moved - 1:]) != 0)
+    assert changed == expected and (not all(expected) or "sample_shift" in start)  # 1.5 ms: rows without a tick
+
+
+@pytest.mark.parametrize("start, says", [({"sample_period": 0.0015}, "interval 0.0015 s and shift 0.0 s"),
+                                         ({"sample_shift": 0.0005}, "interval 0.001 s and shift 0.0005 s")])
+def test_a_tick_between_communication_points_that_cannot_be_split_is_a_named_error_before_any_step(
+        controller_clocked_fmu, plant_native_fmu, start, says):
+    system = loop(controller_clocked_fmu, plant_native_fmu, ctrl={**PD, **start})
+    plant = system.components[1]
+    system = dataclasses.replace(system, components=(system.components[0], dataclasses.replace(plant, step_multiple=2)))
+    with pytest.raises(ConfigurationError) as raised:  # the interval is read in Initialization Mode: no row yet
+        run(system)
+    assert str(raised.value) == (
+        f"ctrl: clock sample has {says}, not whole numbers of the step 0.001 s, so it ticks between communication "
+        "points; the master splits a step at such a tick only when every FMU can take variable steps in a "
+        "single-rate system, and plant steps every 2 macro steps (step_multiple 2)")
 
 
 def test_model_exchange_of_an_fmi3_fmu_is_refused_by_name(plant_fmi3_fmu):

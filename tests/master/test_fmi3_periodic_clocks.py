@@ -1,14 +1,14 @@
 """Periodic input clocks (cosim.master.fmi.fmi3_clocks) on Sampler3.fmu (tests/support/fmi3_sampler.py: y = u at
 each tick of a constant 0.1 s clock, z = 2 w unclocked), against its closed form: the clock ticks at every 0.1 s
 on a 0.05 s step, clocked inputs are sent at the ticks while unclocked ones in the same writer go at once (signals
-and connections), and a step that does not divide the interval is refused by name before any step. (The clocked
+and connections). (A step that does not divide the interval: tests/master/test_fmi3_clock_ticks_off_the_grid.py.
+The clocked
 PHD controller against the FMI 2.0 controller and an independent loop: tests/master/test_fmi3_co_simulation.py.)"""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from cosim.errors import ConfigurationError
 from cosim.master.execution import SimulationConfig, simulate
 from cosim.master.signals import FromCallable
 from cosim.master.system import Component, Connection, System
@@ -46,16 +46,6 @@ def test_clocked_and_unclocked_inputs_fed_by_one_writer(sampler, fmi3_feedthroug
     r = run(system, 0.3, 0.1)
     assert list(r["s.ticks"]) == [0, 1, 2, 3] and list(r["s.y"]) == [0.0, 3.0, 3.0, 3.0]
     assert set(r["s.z"]) == {6.0}
-
-
-@pytest.mark.parametrize("step", [0.03, 0.2])
-def test_a_step_that_does_not_divide_the_interval_is_refused_by_name(sampler, step):
-    system = System(components=(Component("s", sampler),), record=("s.y",))
-    with pytest.raises(ConfigurationError) as raised:
-        run(system, 0.6, step)
-    assert str(raised.value) == (
-        f"s: clock tick has interval 0.1 s, not a whole number of its communication step {step!r} s, so its ticks "
-        "would fall between communication points; choose a step that divides the clock's interval and shift")
 
 
 def test_event_handling_a_step_asks_for_is_done_at_its_end(sampler):

@@ -29,14 +29,20 @@ SAMPLER = Fmi3Model(
     has_event_mode=True, stop_time=1.0, step_size=0.1)
 
 
-def build_sampler_fmu(out_dir: Path) -> Path:
-    """out_dir/Sampler3.fmu."""
+def build_sampler_fmu(out_dir: Path, variable_steps: bool = True) -> Path:
+    """out_dir/Sampler3.fmu; variable_steps False: it declares canHandleVariableCommunicationStepSize="false" (the
+    binary is the same)."""
     work = Path(out_dir) / "Sampler3.build"
     work.mkdir(parents=True, exist_ok=True)
     variables, start = model_headers(SAMPLER)
     (work / "model_vars.h").write_text(variables)
     (work / "model_start.h").write_text(start)
-    (work / "modelDescription.xml").write_text(model_description(SAMPLER))
+    description = model_description(SAMPLER)
+    if not variable_steps:
+        assert 'canHandleVariableCommunicationStepSize="true"' in description
+        description = description.replace('canHandleVariableCommunicationStepSize="true"',
+                                          'canHandleVariableCommunicationStepSize="false"')
+    (work / "modelDescription.xml").write_text(description)
     library = work / "Sampler3.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-Wno-unused-function",
                     "-fvisibility=hidden", "-I", str(work), "-I", str(SOURCES), "-I", str(STANDARD_HEADERS),

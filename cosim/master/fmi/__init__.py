@@ -15,18 +15,24 @@ from cosim.master.fmi.files import SUPPORTED, open_fmu, unsupported_kind
 INTERFACES = ("co-simulation", "model-exchange")  # what a component may ask for (Component.interface)
 
 
-def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None = None, solver=None):
+def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None = None, solver=None,
+                event_mode: bool = False):
     """An FmuInstance of the FMU file `fmu_path` named `name`, through the adapter for its FMI version and
     interface; ConfigurationError names the component when no adapter fits. reuse: see FmuSlave.
 
     interface: 'co-simulation' (the FMU's co-simulation interface), 'model-exchange' (its model-exchange one, the
     master integrating its states with `solver`, a cosim.master.integrators.SolverOptions; None: CVode as fmpy)
-    or None: co-simulation when the FMU has it, else model exchange."""
+    or None: co-simulation when the FMU has it, else model exchange. event_mode: an FMI 3.0 co-simulation FMU runs
+    with Event Mode though it has no clocks (fmi3_clocks; one with clocks always does)."""
     if interface not in (None, *INTERFACES):
         raise ConfigurationError(f"component {name!r}: interface = {interface!r} is not known; choose one of "
                                  f"{', '.join(INTERFACES)}")
     md, _ = open_fmu(name, fmu_path)  # checked and parsed once per file (the adapter opens it again for free)
     version = str(md.fmiVersion)
+    if event_mode and (version != "3.0" or interface == "model-exchange"):
+        raise ConfigurationError(f"component {name!r}: event_mode is true but {Path(fmu_path).name} is an FMI "
+                                 f"{version} FMU run as {interface or 'co-simulation'}; Event Mode is FMI 3.0 "
+                                 "co-simulation's")
     if version == "2.0" and interface == "model-exchange" and md.modelExchange is None:
         raise ConfigurationError(f"component {name!r}: interface = 'model-exchange' but {Path(fmu_path).name} has "
                                  "no model-exchange interface (it is co-simulation only)")
@@ -46,7 +52,7 @@ def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None =
         raise ConfigurationError(f"component {name!r}: interface = 'model-exchange' but {Path(fmu_path).name} is "
                                  "an FMI 3.0 FMU, which this master runs as co-simulation only")
     if version == "3.0" and md.coSimulation is not None and unsupported_kind(md) is None:
-        if any(v.type == "Clock" for v in md.modelVariables):
+        if event_mode or any(v.type == "Clock" for v in md.modelVariables):
             from cosim.master.fmi.fmi3_clocks import ClockedSlave3
 
             return ClockedSlave3(name, fmu_path, reuse)

@@ -24,11 +24,14 @@ the adapter of fmi3_cs with Event Mode, each clock activated at its ticks on the
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 from fmpy.fmi3 import fmi3Float64, fmi3IntervalQualifier, fmi3ValueReference
 
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
+from cosim.master.event_points import close
 from cosim.master.fmi.fmi3_cs import FmuSlave3
+from cosim.master.time_grid import exact
 from cosim.master.fmu_interface import Discretes, Reals
 from cosim.platform.model_description import model_description_xml
 from cosim.platform.safe_xml import parse_xml
@@ -37,60 +40,87 @@ MAX_UPDATES = 100  # fmi3UpdateDiscreteStates calls at one instant before the ru
 
 
 class PeriodicClock:
-    """One periodic input clock: `name`, `vr`, interval and shift [s] once known, `k` the index of its next tick
-    (`written`: its <Clock> element, or None)."""
+    """One periodic input clock: `name`, `vr`, interval and shift [s] once known (exact_interval, exact_shift: the
+    decimals they were written as), `k` the index of its next tick (`written`: its <Clock> element, or None). Tick k
+    is at start + shift + k * interval computed in those decimals and rounded once (no float countdown)."""
 
     def __init__(self, variable, written):
         self.name, self.vr, self.variability = variable.name, variable.valueReference, variable.intervalVariability
         self.interval = self.shift = None
+        self.exact_interval = self.exact_shift = None
         self.k = 0
-        self.start = 0.0
-        if self.variability == "constant" and written is not None:
-            self.interval = float(written.get("intervalDecimal")) if written.get("intervalDecimal") else None
-            self.shift = float(written.get("shiftDecimal") or 0.0)
+        self.exact_start = Fraction(0)
+        if self.variability == "constant" and written is not None and written.get("intervalDecimal"):
+            self.set_period(float(written.get("intervalDecimal")), float(written.get("shiftDecimal") or 0.0))
 
-    def tick_time(self) -> float:
-        """The time of the next tick [s]."""
-        return self.start + self.shift + self.k * self.interval
+    def set_period(self, interval: float, shift: float) -> None:
+        """Interval and shift [s] (floats, taken as the decimals they print as)."""
+        self.interval, self.shift = interval, shift
+        if math.isfinite(interval) and math.isfinite(shift):
+            self.exact_interval, self.exact_shift = exact(interval), exact(shift)
+
+    def restart(self, start_time: float) -> None:
+        self.exact_start, self.k = exact(start_time), 0
+
+    def tick_time(self, k: int | None = None) -> float:
+        """The time of tick k (None: the next one) [s]."""
+        k = self.k if k is None else k
+        return float(self.exact_start + self.exact_shift + k * self.exact_interval)
 
     def ticks_at(self, component: str, t: float, h: float) -> bool:
         """Whether the clock ticks at t [s] (the tick is then consumed); SimulationError when its next tick falls
-        between t and t + h [s], off the master's communication points."""
-        tolerance = 1e-9 * max(h, abs(t) * 1e-3)
+        between t and t + h [s], off the communication points (the master splits steps at ticks: never, unless
+        a step was taken past it)."""
         tick = self.tick_time()
-        if abs(tick - t) <= tolerance:
+        if close(tick, t, h):
             self.k += 1
             return True
-        if tick < t - tolerance:  # a tick missed (the step did not start at it)
+        if tick < t:  # a tick missed (the step did not start at it)
             raise SimulationError(f"{component}: clock {self.name} ticks at t = {tick!r} s, which the run passed "
                                   f"without a communication point (step from t = {t!r} s)")
-        if tick < t + h - tolerance:
+        if tick < t + h and not close(tick, t + h, h):
             raise SimulationError(f"{component}: clock {self.name} ticks at t = {tick!r} s, between the "
-                                  f"communication points {t!r} and {t + h!r} s; choose a step that divides its "
-                                  f"interval {self.interval!r} s and shift {self.shift!r} s")
+                                  f"communication points {t!r} and {t + h!r} s")
         return False
+
+    def next_after(self, t: float, h: float) -> float:
+        """Its first tick after t [s] (a tick at t, not yet consumed, is t's)."""
+        tick = self.tick_time()
+        return self.tick_time(self.k + 1) if close(tick, t, h) or tick < t else tick
+
+
+def declared_clocks(md, fmu_path) -> list[PeriodicClock]:
+    """The input clocks of an FMI 3.0 model description, their intervals and shifts as declared (constant ones:
+    intervalDecimal, shiftDecimal; the others None until Initialization Mode). fmpy reads no intervalDecimal of a
+    Clock (0.3.32): the XML itself, checked against the limits."""
+    root = parse_xml(model_description_xml(fmu_path), f"{fmu_path}: modelDescription.xml")
+    written = {e.get("name"): e for e in root.iter("Clock")}
+    return [PeriodicClock(v, written.get(v.name)) for v in md.modelVariables
+            if v.type == "Clock" and v.causality == "input"]
 
 
 class ClockedSlave3(FmuSlave3):
-    """An FMI 3.0 co-simulation FMU whose clocks are periodic input clocks, activated at their ticks."""
+    """An FMI 3.0 co-simulation FMU run with Event Mode: its periodic input clocks activated at their ticks, the
+    time events it announces (nextEventTime) and the events its steps ask for (eventHandlingNeeded) handled in
+    Event Mode. Also an FMU without clocks that declares hasEventMode, when its component asks for Event Mode."""
 
     EVENT_MODE = True
 
     def __init__(self, name: str, fmu_path, reuse: bool = True):
         self.in_event_mode = False
-        self.grid_checked = False  # the clocks' ticks checked against the step (at the first do_step)
         self.held: list = []  # writers of clocked inputs: sent at ticks
+        self.next_event: float | None = None  # the nextEventTime of the last fmi3UpdateDiscreteStates [s]
+        self.converged = False  # the discrete states updated since Event Mode was entered
         super().__init__(name, fmu_path, reuse)
-        root = parse_xml(model_description_xml(fmu_path), f"{fmu_path}: modelDescription.xml")  # fmpy reads no
-        # intervalDecimal of a Clock (0.3.32): the XML itself, checked against the limits
-        written = {e.get("name"): e for e in root.iter("Clock")}
-        self.clocks = [PeriodicClock(v, written.get(v.name)) for v in self.md.modelVariables if v.type == "Clock"]
+        self.clocks = declared_clocks(self.md, fmu_path)
         self.clocked_inputs = {v.name for v in self.md.modelVariables if v.causality == "input" and v.clocks}
 
     def _instantiate_options(self) -> dict:
         if not self.interface.hasEventMode:
-            raise ConfigurationError(f"component {self.name!r}: it has clocks but no Event Mode (hasEventMode is "
-                                     "false), so they cannot be activated")
+            why = ("it has clocks" if any(v.type == "Clock" for v in self.md.modelVariables)
+                   else "its component asks for Event Mode")
+            raise ConfigurationError(f"component {self.name!r}: {why} but the FMU has no Event Mode (hasEventMode "
+                                     "is false)")
         return dict(eventModeUsed=True, earlyReturnAllowed=False)
 
     def native_calls(self):
@@ -107,8 +137,9 @@ class ClockedSlave3(FmuSlave3):
 
     def enter_initialization(self, start_time: float) -> None:
         super().enter_initialization(start_time)
+        self.next_event = None
         for clock in self.clocks:
-            clock.start, clock.k = start_time, 0
+            clock.restart(start_time)
 
     def exit_initialization(self) -> None:
         """Read the fixed and tunable clocks' intervals and shifts (Initialization Mode, after the start values),
@@ -120,12 +151,16 @@ class ClockedSlave3(FmuSlave3):
                 self._call(f"fmi3GetIntervalDecimal({clock.name})", self.fmu.getIntervalDecimal, vr, interval,
                            qualifier)
                 self._call(f"fmi3GetShiftDecimal({clock.name})", self.fmu.getShiftDecimal, vr, shift)
-                clock.interval, clock.shift = float(interval[0]), float(shift[0])
-            if not (clock.interval and clock.interval > 0 and math.isfinite(clock.interval)):
+                clock.set_period(float(interval[0]), float(shift[0]))
+            if not (clock.interval and clock.interval > 0 and math.isfinite(clock.interval)
+                    and math.isfinite(clock.shift) and clock.shift >= 0):
                 raise ConfigurationError(f"component {self.name!r}: clock {clock.name} has interval "
-                                         f"{clock.interval!r} s; a periodic clock needs one > 0")
+                                         f"{clock.interval!r} s and shift {clock.shift!r} s; a periodic clock needs "
+                                         "an interval > 0 and a shift >= 0")
         super().exit_initialization()
-        self.in_event_mode = True
+        self.in_event_mode, self.converged = True, False
+        if not self.clocks:  # its first time event known before the first step (cosim.master.event_points)
+            self._update_discrete_states(self.time)
 
     # clocked inputs: held between ticks
     def reals_in(self, names) -> Reals:
@@ -149,24 +184,56 @@ class ClockedSlave3(FmuSlave3):
         return SplitWriter(names, clocked, held, make([n for n, c in zip(names, clocked) if not c]))
 
     # stepping
+    def next_event_after(self, t: float, h: float) -> float | None:
+        """Its first event after t [s] (a clock's tick or the announced nextEventTime; one at t is t's), or None;
+        h [s] the step it is compared on (cosim.master.event_points)."""
+        times = [clock.next_after(t, h) for clock in self.clocks]
+        if self.next_event is not None and self.next_event > t and not close(self.next_event, t, h):
+            times.append(self.next_event)
+        return min(times) if times else None
+
     def do_step(self, t: float, h: float) -> None:
+        """At t [s]: Event Mode when a clock ticks or an announced time event is due (clocks set, held clocked
+        inputs sent, discrete states updated), Step Mode, fmi3DoStep to t + h [s] (a time event announced at t
+        inside the step: stepped to, handled, stepped on; the inputs held), Event Mode at its end when asked for."""
         self.time = t
         self.watch.instance = self
-        if not self.grid_checked:
-            self._check_grid(h)
+        end = t + h
         ticking = [clock for clock in self.clocks if clock.ticks_at(self.name, t, h)]
-        if ticking:
+        due = self.next_event is not None and (close(self.next_event, t, h) or self.next_event < t)
+        if ticking or due:
             if not self.in_event_mode:
                 self._call("fmi3EnterEventMode", self.fmu.enterEventMode)
             for clock in ticking:
                 self._call(f"fmi3SetClock({clock.name})", self.fmu.setClock, [clock.vr], [True])
-            for writer in self.held:
-                writer.send()
+            if ticking:
+                for writer in self.held:
+                    writer.send()
             self.in_event_mode = True
         if self.in_event_mode:
-            self._update_discrete_states(t)
+            if ticking or due or not self.converged:
+                self._update_discrete_states(t)
             self._call("fmi3EnterStepMode", self.fmu.enterStepMode)
             self.in_event_mode = False
+        while self.next_event is not None and t < self.next_event < end and not close(self.next_event, end, h) \
+                and not close(self.next_event, t, h):  # announced just now, at t: inside this step
+            if not self.can_vary_step:
+                raise SimulationError(f"{self.name}: its time event at t = {self.next_event!r} s, announced at "
+                                      f"t = {t!r} s, falls inside its step to {end!r} s, and it cannot take "
+                                      "variable steps (canHandleVariableCommunicationStepSize is false)")
+            t = self._step(t, self.next_event - t, h)
+            if self.outcome.event:  # the FMU asked for it at the step's end: handled there
+                continue
+            self.time = t
+            self._call("fmi3EnterEventMode", self.fmu.enterEventMode)
+            self._update_discrete_states(t)
+            self._call("fmi3EnterStepMode", self.fmu.enterStepMode)
+        self._step(t, end - t, h)
+        self.time = end
+
+    def _step(self, t: float, h: float, macro: float) -> float:
+        """fmi3DoStep from t by h [s]; eventHandlingNeeded handled at the step's end (Event Mode, discrete states
+        updated, Step Mode). Returns the time reached [s]."""
         status = self._raw_do_step(t, h, self.no_prior_state)
         outcome = self.outcome
         if status > 1 or outcome.terminate or outcome.early:
@@ -176,24 +243,14 @@ class ClockedSlave3(FmuSlave3):
             self._call("fmi3EnterEventMode", self.fmu.enterEventMode)
             self._update_discrete_states(t + h)
             self._call("fmi3EnterStepMode", self.fmu.enterStepMode)
-        self.time = t + h
-
-    def _check_grid(self, h: float) -> None:
-        """At the first step, before any tick: every clock's interval and shift must be whole numbers of this
-        component's communication step h [s] (else its ticks fall between communication points)."""
-        for clock in self.clocks:
-            for what, value in (("interval", clock.interval), ("shift", clock.shift)):
-                steps = round(value / h)
-                if abs(steps * h - value) > 1e-9 * h:
-                    raise ConfigurationError(f"{self.name}: clock {clock.name} has {what} {value!r} s, not a whole "
-                                             f"number of its communication step {h!r} s, so its ticks would fall "
-                                             "between communication points; choose a step that divides the clock's "
-                                             "interval and shift")
-        self.grid_checked = True
+        return t + h
 
     def _update_discrete_states(self, t: float) -> None:
         for _ in range(MAX_UPDATES):
-            need, terminate, *_ = self._call("fmi3UpdateDiscreteStates", self.fmu.updateDiscreteStates)
+            need, terminate, _, _, defined, next_time = self._call("fmi3UpdateDiscreteStates",
+                                                                    self.fmu.updateDiscreteStates)
+            self.next_event = float(next_time) if defined else None
+            self.converged = not need
             if terminate:
                 self.terminated = True
                 raise TerminateRequest(self.name, t, t, "", flag="terminateSimulation in fmi3UpdateDiscreteStates")
@@ -204,14 +261,14 @@ class ClockedSlave3(FmuSlave3):
 
     # state: the FMU's and the clocks' next ticks
     def get_state(self):
-        return super().get_state(), [clock.k for clock in self.clocks], self.in_event_mode
+        return super().get_state(), [clock.k for clock in self.clocks], self.in_event_mode, self.next_event
 
     def set_state(self, state) -> None:
-        fmu_state, ticks, in_event_mode = state
+        fmu_state, ticks, in_event_mode, next_event = state
         super().set_state(fmu_state)
         for clock, k in zip(self.clocks, ticks):
             clock.k = k
-        self.in_event_mode = in_event_mode
+        self.in_event_mode, self.next_event = in_event_mode, next_event
 
     def free_state(self, state) -> None:
         super().free_state(state[0])

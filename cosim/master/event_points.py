@@ -1,0 +1,137 @@
+"""Communication points between the grid's: where a component in Event Mode needs one inside a macro step (the
+tick of a periodic clock whose interval or shift is not a whole number of the step, a time event it announced by
+nextEventTime), the Python loop splits the step there.
+
+The record stays on the grid t_n (cosim.master.time_grid): the macro step from t_n to t_{n+1} is taken as pieces
+t_n -> e_1 -> ... -> t_{n+1}, each piece as any macro step (signals, the algorithm's exchange and doStep of every
+component), so inputs are exchanged at e_k as at any communication point; the observers see t_{n+1} only. The next
+point is min(t_{n+1}, every clock's next tick, every announced nextEventTime), asked again after each piece.
+
+A split needs every component to take steps of another size (canHandleVariableCommunicationStepSize, FMI 2.0 and
+3.0; model exchange always can) and a single-rate system (step_multiple 1): otherwise a tick off the grid is a named
+error before instantiation (`ticks_checked_before_run`, the intervals the model descriptions declare) or, for
+intervals known only in Initialization Mode (fixed, tunable), before the first step (EventPoints); an announced time
+event off the grid is a named error when it comes (the rows so far kept).
+"""
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+from cosim.errors import ConfigurationError, SimulationError
+from cosim.master.fmi.files import open_fmu
+from cosim.master.time_grid import exact
+
+
+def close(a: float, b: float, h: float) -> bool:
+    """Whether the times a and b [s] are one instant, on a step of h [s] (1e-9 of the step, at least 4 ulps)."""
+    return abs(a - b) <= max(1e-9 * h, 4 * math.ulp(max(abs(a), abs(b))))
+
+
+def off_grid(interval: float | Fraction, shift: float | Fraction, step: float) -> bool:
+    """Whether a periodic clock's ticks (shift + k * interval [s] after the start) leave the grid of `step` [s],
+    computed in the written decimals (cosim.master.time_grid.exact): no rounding."""
+    h = exact(step)
+    return any((value if isinstance(value, Fraction) else exact(value)) / h % 1 != 0 for value in (interval, shift))
+
+
+def declared_variable_steps(md, interface: str | None) -> bool:
+    """Whether the FMU of model description `md`, run through `interface`, takes communication steps of any size
+    (canHandleVariableCommunicationStepSize; model exchange: the master integrates it, always)."""
+    if md.coSimulation is None or interface == "model-exchange":
+        return True
+    return bool(md.coSimulation.canHandleVariableCommunicationStepSize)
+
+
+def split_refused(component: str, clock: str, interval, shift, step: float, blockers: list[str]) -> str:
+    """The one line saying a clock's ticks fall between communication points and who keeps the master from
+    splitting the step there."""
+    return (f"{component}: clock {clock} has interval {float(interval)!r} s and shift {float(shift)!r} s, not whole "
+            f"numbers of the step {float(step)!r} s, so it ticks between communication points; the master splits a "
+            f"step at such a tick only when every FMU can take variable steps in a single-rate system, and "
+            f"{'; '.join(blockers)}")
+
+
+def blockers_of(names_capable_multiples) -> list[str]:
+    """Why no step can be split: '<name> cannot take variable steps (canHandleVariableCommunicationStepSize is
+    false)' or '<name> steps every k macro steps (step_multiple k)', for (name, can vary, multiple) triples."""
+    why = []
+    for name, capable, multiple in names_capable_multiples:
+        if not capable:
+            why.append(f"{name} cannot take variable steps (canHandleVariableCommunicationStepSize is false)")
+        if multiple != 1:
+            why.append(f"{name} steps every {multiple} macro steps (step_multiple {multiple})")
+    return why
+
+
+def ticks_checked_before_run(system, step: float) -> None:
+    """Before any instance exists: every clock whose interval the model description declares (constant periodic
+    clocks) must tick on the grid of `step` [s] (its component's step_multiple * step), or every component must take
+    variable steps in a single-rate system; ConfigurationError (one line) otherwise."""
+    from cosim.master.fmi.fmi3_clocks import declared_clocks  # the one module reading a Clock's XML
+
+    opened = [(component, open_fmu(component.name, component.fmu)) for component in system.components]
+    blockers = blockers_of((c.name, declared_variable_steps(md, c.interface), c.step_multiple)
+                           for c, (md, _) in opened)
+    if not blockers:
+        return
+    for component, (md, _) in opened:
+        if str(md.fmiVersion) != "3.0" or md.coSimulation is None:
+            continue
+        for clock in declared_clocks(md, component.fmu):
+            if clock.interval is not None and off_grid(clock.exact_interval, clock.exact_shift,
+                                                       step * component.step_multiple):
+                raise ConfigurationError(split_refused(component.name, clock.name, clock.interval, clock.shift,
+                                                       step * component.step_multiple, blockers))
+
+
+class EventPoints:
+    """The extra communication points of one run: `splitting(take)` wraps the loop's take(n, t, h, t_end) so that
+    it takes the macro step in pieces ending at the components' events inside it. Built after initialization
+    (the clocks' intervals known): a tick off the grid that cannot be split is a ConfigurationError here."""
+
+    def __init__(self, slaves: list, multiples: list[int], step: float):
+        self.timed = [s for s in slaves if getattr(s, "EVENT_MODE", False)]
+        self.blockers = blockers_of((s.name, s.can_vary_step, k) for s, k in zip(slaves, multiples))
+        self.step = step
+        if self.blockers:
+            for slave, k in zip(slaves, multiples):
+                for clock in getattr(slave, "clocks", ()) if slave in self.timed else ():
+                    if off_grid(clock.exact_interval, clock.exact_shift, step * k):
+                        raise ConfigurationError(split_refused(slave.name, clock.name, clock.interval, clock.shift,
+                                                               step * k, self.blockers))
+
+    @classmethod
+    def of(cls, coupling, step: float) -> "EventPoints | None":
+        """The run's EventPoints, or None when no component runs in Event Mode."""
+        if not any(getattr(s, "EVENT_MODE", False) for s in coupling.slaves):
+            return None
+        return cls(coupling.slaves, coupling.multiples, step)
+
+    def next_inside(self, t: float, t_end: float) -> float | None:
+        """The earliest event after t and before t_end [s] (None: none; one at t_end is t_end's)."""
+        earliest, who = None, None
+        for slave in self.timed:
+            e = slave.next_event_after(t, self.step)
+            if e is not None and (earliest is None or e < earliest):
+                earliest, who = e, slave
+        if earliest is None or earliest > t_end or close(earliest, t_end, self.step):
+            return None
+        if self.blockers:
+            raise SimulationError(f"{who.name}: its next event at t = {earliest!r} s falls between the communication "
+                                  f"points {t!r} and {t_end!r} s; the master splits a step there only when every FMU "
+                                  f"can take variable steps in a single-rate system, and {'; '.join(self.blockers)}")
+        return earliest
+
+    def splitting(self, take):
+        """take(n, t, h, t_end), taken in pieces that end at the events inside (t, t_end)."""
+        def take_in_pieces(n: int, t: float, h: float, t_end: float) -> None:
+            start = t
+            while True:
+                point = self.next_inside(start, t_end)
+                if point is None:
+                    take(n, start, t_end - start if start != t else h, t_end)
+                    return
+                take(n, start, point - start, point)
+                start = point
+        return take_in_pieces
