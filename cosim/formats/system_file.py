@@ -80,11 +80,12 @@ class _Part(Schema):
 
 
 class ComponentSpec(_Part):
-    MAPPING: ClassVar[str] = "a mapping with the keys ['fmu', 'interface', 'start', 'step_multiple']"
+    MAPPING: ClassVar[str] = "a mapping with the keys ['event_mode', 'fmu', 'interface', 'start', 'step_multiple']"
     fmu: Annotated[str, BeforeValidator(_path)]
     start: Optional[dict[str, StartValue]] = None
     step_multiple: Annotated[Integer, Field(ge=1)] = 1
     interface: one_of(("co-simulation", "model-exchange")) = None  # None: co-simulation when the FMU has it
+    event_mode: Optional[bool] = None  # an FMI 3.0 FMU without clocks in Event Mode (cosim.master.system.Component)
 
 
 class ConnectionSpec(_Part):
@@ -122,7 +123,7 @@ def read_system_file(path) -> tuple[System, Experiment]:
             raise SystemFileError(f"{where}.fmu: {fmu} {problem}")
         try:
             components.append(Component(str(name), fmu, dict(spec.get("start") or {}), spec.get("step_multiple", 1),
-                                        spec.get("interface")))
+                                        spec.get("interface"), bool(spec.get("event_mode") or False)))
         except ValueError as error:
             raise SystemFileError(f"{where}: {error}") from None
     connections = [Connection(spec["from"], spec["to"], float(spec.get("gain", 1.0)), float(spec.get("offset", 0.0)))

@@ -100,7 +100,8 @@ def check_writable(system: System, name: str = "system", start_time: float = 0.0
     a component name against its rule (cosim.formats.ssp.values.component_name_problem), text XML 1.0 cannot
     hold (control characters, lone surrogates) in a name or String value, a non-finite Real (start value, gain,
     offset, start or stop time [s]), a start value for an input a connection drives, a component that asks for the
-    model-exchange interface of an FMU that has co-simulation too (SSP 1.0 cannot say which interface runs)."""
+    model-exchange interface of an FMU that has co-simulation too (SSP 1.0 cannot say which interface runs) or for
+    Event Mode (Component.event_mode: neither)."""
     _text("the system name", name)
     for component in system.components:
         problem = component_name_problem(component.name)
@@ -113,6 +114,9 @@ def check_writable(system: System, name: str = "system", start_time: float = 0.0
                 raise ValueError(f"component {component.name}: interface = 'model-exchange' cannot be written to an "
                                  "SSP: SSP 1.0 does not say which interface of an FMU runs, and its readers take "
                                  "co-simulation where the FMU has it; run the system file itself")
+        if component.event_mode:
+            raise ValueError(f"component {component.name}: event_mode = true cannot be written to an SSP: SSP 1.0 "
+                             "has no word for running an FMU without clocks in Event Mode; run the system file itself")
         for variable, value in component.start_values.items():
             _text(f"component {component.name}: start value name", variable)
             if isinstance(value, str):
