@@ -73,6 +73,25 @@ def _same_values(out, inp) -> bool:
     return len(pair) == 1 or pair <= {"Int32", "Enumeration"}
 
 
+def clock_link_checked(c, out, inp) -> str:
+    """The target clock's name of a connection with a Clock at one end, checked: an output clock feeds a triggered
+    input clock (Clock to Clock, no gain or offset); else ConfigurationError naming both ends and their types."""
+    out_type, inp_type = storage_of(out), storage_of(inp)
+    if out_type != "Clock" or inp_type != "Clock":
+        raise ConfigurationError(f"connection {c.source} -> {c.target}: {article(out_type)} output and "
+                                 f"{article(inp_type)} input; a clock connection joins an output Clock to a "
+                                 "triggered input Clock")
+    variability = getattr(inp, "intervalVariability", None)
+    if variability != "triggered":
+        raise ConfigurationError(f"connection {c.source} -> {c.target}: the input Clock is a {variability} clock; "
+                                 "an output Clock activates a triggered input Clock only (the master ticks periodic "
+                                 "ones itself)")
+    if (c.gain, c.offset) != (1.0, 0.0):
+        raise ConfigurationError(f"connection {c.source} -> {c.target}: gain = {c.gain!r}, offset = {c.offset!r}; a "
+                                 "clock connection allows only gain 1, offset 0")
+    return inp.name
+
+
 class AlgebraicLoopWarning(UserWarning):
     """A loop of direct feedthrough between components is broken at a named connection (one step of lag)."""
 
@@ -96,6 +115,7 @@ class Coupling:
         wiring: list[list[tuple]] = [[] for _ in slaves]   # per target, (input, source, output slot, gain, offset)
         discrete: list[list[tuple]] = [[] for _ in slaves]  # per target, (source, its reader, writer of the input)
         self.wires: list[Wire] = []
+        self.clock_links: list[tuple] = []  # (source, its output clock, target, its triggered input clock)
         for c in system.connections:
             (sc, sv), (tc, tv) = split_name(c.source), split_name(c.target)
             for comp in (sc, tc):
@@ -103,6 +123,12 @@ class Coupling:
                     raise ConfigurationError(f"connection {c.source} -> {c.target}: no component named {comp!r}")
             source, target = slaves[index[sc]], slaves[index[tc]]
             out, inp = source.variable(sv, "output"), target.variable(tv, "input")
+            if "Clock" in (storage_of(out), storage_of(inp)):
+                if (index[tc], tv) in connected:
+                    raise ConfigurationError(f"input clock {c.target} is connected twice")
+                connected.add((index[tc], tv))
+                self.clock_links.append((index[sc], sv, index[tc], clock_link_checked(c, out, inp)))
+                continue
             if out.unit and inp.unit and out.unit != inp.unit:
                 raise ConfigurationError(f"connection {c.source} -> {c.target}: unit {out.unit!r} does not match "
                                          f"{inp.unit!r}")

@@ -64,6 +64,13 @@ def blockers_of(names_capable_multiples) -> list[str]:
     return why
 
 
+def splits_allowed(system) -> bool:
+    """Whether the master may split `system`'s steps (every FMU takes variable steps, as its model description
+    declares, and the system is single-rate): then FMUs with output clocks may return early (fmi3_clocks)."""
+    return not blockers_of((c.name, declared_variable_steps(open_fmu(c.name, c.fmu)[0], c.interface),
+                            c.step_multiple) for c in system.components)
+
+
 def ticks_checked_before_run(system, step: float) -> None:
     """Before any instance exists: every clock whose interval the model description declares (constant periodic
     clocks) must tick on the grid of `step` [s] (its component's step_multiple * step), or every component must take
@@ -87,13 +94,27 @@ def ticks_checked_before_run(system, step: float) -> None:
 
 class EventPoints:
     """The extra communication points of one run: `splitting(take)` wraps the loop's take(n, t, h, t_end) so that
-    it takes the macro step in pieces ending at the components' events inside it. Built after initialization
-    (the clocks' intervals known): a tick off the grid that cannot be split is a ConfigurationError here."""
+    it takes the macro step in pieces ending at the components' events inside it. Before each piece, the events of
+    its first instant are handled for the components with output clocks (events_at: signals and connected inputs
+    set for that instant first), in the order of their clock connections; every other component handles its
+    events in its own do_step, inside the algorithm's step, so after them (the one whose output clock fires
+    before the one whose triggered clock it activates). An FMU that may return early is probed (its state
+    restored): where it would return, the piece ends, so no FMU steps past that instant. Built after
+    initialization (the clocks' intervals known): a tick off the grid that cannot be split is a ConfigurationError
+    here."""
 
-    def __init__(self, slaves: list, multiples: list[int], step: float):
-        self.timed = [s for s in slaves if getattr(s, "EVENT_MODE", False)]
+    def __init__(self, coupling, step: float, signals=None):
+        slaves, multiples = coupling.slaves, coupling.multiples
+        self.coupling, self.signals, self.step = coupling, signals, step
         self.blockers = blockers_of((s.name, s.can_vary_step, k) for s, k in zip(slaves, multiples))
-        self.step = step
+        links = getattr(coupling, "clock_links", [])
+        for source, output, target, clock in links:
+            slaves[source].targets.setdefault(output, []).append((slaves[target], clock))
+        self.timed = [s for s in slaves if getattr(s, "EVENT_MODE", False)]
+        sources = [i for i, s in enumerate(slaves) if getattr(s, "output_clocks", None)]
+        self.order = clock_order(sources, [(source, target) for source, _, target, _ in links])
+        self.sources = [slaves[i] for i in self.order]
+        self.probing = [s for s in self.sources if getattr(s, "early_allowed", False)]
         if self.blockers:
             for slave, k in zip(slaves, multiples):
                 for clock in getattr(slave, "clocks", ()) if slave in self.timed else ():
@@ -102,25 +123,41 @@ class EventPoints:
                                                                step * k, self.blockers))
 
     @classmethod
-    def of(cls, coupling, step: float) -> "EventPoints | None":
+    def of(cls, coupling, step: float, signals=None) -> "EventPoints | None":
         """The run's EventPoints, or None when no component runs in Event Mode."""
         if not any(getattr(s, "EVENT_MODE", False) for s in coupling.slaves):
             return None
-        return cls(coupling.slaves, coupling.multiples, step)
+        return cls(coupling, step, signals)
+
+    def events_at(self, t: float) -> None:
+        """The events of instant t [s] of the components with output clocks, in clock order, with their inputs for
+        t."""
+        if not self.sources:
+            return
+        if self.signals:
+            self.signals.apply(t, self.coupling)
+        for i, slave in zip(self.order, self.sources):
+            self.coupling.pull(i)
+            slave.events_at(t, self.step)
 
     def next_inside(self, t: float, t_end: float) -> float | None:
-        """The earliest event after t and before t_end [s] (None: none; one at t_end is t_end's)."""
+        """The earliest event after t and before t_end [s] (None: none; one at t_end is t_end's): the clocks'
+        ticks, the announced time events and where a probed FMU would return early."""
         earliest, who = None, None
         for slave in self.timed:
             e = slave.next_event_after(t, self.step)
             if e is not None and (earliest is None or e < earliest):
                 earliest, who = e, slave
         if earliest is None or earliest > t_end or close(earliest, t_end, self.step):
-            return None
-        if self.blockers:
+            earliest, who = None, None
+        if earliest is not None and self.blockers:
             raise SimulationError(f"{who.name}: its next event at t = {earliest!r} s falls between the communication "
                                   f"points {t!r} and {t_end!r} s; the master splits a step there only when every FMU "
                                   f"can take variable steps in a single-rate system, and {'; '.join(self.blockers)}")
+        for slave in self.probing:
+            e = slave.probe(t, earliest if earliest is not None else t_end)
+            if e is not None and not close(e, t, self.step):
+                earliest = e
         return earliest
 
     def splitting(self, take):
@@ -128,6 +165,7 @@ class EventPoints:
         def take_in_pieces(n: int, t: float, h: float, t_end: float) -> None:
             start = t
             while True:
+                self.events_at(start)
                 point = self.next_inside(start, t_end)
                 if point is None:
                     take(n, start, t_end - start if start != t else h, t_end)
@@ -135,3 +173,24 @@ class EventPoints:
                 take(n, start, point - start, point)
                 start = point
         return take_in_pieces
+
+
+def clock_order(components: list[int], links: list[tuple[int, int]]) -> list[int]:
+    """`components` with every clock connection's source before its target (links: (source, target)), else in
+    their order; ConfigurationError when the clock connections form a cycle."""
+    ordered, placed = [], set()
+    remaining = list(components)
+    while remaining:
+        ready = [c for c in remaining if not any(t == c and s in remaining and s != c for s, t in links)]
+        if not ready:
+            raise ConfigurationError("the clock connections form a cycle; this master activates clocks in the order "
+                                     "of their connections (sources first)")
+        ordered.append(ready[0])
+        placed.add(ready[0])
+        remaining.remove(ready[0])
+    return ordered
+
+
+def clock_events(slaves) -> list[dict]:
+    """The output clocks' ticks of a run (results events), in time order."""
+    return sorted((e for s in slaves for e in getattr(s, "fired", ())), key=lambda e: e["time"])

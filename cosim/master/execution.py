@@ -14,7 +14,7 @@ from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.algorithms import ALGORITHM_NAMES, ALGORITHMS
 from cosim.master.compiled_loop import LOOPS, choose as choose_loop
 from cosim.master.coupling import Coupling, default_record
-from cosim.master.event_points import EventPoints, ticks_checked_before_run
+from cosim.master.event_points import EventPoints, clock_events, splits_allowed, ticks_checked_before_run
 from cosim.platform.interrupts import Interrupted, run_flag
 from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder, StepObserver
@@ -203,10 +203,10 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
                 take_macro_steps(grid, n_steps, config.step, coupling, signals, algorithm, recorder, retry, compiled,
                                  stop, watch, [HostStateWatch(), bar, *observers])
             result = recorder.result().view(SimulationResult)
-            result.events = retry.events if retry else []
+            result.events = (retry.events if retry else []) + clock_events(slaves)
             return result
         except TerminateRequest as request:  # the model's normal end: the rows so far and the values at its end
-            return terminated_result(recorder, retry, request)
+            return terminated_result(recorder, retry, request, clock_events(slaves))
         except (ConfigurationError, PartialResultError):
             raise
         except SimulationError as error:
@@ -232,7 +232,7 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
         if signals and signals_after:
             signals.apply(t_end, coupling)
 
-    points = None if compiled else EventPoints.of(coupling, h)  # (compiled: no component in Event Mode)
+    points = None if compiled else EventPoints.of(coupling, h, signals)  # (compiled: none in Event Mode)
     if points:
         take = points.splitting(take)
     if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
@@ -256,13 +256,13 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
                 observe(done, t_next)
 
 
-def terminated_result(recorder: Recorder, retry, request: TerminateRequest) -> SimulationResult:
+def terminated_result(recorder: Recorder, retry, request: TerminateRequest, clocks=()) -> SimulationResult:
     """The result of a run an FMU ended (TerminateRequest): the rows so far, the values at its end (_record_end), and
-    the retried steps' events followed by the request's."""
+    the retried steps' events, the output clocks' ticks (`clocks`), then the request's."""
     if recorder is not None:
         _record_end(recorder, recorder.coupling, request)
     result = recorder.result().view(SimulationResult)
-    result.events = (retry.events if retry else []) + [request.event()]
+    result.events = (retry.events if retry else []) + list(clocks) + [request.event()]
     return result
 
 
@@ -310,9 +310,10 @@ def plan_components(system: System, n_steps: int, slaves: list[FmuInstance], reu
     interface it asks for (Component.interface; model exchange integrated with `solver`), reporting its steps to
     `watch`, bound the table (record_every not None), plan the coupling and check the system against the FMUs.
     Returns (coupling, InputSignals, recorded names)."""
+    early_return = splits_allowed(system)  # FMUs with output clocks may return early only where steps split
     for component in system.components:
         slaves.append(instantiate(component.name, component.fmu, reuse, component.interface, solver,
-                                  component.event_mode))
+                                  component.event_mode, early_return))
         if watch is not None:
             slaves[-1].watch = watch
     names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]

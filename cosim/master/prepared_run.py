@@ -25,7 +25,7 @@ import numpy as np
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.compiled_loop import choose as choose_loop
-from cosim.master.event_points import ticks_checked_before_run
+from cosim.master.event_points import clock_events, ticks_checked_before_run
 from cosim.master.execution import (PartialResultError, SimulationConfig, SimulationResult, _rows_so_far,
                                     plan_components, take_macro_steps, terminated_result)
 from cosim.master.fmu_interface import StepWatch
@@ -196,11 +196,11 @@ class PreparedSystem:
                 self._stamps.append(time.perf_counter())
                 self._step(coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps)
                 result = recorder.result().view(SimulationResult)
-                result.events = retry.events if retry else []
+                result.events = (retry.events if retry else []) + clock_events(slaves)
                 self._stamps.append(time.perf_counter())
                 return result
             except TerminateRequest as request:
-                result = terminated_result(recorder, retry, request)
+                result = terminated_result(recorder, retry, request, clock_events(self._slaves))
                 for slave in self._slaves:
                     slave.reuse = False  # the model ended itself: fresh instances for the next run
                 return result

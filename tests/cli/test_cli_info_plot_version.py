@@ -92,8 +92,8 @@ def test_version_prints_the_package_and_the_standards():
     run = cli("--version")
     version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
     assert run.returncode == 0 and run.stdout.strip() == (
-        f"phd-cosim {version} (FMI 2.0 co-simulation and model exchange, FMI 3.0 co-simulation with periodic input "
-        "clocks or none; SSP 1.0)")
+        f"phd-cosim {version} (FMI 2.0 co-simulation and model exchange, FMI 3.0 co-simulation with Event Mode, "
+        "periodic and triggered input clocks, output clocks and early return; SSP 1.0)")
 
 
 @pytest.fixture(scope="module")

@@ -78,7 +78,8 @@ def test_an_fmu_of_an_unsupported_kind_is_refused_in_one_line_saying_what_it_is(
     lines = done.stderr.splitlines()
     assert done.returncode == 2 and len(lines) == 1, done.stderr
     assert f"{fmu.name} {SAYS[kind]}; this master runs FMI 2.0 co-simulation and model-exchange FMUs and FMI 3.0 " \
-           "co-simulation FMUs (with periodic input clocks or none)" in lines[0], lines[0]
+           "co-simulation FMUs (no clocks, periodic or triggered input clocks, triggered output clocks)" in lines[0], \
+        lines[0]
     assert "no binary" not in lines[0]
     assert not (tmp_path / "r.csv").exists()
     assert f"{fmu.name} {SAYS[kind]}" in DOC  # the documented message is the real one

@@ -3,7 +3,7 @@ kinds (tests/support/fmi3_fmus.py) gives fmpy.simulate_fmu's rows (FMI 3.0 CS; t
 Event Mode, so fmpy runs without it too) and the closed forms: the stair of time events, the feedthrough of every
 type, the bouncing ball, the resource gain, the failure FMU's terminate request. Discard, Error and Fatal end the
 run with exit 1, the rows kept and one line naming the FMU, the function and the time; after Fatal no call follows
-(the FMU aborts the process on any). The array model and the clocked FMUs are refused by name before any work."""
+(the FMU aborts the process on any). The array model is refused by name before any work; the clocked FMUs run."""
 from __future__ import annotations
 
 import csv
@@ -129,13 +129,16 @@ def test_the_array_model_is_refused_by_name(fmi3_state_space_fmu, tmp_path):
     assert code == 2 and "StateSpace3.x is an array (dimensions [2])" in err and not columns, err
 
 
-@pytest.mark.parametrize("kind, clock", [("clocked", "alarm is a triggered input clock"),
-                                         ("supervisor", "alarm is an output clock")])
-def test_the_clocked_fmus_are_refused_by_name(request, tmp_path, kind, clock):
-    """(Periodic input clocks alone run: tests/master/test_fmi3_co_simulation.py; these have other clocks.)"""
-    fmu = request.getfixturevalue(f"fmi3_{kind}_fmu")
-    code, err, columns = master(fmu, tmp_path)
-    assert code == 2 and f"whose clock {clock}" in err and not columns, err
+def test_the_clocked_fmus_run_alone(fmi3_clocked_fmu, fmi3_supervisor_fmu, tmp_path):
+    """(Clock connections between them: tests/master/test_fmi3_clock_connections.py.) Alone, on their default
+    experiments: Clocked3 ticks every 0.1 s on its 0.05 s step (the row at t shows the ticks before t); Supervisor3's
+    output clock fires at k * 0.35 s, its count following floor(t / 0.35)."""
+    code, err, columns = master(fmi3_clocked_fmu, tmp_path)
+    t = numbers(columns["time"])
+    assert code == 0 and numbers(columns["Clocked3.ticks"], int) == [0] + [math.ceil(x / 0.1 - 1e-9) for x in t[1:]], err
+    code, err, columns = master(fmi3_supervisor_fmu, tmp_path)
+    t = numbers(columns["time"])
+    assert code == 0 and numbers(columns["Supervisor3.count"], int) == [math.floor(x / 0.35 + 1e-9) for x in t], err
 
 
 # ---------------------------------------------------------------- failures

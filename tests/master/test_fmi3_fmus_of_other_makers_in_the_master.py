@@ -3,7 +3,7 @@ held to fmpy.simulate_fmu where FMPy runs them and to closed forms where it cann
 (columns typed as fmpy's, Int64/UInt64 extremes exact; every type connected FMU to FMU, String and Binary
 included; a type mismatch refused by name), the stair and the bouncing ball (Event Mode not used), the model that
 reads a resource file, the failure FMU (Discard, Error and Fatal named with the FMI 3.0 function and time, no call
-after Fatal, terminateSimulation ending the run as fmpy does), arrays and clocked FMUs refused by name."""
+after Fatal, terminateSimulation ending the run as fmpy does), arrays refused by name, the clocked FMUs given the Event Mode adapter."""
 from __future__ import annotations
 
 import math
@@ -187,11 +187,11 @@ def test_arrays_are_refused_by_name(fmi3_state_space_fmu):
     assert cosim.simulate(str(path)).dtype.names == ("time",)  # not recorded by default (fmpy: shaped columns)
 
 
-@pytest.mark.parametrize("kind, clock", [("clocked", "alarm is a triggered input clock"),
-                                         ("supervisor", "alarm is an output clock")])
-def test_triggered_and_output_clocks_are_refused_by_name(request, kind, clock):
-    fmu = request.getfixturevalue(f"fmi3_{kind}_fmu")
-    with pytest.raises(ConfigurationError, match=rf"is an FMI 3.0 co-simulation FMU whose clock {clock}; this "
-                                                 r"master activates periodic input clocks \(constant, fixed or "
-                                                 r"tunable\) only"):
-        fmi.instantiate("c", fmu.path)
+@pytest.mark.parametrize("kind", ["clocked", "supervisor"])
+def test_triggered_and_output_clocks_get_the_event_mode_adapter(request, kind):
+    """(Countdown and changing clocks are refused: tests/master/test_fmi3_clock_connections.py, which runs these.)"""
+    instance = fmi.instantiate("c", request.getfixturevalue(f"fmi3_{kind}_fmu").path)
+    try:
+        assert instance.EVENT_MODE and (instance.triggered if kind == "clocked" else instance.output_clocks)
+    finally:
+        instance.free()

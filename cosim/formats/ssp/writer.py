@@ -3,7 +3,8 @@ with its start values (parameters and inputs), connections with ssc:LinearTransf
 
 Connectors are declared only for the variables in use: the ends of connections and the variables given a value.
 Each connector's type is spelled as SSP 1.0 does (ssc:Real, ssc:Integer, ssc:Boolean, ssc:String, ssc:Enumeration
-naming an entry of the SSD's ssd:Enumerations); SSV values likewise (an Enumeration by its item name).
+naming an entry of the SSD's ssd:Enumerations; an FMI 3.0 Clock: no type element, the FMU says what it is); SSV
+values likewise (an Enumeration by its item name).
 Every SSV holds a ParameterSet named PARAMETER_SET, so that tools which apply parameter sets by name (ecos:
 `--parameterSet initialValues`) apply all components' values at once."""
 from __future__ import annotations
@@ -155,7 +156,11 @@ def _connected(system: System, component: str) -> set[str]:
 
 def _connector(connectors: Element, component: str, v, connected: bool, enumerations: dict) -> None:
     """One ssd:Connector for FMU variable `v`; an input that is given a value but not connected is, for the
-    system, a parameter (an SSP tool sets it once, and does not look for the connection that feeds it)."""
+    system, a parameter (an SSP tool sets it once, and does not look for the connection that feeds it). An FMI 3.0
+    Clock has no SSP 1.0 type: its connector has no type element (SSP 1.0 allows none; the FMU says what it is)."""
+    if v.type == "Clock" and v.causality in ("input", "output"):
+        SubElement(connectors, f"{{{SSD}}}Connector", name=v.name, kind=v.causality)
+        return
     if v.type not in TYPES:
         raise ValueError(f"component {component}: {v.name} is of type {v.type}, which SSP 1.0 cannot connect")
     if v.causality not in CONNECTOR_KINDS:

@@ -16,14 +16,15 @@ INTERFACES = ("co-simulation", "model-exchange")  # what a component may ask for
 
 
 def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None = None, solver=None,
-                event_mode: bool = False):
+                event_mode: bool = False, early_return: bool = False):
     """An FmuInstance of the FMU file `fmu_path` named `name`, through the adapter for its FMI version and
     interface; ConfigurationError names the component when no adapter fits. reuse: see FmuSlave.
 
     interface: 'co-simulation' (the FMU's co-simulation interface), 'model-exchange' (its model-exchange one, the
     master integrating its states with `solver`, a cosim.master.integrators.SolverOptions; None: CVode as fmpy)
     or None: co-simulation when the FMU has it, else model exchange. event_mode: an FMI 3.0 co-simulation FMU runs
-    with Event Mode though it has no clocks (fmi3_clocks; one with clocks always does)."""
+    with Event Mode though it has no clocks (fmi3_clocks; one with clocks always does). early_return: an FMI 3.0 FMU
+    with output clocks that declares mightReturnEarlyFromDoStep may return early (the run can split its steps)."""
     if interface not in (None, *INTERFACES):
         raise ConfigurationError(f"component {name!r}: interface = {interface!r} is not known; choose one of "
                                  f"{', '.join(INTERFACES)}")
@@ -55,7 +56,7 @@ def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None =
         if event_mode or any(v.type == "Clock" for v in md.modelVariables):
             from cosim.master.fmi.fmi3_clocks import ClockedSlave3
 
-            return ClockedSlave3(name, fmu_path, reuse)
+            return ClockedSlave3(name, fmu_path, reuse, early_return)
         from cosim.master.fmi.fmi3_cs import FmuSlave3
 
         return FmuSlave3(name, fmu_path, reuse)

@@ -33,20 +33,22 @@ atexit.register(instance_pool.free_pooled_instances)  # runs before _remove_extr
 
 
 SUPPORTED = ("this master runs FMI 2.0 co-simulation and model-exchange FMUs and FMI 3.0 co-simulation FMUs "
-             "(with periodic input clocks or none)")
-CLOCKED = ("this master activates periodic input clocks (constant, fixed or tunable) only; triggered, countdown and "
-           "changing input clocks and output clocks are the next step")
+             "(no clocks, periodic or triggered input clocks, triggered output clocks)")
+CLOCKED = ("this master activates periodic input clocks (constant, fixed or tunable) at their ticks and triggered "
+           "input clocks from connected triggered output clocks; countdown and changing clocks are refused")
 PERIODIC = ("constant", "fixed", "tunable")  # the input clocks' intervalVariability the master activates
 
 
 def clock_problem(md) -> str | None:
-    """Why the master cannot activate md's clocks (None: every clock is a periodic input clock)."""
+    """Why the master cannot run md's clocks (None: periodic or triggered input clocks, triggered output clocks)."""
     for v in md.modelVariables:
         if v.type != "Clock":
             continue
-        if v.causality != "input":
-            return f"clock {v.name} is an {v.causality} clock"
-        if v.intervalVariability not in PERIODIC:
+        if v.causality == "output" and v.intervalVariability != "triggered":
+            return f"clock {v.name} is a {v.intervalVariability} output clock"
+        if v.causality not in ("input", "output"):
+            return f"clock {v.name} is a {v.causality} clock"
+        if v.causality == "input" and v.intervalVariability not in (*PERIODIC, "triggered"):
             return f"clock {v.name} is a {v.intervalVariability} input clock"
     return None
 
@@ -84,7 +86,7 @@ _OPENED: dict[tuple, tuple] = {}  # file identity -> (model description, folder)
 
 def open_fmu(name: str, fmu_path) -> tuple:
     """(model description, extracted folder) of an FMU file, checked to be an FMI 2.0 co-simulation or
-    model-exchange FMU or an FMI 3.0 co-simulation FMU (periodic input clocks or none), with a binary for this
+    model-exchange FMU or an FMI 3.0 co-simulation FMU (clocks as files.clock_problem allows), with a binary for this
     platform (for each interface it declares); ConfigurationError names
     the component and what is wrong. A file opened before and unchanged
     since (same path, inode, size, mtime and ctime) is not checked and parsed again."""

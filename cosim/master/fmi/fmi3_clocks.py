@@ -1,25 +1,28 @@
-"""FMI 3.0 co-simulation FMUs with periodic input clocks (a clocked partition, e.g. PHDController_clocked.fmu):
-the adapter of fmi3_cs with Event Mode, each clock activated at its ticks on the master's grid.
+"""FMI 3.0 co-simulation FMUs run with Event Mode (a clocked partition such as PHDController_clocked.fmu, a
+supervisor with an output clock, or any FMU with hasEventMode whose component asks for Event Mode): the adapter of
+fmi3_cs with Event Mode.
 
-- Instantiated with eventModeUsed = true (the FMU must declare hasEventMode).
-- Each input clock is periodic: intervalVariability constant (interval and shift from the model description's
-  intervalDecimal / shiftDecimal) or fixed / tunable (fmi3GetIntervalDecimal / fmi3GetShiftDecimal in
-  Initialization Mode, after the start values; a tunable interval is read once). Its ticks are at t0 + shift +
-  k * interval [s].
-- A tick falls on a communication point: do_step(t, h) at a tick t enters Event Mode (the first time: the Event
-  Mode fmi3ExitInitializationMode leaves), sets the clocks that tick (fmi3SetClock), sends the clocked inputs the
-  loop set since the last tick (clocked inputs are held by the adapter between ticks: FMI 3.0 allows setting them
-  only while their clock is active), calls fmi3UpdateDiscreteStates until it converges (at most MAX_UPDATES
-  times, else a named error), and enters Step Mode before fmi3DoStep. An interval or shift that is not a whole
-  number of the step is a named error at the first step, before any tick (a tick inside (t, t + h) later, e.g.
-  after a retry's substeps, too).
-- fmi3DoStep's eventHandlingNeeded is honoured: Event Mode at the step's end, the discrete states updated, Step Mode
-  again. terminateSimulation (here or in fmi3UpdateDiscreteStates) ends the run as in fmi3_cs. nextEventTime is
-  not used for scheduling (the periodic ticks are known); earlyReturn stays not allowed.
-- A writer of clocked and unclocked inputs together sends the unclocked ones at once and holds the clocked ones.
-- Refused by name (files.unsupported_kind): triggered, countdown or changing input clocks and output clocks.
-- Saved states hold the FMU's state and the clocks' next ticks. The compiled loop does not run these components
-  (native_calls() is None): a system with one runs the Python loop.
+- Instantiated with eventModeUsed = true (the FMU must declare hasEventMode) and earlyReturnAllowed = true only for
+  an FMU with output clocks that declares mightReturnEarlyFromDoStep, when the run can split steps (`early_return`,
+  cosim.master.event_points: every FMU takes variable steps, single rate).
+- Periodic input clocks (intervalVariability constant: intervalDecimal / shiftDecimal of the model description;
+  fixed, tunable: fmi3GetIntervalDecimal / fmi3GetShiftDecimal in Initialization Mode, read once): tick k at
+  start + shift + k * interval, in the decimals they are written as (no float countdown). Triggered input clocks:
+  activated by a connection from another FMU's output clock (Coupling.clock_links), at the instant it fired.
+- events_at(t) (called by cosim.master.event_points before the step from t, in the order of the clock connections,
+  sources first; else by do_step): when a clock ticks, a triggered clock was activated or an announced time event
+  (nextEventTime) is due: fmi3EnterEventMode, fmi3SetClock, the clocked inputs of the active clocks (held by the
+  adapter in between: FMI 3.0 allows setting them only while their clock is active), fmi3UpdateDiscreteStates until
+  it converges (at most MAX_UPDATES calls, else a named error), the output clocks read (fmi3GetClock; a tick is a
+  results event and activates the connected triggered clocks), fmi3EnterStepMode.
+- do_step: fmi3DoStep; eventHandlingNeeded: Event Mode at the step's end (the same update and output clocks); an
+  early return the master did not foresee (probe) is a named error; a time event announced at t inside the step
+  from t is stepped to and handled there (the inputs held). terminateSimulation ends the run as in fmi3_cs.
+- probe(t, t_end): where a step would return early (the FMU's state saved and restored): the master makes that
+  instant a communication point, so no FMU steps past it.
+- Refused by name (files.unsupported_kind): countdown and changing input clocks, output clocks other than triggered.
+- Saved states hold the FMU's state, the clocks' next ticks, pending activations and the ticks recorded. The compiled
+  loop does not run these components (native_calls() is None): a system with one runs the Python loop.
 """
 from __future__ import annotations
 
@@ -37,6 +40,7 @@ from cosim.platform.model_description import model_description_xml
 from cosim.platform.safe_xml import parse_xml
 
 MAX_UPDATES = 100  # fmi3UpdateDiscreteStates calls at one instant before the run stops with a named error
+PERIODIC = ("constant", "fixed", "tunable")  # the input clocks the master activates at their ticks
 
 
 class PeriodicClock:
@@ -68,9 +72,8 @@ class PeriodicClock:
         return float(self.exact_start + self.exact_shift + k * self.exact_interval)
 
     def ticks_at(self, component: str, t: float, h: float) -> bool:
-        """Whether the clock ticks at t [s] (the tick is then consumed); SimulationError when its next tick falls
-        between t and t + h [s], off the communication points (the master splits steps at ticks: never, unless
-        a step was taken past it)."""
+        """Whether the clock ticks at t [s] (the tick is then consumed; h [s]: the step instants are compared on);
+        SimulationError when the run passed its next tick without a communication point."""
         tick = self.tick_time()
         if close(tick, t, h):
             self.k += 1
@@ -78,10 +81,15 @@ class PeriodicClock:
         if tick < t:  # a tick missed (the step did not start at it)
             raise SimulationError(f"{component}: clock {self.name} ticks at t = {tick!r} s, which the run passed "
                                   f"without a communication point (step from t = {t!r} s)")
-        if tick < t + h and not close(tick, t + h, h):
-            raise SimulationError(f"{component}: clock {self.name} ticks at t = {tick!r} s, between the "
-                                  f"communication points {t!r} and {t + h!r} s")
         return False
+
+    def check_inside(self, component: str, t: float, end: float, h: float) -> None:
+        """SimulationError when its next tick falls inside the step from t to end [s] (the master splits steps at
+        ticks, cosim.master.event_points: never, unless the step is driven otherwise)."""
+        tick = self.tick_time()
+        if t < tick < end and not close(tick, end, h) and not close(tick, t, h):
+            raise SimulationError(f"{component}: clock {self.name} ticks at t = {tick!r} s, between the "
+                                  f"communication points {t!r} and {end!r} s")
 
     def next_after(self, t: float, h: float) -> float:
         """Its first tick after t [s] (a tick at t, not yet consumed, is t's)."""
@@ -100,20 +108,31 @@ def declared_clocks(md, fmu_path) -> list[PeriodicClock]:
 
 
 class ClockedSlave3(FmuSlave3):
-    """An FMI 3.0 co-simulation FMU run with Event Mode: its periodic input clocks activated at their ticks, the
-    time events it announces (nextEventTime) and the events its steps ask for (eventHandlingNeeded) handled in
-    Event Mode. Also an FMU without clocks that declares hasEventMode, when its component asks for Event Mode."""
+    """An FMI 3.0 co-simulation FMU run with Event Mode: its periodic input clocks activated at their ticks, its
+    triggered input clocks when a connected output clock fires, the time events it announces (nextEventTime) and
+    the events its steps ask for (eventHandlingNeeded) handled in Event Mode; its output clocks read there."""
 
     EVENT_MODE = True
 
-    def __init__(self, name: str, fmu_path, reuse: bool = True):
+    def __init__(self, name: str, fmu_path, reuse: bool = True, early_return: bool = False):
+        self.early_return = early_return
         self.in_event_mode = False
-        self.held: list = []  # writers of clocked inputs: sent at ticks
+        self.held: list = []  # writers of clocked inputs (HeldWriter): sent when their clock is active
         self.next_event: float | None = None  # the nextEventTime of the last fmi3UpdateDiscreteStates [s]
         self.converged = False  # the discrete states updated since Event Mode was entered
+        self.ready_at: float | None = None  # the instant whose events events_at handled, before its step
+        self.pending: list[tuple[str, float]] = []  # triggered input clocks activated by a connection: (name, t)
+        self.fired: list[dict] = []  # the output clocks' ticks (results events)
+        self.targets: dict[str, list] = {}  # output clock -> [(slave, its triggered input clock)]
         super().__init__(name, fmu_path, reuse)
-        self.clocks = declared_clocks(self.md, fmu_path)
-        self.clocked_inputs = {v.name for v in self.md.modelVariables if v.causality == "input" and v.clocks}
+        inputs = declared_clocks(self.md, fmu_path)
+        self.clocks = [clock for clock in inputs if clock.variability in PERIODIC]
+        self.triggered = {clock.name: clock.vr for clock in inputs if clock.variability == "triggered"}
+        self.output_clocks = [(v.name, v.valueReference) for v in self.md.modelVariables
+                              if v.type == "Clock" and v.causality == "output"]
+        self.clock_of = {v.name: frozenset(c.name for c in v.clocks) for v in self.md.modelVariables
+                         if v.causality == "input" and v.clocks}
+        self.clocked_inputs = set(self.clock_of)
 
     def _instantiate_options(self) -> dict:
         if not self.interface.hasEventMode:
@@ -121,14 +140,16 @@ class ClockedSlave3(FmuSlave3):
                    else "its component asks for Event Mode")
             raise ConfigurationError(f"component {self.name!r}: {why} but the FMU has no Event Mode (hasEventMode "
                                      "is false)")
-        return dict(eventModeUsed=True, earlyReturnAllowed=False)
+        outputs = any(v.type == "Clock" and v.causality == "output" for v in self.md.modelVariables)
+        self.early_allowed = bool(self.early_return and outputs and self.interface.mightReturnEarlyFromDoStep)
+        return dict(eventModeUsed=True, earlyReturnAllowed=self.early_allowed)
 
     def native_calls(self):
         return None  # the Python loop runs clocked components
 
     def direct_dependencies(self, initialization: bool) -> dict[str, set[str]]:
         """As declared, except that a clocked output does not depend directly on clocked inputs: the adapter
-        computes it at a tick inside do_step, from the inputs set before the step, so from the loops' view it
+        computes it at a tick before the step, from the inputs set for it, so from the loops' view it
         changes only by stepping (as an FMI 2.0 sampled-data controller's output does)."""
         declared = super().direct_dependencies(initialization)
         clocked_outputs = {v.name for v in self.md.modelVariables if v.causality == "output" and v.clocks}
@@ -137,13 +158,14 @@ class ClockedSlave3(FmuSlave3):
 
     def enter_initialization(self, start_time: float) -> None:
         super().enter_initialization(start_time)
-        self.next_event = None
+        self.next_event, self.ready_at, self.pending, self.fired = None, None, [], []
         for clock in self.clocks:
             clock.restart(start_time)
 
     def exit_initialization(self) -> None:
         """Read the fixed and tunable clocks' intervals and shifts (Initialization Mode, after the start values),
-        then fmi3ExitInitializationMode: the FMU is in Event Mode."""
+        then fmi3ExitInitializationMode: the FMU is in Event Mode. Without periodic clocks its discrete states are
+        updated there (its first time event and output clocks known before the first step)."""
         for clock in self.clocks:
             if clock.variability != "constant" or clock.interval is None:
                 vr = (fmi3ValueReference * 1)(clock.vr)
@@ -159,10 +181,10 @@ class ClockedSlave3(FmuSlave3):
                                          "an interval > 0 and a shift >= 0")
         super().exit_initialization()
         self.in_event_mode, self.converged = True, False
-        if not self.clocks:  # its first time event known before the first step (cosim.master.event_points)
-            self._update_discrete_states(self.time)
+        if not self.clocks:
+            self._event_update(self.time)
 
-    # clocked inputs: held between ticks
+    # clocked inputs: held between activations of their clocks
     def reals_in(self, names) -> Reals:
         return self._held(super().reals_in, names)
 
@@ -170,20 +192,24 @@ class ClockedSlave3(FmuSlave3):
         return self._held(super().discretes_in, names)
 
     def _held(self, make, names):
-        """make(names) for unclocked inputs; a HeldWriter for clocked ones; for a mix, a SplitWriter of both."""
+        """make(names) for unclocked inputs; a HeldWriter per set of clocks for clocked ones; for a mix, a
+        SplitWriter of them all (the unclocked ones sent at once)."""
         names = list(names)
-        clocked = [n in self.clocked_inputs for n in names]
-        if not any(clocked):
+        groups: dict = {}
+        for position, name in enumerate(names):
+            groups.setdefault(self.clock_of.get(name), []).append(position)
+        if not groups or list(groups) == [None]:
             return make(names)
-        if all(clocked):
-            held = HeldWriter(self, make(names))
-            self.held.append(held)
-            return held
-        held = HeldWriter(self, make([n for n, c in zip(names, clocked) if c]))
-        self.held.append(held)
-        return SplitWriter(names, clocked, held, make([n for n, c in zip(names, clocked) if not c]))
+        parts = []
+        for clocks, positions in groups.items():
+            writer = make([names[k] for k in positions])
+            if clocks is not None:
+                writer = HeldWriter(self, writer, clocks)
+                self.held.append(writer)
+            parts.append((positions, writer))
+        return parts[0][1] if len(parts) == 1 else SplitWriter(names, parts)
 
-    # stepping
+    # events
     def next_event_after(self, t: float, h: float) -> float | None:
         """Its first event after t [s] (a clock's tick or the announced nextEventTime; one at t is t's), or None;
         h [s] the step it is compared on (cosim.master.event_points)."""
@@ -192,58 +218,122 @@ class ClockedSlave3(FmuSlave3):
             times.append(self.next_event)
         return min(times) if times else None
 
+    def events_at(self, t: float, h: float) -> None:
+        """The events of the instant t [s] before the step from it (h [s]: the step, for comparing instants):
+        Event Mode when a clock ticks, a triggered clock was activated or a time event is due; Step Mode after."""
+        if self.ready_at is not None and self.ready_at == t:
+            return
+        self.time = t
+        self.watch.instance = self
+        ticking = [clock for clock in self.clocks if clock.ticks_at(self.name, t, h)]
+        activated, later = [], []  # (a clock fired at the end of a step this component takes next: later)
+        for name, at in self.pending:
+            if close(at, t, h):
+                activated.append(name)
+            elif at < t:
+                raise SimulationError(f"{self.name}: its triggered clock {name} was activated at t = {at!r} s, "
+                                      f"after it had stepped from that instant (now t = {t!r} s)")
+            else:
+                later.append((name, at))
+        self.pending = later
+        due = self.next_event is not None and (close(self.next_event, t, h) or self.next_event < t)
+        if ticking or activated or due:
+            if not self.in_event_mode:
+                self._call("fmi3EnterEventMode", self.fmu.enterEventMode)
+                self.in_event_mode = True
+            active = {clock.name for clock in ticking} | set(activated)
+            for clock in ticking:
+                self._call(f"fmi3SetClock({clock.name})", self.fmu.setClock, [clock.vr], [True])
+            for name in dict.fromkeys(activated):
+                self._call(f"fmi3SetClock({name})", self.fmu.setClock, [self.triggered[name]], [True])
+            for writer in self.held:
+                if writer.clocks & active:
+                    writer.send()
+            self.converged = False
+        if self.in_event_mode:
+            if not self.converged:
+                self._event_update(t)
+            self._call("fmi3EnterStepMode", self.fmu.enterStepMode)
+            self.in_event_mode = False
+        self.ready_at = t
+
+    def probe(self, t: float, t_end: float) -> float | None:
+        """Where its step from t to t_end [s] returns early (an event inside it, e.g. an output clock's), its state
+        restored after; None when it does not, cannot return early, or cannot be probed (in Event Mode, or no
+        state to save)."""
+        if not self.early_allowed or self.in_event_mode or not self.can_save_state:
+            return None
+        state = FmuSlave3.get_state(self)
+        try:
+            status = self._raw_do_step(t, t_end - t, 0)
+            outcome = self.outcome
+            if status >= 3:
+                self._step_failed(t, status)
+            early = float(outcome.last) if status <= 1 and outcome.early and not outcome.terminate else None
+        finally:
+            if not self.broken:
+                FmuSlave3.set_state(self, state)
+                FmuSlave3.free_state(self, state)
+        return early if early is not None and t < early < t_end else None
+
+    # stepping
     def do_step(self, t: float, h: float) -> None:
-        """At t [s]: Event Mode when a clock ticks or an announced time event is due (clocks set, held clocked
-        inputs sent, discrete states updated), Step Mode, fmi3DoStep to t + h [s] (a time event announced at t
-        inside the step: stepped to, handled, stepped on; the inputs held), Event Mode at its end when asked for."""
+        """The events at t (events_at, when the loop has not handled them), fmi3DoStep to t + h [s] (a time event
+        announced at t inside the step: stepped to, handled, stepped on; the inputs held), Event Mode at its end
+        when asked for."""
+        if self.ready_at is None or self.ready_at != t:
+            self.events_at(t, h)
+        self.ready_at = None
         self.time = t
         self.watch.instance = self
         end = t + h
-        ticking = [clock for clock in self.clocks if clock.ticks_at(self.name, t, h)]
-        due = self.next_event is not None and (close(self.next_event, t, h) or self.next_event < t)
-        if ticking or due:
-            if not self.in_event_mode:
-                self._call("fmi3EnterEventMode", self.fmu.enterEventMode)
-            for clock in ticking:
-                self._call(f"fmi3SetClock({clock.name})", self.fmu.setClock, [clock.vr], [True])
-            if ticking:
-                for writer in self.held:
-                    writer.send()
-            self.in_event_mode = True
-        if self.in_event_mode:
-            if ticking or due or not self.converged:
-                self._update_discrete_states(t)
-            self._call("fmi3EnterStepMode", self.fmu.enterStepMode)
-            self.in_event_mode = False
+        for clock in self.clocks:
+            clock.check_inside(self.name, t, end, h)
         while self.next_event is not None and t < self.next_event < end and not close(self.next_event, end, h) \
-                and not close(self.next_event, t, h):  # announced just now, at t: inside this step
+                and not close(self.next_event, t, h):  # announced at t: inside this step
             if not self.can_vary_step:
                 raise SimulationError(f"{self.name}: its time event at t = {self.next_event!r} s, announced at "
                                       f"t = {t!r} s, falls inside its step to {end!r} s, and it cannot take "
                                       "variable steps (canHandleVariableCommunicationStepSize is false)")
-            t = self._step(t, self.next_event - t, h)
+            t = self._step(t, self.next_event - t)
             if self.outcome.event:  # the FMU asked for it at the step's end: handled there
                 continue
             self.time = t
             self._call("fmi3EnterEventMode", self.fmu.enterEventMode)
-            self._update_discrete_states(t)
+            self._event_update(t)
             self._call("fmi3EnterStepMode", self.fmu.enterStepMode)
-        self._step(t, end - t, h)
+        self._step(t, end - t)
         self.time = end
 
-    def _step(self, t: float, h: float, macro: float) -> float:
+    def _step(self, t: float, h: float) -> float:
         """fmi3DoStep from t by h [s]; eventHandlingNeeded handled at the step's end (Event Mode, discrete states
-        updated, Step Mode). Returns the time reached [s]."""
+        updated, output clocks read, Step Mode). Returns the time reached [s]."""
         status = self._raw_do_step(t, h, self.no_prior_state)
         outcome = self.outcome
-        if status > 1 or outcome.terminate or outcome.early:
+        if outcome.early and status <= 1 and not outcome.terminate:
+            if not close(float(outcome.last), t + h, h):
+                self.broken = True
+                raise SimulationError(f"{self.name}: fmi3DoStep returned early at t = {float(outcome.last)!r} s, "
+                                      f"inside the step from t = {t!r} to {t + h!r} s, though the master's probe of "
+                                      "that step had not (its inputs changed in between)")
+        elif status > 1 or outcome.terminate or outcome.early:
             self._step_failed(t, status)
         if outcome.event:  # an event inside the FMU at the step's end: handled there
             self.time = t + h
             self._call("fmi3EnterEventMode", self.fmu.enterEventMode)
-            self._update_discrete_states(t + h)
+            self._event_update(t + h)
             self._call("fmi3EnterStepMode", self.fmu.enterStepMode)
         return t + h
+
+    def _event_update(self, t: float) -> None:
+        """In Event Mode at t [s]: fmi3UpdateDiscreteStates until converged, then the output clocks read: each that
+        ticked is recorded and activates the triggered clocks connected to it."""
+        self._update_discrete_states(t)
+        for name, vr in self.output_clocks:
+            if self._call(f"fmi3GetClock({name})", self.fmu.getClock, [vr])[0]:
+                self.fired.append({"event": "clock", "component": self.name, "clock": name, "time": t})
+                for target, clock in self.targets.get(name, ()):
+                    target.pending.append((clock, t))
 
     def _update_discrete_states(self, t: float) -> None:
         for _ in range(MAX_UPDATES):
@@ -261,25 +351,28 @@ class ClockedSlave3(FmuSlave3):
 
     # state: the FMU's and the clocks' next ticks
     def get_state(self):
-        return super().get_state(), [clock.k for clock in self.clocks], self.in_event_mode, self.next_event
+        return (super().get_state(), [clock.k for clock in self.clocks], self.in_event_mode, self.next_event,
+                self.converged, self.ready_at, list(self.pending), len(self.fired))
 
     def set_state(self, state) -> None:
-        fmu_state, ticks, in_event_mode, next_event = state
+        fmu_state, ticks, self.in_event_mode, self.next_event, self.converged, self.ready_at, pending, fired = state
         super().set_state(fmu_state)
         for clock, k in zip(self.clocks, ticks):
             clock.k = k
-        self.in_event_mode, self.next_event = in_event_mode, next_event
+        self.pending = list(pending)
+        del self.fired[fired:]
 
     def free_state(self, state) -> None:
         super().free_state(state[0])
 
 
 class HeldWriter:
-    """A writer of clocked inputs: values go to the FMU in Initialization Mode and at ticks (ClockedSlave3.do_step),
-    and are held in between; otherwise the writer it wraps (`values`, `n`, `kind`, `value_references` are its)."""
+    """A writer of inputs clocked by `clocks` (names): values go to the FMU in Initialization Mode and when one of
+    those clocks is active (ClockedSlave3.events_at), and are held in between; otherwise the writer it wraps
+    (`values`, `n`, `kind`, `value_references` are its)."""
 
-    def __init__(self, slave: ClockedSlave3, writer):
-        self.slave, self.writer = slave, writer
+    def __init__(self, slave: ClockedSlave3, writer, clocks: frozenset):
+        self.slave, self.writer, self.clocks = slave, writer, clocks
         self.values, self.n = writer.values, writer.n
         self.names = getattr(writer, "names", None)
         self.kind = getattr(writer, "kind", None)
@@ -299,28 +392,22 @@ class HeldWriter:
 
 
 class SplitWriter:
-    """A writer of clocked and unclocked inputs together: `values` in the order of `names`; set() sends the
-    unclocked ones now and hands the clocked ones to their HeldWriter (sent at ticks)."""
+    """A writer of inputs of several clocks (and unclocked ones) together: `values` in the order of `names`; set()
+    hands each part its values (`parts`: (positions, writer)): unclocked ones sent now, clocked ones held."""
 
-    def __init__(self, names, clocked, held: HeldWriter, direct):
-        self.names, self.n = list(names), len(names)
-        self.held, self.direct = held, direct
-        self.kind = getattr(direct, "kind", None)
-        self._places = [(k, c) for k, c in enumerate(clocked)]
+    def __init__(self, names, parts):
+        self.names, self.n, self.parts = list(names), len(names), parts
+        self.kind = getattr(parts[0][1], "kind", None)
         self.values = [0] * max(1, self.n)
-        order = iter(held.value_references), iter(direct.value_references)
-        self.value_references = [next(order[0]) if c else next(order[1]) for c in clocked]
+        self.value_references = [0] * self.n
+        for positions, writer in parts:
+            for k, vr in zip(positions, writer.value_references):
+                self.value_references[k] = vr
 
     def set(self, values=None) -> None:
         if values is not None:
             self.values[: self.n] = values
-        i = j = 0
-        for k, clocked in self._places:
-            if clocked:
-                self.held.values[i] = self.values[k]
-                i += 1
-            else:
-                self.direct.values[j] = self.values[k]
-                j += 1
-        self.direct.set()
-        self.held.set()
+        for positions, writer in self.parts:
+            for j, k in enumerate(positions):
+                writer.values[j] = self.values[k]
+            writer.set()
