@@ -15,24 +15,10 @@ event off the grid is a named error when it comes (the rows so far kept).
 """
 from __future__ import annotations
 
-import math
-from fractions import Fraction
-
 from cosim.errors import ConfigurationError, SimulationError
+from cosim.master.fmi import declared_clock_periods
 from cosim.master.fmi.files import open_fmu
-from cosim.master.time_grid import exact
-
-
-def close(a: float, b: float, h: float) -> bool:
-    """Whether the times a and b [s] are one instant, on a step of h [s] (1e-9 of the step, at least 4 ulps)."""
-    return abs(a - b) <= max(1e-9 * h, 4 * math.ulp(max(abs(a), abs(b))))
-
-
-def off_grid(interval: float | Fraction, shift: float | Fraction, step: float) -> bool:
-    """Whether a periodic clock's ticks (shift + k * interval [s] after the start) leave the grid of `step` [s],
-    computed in the written decimals (cosim.master.time_grid.exact): no rounding."""
-    h = exact(step)
-    return any((value if isinstance(value, Fraction) else exact(value)) / h % 1 != 0 for value in (interval, shift))
+from cosim.master.time_grid import close, off_grid
 
 
 def declared_variable_steps(md, interface: str | None) -> bool:
@@ -64,30 +50,45 @@ def blockers_of(names_capable_multiples) -> list[str]:
     return why
 
 
+def _described(component):
+    """The component's model description, or None when its FMU cannot be opened (its instantiation says why, in
+    the components' order) or it is no FMU file (a test's stand-in: its instance answers at run time)."""
+    try:
+        return open_fmu(component.name, component.fmu)[0]
+    except ConfigurationError:
+        return None
+
+
 def splits_allowed(system) -> bool:
     """Whether the master may split `system`'s steps (every FMU takes variable steps, as its model description
-    declares, and the system is single-rate): then FMUs with output clocks may return early (fmi3_clocks)."""
-    return not blockers_of((c.name, declared_variable_steps(open_fmu(c.name, c.fmu)[0], c.interface),
-                            c.step_multiple) for c in system.components)
+    declares, and the system is single-rate): then FMUs with output clocks may return early."""
+    described = [(c, _described(c)) for c in system.components]
+    return not blockers_of((c.name, md is None or declared_variable_steps(md, c.interface), c.step_multiple)
+                           for c, md in described)
+
+
+def event_options(component, early_return: bool) -> dict:
+    """instantiate's Event Mode keywords for `component` (none for a plain one): event_mode as it asks,
+    early_return for an FMI 3.0 FMU when the run can split steps (splits_allowed)."""
+    md = _described(component)
+    options = {"event_mode": True} if component.event_mode else {}
+    if early_return and md is not None and str(md.fmiVersion) == "3.0":
+        options["early_return"] = True
+    return options
 
 
 def ticks_checked_before_run(system, step: float) -> None:
     """Before any instance exists: every clock whose interval the model description declares (constant periodic
     clocks) must tick on the grid of `step` [s] (its component's step_multiple * step), or every component must take
     variable steps in a single-rate system; ConfigurationError (one line) otherwise."""
-    from cosim.master.fmi.fmi3_clocks import declared_clocks  # the one module reading a Clock's XML
-
-    opened = [(component, open_fmu(component.name, component.fmu)) for component in system.components]
-    blockers = blockers_of((c.name, declared_variable_steps(md, c.interface), c.step_multiple)
-                           for c, (md, _) in opened)
+    described = [(c, _described(c)) for c in system.components]
+    blockers = blockers_of((c.name, md is None or declared_variable_steps(md, c.interface), c.step_multiple)
+                           for c, md in described)
     if not blockers:
         return
-    for component, (md, _) in opened:
-        if str(md.fmiVersion) != "3.0" or md.coSimulation is None:
-            continue
-        for clock in declared_clocks(md, component.fmu):
-            if clock.interval is not None and off_grid(clock.exact_interval, clock.exact_shift,
-                                                       step * component.step_multiple):
+    for component, md in described:
+        for clock in declared_clock_periods(component.name, component.fmu) if md is not None else ():
+            if off_grid(clock.exact_interval, clock.exact_shift, step * component.step_multiple):
                 raise ConfigurationError(split_refused(component.name, clock.name, clock.interval, clock.shift,
                                                        step * component.step_multiple, blockers))
 
@@ -154,7 +155,7 @@ class EventPoints:
             raise SimulationError(f"{who.name}: its next event at t = {earliest!r} s falls between the communication "
                                   f"points {t!r} and {t_end!r} s; the master splits a step there only when every FMU "
                                   f"can take variable steps in a single-rate system, and {'; '.join(self.blockers)}")
-        for slave in self.probing:
+        for slave in self.probing if not self.blockers else ():
             e = slave.probe(t, earliest if earliest is not None else t_end)
             if e is not None and not close(e, t, self.step):
                 earliest = e

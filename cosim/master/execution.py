@@ -14,7 +14,8 @@ from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.algorithms import ALGORITHM_NAMES, ALGORITHMS
 from cosim.master.compiled_loop import LOOPS, choose as choose_loop
 from cosim.master.coupling import Coupling, default_record
-from cosim.master.event_points import EventPoints, clock_events, splits_allowed, ticks_checked_before_run
+from cosim.master.event_points import (EventPoints, clock_events, event_options, splits_allowed,
+                                       ticks_checked_before_run)
 from cosim.platform.interrupts import Interrupted, run_flag
 from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder, StepObserver
@@ -313,7 +314,7 @@ def plan_components(system: System, n_steps: int, slaves: list[FmuInstance], reu
     early_return = splits_allowed(system)  # FMUs with output clocks may return early only where steps split
     for component in system.components:
         slaves.append(instantiate(component.name, component.fmu, reuse, component.interface, solver,
-                                  component.event_mode, early_return))
+                                  **event_options(component, early_return)))
         if watch is not None:
             slaves[-1].watch = watch
     names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]

@@ -73,3 +73,15 @@ def whole_multiple(value: float | str, step: float | str) -> int | None:
     """value / step when it is a whole number >= 1 exactly in the written decimals, else None."""
     ratio = exact(value) / exact(step)
     return int(ratio) if ratio.denominator == 1 and ratio >= 1 else None
+
+
+def close(a: float, b: float, h: float) -> bool:
+    """Whether the times a and b [s] are one instant, on a step of h [s] (1e-9 of the step, at least 4 ulps)."""
+    return abs(a - b) <= max(1e-9 * h, 4 * math.ulp(max(abs(a), abs(b))))
+
+
+def off_grid(interval: float | Fraction, shift: float | Fraction, step: float) -> bool:
+    """Whether a periodic clock's ticks (shift + k * interval [s] after the start) leave the grid of `step` [s],
+    computed in the written decimals (cosim.master.time_grid.exact): no rounding."""
+    h = exact(step)
+    return any((value if isinstance(value, Fraction) else exact(value)) / h % 1 != 0 for value in (interval, shift))

@@ -63,4 +63,16 @@ def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None =
     raise ConfigurationError(f"component {name!r}: {Path(fmu_path).name} is {unsupported_kind(md)}; {SUPPORTED}")
 
 
-__all__ = ["INTERFACES", "instantiate"]
+def declared_clock_periods(name: str, fmu_path) -> list:
+    """The periodic input clocks whose interval an FMI 3.0 co-simulation FMU's model description declares (constant
+    ones), as fmi3_clocks.PeriodicClock (name, interval, shift [s], exact_interval, exact_shift), before any
+    instance exists; [] for other FMUs."""
+    md, _ = open_fmu(name, fmu_path)
+    if str(md.fmiVersion) != "3.0" or md.coSimulation is None:
+        return []
+    from cosim.master.fmi.fmi3_clocks import PERIODIC, declared_clocks
+
+    return [c for c in declared_clocks(md, fmu_path) if c.variability in PERIODIC and c.interval is not None]
+
+
+__all__ = ["INTERFACES", "declared_clock_periods", "instantiate"]

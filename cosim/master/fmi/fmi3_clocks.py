@@ -32,9 +32,8 @@ from fractions import Fraction
 from fmpy.fmi3 import fmi3Float64, fmi3IntervalQualifier, fmi3ValueReference
 
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
-from cosim.master.event_points import close
 from cosim.master.fmi.fmi3_cs import FmuSlave3
-from cosim.master.time_grid import exact
+from cosim.master.time_grid import close, exact
 from cosim.master.fmu_interface import Discretes, Reals
 from cosim.platform.model_description import model_description_xml
 from cosim.platform.safe_xml import parse_xml
