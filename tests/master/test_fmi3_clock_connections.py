@@ -7,7 +7,6 @@ loop on FMPy's low-level API of tests/fmus/test_fmi3_fmus_of_other_makers_clocks
 from __future__ import annotations
 
 import math
-import shutil
 import zipfile
 from fractions import Fraction
 
@@ -116,7 +115,7 @@ def test_a_wrong_clock_connection_is_named_with_both_ends(fmi3_clocked_fmu, fmi3
 
 def variant(fmu, folder, old: str, new: str):
     """A copy of `fmu` whose model description has `old` replaced by `new` (the binary unchanged)."""
-    path = folder / f"{new.split('=')[-1].strip(chr(34))}_{fmu.name}"
+    path = folder / f"variant{len(list(folder.iterdir()))}_{fmu.name}"
     with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(path, "w") as copy:
         for item in source.infolist():
             data = source.read(item)
@@ -145,7 +144,6 @@ def test_countdown_changing_and_periodic_output_clocks_are_refused_by_name(reque
     with pytest.raises(ConfigurationError) as raised:
         fmi.instantiate("c", path)
     assert says in str(raised.value) and "countdown and changing clocks are refused" in str(raised.value)
-    shutil.rmtree(tmp_path, ignore_errors=True)
 
 
 def test_a_clock_connection_goes_through_an_ssp_and_a_system_file(fmi3_clocked_fmu, fmi3_supervisor_fmu, tmp_path):
@@ -171,3 +169,15 @@ def test_a_clock_connection_goes_through_an_ssp_and_a_system_file(fmi3_clocked_f
     for r in (from_ssp, from_file):
         assert r.tobytes() == direct.tobytes() and r.events == direct.events
     assert abs(direct["ctrl.t_alarm"][-1] - 0.99) < 1e-12  # the third alarm, before the last row
+
+
+def test_a_scheduled_execution_fmu_is_refused_by_name(fmi3_clocked_fmu, tmp_path):
+    old = ('<CoSimulation modelIdentifier="Clocked3" canHandleVariableCommunicationStepSize="true"\n'
+           '    canGetAndSetFMUState="true" canSerializeFMUState="true"\n'
+           '    hasEventMode="true" mightReturnEarlyFromDoStep="false"\n'
+           '    canReturnEarlyAfterIntermediateUpdate="false"\n'
+           '    providesIntermediateUpdate="false"/>')
+    path = variant(fmi3_clocked_fmu.path, tmp_path, old, '<ScheduledExecution modelIdentifier="Clocked3"/>')
+    with pytest.raises(ConfigurationError) as raised:
+        run(System(components=(Component("c", path),)))
+    assert "is an FMI 3.0 scheduled-execution FMU (FMI 3.0 runs as co-simulation only)" in str(raised.value)
