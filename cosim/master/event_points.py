@@ -109,6 +109,9 @@ class EventPoints:
         self.coupling, self.signals, self.step = coupling, signals, step
         self.blockers = blockers_of((s.name, s.can_vary_step, k) for s, k in zip(slaves, multiples))
         links = getattr(coupling, "clock_links", [])
+        for slave in slaves:
+            if hasattr(slave, "targets"):
+                slave.targets = {}  # wired for this run only
         for source, output, target, clock in links:
             slaves[source].targets.setdefault(output, []).append((slaves[target], clock))
         self.timed = [s for s in slaves if getattr(s, "EVENT_MODE", False)]

@@ -21,6 +21,7 @@ from cosim.master.fmi.fmi3_clocks import ClockedSlave3
 from cosim.master.system import Component, Connection, System
 from tests.fmus.test_fmi3_fmus_of_other_makers_clocks import run as independent_loop
 from tests.support.fmi3_sampler import build_sampler_fmu
+from tests.support.fmu_variants import model_description_variant as variant
 
 pytestmark = pytest.mark.gcc
 H = Fraction(1, 20)  # [s] the master's step, the loop's grid
@@ -111,19 +112,6 @@ def test_a_wrong_clock_connection_is_named_with_both_ends(fmi3_clocked_fmu, fmi3
     with pytest.raises(ConfigurationError) as raised:
         run(system)
     assert str(raised.value) == says
-
-
-def variant(fmu, folder, old: str, new: str):
-    """A copy of `fmu` whose model description has `old` replaced by `new` (the binary unchanged)."""
-    path = folder / f"variant{len(list(folder.iterdir()))}_{fmu.name}"
-    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(path, "w") as copy:
-        for item in source.infolist():
-            data = source.read(item)
-            if item.filename == "modelDescription.xml":
-                assert old.encode() in data
-                data = data.replace(old.encode(), new.encode())
-            copy.writestr(item, data)
-    return path
 
 
 @pytest.mark.parametrize("kind, old, new, says", [

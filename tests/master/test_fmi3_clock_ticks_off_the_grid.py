@@ -17,6 +17,7 @@ from cosim.master.execution import SimulationConfig, simulate
 from cosim.master.signals import FromCallable
 from cosim.master.system import Component, Connection, System
 from tests.support.fmi3_sampler import build_sampler_fmu
+from tests.support.fmu_variants import model_description_variant
 
 pytestmark = pytest.mark.gcc
 INTERVAL = Fraction(1, 10)  # Sampler3's clock [s]
@@ -105,6 +106,16 @@ def test_a_tick_off_the_grid_is_refused_before_any_instance_when_an_fmu_cannot_t
         "in a single-rate system, and f cannot take variable steps (canHandleVariableCommunicationStepSize is "
         "false)")
     assert made == []
+
+
+def test_an_fmi2_fmu_that_cannot_take_variable_steps_is_named_too(sampler, stair_fmu, tmp_path):
+    fixed = model_description_variant(stair_fmu.path, tmp_path, 'canHandleVariableCommunicationStepSize="true"',
+                                      'canHandleVariableCommunicationStepSize="false"')
+    system = System(components=(Component("s", sampler), Component("stair", fixed)), record=("s.y",))
+    with pytest.raises(ConfigurationError, match=r"^s: clock tick has interval 0\.1 s .* and stair cannot take "
+                                                 r"variable steps \(canHandleVariableCommunicationStepSize is "
+                                                 r"false\)$"):
+        run(system, 0.6, 0.03)
 
 
 def test_a_multi_rate_system_cannot_split_a_step(sampler, fmi3_feedthrough_fmu):
