@@ -12,6 +12,13 @@ A split needs every component to take steps of another size (canHandleVariableCo
 error before instantiation (`ticks_checked_before_run`, the intervals the model descriptions declare) or, for
 intervals known only in Initialization Mode (fixed, tunable), before the first step (EventPoints); an announced time
 event off the grid is a named error when it comes (the rows so far kept).
+
+Output clocks: an FMU whose output clock may fire between grid points, and that may return early (allowed only
+where steps split), is probed before each piece (its step taken, its state restored): where it would return
+early, the piece ends, so every FMU steps exactly to that instant and none past it. The FMUs with output clocks
+handle the events of a piece's first instant before it (clock order: sources first), every other FMU in its own
+do_step after them, so a triggered clock is activated at the instant its output clock fired. The ticks are the
+result's events (`clock_events`).
 """
 from __future__ import annotations
 
