@@ -14,6 +14,8 @@ from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.algorithms import ALGORITHM_NAMES, ALGORITHMS
 from cosim.master.compiled_loop import LOOPS, choose as choose_loop
 from cosim.master.coupling import Coupling, default_record
+from cosim.master.event_points import (EventPoints, clock_events, event_options, splits_allowed,
+                                       ticks_checked_before_run)
 from cosim.platform.interrupts import Interrupted, run_flag
 from cosim.master.manipulators import InputSignals
 from cosim.master.observers import ProgressBar, Recorder, StepObserver
@@ -185,6 +187,7 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
     watch = StepWatch()  # which component is stepping, for the timeout's message
     with run_flag(config.timeout, watch.describe) as stop:
         try:
+            ticks_checked_before_run(system, config.step)  # a tick off the grid that cannot be split: no instance
             coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse, watch,
                                                    algorithm, config.record_every, config.step,
                                                    config.solver_options)
@@ -201,10 +204,10 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
                 take_macro_steps(grid, n_steps, config.step, coupling, signals, algorithm, recorder, retry, compiled,
                                  stop, watch, [HostStateWatch(), bar, *observers])
             result = recorder.result().view(SimulationResult)
-            result.events = retry.events if retry else []
+            result.events = (retry.events if retry else []) + clock_events(slaves)
             return result
         except TerminateRequest as request:  # the model's normal end: the rows so far and the values at its end
-            return terminated_result(recorder, retry, request)
+            return terminated_result(recorder, retry, request, clock_events(slaves))
         except (ConfigurationError, PartialResultError):
             raise
         except SimulationError as error:
@@ -218,7 +221,9 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
     """Macro steps 0 .. n_steps-1 of h [s] on `grid`: in the compiled loop when `compiled` (a CompiledLoop; it
     records by itself), else in the Python loop (signals, the algorithm's step or the discard retry, then the
     recorder and the `watchers`, StepObservers, after each step). `stop` (StopFlag) is seen before every step and
-    ends the run at that step boundary (Interrupted or RunTimeout)."""
+    ends the run at that step boundary (Interrupted or RunTimeout). Components in Event Mode may need
+    communication points inside a macro step (cosim.master.event_points): the step is then taken in pieces, the
+    observers still called at t_{n+1} only."""
     signals_after = algorithm.exchanges_after_step  # signals set with the inputs: after the step
 
     def take(n: int, t: float, step: float, t_end: float) -> None:
@@ -228,9 +233,12 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
         if signals and signals_after:
             signals.apply(t_end, coupling)
 
+    points = None if compiled else EventPoints.of(coupling, h, signals)  # (compiled: none in Event Mode)
+    if points:
+        take = points.splitting(take)
     if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
         compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t), watch=watch)
-    plain = algorithm.step if not (retry or signals) else None  # the common case, one call less per step
+    plain = algorithm.step if not (retry or signals or points) else None  # the common case, one call less per step
     t_next = grid(0)
     after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
     for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
@@ -249,13 +257,13 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
                 observe(done, t_next)
 
 
-def terminated_result(recorder: Recorder, retry, request: TerminateRequest) -> SimulationResult:
+def terminated_result(recorder: Recorder, retry, request: TerminateRequest, clocks=()) -> SimulationResult:
     """The result of a run an FMU ended (TerminateRequest): the rows so far, the values at its end (_record_end), and
-    the retried steps' events followed by the request's."""
+    the retried steps' events, the output clocks' ticks (`clocks`), then the request's."""
     if recorder is not None:
         _record_end(recorder, recorder.coupling, request)
     result = recorder.result().view(SimulationResult)
-    result.events = (retry.events if retry else []) + [request.event()]
+    result.events = (retry.events if retry else []) + list(clocks) + [request.event()]
     return result
 
 
@@ -303,8 +311,10 @@ def plan_components(system: System, n_steps: int, slaves: list[FmuInstance], reu
     interface it asks for (Component.interface; model exchange integrated with `solver`), reporting its steps to
     `watch`, bound the table (record_every not None), plan the coupling and check the system against the FMUs.
     Returns (coupling, InputSignals, recorded names)."""
+    early_return = splits_allowed(system)  # FMUs with output clocks may return early only where steps split
     for component in system.components:
-        slaves.append(instantiate(component.name, component.fmu, reuse, component.interface, solver))
+        slaves.append(instantiate(component.name, component.fmu, reuse, component.interface, solver,
+                                  **event_options(component, early_return)))
         if watch is not None:
             slaves[-1].watch = watch
     names = list(system.record) or [n for s in slaves for n in default_record(s.name, s.variables.values())]
