@@ -7,6 +7,11 @@ config.h and model.c are the FMI 2.0 twin's, compiled with the same flags (nativ
 
 Kinds:
 - `plain`: FMI 3.0 co-simulation without clocks (hasEventMode = false): fmi3DoStep is the FMI 2.0 doStep.
+- a description with the FMI 2.0 twin's ModelExchange interface (the plant: plants/ArmPlant/model_exchange.py adds
+  it to the FMI 2.0 description) gets FMI 3.0's ModelExchange beside its CoSimulation: the same states and `der(...)`
+  variables (FMI 3.0's `derivative=` names the state's value reference), ModelStructure ContinuousStateDerivative
+  and its InitialUnknowns; model.c's model-exchange code is compiled (config.h: MODEL_EXCHANGE) under
+  fmi3_functions.c's FMI 3.0 model-exchange functions.
 - `clocked` (the controller only): a periodic input clock `sample` (intervalVariability = fixed, its interval the
   parameter `sample_period` [s], its shift the parameter `sample_shift` [s]); the measurements and desired values
   are inputs clocked by it, `tau` an output clocked by it and the velocity low-pass state (`qd_filtered`,
@@ -70,6 +75,16 @@ def fmi3_model_description(fmi2_root: ElementTree.Element, kind: str, sources: l
         if fmi2_root.get(key) is not None:
             root.set(key, fmi2_root.get(key))
     clocked = kind == "clocked"
+    me2 = fmi2_root.find("ModelExchange")
+    if me2 is not None:  # FMI 3.0 spells the capabilities FMUState, Derivatives (plural), needsCompletedIntegratorStep
+        ElementTree.SubElement(root, "ModelExchange", {
+            "modelIdentifier": cs2.get("modelIdentifier"), "needsExecutionTool": "false",
+            "canBeInstantiatedOnlyOncePerProcess": "false",
+            "canGetAndSetFMUState": me2.get("canGetAndSetFMUstate", "false"),
+            "canSerializeFMUState": me2.get("canSerializeFMUstate", "false"),
+            "providesDirectionalDerivatives": me2.get("providesDirectionalDerivative", "false"),
+            "needsCompletedIntegratorStep": "false" if me2.get("completedIntegratorStepNotNeeded") == "true"
+            else "true"})
     ElementTree.SubElement(root, "CoSimulation", {
         "modelIdentifier": cs2.get("modelIdentifier"), "needsExecutionTool": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false", "canGetAndSetFMUState": "true",
@@ -103,10 +118,13 @@ def fmi3_model_description(fmi2_root: ElementTree.Element, kind: str, sources: l
     if clocked:
         extra = _extra_variables(time_vr + 1)
         clock_vr = extra[0]["valueReference"]
+    vr_of_index = {i: v.get("valueReference") for i, v in enumerate(fmi2_root.find("ModelVariables"), start=1)}
     for index, scalar in enumerate(fmi2_root.find("ModelVariables"), start=1):
         typed = scalar[0]
         attributes = {k: v for k, v in scalar.attrib.items()}
         attributes.update(typed.attrib)
+        if "derivative" in attributes:  # FMI 2.0: the state's index; FMI 3.0: its value reference
+            attributes["derivative"] = vr_of_index[int(attributes["derivative"])]
         if typed.tag in ("Integer", "Boolean", "String") and attributes.get("variability") == "continuous":
             attributes["variability"] = "discrete"
         if clocked and scalar.get("name") in CLOCKED_INPUTS + CLOCKED_OUTPUTS:
@@ -144,6 +162,7 @@ def fmi3_model_description(fmi2_root: ElementTree.Element, kind: str, sources: l
             ElementTree.SubElement(structure, tag, attributes)
 
     unknowns("Outputs", "Output")
+    unknowns("Derivatives", "ContinuousStateDerivative")
     if clocked:
         for row in extra:
             if row.get("clocked"):
@@ -183,8 +202,11 @@ def build_description(identifier: str, c_files: list[str]) -> bytes:
 
 
 def build_fmi3_fmu(python_fmu: Path, model_dir: Path, model_identifier: str, out_dir: str | os.PathLike,
-                   kind: str = "plain") -> Path:
-    """Write out_dir/<model_identifier>.fmu: the FMI 3.0 twin (kind plain or clocked) of python_fmu's model."""
+                   kind: str = "plain",
+                   add_interfaces: Callable[[ElementTree.Element], ElementTree.Element] | None = None) -> Path:
+    """Write out_dir/<model_identifier>.fmu: the FMI 3.0 twin (kind plain or clocked) of python_fmu's model;
+    add_interfaces (as for native_build.build_native_fmu) adds to the FMI 2.0 description what the twin has beyond
+    co-simulation (the plant: model exchange), which the FMI 3.0 description then carries too."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r} is not allowed; it must be one of {', '.join(KINDS)}")
     python_xml = model_description_xml(python_fmu)
@@ -205,6 +227,8 @@ def build_fmi3_fmu(python_fmu: Path, model_dir: Path, model_identifier: str, out
             digest.update((sources / name).read_bytes())
         guid = str(uuid.UUID(digest.hexdigest()[:32]))
         fmi2_root = native_model_description(python_xml, model_identifier, names, guid)
+        if add_interfaces is not None:
+            fmi2_root = add_interfaces(fmi2_root)
         root = fmi3_model_description(fmi2_root, kind, names)
         header = variables_header(fmi2_root)
         header = header.replace("\n#endif\n", fmi3_header_lines(root, kind) + "\n#endif\n")
@@ -225,7 +249,8 @@ def build_fmi3_fmu(python_fmu: Path, model_dir: Path, model_identifier: str, out
 
 
 def cached_fmi3_fmu(model_identifier: str, out_dir, python_fmu: Callable[[Path], Path], model_dir: Path,
-                    kind: str) -> Path:
+                    kind: str, add_interfaces: Callable[[ElementTree.Element], ElementTree.Element] | None = None
+                    ) -> Path:
     """out_dir/<model_identifier>.fmu from the user's build cache when sources and compilers are unchanged."""
     from cosim.fmus.build_cache import cached_fmu, source_digest, tool_identity
 
@@ -235,7 +260,8 @@ def cached_fmi3_fmu(model_identifier: str, out_dir, python_fmu: Callable[[Path],
 
     def build(folder: Path) -> Path:
         with temporary_folder("python") as python_folder:
-            return build_fmi3_fmu(python_fmu(Path(python_folder)), model_dir, model_identifier, folder, kind)
+            return build_fmi3_fmu(python_fmu(Path(python_folder)), model_dir, model_identifier, folder, kind,
+                                  add_interfaces)
 
     key = source_digest()
     key.update(tool_identity({p: spec[0] for p, spec in compilers().items()}) + model_identifier.encode())
@@ -259,7 +285,9 @@ def build_controller_clocked(out_dir: str | os.PathLike = "build/fmu") -> Path:
 
 
 def build_plant_fmi3(out_dir: str | os.PathLike = "build/fmu") -> Path:
-    """Write out_dir/ArmPlant_fmi3.fmu: the plant as plain FMI 3.0 co-simulation, equal to the FMI 2.0 twin."""
+    """Write out_dir/ArmPlant_fmi3.fmu: the plant as plain FMI 3.0 co-simulation, equal to the FMI 2.0 twin, and as
+    FMI 3.0 model exchange (the FMI 2.0 twin's states and derivatives, plants/ArmPlant/model_exchange.py)."""
     from cosim.fmus.plant_build import ARM_PLANT, build_plant
+    from plants.ArmPlant.model_exchange import add_model_exchange
 
-    return cached_fmi3_fmu("ArmPlant_fmi3", out_dir, build_plant, ARM_PLANT / "native", "plain")
+    return cached_fmi3_fmu("ArmPlant_fmi3", out_dir, build_plant, ARM_PLANT / "native", "plain", add_model_exchange)

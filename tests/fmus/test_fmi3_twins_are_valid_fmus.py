@@ -66,18 +66,13 @@ def test_fmpy_validate_is_not_vacuous(controller_clocked_fmu, tmp_path):
     assert "Exactly one independent variable must be defined." in validate_fmu(str(broken))
 
 
-# the FMI 2.0 plant's locals of its ModelExchange interface (the FMI 3.0 twins are co-simulation only)
-MODEL_EXCHANGE_ONLY = {"sea_torque", "sea_torque_rate", "der(q)", "der(qd)", "der(sea_torque)",
-                       "der(sea_torque_rate)"}
-
-
 @pytest.mark.parametrize("name", TWINS)
 def test_the_variables_are_the_fmi2_twins(request, name):
     fmu3, fmu2 = request.getfixturevalue(name), request.getfixturevalue(TWINS[name])
     assert fmu3.md.fmiVersion == "3.0" and fmu2.md.fmiVersion == "2.0"
     types = {"Real": "Float64", "Integer": "Int32"}
     variables2 = [(v.name, v.valueReference, types[v.type], v.causality, v.unit, v.start, v.min, v.max)
-                  for v in fmu2.md.modelVariables if v.name not in MODEL_EXCHANGE_ONLY]
+                  for v in fmu2.md.modelVariables]  # the plant's: with its model-exchange states, der(...)
     variables3 = {v.name: (v.name, v.valueReference, v.type, v.causality, v.unit, v.start, v.min, v.max)
                   for v in fmu3.md.modelVariables}
     assert all(variables3[row[0]][:5] == row[:5] for row in variables2)

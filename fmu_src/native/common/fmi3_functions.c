@@ -8,7 +8,11 @@
    Mode, then fmi3UpdateDiscreteStates) the model takes model_do_step(t, sample_period): the torque from the inputs
    at t and the clocked states one period on, exactly what the FMI 2.0 twin does at a doStep of that size. Between
    activations the outputs hold and fmi3DoStep only advances time. The clocked inputs may be set only in
-   Initialization Mode or in Event Mode while `sample` is active. */
+   Initialization Mode or in Event Mode while `sample` is active.
+   Model exchange (config.h defines MODEL_EXCHANGE: the plant): fmi3InstantiateModelExchange gives an instance of the
+   same model.c as FMI 2.0 model exchange (model.h's model_me_* functions): the importer integrates the states,
+   the discrete parts are time events announced by fmi3UpdateDiscreteStates' nextEventTime, a step event by
+   fmi3CompletedIntegratorStep. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -18,8 +22,10 @@
 #include "model.h"
 #include "fmi3Functions.h"
 
-typedef enum { MODE_INSTANTIATED, MODE_INITIALIZATION, MODE_EVENT, MODE_STEP, MODE_TERMINATED } Mode;
-static const char *MODE_NAMES[] = {"Instantiated", "Initialization Mode", "Event Mode", "Step Mode", "Terminated"};
+/* MODE_STEP: co-simulation's Step Mode; MODE_CONTINUOUS: model exchange's Continuous-Time Mode */
+typedef enum { MODE_INSTANTIATED, MODE_INITIALIZATION, MODE_EVENT, MODE_STEP, MODE_TERMINATED, MODE_CONTINUOUS } Mode;
+static const char *MODE_NAMES[] = {"Instantiated", "Initialization Mode", "Event Mode", "Step Mode", "Terminated",
+                                   "Continuous-Time Mode"};
 
 typedef struct {
     char *name;
@@ -27,6 +33,7 @@ typedef struct {
     fmi3LogMessageCallback log;
     int logging;
     int event_mode_used;
+    int model_exchange;  /* made by fmi3InstantiateModelExchange */
     Mode mode;
     double time;         /* [s] the instance's current time */
     int clock_active;    /* `sample` was set in this Event Mode */
@@ -45,6 +52,7 @@ typedef struct {
     Mode mode;
     double time, period, shift;
     int clock_active, clock_updated;
+    int model_exchange;
 } Header;
 
 static void log_message(Instance *in, fmi3Status status, const char *text) {
@@ -78,6 +86,10 @@ static fmi3Status refuse(Instance *in, fmi3Status status, const char *fmt, ...) 
             return refuse(in, fmi3Error, "%s is not allowed in %s (only in %s)", function,                    \
                           MODE_NAMES[(in)->mode], allowed);                                                    \
     } while (0)
+
+#ifdef MODEL_EXCHANGE
+static fmi3Status me_checked(Instance *in); /* parameters and inputs checked (model exchange) */
+#endif
 
 const char *format_real(double value, char *buffer, size_t size) {
     if (isnan(value)) return strncpy(buffer, "nan", size);
@@ -119,13 +131,44 @@ FMI3_Export fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean loggingOn
     return fmi3OK;
 }
 
+/* a new instance in Instantiated (NULL when out of memory) */
+static Instance *new_instance(fmi3String name, fmi3Boolean loggingOn, fmi3InstanceEnvironment environment,
+                              fmi3LogMessageCallback log) {
+    const char *instance_name = name ? name : "";
+    Instance *in = calloc(1, sizeof(Instance));
+    if (!in || !(in->name = malloc(strlen(instance_name) + 1))) {
+        free(in);
+        return NULL;
+    }
+    strcpy(in->name, instance_name);
+    in->environment = environment;
+    in->log = log;
+    in->logging = loggingOn;
+    in->mode = MODE_INSTANTIATED;
+    model_set_start_values(&in->m);
+    set_clock_start_values(in);
+    return in;
+}
+
 FMI3_Export fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String resources,
                                                       fmi3Boolean visible, fmi3Boolean loggingOn,
                                                       fmi3InstanceEnvironment environment,
                                                       fmi3LogMessageCallback log) {
-    (void)name, (void)token, (void)resources, (void)visible, (void)loggingOn;
+    (void)resources, (void)visible;
+#ifdef MODEL_EXCHANGE
+    if (!token || strcmp(token, MODEL_GUID) != 0) {
+        if (log) log(environment, fmi3Error, "logStatusError",
+                     MODEL_IDENTIFIER ": the instantiationToken is not the one of this FMU's model description");
+        return NULL;
+    }
+    Instance *in = new_instance(name, loggingOn, environment, log);
+    if (in) in->model_exchange = 1;
+    return in;
+#else
+    (void)name, (void)token, (void)loggingOn;
     if (log) log(environment, fmi3Error, "logStatusError", MODEL_IDENTIFIER ": only co-simulation is supported");
     return NULL;
+#endif
 }
 
 FMI3_Export fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token, fmi3String resources,
@@ -164,20 +207,8 @@ FMI3_Export fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String
         if (log) log(environment, fmi3Error, "logStatusError", refusal);
         return NULL;
     }
-    const char *instance_name = name ? name : "";
-    Instance *in = calloc(1, sizeof(Instance));
-    if (!in || !(in->name = malloc(strlen(instance_name) + 1))) {
-        free(in);
-        return NULL;
-    }
-    strcpy(in->name, instance_name);
-    in->environment = environment;
-    in->log = log;
-    in->logging = loggingOn;
-    in->event_mode_used = eventModeUsed;
-    in->mode = MODE_INSTANTIATED;
-    model_set_start_values(&in->m);
-    set_clock_start_values(in);
+    Instance *in = new_instance(name, loggingOn, environment, log);
+    if (in) in->event_mode_used = eventModeUsed;
     return in;
 }
 
@@ -198,6 +229,9 @@ FMI3_Export fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean t
     Instance *in = c;
     REQUIRE(in, in->mode == MODE_INSTANTIATED, "fmi3EnterInitializationMode", "Instantiated");
     in->time = startTime;
+#ifdef MODEL_EXCHANGE
+    in->m.time = startTime; /* model exchange: the model's own clock (fmi3SetTime) */
+#endif
     in->mode = MODE_INITIALIZATION;
     return fmi3OK;
 }
@@ -217,6 +251,13 @@ FMI3_Export fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
                       format_real(sample_shift(in), text, sizeof(text)));
 #endif
     if ((fmi3Status)model_exit_initialization(&in->m, msg) != fmi3OK) return refuse(in, fmi3Error, "%s", msg);
+#ifdef MODEL_EXCHANGE
+    if (in->model_exchange) {
+        if ((fmi3Status)model_me_exit_initialization(&in->m, msg) != fmi3OK) return refuse(in, fmi3Error, "%s", msg);
+        in->mode = MODE_EVENT; /* FMI 3.0: model exchange leaves Initialization Mode into Event Mode */
+        return fmi3OK;
+    }
+#endif
     in->mode = in->event_mode_used ? MODE_EVENT : MODE_STEP;
     in->clock_active = in->clock_updated = 0;
     return fmi3OK;
@@ -224,6 +265,11 @@ FMI3_Export fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
 
 FMI3_Export fmi3Status fmi3EnterEventMode(fmi3Instance c) {
     Instance *in = c;
+    if (in->model_exchange) {
+        REQUIRE(in, in->mode == MODE_CONTINUOUS, "fmi3EnterEventMode", "Continuous-Time Mode");
+        in->mode = MODE_EVENT;
+        return fmi3OK;
+    }
     if (!in->event_mode_used)
         return refuse(in, fmi3Error, "fmi3EnterEventMode is not allowed: the instance was made with eventModeUsed "
                                      "= false");
@@ -235,6 +281,8 @@ FMI3_Export fmi3Status fmi3EnterEventMode(fmi3Instance c) {
 
 FMI3_Export fmi3Status fmi3EnterStepMode(fmi3Instance c) {
     Instance *in = c;
+    if (in->model_exchange)
+        return refuse(in, fmi3Error, "fmi3EnterStepMode is a co-simulation function; this instance is model exchange");
     REQUIRE(in, in->mode == MODE_EVENT, "fmi3EnterStepMode", "Event Mode");
     in->mode = MODE_STEP;
     in->clock_active = in->clock_updated = 0; /* the clock deactivates on leaving Event Mode */
@@ -251,7 +299,8 @@ FMI3_Export fmi3Status fmi3ExitConfigurationMode(fmi3Instance c) {
 
 FMI3_Export fmi3Status fmi3Terminate(fmi3Instance c) {
     Instance *in = c;
-    REQUIRE(in, in->mode == MODE_STEP || in->mode == MODE_EVENT, "fmi3Terminate", "Step Mode or Event Mode");
+    REQUIRE(in, in->mode == MODE_STEP || in->mode == MODE_EVENT || in->mode == MODE_CONTINUOUS, "fmi3Terminate",
+            "Step Mode, Event Mode or Continuous-Time Mode");
     in->mode = MODE_TERMINATED;
     return fmi3OK;
 }
@@ -276,7 +325,11 @@ FMI3_Export fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference v
     if (nValues != n) return refuse(in, fmi3Error, "fmi3GetFloat64: %zu values for %zu scalar variables", nValues, n);
     for (size_t i = 0; i < n; i++) {
         if (vr[i] == VR_time) {
+#ifdef MODEL_EXCHANGE
+            value[i] = in->model_exchange ? in->m.time : in->time;
+#else
             value[i] = in->time;
+#endif
             continue;
         }
 #ifdef MODEL_CLOCKED
@@ -312,7 +365,9 @@ FMI3_Export fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference v
             continue;
         }
 #endif
-        if ((fmi3Status)model_set_real(&in->m, vr[i], value[i]) != fmi3OK)
+        fmi3Status status = (fmi3Status)model_set_real(&in->m, vr[i], value[i]);
+        if (status == fmi3Fatal) return refuse(in, fmi3Fatal, "out of memory for the delay line");
+        if (status != fmi3OK)
             return refuse(in, fmi3Error, "valueReference %u is not a Float64 input or parameter", vr[i]);
     }
     return fmi3OK;
@@ -525,6 +580,19 @@ FMI3_Export fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *dis
     *valuesOfContinuousStatesChanged = fmi3False;
     *nextEventTimeDefined = fmi3False; /* the clock is an input clock: the importer schedules its ticks */
     *nextEventTime = 0.0;
+#ifdef MODEL_EXCHANGE
+    if (in->model_exchange) { /* the delay line's switches and the encoder's samples (one pass converges) */
+        fmi3Status status = me_checked(in);
+        if (status != fmi3OK) {
+            *terminateSimulation = status == fmi3Discard;
+            return status;
+        }
+        double next = 0.0;
+        *nextEventTimeDefined = model_me_event(&in->m, &next) ? fmi3True : fmi3False;
+        *nextEventTime = *nextEventTimeDefined ? next : 0.0;
+        return fmi3OK;
+    }
+#endif
 #ifdef MODEL_CLOCKED
     if (in->clock_active && !in->clock_updated) {
         char msg[MESSAGE_SIZE] = "";
@@ -552,6 +620,8 @@ FMI3_Export fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h,
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = t;
+    if (in->model_exchange)
+        return refuse(in, fmi3Error, "fmi3DoStep is a co-simulation function; this instance is model exchange");
     REQUIRE(in, in->mode == MODE_STEP, "fmi3DoStep", "Step Mode");
     char msg[MESSAGE_SIZE] = "";
     if (model_check_parameters(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
@@ -580,7 +650,8 @@ static State *new_state(Instance *in) {
     size_t size = model_state_size(&in->m);
     State *s = malloc(sizeof(State) + sizeof(Header) + size);
     if (!s) return NULL;
-    Header header = {in->mode, in->time, in->period, in->shift, in->clock_active, in->clock_updated};
+    Header header = {in->mode, in->time, in->period, in->shift, in->clock_active, in->clock_updated,
+                     in->model_exchange};
     s->size = sizeof(Header) + size;
     memcpy(s->bytes, &header, sizeof(Header));
     model_write_state(&in->m, s->bytes + sizeof(Header));
@@ -591,7 +662,9 @@ static fmi3Status restore_state(Instance *in, const char *bytes, size_t size) {
     Header header;
     if (size < sizeof(Header)) return refuse(in, fmi3Error, "the FMU state is too short (%zu bytes)", size);
     memcpy(&header, bytes, sizeof(Header));
-    if (header.mode > MODE_TERMINATED || model_read_state(&in->m, bytes + sizeof(Header), size - sizeof(Header)))
+    if (header.model_exchange != in->model_exchange)
+        return refuse(in, fmi3Error, "the FMU state is one of the other interface (co-simulation / model exchange)");
+    if (header.mode > MODE_CONTINUOUS || model_read_state(&in->m, bytes + sizeof(Header), size - sizeof(Header)))
         return refuse(in, fmi3Error, "the FMU state (%zu bytes) is not one of this model", size);
     in->mode = header.mode;
     in->time = header.time;
@@ -679,8 +752,29 @@ FMI3_Export fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueRefe
 FMI3_Export fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference u[], size_t nu,
                                                     const fmi3ValueReference k[], size_t nk, const fmi3Float64 s[],
                                                     size_t ns, fmi3Float64 r[], size_t nr) {
+#ifdef MODEL_EXCHANGE
+    Instance *in = c;
+    if (!in->model_exchange)
+        return refuse(in, fmi3Error, "directional derivatives are provided in model exchange only");
+    if (ns != nk || nr != nu)
+        return refuse(in, fmi3Error, "fmi3GetDirectionalDerivative: %zu seeds for %zu knowns, %zu sensitivities for "
+                                     "%zu unknowns (the variables are scalars: they must be equal)", ns, nk, nr, nu);
+    for (size_t j = 0; j < nk; j++)
+        if (model_me_known_index(k[j]) < 0)
+            return refuse(in, fmi3Error, "valueReference %u is no known of the Jacobian (a state or an input)", k[j]);
+    for (size_t i = 0; i < nu; i++) {
+        double row[N_KNOWNS], sum = 0.0;
+        if (model_me_jacobian_row(&in->m, u[i], row))
+            return refuse(in, fmi3Error, "valueReference %u is no unknown of the Jacobian (a derivative or an "
+                                         "output)", u[i]);
+        for (size_t j = 0; j < nk; j++) sum += row[model_me_known_index(k[j])] * s[j];
+        r[i] = sum;
+    }
+    return fmi3OK;
+#else
     (void)u, (void)nu, (void)k, (void)nk, (void)s, (void)ns, (void)r, (void)nr;
     return refuse(c, fmi3Error, "directional derivatives are not provided");
+#endif
 }
 
 FMI3_Export fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference u[], size_t nu,
@@ -690,6 +784,137 @@ FMI3_Export fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueR
     return refuse(c, fmi3Error, "adjoint derivatives are not provided");
 }
 
+#ifdef MODEL_EXCHANGE
+/* ---- model exchange (the model's model_me_* functions, as FMI 2.0 model exchange) ---- */
+
+#define IN(mode) (1u << (mode))
+#define AFTER_INIT (IN(MODE_EVENT) | IN(MODE_CONTINUOUS) | IN(MODE_TERMINATED))
+
+/* fmi3OK when the instance is model exchange in one of the modes of `allowed` (a bit per Mode), else refused */
+static fmi3Status me_allowed(Instance *in, unsigned allowed, const char *function) {
+    if (!in->model_exchange)
+        return refuse(in, fmi3Error, "%s is a model-exchange function; this instance is co-simulation", function);
+    if (!(allowed & (1u << in->mode)))
+        return refuse(in, fmi3Error, "%s is not allowed in %s", function, MODE_NAMES[in->mode]);
+    return fmi3OK;
+}
+
+static fmi3Status me_checked(Instance *in) { /* parameters (tunable ones may change) and inputs */
+    char msg[MESSAGE_SIZE] = "", text[32];
+    if (model_check_parameters(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
+    if (model_me_non_finite_input(&in->m, msg)) {
+        size_t used = strlen(msg);
+        snprintf(msg + used, MESSAGE_SIZE - used, "; t = %s s refused", format_real(in->m.time, text, sizeof(text)));
+        return refuse(in, fmi3Discard, "%s", msg);
+    }
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_EVENT), "fmi3EnterContinuousTimeMode");
+    if (status == fmi3OK) in->mode = MODE_CONTINUOUS;
+    return status;
+}
+
+FMI3_Export fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                                   fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_CONTINUOUS), "fmi3CompletedIntegratorStep");
+    if (status != fmi3OK) return status;
+    /* a tau_cmd set since the last event made a delay-line entry whose time the importer does not know yet */
+    *enterEventMode = in->m.pending_push ? fmi3True : fmi3False;
+    *terminateSimulation = fmi3False;
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_CONTINUOUS), "fmi3SetTime");
+    if (status != fmi3OK) return status;
+    if (!isfinite(time)) return refuse(in, fmi3Error, "fmi3SetTime got time = %g; it must be finite", time);
+    in->m.time = in->time = time;
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t nx) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_CONTINUOUS), "fmi3SetContinuousStates");
+    if (status != fmi3OK) return status;
+    if (nx != N_STATES)
+        return refuse(in, fmi3Error, "fmi3SetContinuousStates got %zu states; the model has %d", nx, N_STATES);
+    model_me_set_states(&in->m, x);
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_INITIALIZATION) | AFTER_INIT, "fmi3GetContinuousStates");
+    if (status != fmi3OK) return status;
+    if (nx != N_STATES)
+        return refuse(in, fmi3Error, "fmi3GetContinuousStates asked for %zu states; the model has %d", nx, N_STATES);
+    model_me_get_states(&in->m, x);
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], size_t nx) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_INITIALIZATION) | AFTER_INIT, "fmi3GetContinuousStateDerivatives");
+    if (status != fmi3OK) return status;
+    if (nx != N_STATES)
+        return refuse(in, fmi3Error, "fmi3GetContinuousStateDerivatives asked for %zu derivatives; the model has %d",
+                      nx, N_STATES);
+    if ((status = me_checked(in)) != fmi3OK) return status;
+    model_me_derivatives(&in->m, dx);
+    for (size_t i = 0; i < nx; i++)
+        if (!isfinite(dx[i])) {
+            char text[32];
+            return refuse(in, fmi3Error, "derivative %zu is %g at t = %s s", i, dx[i],
+                          format_real(in->m.time, text, sizeof(text)));
+        }
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 z[], size_t nz) {
+    (void)z;
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_INITIALIZATION) | AFTER_INIT, "fmi3GetEventIndicators");
+    if (status != fmi3OK) return status;
+    if (nz != N_EVENT_INDICATORS)
+        return refuse(in, fmi3Error, "fmi3GetEventIndicators asked for %zu indicators; the model has %d", nz,
+                      N_EVENT_INDICATORS);
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominals[], size_t nx) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_INSTANTIATED) | IN(MODE_INITIALIZATION) | AFTER_INIT,
+                                   "fmi3GetNominalsOfContinuousStates");
+    if (status != fmi3OK) return status;
+    if (nx != N_STATES)
+        return refuse(in, fmi3Error, "fmi3GetNominalsOfContinuousStates asked for %zu nominals; the model has %d", nx,
+                      N_STATES);
+    model_me_nominals(nominals);
+    return fmi3OK;
+}
+
+FMI3_Export fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_INSTANTIATED) | IN(MODE_INITIALIZATION) | AFTER_INIT,
+                                   "fmi3GetNumberOfContinuousStates");
+    if (status == fmi3OK) *n = N_STATES;
+    return status;
+}
+
+FMI3_Export fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) {
+    Instance *in = c;
+    fmi3Status status = me_allowed(in, IN(MODE_INSTANTIATED) | IN(MODE_INITIALIZATION) | AFTER_INIT,
+                                   "fmi3GetNumberOfEventIndicators");
+    if (status == fmi3OK) *n = N_EVENT_INDICATORS;
+    return status;
+}
+#else
 /* model exchange and scheduled execution functions: this FMU is co-simulation only */
 #define NOT_MODEL_EXCHANGE(Function, ...)                                                                     \
     FMI3_Export fmi3Status fmi3##Function(fmi3Instance c, __VA_ARGS__) {                                     \
@@ -710,6 +935,7 @@ FMI3_Export fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
     return refuse(c, fmi3Error, "fmi3EnterContinuousTimeMode is a model-exchange function; this FMU is "
                                 "co-simulation only");
 }
+#endif
 
 FMI3_Export fmi3Status fmi3ActivateModelPartition(fmi3Instance c, fmi3ValueReference clock, fmi3Float64 t) {
     (void)clock, (void)t;

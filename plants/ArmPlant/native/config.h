@@ -8,9 +8,10 @@
 #include "model_variables.h"
 #include "python_random.h"
 
-#ifdef VR_der_q                /* the variables of the ModelExchange interface (plants/ArmPlant/model_exchange.py):
-                                  the FMI 2.0 twin; the FMI 3.0 twin is co-simulation only */
-#define MODEL_EXCHANGE 1       /* this model also has the FMI 2.0 ModelExchange interface (model.h, fmi2_functions.c) */
+#ifdef VR_der_q                /* the variables of the ModelExchange interface (plants/ArmPlant/model_exchange.py),
+                                  in the FMI 2.0 twin's description and the FMI 3.0 twin's (cosim/fmus/native_fmi3.py) */
+#define MODEL_EXCHANGE 1       /* this model also has the ModelExchange interface (model.h; fmi2_functions.c and
+                                  fmi3_functions.c) */
 #endif
 #define N_STATES 4             /* q, qd, sea_torque, sea_torque_rate */
 #define N_EVENT_INDICATORS 0   /* the discrete parts are time events */
