@@ -1,7 +1,8 @@
 """The adapters from FMI to the master's component interface (cosim.master.fmu_interface): FMU files opened and
-checked once (files), FMI 2.0 co-simulation (fmi2_cs), FMI 2.0 model exchange integrated by the master (fmi2_me,
-with a solver of cosim.master.integrators), FMI 3.0 co-simulation (fmi3_cs; with periodic input clocks fmi3_clocks;
-variable_types says how the loops see its types), and `instantiate`, which picks the adapter from the model description
+checked once (files), FMI 2.0 co-simulation (fmi2_cs), FMI 2.0 and 3.0 model exchange integrated by the master
+(fmi2_me, fmi3_me: what they share is me_integration, with a solver of cosim.master.integrators), FMI 3.0
+co-simulation (fmi3_cs; with periodic input clocks fmi3_clocks; variable_types says how the loops see its types),
+and `instantiate`, which picks the adapter from the model description
 and the component's `interface`. These are the only modules of the master that name an FMI function or import
 fmpy's fmi2 or fmi3 module."""
 from __future__ import annotations
@@ -10,7 +11,7 @@ from pathlib import Path
 
 from cosim.errors import ConfigurationError
 # importing open_fmu registers the exit hooks (extracted files, pooled instances)
-from cosim.master.fmi.files import SUPPORTED, open_fmu, unsupported_kind
+from cosim.master.fmi.files import SUPPORTED, model_exchange_problem, open_fmu, unsupported_kind
 
 INTERFACES = ("co-simulation", "model-exchange")  # what a component may ask for (Component.interface)
 
@@ -27,10 +28,10 @@ def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None =
                                  f"{', '.join(INTERFACES)}")
     md, _ = open_fmu(name, fmu_path)  # checked and parsed once per file (the adapter opens it again for free)
     version = str(md.fmiVersion)
-    if version == "2.0" and interface == "model-exchange" and md.modelExchange is None:
+    if version in ("2.0", "3.0") and interface == "model-exchange" and md.modelExchange is None:
         raise ConfigurationError(f"component {name!r}: interface = 'model-exchange' but {Path(fmu_path).name} has "
                                  "no model-exchange interface (it is co-simulation only)")
-    if version == "2.0" and interface == "co-simulation" and md.coSimulation is None:
+    if version in ("2.0", "3.0") and interface == "co-simulation" and md.coSimulation is None:
         raise ConfigurationError(f"component {name!r}: interface = 'co-simulation' but {Path(fmu_path).name} has "
                                  "no co-simulation interface (it is model-exchange only: use interface "
                                  "model-exchange)")
@@ -42,9 +43,13 @@ def instantiate(name: str, fmu_path, reuse: bool = True, interface: str | None =
         from cosim.master.fmi.fmi2_me import FmuModel
 
         return FmuModel(name, fmu_path, solver)
-    if version == "3.0" and interface == "model-exchange":
-        raise ConfigurationError(f"component {name!r}: interface = 'model-exchange' but {Path(fmu_path).name} is "
-                                 "an FMI 3.0 FMU, which this master runs as co-simulation only")
+    if version == "3.0" and md.modelExchange is not None and (interface == "model-exchange" or md.coSimulation is None):
+        problem = model_exchange_problem(md)
+        if problem:
+            raise ConfigurationError(f"component {name!r}: {Path(fmu_path).name} is {problem}; {SUPPORTED}")
+        from cosim.master.fmi.fmi3_me import FmuModel3
+
+        return FmuModel3(name, fmu_path, solver)
     if version == "3.0" and md.coSimulation is not None and unsupported_kind(md) is None:
         if any(v.type == "Clock" for v in md.modelVariables):
             from cosim.master.fmi.fmi3_clocks import ClockedSlave3

@@ -32,8 +32,8 @@ on_hard_stop(_remove_extracted)
 atexit.register(instance_pool.free_pooled_instances)  # runs before _remove_extracted (last registered, first run)
 
 
-SUPPORTED = ("this master runs FMI 2.0 co-simulation and model-exchange FMUs and FMI 3.0 co-simulation FMUs "
-             "(with periodic input clocks or none)")
+SUPPORTED = ("this master runs FMI 2.0 co-simulation and model-exchange FMUs, FMI 3.0 co-simulation FMUs "
+             "(with periodic input clocks or none) and FMI 3.0 model-exchange FMUs without clocks")
 CLOCKED = ("this master activates periodic input clocks (constant, fixed or tunable) only; triggered, countdown and "
            "changing input clocks and output clocks are the next step")
 PERIODIC = ("constant", "fixed", "tunable")  # the input clocks' intervalVariability the master activates
@@ -51,18 +51,30 @@ def clock_problem(md) -> str | None:
     return None
 
 
+def model_exchange_problem(md) -> str | None:
+    """What md's FMI 3.0 ModelExchange interface is when the master cannot integrate it (a clock), else None."""
+    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+    if clocks:
+        return (f"an FMI 3.0 model-exchange FMU with the clock {clocks[0]} (this master integrates FMI 3.0 model "
+                "exchange without clocks)")
+    return None
+
+
 def unsupported_kind(md) -> str | None:
     """What an FMU whose model description is `md` is, when the master has no adapter for it ("an FMI 3.0
-    model-exchange FMU", "an FMI 1.0 co-simulation FMU", "an FMI 2.0 no-interface FMU", a clocked FMI 3.0 one);
-    None for FMI 2.0 co-simulation or model exchange (cosim.master.fmi.fmi2_me integrates the latter) and FMI 3.0
-    co-simulation without clocks (cosim.master.fmi.fmi3_cs) or with periodic input clocks only (fmi3_clocks)."""
+    scheduled-execution FMU", "an FMI 1.0 co-simulation FMU", "an FMI 2.0 no-interface FMU", a clocked FMI 3.0 one);
+    None for FMI 2.0 co-simulation or model exchange (cosim.master.fmi.fmi2_me integrates the latter), FMI 3.0
+    co-simulation without clocks (cosim.master.fmi.fmi3_cs) or with periodic input clocks only (fmi3_clocks) and FMI
+    3.0 model exchange without clocks (fmi3_me; an FMU with both interfaces runs co-simulation unless asked)."""
     version = str(md.fmiVersion)
     parts = (("co-simulation", md.coSimulation), ("model-exchange", md.modelExchange),
              ("scheduled-execution", getattr(md, "scheduledExecution", None)))
     kind = " and ".join(name for name, part in parts if part is not None) or "no-interface"
     if version == "3.0":
+        if md.coSimulation is None and md.modelExchange is None:
+            return f"an FMI 3.0 {kind} FMU (FMI 3.0 runs as co-simulation or model exchange)"
         if md.coSimulation is None:
-            return f"an FMI 3.0 {kind} FMU (FMI 3.0 runs as co-simulation only)"
+            return model_exchange_problem(md)
         problem = clock_problem(md)
         if problem:
             return f"an FMI 3.0 co-simulation FMU whose {problem}; {CLOCKED}"
@@ -84,7 +96,8 @@ _OPENED: dict[tuple, tuple] = {}  # file identity -> (model description, folder)
 
 def open_fmu(name: str, fmu_path) -> tuple:
     """(model description, extracted folder) of an FMU file, checked to be an FMI 2.0 co-simulation or
-    model-exchange FMU or an FMI 3.0 co-simulation FMU (periodic input clocks or none), with a binary for this
+    model-exchange FMU, an FMI 3.0 co-simulation FMU (periodic input clocks or none) or an FMI 3.0 model-exchange
+    FMU (no clocks), with a binary for this
     platform (for each interface it declares); ConfigurationError names
     the component and what is wrong. A file opened before and unchanged
     since (same path, inode, size, mtime and ctime) is not checked and parsed again."""
@@ -115,7 +128,7 @@ def _open_fmu(name: str, path: Path) -> tuple:
     unsupported = unsupported_kind(md)
     if unsupported:  # before the binary: an unsupported kind is named, not its missing binary
         raise ConfigurationError(f"component {name!r}: {path.name} is {unsupported}; {SUPPORTED}")
-    parts = (md.coSimulation,) if str(md.fmiVersion) == "3.0" else (md.coSimulation, md.modelExchange)
+    parts = (md.coSimulation, md.modelExchange)
     identifiers = list(dict.fromkeys(part.modelIdentifier for part in parts if part is not None))
     platform = binary_platform(md)
     for identifier in identifiers:

@@ -50,12 +50,15 @@ FUNCTION_TYPE = {"Enumeration": "Int64"}  # FMI 3.0 gets and sets Enumerations a
 class FmuSlave3(FmuInstance):
     """Instantiates the FMI 3.0 co-simulation FMU `fmu_path` as `name` (no clocks: files.unsupported_kind)."""
 
+    KIND = "co-simulation"  # how messages name the interface (fmi3_me: model-exchange)
+    INSTANTIATE = "fmi3InstantiateCoSimulation"
+
     def __init__(self, name: str, fmu_path, reuse: bool = True):
         """reuse is accepted for the interface's sake; FMI 3.0 instances are never pooled (can_reset False)."""
         self.name = name
         self.kept = KeptDirectory()
         self.md, self.unzipped = open_fmu(name, fmu_path)
-        self.interface = self.md.coSimulation
+        self.interface = self._interface_of(self.md)
         self.variables = {v.name: v for v in loop_variables(self.md)}
         self.log: deque = deque(maxlen=20)
         self.freed = self.initialized = self.broken = self.in_doubt = self.terminated = False
@@ -71,6 +74,19 @@ class FmuSlave3(FmuInstance):
         for f in (self.raw_get_float64, self.raw_set_float64):
             f.argtypes = [ctypes.c_void_p, _VR_P, ctypes.c_size_t, ctypes.POINTER(fmi3Float64), ctypes.c_size_t]
             f.restype = ctypes.c_int
+        self._bind_stepping(dll)
+        self.raw_get_int32 = dll.fmi3GetInt32
+        self.raw_get_int32.argtypes = [ctypes.c_void_p, _VR_P, ctypes.c_size_t, ctypes.POINTER(ctypes.c_int32),
+                                       ctypes.c_size_t]
+        self.raw_get_int32.restype = ctypes.c_int
+
+    @staticmethod
+    def _interface_of(md):
+        """The part of the model description this adapter runs (its modelIdentifier names the binary)."""
+        return md.coSimulation
+
+    def _bind_stepping(self, dll) -> None:
+        """The interface's hot-path functions, straight from the binary (co-simulation: fmi3DoStep)."""
         self.outcome = StepOutcome()  # fmi3DoStep's outputs, here for both loops (NativeCalls.step_out)
         base = ctypes.addressof(self.outcome)
         self._flags = [ctypes.cast(base + getattr(StepOutcome, f).offset, ctypes.POINTER(kind)) for f, kind in
@@ -83,22 +99,17 @@ class FmuSlave3(FmuInstance):
         step.restype = ctypes.c_int
         self._step_function = step
         self._raw_do_step = partial(_call_do_step, step, self.component, *self._flags)
-        self.raw_get_int32 = dll.fmi3GetInt32
-        self.raw_get_int32.argtypes = [ctypes.c_void_p, _VR_P, ctypes.c_size_t, ctypes.POINTER(ctypes.c_int32),
-                                       ctypes.c_size_t]
-        self.raw_get_int32.restype = ctypes.c_int
 
     def _instantiate(self, name: str) -> None:
         identifier = self.interface.modelIdentifier
         library = f"binaries/{fmpy.platform_tuple}/{identifier}{fmpy.sharedLibraryExtension}"
         try:
-            self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.unzipped, modelIdentifier=identifier,
-                                 instanceName=name)
+            self.fmu = self._load(identifier, name)
         except AttributeError as error:  # ctypes: "<library>: undefined symbol: fmi3DoStep"
             named = re.findall(r"fmi3\w+", str(error))
             missing = named[-1] if named else " ".join(str(error).split())
             raise ConfigurationError(f"component {name!r}: {library} lacks the FMI 3.0 function {missing}, which "
-                                     "every co-simulation FMU must export") from None
+                                     f"every {self.KIND} FMU must export") from None
         except OSError as error:
             raise ConfigurationError(f"component {name!r}: {library} cannot be loaded: "
                                      f"{' '.join(str(error).split())}") from None
@@ -117,10 +128,15 @@ class FmuSlave3(FmuInstance):
             self.fmu.instantiate(loggingOn=True, logMessage=route, **options)
         except Exception:  # noqa: BLE001 - fmpy raises a bare Exception when fmi3InstantiateCoSimulation is NULL
             said = "; ".join(" ".join(text.split()) for _, text in self.log)
-            raise ConfigurationError(f"component {name!r}: fmi3InstantiateCoSimulation failed"
+            raise ConfigurationError(f"component {name!r}: {self.INSTANTIATE} failed"
                                      + (f": {said}" if said else "")) from None
         finally:
-            self._undo_host_changes(f"component {name!r}: fmi3InstantiateCoSimulation")
+            self._undo_host_changes(f"component {name!r}: {self.INSTANTIATE}")
+
+    def _load(self, identifier: str, name: str):
+        """fmpy's object for the binary (co-simulation: FMU3Slave)."""
+        return FMU3Slave(guid=self.md.guid, unzipDirectory=self.unzipped, modelIdentifier=identifier,
+                         instanceName=name)
 
     def _instantiate_options(self) -> dict:
         """fmi3InstantiateCoSimulation's eventModeUsed and earlyReturnAllowed: false here (fmi3_clocks: Event Mode)."""
