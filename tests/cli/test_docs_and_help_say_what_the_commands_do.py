@@ -66,7 +66,9 @@ def test_the_default_output_interval_differs_from_fmpy_as_documented(tmp_path):
     assert row and "16 ms, 626 rows" in row[0] and "10 001 rows" in row[0], row
 
 
-SAYS = {"fmi3_me": "is an FMI 3.0 model-exchange FMU (FMI 3.0 runs as co-simulation only)",
+SAYS = {"fmi3_se": "is an FMI 3.0 scheduled-execution FMU (FMI 3.0 runs as co-simulation or model exchange)",
+        "fmi3_me_clocked": "is an FMI 3.0 model-exchange FMU with the clock tick (this master integrates FMI 3.0 "
+                           "model exchange without clocks)",
         "fmi1_cs": "is an FMI 1.0 co-simulation FMU",
         "fmi2_none": "is an FMI 2.0 FMU with neither a co-simulation nor a model-exchange interface"}
 
@@ -77,8 +79,9 @@ def test_an_fmu_of_an_unsupported_kind_is_refused_in_one_line_saying_what_it_is(
     done = cli("simulate", fmu, "--stop-time", "1", "--step", "0.1", "--out", tmp_path / "r.csv")
     lines = done.stderr.splitlines()
     assert done.returncode == 2 and len(lines) == 1, done.stderr
-    assert f"{fmu.name} {SAYS[kind]}; this master runs FMI 2.0 co-simulation and model-exchange FMUs and FMI 3.0 " \
-           "co-simulation FMUs (with periodic input clocks or none)" in lines[0], lines[0]
+    assert f"{fmu.name} {SAYS[kind]}; this master runs FMI 2.0 co-simulation and model-exchange FMUs, FMI 3.0 " \
+           "co-simulation FMUs (with periodic input clocks or none) and FMI 3.0 model-exchange FMUs without " \
+           "clocks" in lines[0], lines[0]
     assert "no binary" not in lines[0]
     assert not (tmp_path / "r.csv").exists()
     assert f"{fmu.name} {SAYS[kind]}" in DOC  # the documented message is the real one

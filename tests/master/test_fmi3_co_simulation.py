@@ -2,7 +2,7 @@
 give the FMI 2.0 twins' closed loops bit for bit (standard loop with each algorithm, FMI 2.0 and 3.0 mixed, T.1 and
 T.4), a terminate request (terminateSimulation) ends the run with the rows FMI 2.0's fmi2Terminated gives, an
 Error names the FMU, the FMI 3.0 function and the time, states save, restore and serialize, and the clocked
-controller, an FMI 3.0 model-exchange request and arrays are refused by name."""
+controller, a model-exchange request of a co-simulation-only FMU and arrays are refused by name."""
 from __future__ import annotations
 
 import math
@@ -221,9 +221,10 @@ def test_a_tick_between_communication_points_is_a_named_error_before_any_step(co
     assert isinstance(raised.value, ConfigurationError)  # a configuration error: no rows, as before a run
 
 
-def test_model_exchange_of_an_fmi3_fmu_is_refused_by_name(plant_fmi3_fmu):
-    with pytest.raises(ConfigurationError, match="is an FMI 3.0 FMU, which this master runs as co-simulation only"):
-        fmi.instantiate("plant", plant_fmi3_fmu.path, interface="model-exchange")
+def test_model_exchange_of_a_co_simulation_only_fmi3_fmu_is_refused_by_name(controller_fmi3_fmu):
+    """(FMI 3.0 model exchange runs: tests/master/test_fmi3_model_exchange*.py.)"""
+    with pytest.raises(ConfigurationError, match="has no model-exchange interface \\(it is co-simulation only\\)"):
+        fmi.instantiate("ctrl", controller_fmi3_fmu.path, interface="model-exchange")
 
 
 def test_start_values_are_checked_by_their_fmi3_type(controller_fmi3_fmu, plant_fmi3_fmu):
