@@ -168,4 +168,4 @@ def test_a_scheduled_execution_fmu_is_refused_by_name(fmi3_clocked_fmu, tmp_path
     path = variant(fmi3_clocked_fmu.path, tmp_path, old, '<ScheduledExecution modelIdentifier="Clocked3"/>')
     with pytest.raises(ConfigurationError) as raised:
         run(System(components=(Component("c", path),)))
-    assert "is an FMI 3.0 scheduled-execution FMU (FMI 3.0 runs as co-simulation only)" in str(raised.value)
+    assert "is an FMI 3.0 scheduled-execution FMU (FMI 3.0 runs as co-simulation or model exchange)" in str(raised.value)
