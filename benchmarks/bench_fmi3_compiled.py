@@ -3,7 +3,10 @@ plant, ideal actuator, 1 ms step), beside the same on the FMI 2.0 twins; rounds 
 gives the median and range in microseconds per macro step (stepping only, timed between the first and the last
 tenth of the run).
 
-    python benchmarks/bench_fmi3_compiled.py [--rounds 5] [--steps 100000]
+    python benchmarks/bench_fmi3_compiled.py [--rounds 5] [--steps 100000] [--load]
+
+--load measures every line again with one core kept busy by a process the benchmark starts (and stops by PID),
+and prints both tables.
 
 The floor makes, from numba, exactly the calls the master makes per macro step with the master's own value
 references (as benchmarks/bench_master_overhead.py's line (g)): set(ctrl: q, qd), do step(ctrl), get(ctrl: tau),
@@ -14,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 
@@ -81,24 +86,22 @@ def run_floor3(ctrl_fmu, plant_fmu, steps):
         plant.free()
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--steps", type=int, default=100_000)
-    args = parser.parse_args()
-    folder = tempfile.mkdtemp(prefix="bench-fmi3-")
-    fmus = {"FMI 2.0": (build_controller_native(folder), build_plant_native(folder)),
-            "FMI 3.0": (build_controller_fmi3(folder), build_plant_fmi3(folder))}
-    lines = {("compiled", "FMI 2.0"): lambda c, p: run_master(c, p, args.steps, "compiled")[0],
-             ("floor", "FMI 2.0"): lambda c, p: run_floor(c, p, args.steps)[0],
-             ("compiled", "FMI 3.0"): lambda c, p: run_master(c, p, args.steps, "compiled")[0],
-             ("floor", "FMI 3.0"): lambda c, p: run_floor3(c, p, args.steps)[0],
-             ("python", "FMI 3.0"): lambda c, p: run_master(c, p, args.steps // 10, "python")[0]}
+def measure(fmus: dict, rounds: int, steps: int) -> dict:
+    """{(line, FMI version): [us per macro step of each round]}, the lines interleaved within each round."""
+    lines = {("compiled", "FMI 2.0"): lambda c, p: run_master(c, p, steps, "compiled")[0],
+             ("floor", "FMI 2.0"): lambda c, p: run_floor(c, p, steps)[0],
+             ("compiled", "FMI 3.0"): lambda c, p: run_master(c, p, steps, "compiled")[0],
+             ("floor", "FMI 3.0"): lambda c, p: run_floor3(c, p, steps)[0],
+             ("python", "FMI 3.0"): lambda c, p: run_master(c, p, steps // 10, "python")[0]}
     costs: dict = {}
-    for _ in range(args.rounds):
+    for _ in range(rounds):
         for (line, version), run in lines.items():
             costs.setdefault((line, version), []).append(run(*fmus[version]) * 1e6)
-    print(f"### us per macro step, median (range) over {args.rounds} rounds, {args.steps} steps a run\n")
+    return costs
+
+
+def report(costs: dict, rounds: int, steps: int, title: str) -> None:
+    print(f"### us per macro step, median (range) over {rounds} rounds, {steps} steps a run: {title}\n")
     print("| line | FMI 2.0 twins | FMI 3.0 twins |\n|---|---|---|")
     for line in ("compiled", "floor", "python"):
         cells = []
@@ -109,6 +112,28 @@ def main() -> None:
     for version in ("FMI 2.0", "FMI 3.0"):
         ratio = statistics.median(costs[("compiled", version)]) / statistics.median(costs[("floor", version)])
         print(f"\n{version}: compiled / floor = {ratio:.2f} (goal <= 1.5)")
+    print(flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=100_000)
+    parser.add_argument("--load", action="store_true",
+                        help="also measure with one core kept busy by a load process, and print both tables")
+    args = parser.parse_args()
+    folder = tempfile.mkdtemp(prefix="bench-fmi3-")
+    fmus = {"FMI 2.0": (build_controller_native(folder), build_plant_native(folder)),
+            "FMI 3.0": (build_controller_fmi3(folder), build_plant_fmi3(folder))}
+    report(measure(fmus, args.rounds, args.steps), args.rounds, args.steps, "no added load")
+    if args.load:
+        load = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        try:
+            report(measure(fmus, args.rounds, args.steps), args.rounds, args.steps,
+                   "one core kept busy by a load process")
+        finally:
+            load.kill()
+            load.wait()
 
 
 if __name__ == "__main__":
