@@ -2,7 +2,10 @@
 so that an experiment's signals travel with an SSP into any FMI host. The signal kind and its fields are
 parameters; the output `y` is the signal.
 
-Time semantics, those of the master's own signals: after initialization y = f(t0); after the n-th doStep
+Time semantics, those of the master's own signals: y = f(t0) in Initialization Mode already (from the
+parameters set so far and the start time of fmi2SetupExperiment), so that a host that propagates the initial
+values there (the inputs an FMU reads on leaving it, e.g. a clocked input held for the first tick) sees the
+signal's value at t0, as it sees the master's own signals; after the n-th doStep
 y = f(t0 + n*h), with t0 the time of the first doStep and h its step size, counted from the steps rather than from
 the host's t (hosts accumulate time in floating point), so that every host sees the same values. Like the master's
 grid, t0 + n*h is computed exactly from the decimals t0 and h were written as and rounded once (0.3, not
@@ -117,6 +120,17 @@ class SignalSource(Fmi2Slave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._t0 = float(start_time)
+
+    @property
+    def y(self) -> float:
+        """The signal: f(t0) from the current parameters until initialization is left, then the value stepped to."""
+        if self._signal is None:
+            return float(self._params.current().signal()(self._t0))
+        return self._y
+
+    @y.setter
+    def y(self, value: float) -> None:
+        self._y = value
 
     def exit_initialization_mode(self):
         self._signal = self._params.current().signal()
