@@ -131,3 +131,26 @@ def test_fmpy_reads_the_signal_at_t0_in_initialization_mode(tmp_path, signal_sou
         slave.freeInstance()
     assert in_initialization == 0.5 + 2.0 * t0
     assert changed == after == 0.25 + 2.0 * t0
+
+
+@pytest.mark.hosts
+@pytest.mark.parametrize("host", ["ecos", "libcosim"])
+@pytest.mark.parametrize("name", ["step", "ramp"])
+def test_ecos_and_libcosim_see_the_signal_at_t0_as_the_master_does(signal_source, controller_fmu, plant_fmu, host,
+                                                                   name):
+    """ecos and libcosim (independent hosts) run the signal as SignalSource.fmu and give the rows of the master's
+    jacobi-exchange-after-step on the system file: tau(t0) = K * f(t0) (with SignalSource's old 0.0 in
+    Initialization Mode they gave tau(0) = 0 and the arm one step late, 3e-4 rad at 10 ms)."""
+    from cosim.checks.hosts import run_in_host
+
+    signal, at_t0, _ = SIGNALS[name]
+    system = loop((controller_fmu.path, plant_fmu.path), signal)
+    names = ["plant.q", "ctrl.tau"]
+    _, master = run_in_host("master", system, 0.01, 0.001, names, algorithm="jacobi-exchange-after-step")
+    times, theirs = run_in_host(host, system, 0.01, 0.001, names, signal_source=signal_source)
+    skip = len(master["plant.q"]) - len(times)  # libcosim's record starts at t = step
+    if host == "ecos":
+        assert theirs["ctrl.tau"][0] == K * at_t0
+    for column in names:
+        assert np.allclose(theirs[column], master[column][skip:], rtol=0, atol=1e-15), (column, theirs[column][:3])
+    assert np.ptp(master["plant.q"]) > 1e-4
