@@ -2,7 +2,7 @@
 master's own signals have: an input read there (a clocked input, held by the master from Initialization Mode to the
 clock's first tick; or a controller's input its first torque depends on) gets f(t0), not SignalSource's 0.0. So the
 SSP gives the system file's rows bit for bit (README: "Its SSP gives the same result") for the FMI 2.0, plain FMI 3.0
-and clocked FMI 3.0 controllers, under every algorithm, for step, ramp and sine signals whose value at t0 is not the
+and clocked FMI 3.0 controllers, under every algorithm, for constant, step, ramp, sine and chirp signals whose value at t0 is not the
 input's start value (0), at t0 = 0 and at t0 != 0. A table, which SignalSource.fmu cannot carry, stays in the signals
 file beside the SSP and gives the same rows too.
 
@@ -22,7 +22,7 @@ from cosim.fmus.signal_sources import with_signal_sources
 from cosim.formats.ssp import read_ssp, write_ssp
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.execution import SimulationConfig, simulate
-from cosim.master.signals import Ramp, Sine, Step, Table
+from cosim.master.signals import Chirp, Constant, Ramp, Sine, Step, Table
 from cosim.master.system import Component, Connection, System
 from tests.support.fmi3_fixtures import controller_clocked_fmu, controller_fmi3_fmu, plant_fmi3_fmu  # noqa: F401
 
@@ -32,12 +32,14 @@ K = 30.0  # PD gain [N.m/rad]: with q(t0) = qd(t0) = 0 and qd_des = 0, tau(t0) =
 CTRL = {"law": 2, "k": K, "b": 1.83}
 # (signal, its value at t0 [rad], t0 [s]): each at t0 differs from q_des's start value 0
 SIGNALS = {
+    "constant": (Constant(0.6), 0.6, 0.0),
     "step": (Step(0.0, 1.0), 1.0, 0.0),
     "step-late-t0": (Step(0.25, 1.0), 1.0, 0.5),
     "ramp": (Ramp(2.0, 0.0, 0.5), 0.5, 0.0),
     "ramp-late-t0": (Ramp(2.0, 0.0, 0.5), 0.5 + 2.0 * 0.5, 0.5),
     "sine": (Sine(0.7, 3.0, math.pi / 2), 0.7 * math.sin(math.pi / 2), 0.0),
     "sine-late-t0": (Sine(0.7, 3.0, 0.0, 0.1), 0.1 + 0.7 * math.sin(3.0 * 0.5), 0.5),
+    "chirp-late-t0": (Chirp(0.9, 2.0, 6.0, 1.0), 0.9 * math.sin(2.0 * 0.5 + 0.5 * 4.0 / 1.0 * 0.5 * 0.5), 0.5),
 }
 KINDS = ("fmi2", "fmi3", "clocked")
 ALGORITHM_NAMES = sorted(set(ALGORITHMS) - {"jacobi"})  # 'jacobi' is jacobi-exchange-before-step's alias
