@@ -9,7 +9,8 @@ import zipfile
 import zlib
 from pathlib import Path
 
-from cosim.platform.safe_xml import XmlError, check_xml, check_xml_size
+from cosim.platform.fmi3_description_checks import DescriptionProblem, check_fmi3_description
+from cosim.platform.safe_xml import XmlError, check_xml, check_xml_size, parse_xml
 from cosim.platform.safe_zip import ArchiveError, open_archive, read_member
 
 MEMBER = "modelDescription.xml"
@@ -59,14 +60,35 @@ def _parse(path: str, validate: bool):
     from fmpy import read_model_description as fmpy_read  # the only call of it: through this module's checks
 
     data = model_description_xml(path)
+    _check_references(path, data)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as copy:  # fmpy reads the checked text, not the file
         copy.writestr(MEMBER, data)
     buffer.seek(0)
     try:
         return fmpy_read(buffer, validate=validate)
+    except KeyError as error:  # a reference check_fmi3_description does not cover (e.g. FMI 2.0's)
+        raise ModelDescriptionError(f"{path}: has no valid {MEMBER}: it refers to {error} (as a valueReference or "
+                                    "index), which no variable has") from None
     except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a bad description
         raise ModelDescriptionError(f"{path}: has no valid {MEMBER}: {' '.join(str(error).split())}") from None
+
+
+def _check_references(path: str, data: bytes) -> None:
+    """FMI 3.0: the variables' valueReferences and what refers to them (cosim.platform.fmi3_description_checks),
+    before fmpy (which raises a bare KeyError or accepts them) reads the text."""
+    try:
+        root = parse_xml(data, f"{path}: {MEMBER}")
+    except XmlError as error:
+        raise ModelDescriptionError(str(error)) from None
+    except SyntaxError:  # lxml's XMLSyntaxError: fmpy names it below
+        return
+    if root.get("fmiVersion") != "3.0":
+        return
+    try:
+        check_fmi3_description(root, f"{path}: {MEMBER}")
+    except DescriptionProblem as error:
+        raise ModelDescriptionError(str(error)) from None
 
 
 def read_model_description(fmu, validate: bool = True):
