@@ -13,7 +13,7 @@ from cosim.platform.wording import article
 from cosim.master.signals import Table, cell_number
 from cosim.master.system import System
 from cosim.master.coupling import RECORD_DTYPES
-from cosim.master.fmi.variable_types import loop_variables
+from cosim.master.fmi.variable_types import array_problem, loop_variables
 
 INTERPOLATIONS = ("auto", "hold", "linear")
 
@@ -131,22 +131,35 @@ def expand_record(system: System, patterns: Sequence[str]) -> tuple[str, ...]:
 
     if not patterns:
         return ()
-    available = []
+    available, arrays = [], {}  # scalars to match; arrays (qualified name -> refusal) to name when only they match
+    variables = {}
     for c in system.components:
         md, _ = open_fmu(c.name, c.fmu)
-        available += [f"{c.name}.{v.name}" for v in loop_variables(md)
-                      if v.type in RECORD_DTYPES and v.name != "time"]
+        variables[c.name] = {v.name: v for v in loop_variables(md)}
+        for v in variables[c.name].values():
+            if v.type in RECORD_DTYPES and v.name != "time":
+                if getattr(v, "shape", ()):
+                    arrays[f"{c.name}.{v.name}"] = array_problem(c.name, v.name, variables[c.name])
+                else:
+                    available.append(f"{c.name}.{v.name}")
     known = set(available)
     chosen: dict[str, None] = {}  # ordered and linear in the names
     for pattern in patterns:
         qualified = pattern if len(system.components) > 1 or pattern.startswith(system.components[0].name + ".") \
             else f"{system.components[0].name}.{pattern}"
+        component, _, name = qualified.partition(".")
+        problem = array_problem(component, name, variables[component]) if component in variables else None
+        if problem:  # an array, or an element of one ('y[1]'): refused by name, not matched as a glob
+            raise ValueError(f"--record {pattern[:80]!r}: {problem}")
         if not is_glob(qualified) or qualified in known:
             # a plain name, or a variable's exact name that has glob characters (`x[1]`): checked with the FMUs
             # (cosim.master.start_values)
             chosen[qualified] = None
             continue
         matches = glob_filter(available, qualified, "--record")
+        if not matches and glob_filter(list(arrays), qualified, "--record"):
+            raise ValueError(f"--record {pattern[:80]!r} matches only arrays: "
+                             f"{arrays[glob_filter(list(arrays), qualified, '--record')[0]]}")
         if not matches:
             raise ValueError(f"--record {pattern[:80]!r} matches no variable; e.g. {', '.join(available[:6])}")
         chosen.update(dict.fromkeys(matches))
@@ -159,12 +172,15 @@ def check_names(system: System) -> None:
     from cosim.master.fmi.files import open_fmu
     from cosim.master.system import split_name
 
-    variables = {c.name: {v.name: v for v in open_fmu(c.name, c.fmu)[0].modelVariables} for c in system.components}
+    variables = {c.name: {v.name: v for v in loop_variables(open_fmu(c.name, c.fmu)[0])} for c in system.components}
 
     def find(name: str, causality: str | None, what: str):
         component, variable = split_name(name)
         if component not in variables:
             raise ValueError(f"{what} {name}: no component named {component!r}; the system has {sorted(variables)}")
+        problem = array_problem(component, variable, variables[component])
+        if problem:
+            raise ValueError(f"{what} {name}: {problem}")
         if variable not in variables[component]:
             raise ValueError(f"{what} {name}: component {component!r} has no variable {variable!r}")
         found = variables[component][variable]

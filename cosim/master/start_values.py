@@ -12,7 +12,8 @@ from functools import lru_cache
 from pathlib import Path
 
 from cosim.master.discrete_signals import DISCRETE_TYPES, INT32_MAX, INT32_MIN, signal_problem
-from cosim.master.fmi.variable_types import INTEGER_RANGES, binary_value, loop_variables, scalar_value
+from cosim.master.fmi.variable_types import (INTEGER_RANGES, SCALARS_ONLY, array_problem, binary_value,
+                                             loop_variables, scalar_names, scalar_value)
 from cosim.master.system import System, split_name
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.platform.model_description import read_model_description
@@ -39,8 +40,14 @@ def fmu_variables(fmu) -> dict:
 
 
 def find_variable(variables: dict, component: str, name: str):
+    """The scalar variable `name` of `variables`; StartValueError for an array or an element of one (the master
+    connects, records and sets scalars only) or an unknown name (close scalar names suggested)."""
+    problem = array_problem(component, name, variables)
+    if problem:
+        raise StartValueError(problem)
     if name not in variables:
-        raise StartValueError(f"component {component!r} has no variable {name!r}" + did_you_mean(name, variables))
+        raise StartValueError(f"component {component!r} has no variable {name!r}"
+                              + did_you_mean(name, scalar_names(variables)))
     return variables[name]
 
 
@@ -72,7 +79,7 @@ class OptionText(str):
 
 BOOLEAN_WORDS = {"true": True, "false": False, "1": True, "0": False}
 NEEDS = {"Real": "a finite number", "Integer": "a whole number", "Enumeration": "a whole number or an item name",
-         "Boolean": "true or false", "Float32": "a number",
+         "Boolean": "true or false", "Float32": "a finite number",
          **{t: "a whole number" for t in INTEGER_RANGES}}  # what a start value of each type must be, for the messages
 
 
@@ -118,8 +125,8 @@ def coerce_start_value(component: str, v, value):
             else f"a {v.causality}"
         raise StartValueError(f"{name} is {what}; only parameters and inputs take start values (found {value!r})")
     if getattr(v, "shape", ()):
-        raise StartValueError(f"{name} is an array (dimensions {list(v.shape)}); this master sets FMI 3.0 scalars "
-                              f"only (found {_shown(value)})")
+        raise StartValueError(f"{name} is an array (dimensions {list(v.shape)}); {SCALARS_ONLY} (found "
+                              f"{_shown(value)})")
     if v.type == "Binary":  # FMI 3.0: bytes, or hex text on a command line or in a file
         return binary_value(name, value, StartValueError)
     if isinstance(value, OptionText):

@@ -181,8 +181,8 @@ def test_arrays_are_refused_by_name(fmi3_state_space_fmu):
                                                      r"connects, records and sets FMI 3.0 scalars only"):
             simulate(System(components=(Component("s", path),), record=record),
                      SimulationConfig(stop_time=0.1, step=0.1, progress=False))
-    with pytest.raises(StartValueError, match=r"s.x0 is an array \(dimensions \[2\]\); this master sets FMI 3.0 "
-                                              "scalars only"):
+    with pytest.raises(StartValueError, match=r"s.x0 is an array \(dimensions \[2\]\); this master connects, "
+                                              "records and sets FMI 3.0 scalars only"):
         check_system(System(components=(Component("s", path, {"x0": 1.0}),), record=()))
     assert cosim.simulate(str(path)).dtype.names == ("time",)  # not recorded by default (fmpy: shaped columns)
 

@@ -15,6 +15,8 @@ LOOP_TYPES = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Enumeration
               "String": "String"}
 FMI2_STORAGE = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Enumeration", "Boolean": "Boolean",
                 "String": "String"}
+FLOAT32_MAX = 3.4028234663852886e38  # (2 - 2**-23) * 2**127, the largest finite float32
+FLOAT32_OVERFLOW = 2.0**128 - 2.0**103  # FLOAT32_MAX + half its ulp: from here on, rounding to float32 gives inf
 INTEGER_RANGES = {"Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2**15, 2**15 - 1),
                   "UInt16": (0, 2**16 - 1), "Int32": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1),
                   "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1)}
@@ -66,10 +68,15 @@ def scalar_value(name: str, storage: str, value, error=ValueError):
     if storage in ("Float32", "Float64"):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise error(f"{name} = {value!r} is not allowed; it is {article(storage)} and needs a number")
-        value = float(value)
-        if storage == "Float32" and math.isfinite(value) and abs(value) > 3.4028234663852886e38:
-            raise error(f"{name} = {value!r} is not allowed; a Float32 holds at most "
-                                     "3.4028234663852886e+38 in magnitude")
+        try:
+            value = float(value)
+        except OverflowError:  # an int beyond any float (10**400)
+            value = math.inf
+        if not math.isfinite(value):
+            raise error(f"{name} = {value!r} is not allowed; it is {article(storage)} and needs a finite number")
+        if storage == "Float32" and abs(value) >= FLOAT32_OVERFLOW:
+            raise error(f"{name} = {value!r} is not allowed; a Float32 holds at most {FLOAT32_MAX!r} in magnitude "
+                        "(values that round to it are taken)")
         return value
     if storage in INTEGER_RANGES or storage == "Enumeration":
         if isinstance(value, bool) or not (isinstance(value, int) or isinstance(value, float) and value.is_integer()):
@@ -99,3 +106,27 @@ def binary_value(name: str, value, error=ValueError) -> bytes:
     except ValueError:
         raise error(f"{name} = {value!r} is not allowed; a Binary needs hex text (pairs of hex digits, "
                                  "e.g. '0a ff')") from None
+
+
+SCALARS_ONLY = "this master connects, records and sets FMI 3.0 scalars only"
+
+
+def array_problem(component: str, name: str, variables: dict) -> str | None:
+    """The refusal of `name` when it is an array of `variables` (name -> variable) or an element of one ('y[1]',
+    'y[1,2]', not itself a variable: an FMI 2.0 scalar may be named 'x[1]'); None otherwise."""
+    v = variables.get(name)
+    if v is None and "[" in name:
+        base = name.split("[", 1)[0]
+        v = variables.get(base)
+        if v is not None and getattr(v, "shape", ()):
+            return (f"{component}.{base} is an array (dimensions {list(v.shape)}); {SCALARS_ONLY} (found "
+                    f"{component}.{name}: an element of it)")
+        return None
+    if v is not None and getattr(v, "shape", ()):
+        return f"{component}.{name} is an array (dimensions {list(v.shape)}); {SCALARS_ONLY}"
+    return None
+
+
+def scalar_names(variables: dict) -> list[str]:
+    """The names of `variables` (name -> variable) that are not arrays: what a suggestion may offer."""
+    return [name for name, v in variables.items() if not getattr(v, "shape", ())]
