@@ -4,6 +4,7 @@ inputs, whole 32-bit numbers for Integers: `law: 2.5`, `seed: 1.5`, declared min
 a dry initialization of each mapping (`beta: 1.0` is inside the declared 0..1 but the controller needs beta < 1)."""
 from __future__ import annotations
 
+from cosim.master.fmi.variable_types import array_problem, scalar_names
 from cosim.master.dry_run import InitializationRefused, dry_initialize
 from cosim.master.start_values import StartValueError, coerce_start_value, fmu_variables
 from cosim.platform.did_you_mean import did_you_mean
@@ -57,9 +58,12 @@ def check_scenario_start_values(scenario: dict, fmus: dict) -> None:
                 if name in NOT_VARIABLES:
                     continue
                 key = f"{scenario['source']}: {where}.{name}"
+                problem = array_problem(role, name, variables[role])
+                if problem:
+                    raise ScenarioError(f"{key}: {problem}")
                 if name not in variables[role]:
                     raise ScenarioError(f"{key}: the {role} FMU has no variable {name!r}"
-                                        + did_you_mean(name, variables[role]))
+                                        + did_you_mean(name, scalar_names(variables[role])))
                 runner_sets = RUNNER_SETS[scenario["kind"]][role]
                 if name in runner_sets:
                     raise ScenarioError(f"{key}: the scenario sets {name} itself ({runner_sets[name]}); remove it "

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.master.fmi.variable_types import array_problem, scalar_names
 from cosim.fmus.choose import loop_fmus
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.master.system import System
@@ -162,9 +163,12 @@ def _check_variables(spec: dict, system: System, observe: dict) -> None:
         component, _, variable = name.partition(".")
         if component not in names:
             raise ValueError(f"{spec['source']}: {key}: no component {component!r}; the system has {sorted(names)}")
+        problem = array_problem(component, variable, names[component])
+        if problem:
+            raise ValueError(f"{spec['source']}: {key}: {problem}")
         if variable not in names[component]:
             raise ValueError(f"{spec['source']}: {key}: {component} has no variable {variable!r}"
-                             + did_you_mean(variable, sorted(names[component])))
+                             + did_you_mean(variable, sorted(scalar_names(names[component]))))
 
 
 def _check_figure_axes(spec: dict) -> None:

@@ -97,3 +97,24 @@ def test_array_names_from_the_command_line(fmi3_state_space_fmu, tmp_path):
     for array in ("A", "B", "C", "D", "x0", "u", "y", "x"):
         assert f"StateSpace3.{array}," not in offered + ",", line
     assert not (tmp_path / "a.csv").exists()
+
+
+
+def test_an_ssp_parameter_on_an_array_element_gets_the_array_refusal(fmi3_state_space_fmu):
+    from lxml import etree
+
+    from cosim.formats.ssp.namespaces import SSV
+    from cosim.formats.ssp.values import SspError, add_parameters
+    from cosim.master.start_values import fmu_variables
+
+    variables = fmu_variables(fmi3_state_space_fmu.path)
+    for name, needs in (("s.u[1]", "s.u is an array (dimensions [2])"), ("s.A", "s.A is an array (dimensions [2, 2])"),
+                        ("s.uu", "has no variable 'uu'")):
+        xml = (f'<ssv:ParameterSet xmlns:ssv="{SSV}" version="1.0" name="p"><ssv:Parameters>'
+               f'<ssv:Parameter name="{name}"><ssv:Real value="2"/></ssv:Parameter></ssv:Parameters>'
+               '</ssv:ParameterSet>')
+        with pytest.raises(SspError) as caught:
+            add_parameters({}, etree.fromstring(xml), "s.", variables, "s", "x.ssp: p.ssv")
+        message = str(caught.value)
+        assert needs in message and "\n" not in message, message
+        assert "'u'" not in message and "'A'" not in message  # arrays are never suggested

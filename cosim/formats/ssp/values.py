@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from cosim.master.fmi.variable_types import array_problem, scalar_names
 from cosim.master.start_values import StartValueError, coerce_start_value
 from cosim.platform.did_you_mean import did_you_mean
 from cosim.formats.ssp.namespaces import NS
@@ -91,9 +92,12 @@ def add_parameters(values: dict, parameter_set, prefix: str, variables: dict, co
         seen.add(raw)
         name = raw.removeprefix(prefix)
         kind, text, value = _typed(p, where)
+        problem = array_problem(component, name, variables)
+        if problem:
+            raise SspError(f"{_at(where, p)}: parameter {raw!r}: {problem}")
         if name not in variables:
             raise SspError(f"{_at(where, p)}: parameter {raw!r}: component {component!r} has no variable "
-                                f"{name!r}" + did_you_mean(name, variables))
+                                f"{name!r}" + did_you_mean(name, scalar_names(variables)))
         v = variables[name]
         if v.type not in FITS[kind]:
             raise SspError(f"{_at(where, p)}: parameter {raw!r}: {article(kind)} value ({text}) cannot set "
