@@ -158,6 +158,12 @@ def test_derivative_previous_dimension_and_structure_references_are_checked(buil
         (('<Output valueReference="4"/>', '<Output valueReference="3"/>'), "an Output names an output variable"),
         (('<Output valueReference="4"/>', '<Output valueReference="4" dependencies="3 96"/>'),
          "no variable has valueReference 96"),
+        (('<Output valueReference="4"/>', '<Output valueReference="4"/><InitialUnknown valueReference="4" '
+          'dependencies="94"/>'), "ModelStructure InitialUnknown"),
+        (('<Output valueReference="4"/>', '<Output valueReference="4"/><EventIndicator valueReference="93"/>'),
+         "ModelStructure EventIndicator"),
+        (('<Output valueReference="4"/>', '<Output valueReference="4"/><ContinuousStateDerivative '
+          'valueReference="3"/>'), "a ContinuousStateDerivative names a derivative"),
         (('<Output valueReference="4"/>', '<Output valueReference="4" dependencies="3" dependenciesKind="'
           'discrete discrete"/>'), "dependenciesKind has 2 entries for 1 dependencies"),
         (('name="y" valueReference="4" causality="output" variability="discrete"',
