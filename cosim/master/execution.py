@@ -39,7 +39,7 @@ class SimulationConfig:
     progress: show a progress bar on runs longer than a second when stderr is a terminal; discard_retries: when
     an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
     (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
-    timeout: wall-clock limit of the run [s] (None: none), checked between macro steps (RunTimeout names the
+    timeout: wall-clock limit of the run [s] (None: none), checked between macro steps and their pieces (RunTimeout names the
     component that was stepping when it passed);
     loop: 'auto' (the compiled loop of cosim.master.compiled_loop where it can run the system and pays for numba's
     start-up, compiled_loop.pays_off; else the Python loop),
@@ -154,8 +154,8 @@ def simulate(system: System, config: SimulationConfig, observers: Sequence[StepO
     """Run `system` and return its recorded variables as a structured array with a `time` column [s]. `observers`
     (e.g. Observer(every, function)) are called after the recorder and the progress bar (cosim.master.observers).
 
-    SIGINT/SIGTERM (cosim.platform.interrupts) and config.timeout stop the run between macro steps: Interrupted or
-    RunTimeout carries the rows recorded so far.
+    SIGINT/SIGTERM (cosim.platform.interrupts) and config.timeout stop the run between macro steps (or between the
+    pieces of a step split at events): Interrupted or RunTimeout carries the rows recorded so far.
 
     keep(rows, error) is called before any instance ends (its terminate and free run FMU code that may crash
     or hang): with the result and None, or with the rows so far and the Interrupted or PartialResultError
@@ -187,7 +187,8 @@ def _run(system: System, config: SimulationConfig, observers, n_steps: int, slav
     watch = StepWatch()  # which component is stepping, for the timeout's message
     with run_flag(config.timeout, watch.describe) as stop:
         try:
-            ticks_checked_before_run(system, config.step)  # a tick off the grid that cannot be split: no instance
+            ticks_checked_before_run(system, config.step, config.start_time, config.stop_time, n_steps)  # no instance
+            # (a tick off the grid that cannot be split, too many communication points, clock connections in a cycle)
             coupling, signals, names = _initialize(system, config.start_time, n_steps, slaves, reuse, watch,
                                                    algorithm, config.record_every, config.step,
                                                    config.solver_options)
@@ -223,7 +224,9 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
     recorder and the `watchers`, StepObservers, after each step). `stop` (StopFlag) is seen before every step and
     ends the run at that step boundary (Interrupted or RunTimeout). Components in Event Mode may need
     communication points inside a macro step (cosim.master.event_points): the step is then taken in pieces, the
-    observers still called at t_{n+1} only."""
+    observers still called at t_{n+1} only; `stop` is seen between the pieces too (the run ends at that piece's
+    boundary, the rows so far those of the grid). The grid's points and the clocks' ticks are at most MAX_STEPS
+    (the intervals known after initialization: refused here, before the first step)."""
     signals_after = algorithm.exchanges_after_step  # signals set with the inputs: after the step
 
     def take(n: int, t: float, step: float, t_end: float) -> None:
@@ -233,9 +236,9 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
         if signals and signals_after:
             signals.apply(t_end, coupling)
 
-    points = None if compiled else EventPoints.of(coupling, h, signals)  # (compiled: none in Event Mode)
-    if points:
-        take = points.splitting(take)
+    points = None if compiled else EventPoints.of(coupling, h, signals, grid(0), grid(n_steps), n_steps)
+    if points:  # (compiled: no component in Event Mode)
+        take = points.splitting(take, between=lambda t: _stopped(stop, recorder, t) if stop.stop else None)
     if compiled:  # the same steps, compiled; then the Python loop below has nothing left to do
         compiled.run(grid, n_steps, h, watchers, stop, stopped=lambda t: _stopped(stop, recorder, t), watch=watch)
     plain = algorithm.step if not (retry or signals or points) else None  # the common case, one call less per step
@@ -243,7 +246,7 @@ def take_macro_steps(grid: TimeGrid, n_steps: int, h: float, coupling: Coupling,
     after_step = [(o.every, o.observe) for o in [recorder, *watchers]]
     for n in range(0 if compiled else n_steps):  # manipulators, algorithm, observers; t from n
         t, t_next = t_next, grid(n + 1)
-        if stop.stop:  # a signal or the timeout, seen between macro steps only
+        if stop.stop:  # a signal or the timeout, seen between macro steps (and between a split step's pieces)
             _stopped(stop, recorder, t)
         if plain:
             plain(coupling, n, t, h)

@@ -149,7 +149,8 @@ class PreparedSystem:
 
     def _prepare(self, signals: dict, reuse: bool, algorithm) -> None:
         """Instantiate every component and plan the coupling, the signals and the loop (as simulate does)."""
-        ticks_checked_before_run(self.system, self.config.step)
+        ticks_checked_before_run(self.system, self.config.step, self.config.start_time, self.config.stop_time,
+                                 self.n_steps)
         planned = plan_components(replace(self.system, signals=signals), self.n_steps, self._slaves, reuse, None,
                                   algorithm.name, self.config.record_every, self.config.step,
                                   self.config.solver_options)

@@ -102,7 +102,8 @@ def check_writable(system: System, name: str = "system", start_time: float = 0.0
     hold (control characters, lone surrogates) in a name or String value, a non-finite Real (start value, gain,
     offset, start or stop time [s]), a start value for an input a connection drives, a component that asks for the
     model-exchange interface of an FMU that has co-simulation too (SSP 1.0 cannot say which interface runs) or for
-    Event Mode (Component.event_mode: neither)."""
+    Event Mode (Component.event_mode: neither), clock connections in a cycle (cosim.master.event_points: a run of
+    the SSP refuses them)."""
     _text("the system name", name)
     for component in system.components:
         problem = component_name_problem(component.name)
@@ -139,6 +140,11 @@ def check_writable(system: System, name: str = "system", start_time: float = 0.0
     for key, value in (("start time", start_time), ("stop time", stop_time)):
         if value is not None and not math.isfinite(float(value)):
             raise ValueError(f"{key} = {value!r} cannot be written to an SSP: it must be a finite number of seconds")
+    from cosim.master.event_points import system_clock_cycle
+
+    cycle = system_clock_cycle(system)
+    if cycle:
+        raise ValueError(f"{cycle}; such a system cannot be written to an SSP (its run would be refused)")
 
 
 def _text(what: str, text) -> None:
