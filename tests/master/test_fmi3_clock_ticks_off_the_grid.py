@@ -82,11 +82,11 @@ def test_a_tick_on_every_grid_point_takes_no_extra_point(sampler, monkeypatch):
     seen = []
     original = execution.EventPoints.splitting
 
-    def spy(self, take):
+    def spy(self, take, between=None):
         def counted(n, t, h, t_end):
             seen.append((t, h))
             return take(n, t, h, t_end)
-        return original(self, counted)
+        return original(self, counted, between)
 
     monkeypatch.setattr(execution.EventPoints, "splitting", spy)
     run(System(components=(Component("s", sampler),), record=("s.ticks",)), 0.5, 0.05)
