@@ -27,11 +27,11 @@ def points_taken(monkeypatch) -> list:
     """(t, h) of every piece the loop takes, filled while a run goes."""
     seen, original = [], execution.EventPoints.splitting
 
-    def spy(self, take):
+    def spy(self, take, between=None):
         def counted(n, t, h, t_end):
             seen.append((t, h))
             return take(n, t, h, t_end)
-        return original(self, counted)
+        return original(self, counted, between)
 
     monkeypatch.setattr(execution.EventPoints, "splitting", spy)
     return seen
