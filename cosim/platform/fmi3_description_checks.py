@@ -125,12 +125,15 @@ def _number(text: str | None) -> float | None:
 
 
 def _check_clock(e, at) -> None:
-    """A constant periodic clock states its interval: intervalDecimal > 0 (FMI 3.0 requires it); a written
-    intervalDecimal or shiftDecimal is a finite number (interval > 0, shift >= 0; shiftDecimal defaults to 0)."""
+    """A constant periodic clock states its interval: intervalDecimal > 0, or intervalCounter > 0 over resolution
+    (a whole number > 0, 1 when absent); a written intervalDecimal or shiftDecimal is a finite number (interval > 0,
+    shift >= 0; shiftDecimal defaults to 0), a written intervalCounter, shiftCounter or resolution a whole number
+    (counter > 0, shift >= 0, resolution > 0)."""
     interval, shift = e.get("intervalDecimal"), e.get("shiftDecimal")
-    if e.get("intervalVariability") == "constant" and interval is None:
-        raise DescriptionProblem(f"{at(e)}: the constant clock has no intervalDecimal; FMI 3.0 requires a constant "
-                                 "periodic clock to state its interval (intervalDecimal > 0, in s)")
+    if e.get("intervalVariability") == "constant" and interval is None and e.get("intervalCounter") is None:
+        raise DescriptionProblem(f"{at(e)}: the constant clock has neither intervalDecimal nor intervalCounter; FMI "
+                                 "3.0 requires a constant periodic clock to state its interval (intervalDecimal > 0, "
+                                 "in s, or intervalCounter > 0 with resolution)")
     value = _number(interval)
     if interval is not None and not (math.isfinite(value) and value > 0):
         raise DescriptionProblem(f"{at(e)}: intervalDecimal={interval!r} is not allowed; a clock's interval is a "
@@ -139,6 +142,11 @@ def _check_clock(e, at) -> None:
     if shift is not None and not (math.isfinite(value) and value >= 0):
         raise DescriptionProblem(f"{at(e)}: shiftDecimal={shift!r} is not allowed; a clock's shift is a finite "
                                  "number >= 0 (s)")
+    for attribute, least in (("intervalCounter", 1), ("shiftCounter", 0), ("resolution", 1)):
+        text = e.get(attribute)
+        if text is not None and not (text.strip().isdigit() and int(text) >= least):
+            raise DescriptionProblem(f"{at(e)}: {attribute}={text!r} is not allowed; a clock's {attribute} is a "
+                                     f"whole number >= {least}")
 
 
 def _check_structure(root, where: str, by_vr: dict) -> None:

@@ -183,3 +183,20 @@ def test_derivative_previous_dimension_and_structure_references_are_checked(buil
     assert output  # the state-space FMU has outputs: the unchanged descriptions pass
     for fmu in built.values():
         assert read_model_description(fmu).modelVariables
+
+
+@pytest.mark.parametrize("written, needs", [
+    ('intervalCounter="0" resolution="10"', "intervalCounter='0'"),
+    ('intervalCounter="1" resolution="0"', "resolution='0'"),
+    ('intervalCounter="1.5"', "intervalCounter='1.5'"),
+    ('intervalCounter="1" shiftCounter="-1"', "shiftCounter='-1'")])
+def test_a_clock_interval_as_a_fraction_must_be_whole_numbers(built, tmp_path, written, needs):
+    fmu = changed(built["clocked"], tmp_path / "Bad.fmu", ('intervalDecimal="0.1"', written))
+    message = refusal(fmu)
+    assert "'tick'" in message and needs in message and "whole number" in message
+
+
+def test_a_constant_clock_with_an_interval_counter_needs_no_interval_decimal(built, tmp_path):
+    fmu = changed(built["clocked"], tmp_path / "Counter.fmu", ('intervalDecimal="0.1"',
+                                                               'intervalCounter="1" resolution="10"'))
+    assert read_model_description(fmu).modelVariables

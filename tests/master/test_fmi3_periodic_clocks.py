@@ -6,6 +6,9 @@ The clocked
 PHD controller against the FMI 2.0 controller and an independent loop: tests/master/test_fmi3_co_simulation.py.)"""
 from __future__ import annotations
 
+import math
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
@@ -63,3 +66,29 @@ def test_terminate_in_update_discrete_states_ends_the_run_with_its_rows(sampler)
     assert list(r["time"]) == [0.0, 0.05, 0.1, 0.15, 0.2] and list(r["s.ticks"]) == [0, 1, 1, 2, 2]
     (event,) = r.events
     assert event["event"] == "terminated" and event["component"] == "s" and event["time"] == 0.2
+
+
+@pytest.mark.parametrize("counter, resolution, interval", [(3, 20, 0.15), (1, 10, 0.1)])
+def test_a_clock_written_as_a_fraction_ticks_at_counter_over_resolution(sampler, tmp_path, counter, resolution,
+                                                                        interval):
+    """intervalCounter / resolution instead of intervalDecimal (FMI 3.0 allows either for a constant clock): the
+    ticks at k * counter / resolution s, on a 0.05 s step."""
+    import zipfile
+
+    fraction = tmp_path / "Fraction3.fmu"
+    with zipfile.ZipFile(sampler) as source, zipfile.ZipFile(fraction, "w") as copy:
+        for item in source.infolist():
+            data = source.read(item)
+            if item.filename == "modelDescription.xml":
+                old = b'intervalDecimal="0.1" shiftDecimal="0.0"'
+                assert old in data
+                data = data.replace(old, f'intervalCounter="{counter}" resolution="{resolution}"'.encode())
+            copy.writestr(item, data)
+    h = 0.05
+    system = System(components=(Component("s", fraction),), record=("s.y", "s.ticks"),
+                    signals={"s.u": FromCallable(lambda t: t)})
+    r = run(system, 0.9, h)
+    n = np.arange(1, len(r["time"]))  # row n: after the step from (n - 1) h, the ticks at k * interval <= (n - 1) h
+    ticks = [math.floor(Fraction(k - 1, 20) / Fraction(counter, resolution)) + 1 for k in n]
+    assert list(r["s.ticks"]) == [0, *ticks] and ticks[-1] == math.floor(0.85 / interval + 1e-9) + 1
+    assert np.array_equal(r["s.y"][1:], [float((m - 1) * Fraction(counter, resolution)) for m in ticks])

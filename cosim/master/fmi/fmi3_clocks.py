@@ -44,7 +44,7 @@ PERIODIC = ("constant", "fixed", "tunable")  # the input clocks the master activ
 
 class PeriodicClock:
     """One periodic input clock: `name`, `vr`, interval and shift [s] once known (exact_interval, exact_shift: the
-    decimals they were written as), `k` the index of its next tick (`written`: its <Clock> element, or None). Tick k
+    decimals they were written as, or intervalCounter / resolution and shiftCounter / resolution), `k` the index of its next tick (`written`: its <Clock> element, or None). Tick k
     is at start + shift + k * interval computed in those decimals and rounded once (no float countdown)."""
 
     def __init__(self, variable, written):
@@ -55,6 +55,11 @@ class PeriodicClock:
         self.exact_start = Fraction(0)
         if self.variability == "constant" and written is not None and written.get("intervalDecimal"):
             self.set_period(float(written.get("intervalDecimal")), float(written.get("shiftDecimal") or 0.0))
+        elif self.variability == "constant" and written is not None and written.get("intervalCounter"):
+            resolution = int(written.get("resolution") or 1)  # the interval as a fraction of seconds
+            self.exact_interval = Fraction(int(written.get("intervalCounter")), resolution)
+            self.exact_shift = Fraction(int(written.get("shiftCounter") or 0), resolution)
+            self.interval, self.shift = float(self.exact_interval), float(self.exact_shift)
 
     def set_period(self, interval: float, shift: float) -> None:
         """Interval and shift [s] (floats, taken as the decimals they print as)."""
