@@ -39,8 +39,8 @@ class SimulationConfig:
     progress: show a progress bar on runs longer than a second when stderr is a terminal; discard_retries: when
     an FMU discards a step, roll every component back and retake the step in up to 2**discard_retries substeps
     (0: stop with an error; needs FMUs that can get and set their state, and costs a state save per step);
-    timeout: wall-clock limit of the run [s] (None: none), checked between macro steps and their pieces (RunTimeout names the
-    component that was stepping when it passed);
+    timeout: wall-clock limit of the run [s] (None: none), checked between macro steps and their pieces
+    (RunTimeout names the component that was stepping when it passed);
     loop: 'auto' (the compiled loop of cosim.master.compiled_loop where it can run the system and pays for numba's
     start-up, compiled_loop.pays_off; else the Python loop),
     'python', or 'compiled' (wherever it can run the system, whatever the run's length; numba must be installed);

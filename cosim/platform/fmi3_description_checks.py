@@ -160,15 +160,17 @@ def _check_structure(root, where: str, by_vr: dict) -> None:
                                          "the valueReference of a variable")
             variable = by_vr[vr]
             if tag == "Output" and variable.get("causality") != "output":
-                raise DescriptionProblem(f"{here}: valueReference=\"{text}\" is the {variable.get('causality') or 'local'}"
-                                         f" {variable.get('name')!r}; an Output names an output variable")
+                causality = variable.get("causality") or "local"
+                raise DescriptionProblem(f"{here}: valueReference=\"{text}\" is the {causality} "
+                                         f"{variable.get('name')!r}; an Output names an output variable")
             if tag == "ContinuousStateDerivative" and variable.get("derivative") is None:
                 raise DescriptionProblem(f"{here}: valueReference=\"{text}\" is {variable.get('name')!r}, which has "
                                          "no derivative attribute; a ContinuousStateDerivative names a derivative")
             dependencies = (u.get("dependencies") or "").split()
             for item in dependencies:
                 if _whole(item) not in by_vr:
-                    raise DescriptionProblem(f"{here} of {variable.get('name')!r}: dependencies=\"{u.get('dependencies')}"
+                    listed = u.get("dependencies")
+                    raise DescriptionProblem(f"{here} of {variable.get('name')!r}: dependencies=\"{listed}"
                                              f"\": no variable has valueReference {item}; dependencies lists "
                                              "valueReferences of variables")
             kinds = u.get("dependenciesKind")

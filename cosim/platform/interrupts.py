@@ -3,7 +3,8 @@ event between grid points); a wall-clock limit does the same.
 
 FMUs built with pythonfmu run in this interpreter, so a KeyboardInterrupt raised by Python's default handler
 usually lands inside an FMU's code and comes back as fmi2Fatal. Here the handlers only set a flag (`StopFlag`)
-that the step loop reads between macro steps (and their pieces); the run then raises `Interrupted` carrying the rows so far. A second
+that the step loop reads between macro steps (and their pieces); the run then raises `Interrupted` carrying the
+rows so far. A second
 SIGINT within HARD_STOP_WINDOW seconds (exit 130), or a second SIGTERM at any time (exit 143), stops the process at
 once, even while an FMU is stuck in one doStep: a watcher thread reads the signals from the interpreter's wake-up pipe,
 removes the registered temporary files and folders, kills child processes and exits. The watcher needs the GIL;
@@ -49,8 +50,8 @@ class Interrupted(PicklableError, KeyboardInterrupt):
 
 
 class StopFlag:
-    """Read by the step loop before each macro step and each piece of a split one: `stop` turns true when a signal arrives or the run's wall-clock
-    limit passes; `signum` / `reason` say which."""
+    """Read by the step loop before each macro step and each piece of a split one: `stop` turns true when a signal
+    arrives or the run's wall-clock limit passes; `signum` / `reason` say which."""
 
     __slots__ = ("stop", "signum", "reason", "mirror")
 

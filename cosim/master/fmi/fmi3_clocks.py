@@ -44,8 +44,9 @@ PERIODIC = ("constant", "fixed", "tunable")  # the input clocks the master activ
 
 class PeriodicClock:
     """One periodic input clock: `name`, `vr`, interval and shift [s] once known (exact_interval, exact_shift: the
-    decimals they were written as, or intervalCounter / resolution and shiftCounter / resolution), `k` the index of its next tick (`written`: its <Clock> element, or None). Tick k
-    is at start + shift + k * interval computed in those decimals and rounded once (no float countdown)."""
+    decimals they were written as, or intervalCounter / resolution and shiftCounter / resolution), `k` the index of
+    its next tick (`written`: its <Clock> element, or None). Tick k is at start + shift + k * interval computed in
+    those decimals and rounded once (no float countdown)."""
 
     def __init__(self, variable, written):
         self.name, self.vr, self.variability = variable.name, variable.valueReference, variable.intervalVariability
