@@ -21,10 +21,13 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from benchmarks.bench_master_overhead import CTRL, H, PLANT, run_floor, run_master
+sys.path.insert(0, str(Path(__file__).parent))  # `python benchmarks/bench_fmi3_compiled.py` from anywhere
+
+from bench_master_overhead import CTRL, H, PLANT, run_floor, run_master  # noqa: E402
 from cosim.fmus.native_build import build_controller_native
 from cosim.fmus.native_fmi3 import build_controller_fmi3, build_plant_fmi3
 from cosim.fmus.plant_build import build_plant_native
@@ -122,18 +125,18 @@ def main() -> None:
     parser.add_argument("--load", action="store_true",
                         help="also measure with one core kept busy by a load process, and print both tables")
     args = parser.parse_args()
-    folder = tempfile.mkdtemp(prefix="bench-fmi3-")
-    fmus = {"FMI 2.0": (build_controller_native(folder), build_plant_native(folder)),
-            "FMI 3.0": (build_controller_fmi3(folder), build_plant_fmi3(folder))}
-    report(measure(fmus, args.rounds, args.steps), args.rounds, args.steps, "no added load")
-    if args.load:
-        load = subprocess.Popen([sys.executable, "-c", "while True: pass"])
-        try:
-            report(measure(fmus, args.rounds, args.steps), args.rounds, args.steps,
-                   "one core kept busy by a load process")
-        finally:
-            load.kill()
-            load.wait()
+    with tempfile.TemporaryDirectory(prefix="bench-fmi3-") as folder:  # the built FMUs, removed at the end
+        fmus = {"FMI 2.0": (build_controller_native(folder), build_plant_native(folder)),
+                "FMI 3.0": (build_controller_fmi3(folder), build_plant_fmi3(folder))}
+        report(measure(fmus, args.rounds, args.steps), args.rounds, args.steps, "no added load")
+        if args.load:
+            load = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+            try:
+                report(measure(fmus, args.rounds, args.steps), args.rounds, args.steps,
+                       "one core kept busy by a load process")
+            finally:
+                load.kill()
+                load.wait()
 
 
 if __name__ == "__main__":

@@ -13,6 +13,8 @@ pays off).
 from __future__ import annotations
 
 import argparse
+import atexit
+import shutil
 import statistics
 import sys
 import tempfile
@@ -45,6 +47,7 @@ def main(argv=None) -> int:
     scenario = load_scenario(next(p for p in bundled_scenarios() if p.stem == args.scenario))
     inertia = args.J if args.J is not None else float(scenario["inertias"][0])
     folder = Path(tempfile.mkdtemp(prefix="bench_me_"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)  # the built FMUs, removed at exit
     ctrl_fmu, plant_fmu = build_controller_native(folder), build_plant_native(folder)
     params = controllers(scenario["cases"][0], scenario["nominal_inertia"])["PHD"]
     plant_start = {**scenario.get("plant", {}), "J": inertia}
