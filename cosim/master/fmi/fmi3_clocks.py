@@ -45,7 +45,7 @@ PERIODIC = ("constant", "fixed", "tunable")  # the input clocks the master activ
 class PeriodicClock:
     """One periodic input clock: `name`, `vr`, interval and shift [s] once known (exact_interval, exact_shift: the
     decimals they were written as, or intervalCounter / resolution and shiftCounter / resolution), `k` the index of
-    its next tick (`written`: its <Clock> element, or None). Tick k is at start + shift + k * interval computed in
+    its next tick (`written`: its <Clock> element's attributes, or None). Tick k is at start + shift + k * interval computed in
     those decimals and rounded once (no float countdown)."""
 
     def __init__(self, variable, written):
@@ -102,12 +102,26 @@ class PeriodicClock:
         return self.tick_time(self.k + 1) if close(tick, t, h) or tick < t else tick
 
 
+_WRITTEN: dict[int, tuple] = {}  # id(model description) -> (it, its clocks' attributes); fmpy's has __slots__
+
+
+def written_clocks(md, fmu_path) -> dict[str, dict]:
+    """{clock name: the attributes of its <Clock> element} of the FMU at fmu_path whose description is `md`. fmpy
+    reads no intervalDecimal of a Clock (0.3.32): the XML itself, checked against the limits, read once per
+    model description (files.open_fmu keeps one per unchanged file, so a sweep's runs do not read it again)."""
+    kept = _WRITTEN.get(id(md))
+    if kept is not None and kept[0] is md:
+        return kept[1]
+    root = parse_xml(model_description_xml(fmu_path), f"{fmu_path}: modelDescription.xml")
+    written = {e.get("name"): dict(e.attrib) for e in root.iter("Clock")}
+    _WRITTEN[id(md)] = (md, written)  # md kept with it, so its id is not reused (as files._OPENED keeps it)
+    return written
+
+
 def declared_clocks(md, fmu_path) -> list[PeriodicClock]:
     """The input clocks of an FMI 3.0 model description, their intervals and shifts as declared (constant ones:
-    intervalDecimal, shiftDecimal; the others None until Initialization Mode). fmpy reads no intervalDecimal of a
-    Clock (0.3.32): the XML itself, checked against the limits."""
-    root = parse_xml(model_description_xml(fmu_path), f"{fmu_path}: modelDescription.xml")
-    written = {e.get("name"): e for e in root.iter("Clock")}
+    intervalDecimal, shiftDecimal or intervalCounter / resolution; the others None until Initialization Mode)."""
+    written = written_clocks(md, fmu_path)
     return [PeriodicClock(v, written.get(v.name)) for v in md.modelVariables
             if v.type == "Clock" and v.causality == "input"]
 
