@@ -283,25 +283,35 @@ def run_chunk(a, n0, n1, times, tick0, tick_step, denominator, sig_vals, rows):
                         return done
         if n == record_at:  # Recorder.sample: the Integers and Booleans, then the Reals
             record_at += every
-            for g in range(drec_comp.shape[0]):
-                i = drec_comp[g]
-                s = drec_start[g]
-                status = _access(abi[i], drec_fn[g], comps[i], drec_vr.ctypes.data + 4 * s, drec_len[g],
-                                 drec_vals.ctypes.data + 4 * s)
-                if status > 1:
-                    _fail(err, GET_DISCRETE_FAILED, n, i, status, g)
-                    return done
-            for c in range(rec_comp.shape[0]):
-                i = rec_comp[c]
-                if i >= 0 and not _outputs_of(i, n, abi, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh,
-                                              err):
-                    return done
-            rows[done, 0] = _grid(n + 1, n0, times, tick0, tick_step, denominator)
-            for c in range(rec_comp.shape[0]):
-                i = rec_comp[c]
-                rows[done, c + 1] = out_vals[out_start[i] + rec_slot[c]] if i >= 0 else float(drec_vals[rec_slot[c]])
+            if not _record(n, _grid(n + 1, n0, times, tick0, tick_step, denominator), rows, done, abi, comps, get_fn,
+                           out_vr, out_start, out_len, out_vals, fresh, rec_comp, rec_slot, drec_comp, drec_fn,
+                           drec_start, drec_len, drec_vr, drec_vals, err):
+                return done
             done += 1
     return done
+
+
+@njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")
+def _record(n, t, rows, done, abi, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, rec_comp, rec_slot,
+            drec_comp, drec_fn, drec_start, drec_len, drec_vr, drec_vals, err):
+    """Recorder.sample(t) into rows[done]: the Integers and Booleans read, then the Reals (published values, read
+    unless fresh); False on a failed read (err set, the row not written)."""
+    for g in range(drec_comp.shape[0]):
+        i = drec_comp[g]
+        s = drec_start[g]
+        status = _access(abi[i], drec_fn[g], comps[i], drec_vr.ctypes.data + 4 * s, drec_len[g],
+                         drec_vals.ctypes.data + 4 * s)
+        if status > 1:
+            return _fail(err, GET_DISCRETE_FAILED, n, i, status, g)
+    for c in range(rec_comp.shape[0]):
+        i = rec_comp[c]
+        if i >= 0 and not _outputs_of(i, n, abi, comps, get_fn, out_vr, out_start, out_len, out_vals, fresh, err):
+            return False
+    rows[done, 0] = t
+    for c in range(rec_comp.shape[0]):
+        i = rec_comp[c]
+        rows[done, c + 1] = out_vals[out_start[i] + rec_slot[c]] if i >= 0 else float(drec_vals[rec_slot[c]])
+    return True
 
 
 @njit(cache=True, _nrt=False, nogil=True, inline="always", error_model="numpy")

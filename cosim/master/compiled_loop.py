@@ -222,7 +222,9 @@ class CompiledLoop:
                 a.out_vals[s:s + a.out_len[i]] = values
             a.slave_time[i] = slave.time
 
-    def _store_state(self) -> None:
+    def store_state(self) -> None:
+        """Copy the arrays' view (published values read since a step, slave times) back to the Coupling and the
+        slaves, as the Python loop would leave them."""
         a, c = self.arrays, self.coupling
         for i, slave in enumerate(c.slaves):
             s = a.out_start[i]
@@ -240,7 +242,9 @@ class CompiledLoop:
         A chunk starts at FIRST_CHUNK steps and doubles while one takes less than CHUNK_SECONDS / 2 (the
         observers get control about every CHUNK_SECONDS), up to MAX_CHUNK steps; it ends early at the first step
         an exact observer is due at. Where chunks end does not change any value."""
-        a = self.arrays = self.arrays._replace(h=float(h))
+        a = self.arrays
+        if a.h != h:  # (a new record of ~50 fields costs more than a short run's Python work)
+            a = self.arrays = a._replace(h=float(h))
         if stop is not None:
             stop.mirror, a.stop[0] = a.stop, int(stop.stop)
         if watch is not None:
@@ -262,7 +266,7 @@ class CompiledLoop:
             rows = np.empty(((n1 - n0) // self.every + 1, 1 + len(a.rec_comp)))
             done = kernel(a, n0, n1, times, *ticks, sig_vals, rows)
             self.recorder.extend_rows(rows[:done])
-            self._store_state()
+            self.store_state()
             if a.err[ERR_CODE] == STOPPED:
                 stopped(grid(int(a.err[ERR_STEP])))
                 raise SimulationError(f"stopped at t = {grid(int(a.err[ERR_STEP]))!r} s")

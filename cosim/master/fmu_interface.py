@@ -56,6 +56,24 @@ class NativeCalls(NamedTuple):
     step_out: int = 0
 
 
+class NativeStartCalls(NamedTuple):
+    """Addresses (ints) of FMI 2.0 co-simulation functions with the component as first argument (NativeCalls'
+    `component`), for a run's start and end made in compiled code by an adapter that vouches its FMU changes
+    nothing of the host (no chdir, no signal handler):
+
+    setup: fmi2SetupExperiment(c, int32 toleranceDefined, double tolerance, double startTime, int32
+    stopTimeDefined, double stopTime); enter / exit / terminate / reset: int32 f(c) (fmi2EnterInitializationMode,
+    fmi2ExitInitializationMode, fmi2Terminate, fmi2Reset); set_integer / set_boolean: as NativeCalls.get_integer."""
+
+    setup: int
+    enter: int
+    exit: int
+    set_integer: int
+    set_boolean: int
+    terminate: int
+    reset: int
+
+
 class Reals(ABC):
     """Batched access to a fixed list of Real variables of one component (made once, used every step).
 
@@ -172,6 +190,11 @@ class FmuInstance(ABC):
 
     def native_calls(self) -> NativeCalls | None:
         """The C functions a compiled loop may call for this component, or None (it then runs the Python loop)."""
+        return None
+
+    def native_start_calls(self) -> NativeStartCalls | None:
+        """The C functions that set up, initialize and end a run of this component, for a compiled start
+        (cosim.master.compiled_start), or None: its runs start through the Python calls above."""
         return None
 
     # initialization

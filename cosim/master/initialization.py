@@ -22,7 +22,7 @@ from cosim.master.coupling import Coupling
 LOOP_RTOL, LOOP_ATOL, LOOP_SWEEPS = 1e-12, 1e-14, 100  # fixed-point iteration of initial loops
 
 
-def _is_loop(coupling: Coupling, group: list[int]) -> bool:
+def is_loop(coupling: Coupling, group: list[int]) -> bool:
     return len(group) > 1 or any(w.source == w.target == group[0] for w in coupling.wires)
 
 
@@ -30,7 +30,7 @@ def leave_in_dependency_order(coupling: Coupling) -> None:
     """Each group of coupling.init_groups (a loop first solved in initialization mode) gets its inputs from the
     components before it, which have left initialization, and leaves it, one component after the other."""
     for group in coupling.init_groups:
-        if _is_loop(coupling, group):
+        if is_loop(coupling, group):
             solve_initial_loop(coupling, group)
         for i in group:
             coupling.pull(i)
@@ -42,7 +42,7 @@ def leave_together(coupling: Coupling) -> None:
     """Propagate the initial values with every component in initialization mode, then let all leave it (in
     init_groups' order; none reads another there). The caller exchanges the inputs afterwards."""
     for group in coupling.init_groups:
-        if _is_loop(coupling, group):
+        if is_loop(coupling, group):
             solve_initial_loop(coupling, group)
         for i in group:
             coupling.pull(i)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import os
 import time
 import weakref
 from collections import Counter
@@ -25,6 +26,7 @@ import numpy as np
 from cosim.errors import ConfigurationError, SimulationError, TerminateRequest
 from cosim.master.algorithms import ALGORITHMS
 from cosim.master.compiled_loop import choose as choose_loop
+from cosim.master.compiled_start import CompiledStart
 from cosim.master.event_points import clock_events, ticks_checked_before_run
 from cosim.master.execution import (PartialResultError, SimulationConfig, SimulationResult, _rows_so_far,
                                     plan_components, take_macro_steps, terminated_result)
@@ -77,6 +79,7 @@ class PreparedSystem:
         end_seconds()  # PHD_COSIM_END_SECONDS checked before any work
         reuse = instance_pool.reuse_enabled(self.config.reuse_instances)
         instance_pool.trusted_identifiers()  # PHD_COSIM_TRUST_RESET checked too
+        compiled_starts_enabled()  # and PHD_COSIM_COMPILED_STARTS
         signals = dict(self.system.signals if signals is None else signals)
         if tuple(signals) != self.signal_inputs:
             raise ValueError(f"signals on {', '.join(signals) or 'no input'}: this prepared system drives "
@@ -85,7 +88,12 @@ class PreparedSystem:
                   for c in self.system.components]
         stamps = self._stamps = [time.perf_counter()]
         try:
-            result = self._run(starts, signals, reuse)
+            try:
+                result = self._run(starts, signals, reuse)
+            except _StartFailed:  # in compiled code: the instances are in doubt; fresh ones say what failed
+                self.close()
+                stamps[1:] = []
+                result = self._run(starts, signals, reuse)
         except BaseException as error:
             self._drop(error, keep)
             raise
@@ -154,7 +162,7 @@ class PreparedSystem:
         planned = plan_components(replace(self.system, signals=signals), self.n_steps, self._slaves, reuse, None,
                                   algorithm.name, self.config.record_every, self.config.step,
                                   self.config.solver_options)
-        self._shape = [*planned, None]
+        self._shape = [*planned, None, None]  # + the compiled loop and the compiled start, chosen on the first run
 
     def _run(self, starts: list[dict], signals: dict, reuse: bool) -> SimulationResult:
         config, n_steps = self.config, self.n_steps
@@ -170,7 +178,7 @@ class PreparedSystem:
                     fresh = False
                     for slave in self._slaves:  # its messages come here again (another system may use the name)
                         logging_callbacks(slave.name, slave.log)
-                coupling, inputs, names, compiled = self._shape
+                coupling, inputs, names, compiled, start = self._shape
                 slaves = self._slaves
                 self._stamps.append(time.perf_counter())
                 if not fresh:
@@ -178,13 +186,16 @@ class PreparedSystem:
                     inputs.replace_signals(signals)
                 for slave in slaves:
                     slave.watch = watch
-                for slave, values in zip(slaves, starts):
-                    slave.enter_initialization(config.start_time)
-                    slave.set_start_values(values)
-                inputs.apply(config.start_time, coupling, initial=True)
-                algorithm.initialize(coupling)
                 recorder = Recorder(coupling, names, config.record_every)
-                recorder.sample(config.start_time)
+                if start is None or not self._start_compiled(start, compiled, inputs, recorder, starts):
+                    for slave, values in zip(slaves, starts):
+                        slave.enter_initialization(config.start_time)
+                        slave.set_start_values(values)
+                    inputs.apply(config.start_time, coupling, initial=True)
+                    algorithm.initialize(coupling)
+                    recorder.sample(config.start_time)
+                    if not fresh and compiled is not None:
+                        compiled = compiled.again(inputs, recorder)
                 retry = DiscardRetry(slaves, coupling, config.discard_retries) if config.discard_retries else None
                 for slave in slaves:
                     slave.no_prior_state = 0 if retry else 1
@@ -192,8 +203,8 @@ class PreparedSystem:
                     compiled = choose_loop(config.loop, coupling, algorithm, inputs, recorder, config.record_every,
                                            retry)
                     self._shape[3] = compiled
-                elif compiled is not None:
-                    compiled = compiled.again(inputs, recorder)
+                    if retry is None and compiled is not None and compiled_starts_enabled():
+                        self._shape[4] = CompiledStart.for_shape(coupling, algorithm, inputs, compiled)
                 self._stamps.append(time.perf_counter())
                 self._step(coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps)
                 result = recorder.result().view(SimulationResult)
@@ -212,12 +223,47 @@ class PreparedSystem:
             finally:
                 watch.instance = None
 
+    def _start_compiled(self, start: CompiledStart, compiled, inputs, recorder, starts: list[dict]) -> bool:
+        """The run's start by `start` (cosim.master.compiled_start): True when it started there, False when these
+        start values go through Python (nothing called yet); _StartFailed when a call failed."""
+        compiled.again(inputs, recorder)
+        row = start.run(starts, self.config.start_time)
+        if row is None:
+            return False
+        if row is False:
+            for slave in self._slaves:
+                slave.reuse = False  # in doubt: never run again
+            raise _StartFailed()
+        compiled.store_state()  # the Python view (published values read, times) as the Python start leaves it
+        recorder.extend_rows(row)
+        COMPILED_STARTS[0] += 1
+        return True
+
     def _step(self, coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps: int) -> None:
         """The macro steps, as simulate takes them (the compiled loop, or the Python loop)."""
         with ProgressBar(n_steps, True) if self.config.progress else contextlib.nullcontext() as bar:
-            watchers = [HostStateWatch(), bar] if bar else [HostStateWatch()]  # no tqdm made for a sweep's run
+            watchers = [bar] if bar else []  # no tqdm made for a sweep's run
+            if not all(getattr(slave, "leaves_host_alone", False) for slave in coupling.slaves):
+                watchers.insert(0, HostStateWatch())  # (this project's native twins change nothing of the host)
             take_macro_steps(self.grid, n_steps, self.config.step, coupling, inputs, algorithm, recorder, retry,
                              compiled, stop, watch, watchers)
+
+
+class _StartFailed(Exception):
+    """A compiled start's call failed: the run starts again on fresh instances through Python."""
+
+
+COMPILED_STARTS = [0]  # runs of this process started in compiled code (tests see that the path ran)
+COMPILED_STARTS_ENV = "PHD_COSIM_COMPILED_STARTS"
+
+
+def compiled_starts_enabled() -> bool:
+    """Whether prepared runs may start in compiled code: PHD_COSIM_COMPILED_STARTS unset or 1; 0 starts every run
+    through Python (for comparison); ValueError names the variable for anything else."""
+    value = os.environ.get(COMPILED_STARTS_ENV, "1").strip()
+    if value not in ("0", "1"):
+        raise ValueError(f"environment variable {COMPILED_STARTS_ENV} = {value!r} is not allowed; use 1 or 0")
+    return value == "1"
 
 
 class _Recycling:

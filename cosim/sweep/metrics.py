@@ -48,6 +48,7 @@ def compute_metrics(record: np.ndarray, metrics, observe: dict, target: float, s
     """{metric: value} of one run (float; `stable` is 1.0 or 0.0; NaN where a metric does not exist). `record`:
     a structured array with `time` [s] (increasing, as the master records it) and the variables `recorded_for`
     names."""
+    record = record.view(np.ndarray)  # columns without the result subclass's per-view bookkeeping
     with np.errstate(all="ignore"):  # a diverged run's metrics are inf or NaN: the values say it, not warnings
         kernel = _kernel() if len(record) >= 2 and any(n in COMPILED for n in metrics) else None
         values = _compiled_values(kernel, record, metrics, observe, target, step_time, settle) if kernel else None

@@ -106,13 +106,17 @@ class PreparedRuns:
         where = [(key, str(source) if isinstance(source, (str, os.PathLike)) else "bytes")
                  for key, source in sorted(files.items())]  # an FMU's path, or its bytes written by local_fmu
         self.key = hashlib.sha256(pickle.dumps((plan, where))).hexdigest()
+        self._checked: set = set()  # keys whose files were found in this batch (one stat per file a batch)
 
     def system(self, signal_inputs: tuple) -> PreparedSystem:
         key = (self.key, signal_inputs)
         prepared = _PREPARED.get(key)
-        if prepared is not None and not all(os.path.isfile(c.fmu) for c in prepared.system.components):
-            _PREPARED.pop(key).close()  # a file it was prepared from is gone (an earlier sweep's folder)
-            prepared = None
+        if prepared is not None and key not in self._checked:
+            if all(os.path.isfile(c.fmu) for c in prepared.system.components):
+                self._checked.add(key)
+            else:
+                _PREPARED.pop(key).close()  # a file it was prepared from is gone (an earlier sweep's folder)
+                prepared = None
         if prepared is None:
             plan = self.plan
             components = tuple(replace(c, fmu=Path(local_fmu(str(c.fmu), self.files[str(c.fmu)])))
@@ -120,6 +124,7 @@ class PreparedRuns:
             signals = {name: plan.system.signals.get(name) for name in signal_inputs}
             system = replace(plan.system, components=components, signals=signals)
             prepared = _PREPARED[key] = PreparedSystem(system, run_config(plan))
+            self._checked.add(key)
             while len(_PREPARED) > MAX_PREPARED:
                 _PREPARED.popitem(last=False)[1].close()
         _PREPARED.move_to_end(key)

@@ -18,7 +18,7 @@ from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 from cosim.errors import ConfigurationError, DiscardError, SimulationError, TerminateRequest
 from cosim.master.dependencies import feedthrough
 from cosim.master.fmi.files import open_fmu
-from cosim.master.fmu_interface import Discretes, FmuInstance, NativeCalls, Reals, StepWatch
+from cosim.master.fmu_interface import Discretes, FmuInstance, NativeCalls, NativeStartCalls, Reals, StepWatch
 from cosim.platform import instance_pool, signal_guard
 from cosim.platform.fmpy_fast_load import FMU2SlaveFastLoad
 from cosim.platform.fmpy_logging import forget_log, logging_callbacks
@@ -48,6 +48,7 @@ class FmuSlave(FmuInstance):
         self.interface = self._interface_of(self.md)  # the model description's CoSimulation (ME: ModelExchange)
         self.reuse = self._reuse_allowed(reuse)
         self.ends_promptly = instance_pool.is_native_twin(self.md)  # its end cannot block: no bounded wait needed
+        self.leaves_host_alone = self.ends_promptly  # this project's C: no chdir, no signal(): nothing to undo
         self.pool_key = (self.unzipped, self.md.guid, self.interface.modelIdentifier, name)
         self.log: deque = deque(maxlen=20)  # (status, message) of the instance's last log calls
         self.fmu = instance_pool.take(self.pool_key) if self.reuse else None
@@ -142,7 +143,11 @@ class FmuSlave(FmuInstance):
 
     def _undo_host_changes(self, what: str) -> None:
         """After FMU code ran (`what`): the working directory put back if it moved, the tool's SIGINT/SIGTERM
-        handlers armed again (cosim.platform.working_directory, cosim.platform.signal_guard)."""
+        handlers armed again (cosim.platform.working_directory, cosim.platform.signal_guard). Not after this
+        project's native twins, whose C calls neither chdir nor signal/sigaction: checking costs ~5 us a call, 8
+        calls a sweep run."""
+        if self.leaves_host_alone:
+            return
         self.kept.restore(what)
         signal_guard.rearm()
 
@@ -155,6 +160,16 @@ class FmuSlave(FmuInstance):
         return NativeCalls(getattr(self.component, "value", self.component) or 0, _address(self.raw_get_real),
                            _address(self.raw_set_real), _address(self._raw_do_step), _address(self.raw_get_integer),
                            _address(self.raw_get_boolean))
+
+    def native_start_calls(self) -> NativeStartCalls | None:
+        """This project's native twins only (their C changes nothing of the host, so no check is skipped): the
+        functions of a run's start and end (cosim.master.compiled_start)."""
+        if not self.leaves_host_alone:
+            return None
+        dll = self.fmu.dll
+        names = ("fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
+                 "fmi2SetInteger", "fmi2SetBoolean", "fmi2Terminate", "fmi2Reset")
+        return NativeStartCalls(*(_address(getattr(dll, name)) for name in names))
 
     def native_failed(self, call: str, status: int) -> None:
         self.fail(NATIVE_NAMES[call], status)
@@ -195,14 +210,15 @@ class FmuSlave(FmuInstance):
         try:
             for name, value in values.items():
                 v = self.variable(name)
-                if v.type == "Real":
-                    self._set_one(f"fmi2SetReal({name})", self.raw_set_real, self._one_real, v, float(value))
-                elif v.type in ("Integer", "Enumeration"):
-                    self._set_one(f"fmi2SetInteger({name})", self._raw_set_integer(), self._one_int, v, int(value))
-                elif v.type == "Boolean":
-                    self._set_one(f"fmi2SetBoolean({name})", self._raw_set_boolean(), self._one_int, v,
+                kind = v.type
+                if kind == "Real":
+                    self._set_one("fmi2SetReal", name, self.raw_set_real, self._one_real, v, float(value))
+                elif kind in ("Integer", "Enumeration"):
+                    self._set_one("fmi2SetInteger", name, self._raw_set_integer(), self._one_int, v, int(value))
+                elif kind == "Boolean":
+                    self._set_one("fmi2SetBoolean", name, self._raw_set_boolean(), self._one_int, v,
                                   1 if bool(value) else 0)
-                elif v.type == "String":
+                elif kind == "String":
                     self.log.clear()
                     try:
                         self.fmu.setString([v.valueReference], [str(value)])
@@ -217,8 +233,9 @@ class FmuSlave(FmuInstance):
         finally:
             self._undo_host_changes(f"component {self.name!r}: setting start values")
 
-    def _set_one(self, what: str, function, buffer, variable, value) -> None:
-        """`function`(component, [vr], 1, [value]) with `buffer` holding the value; a failure raised as _call does."""
+    def _set_one(self, function_name: str, name: str, function, buffer, variable, value) -> None:
+        """`function`(component, [vr], 1, [value]) with `buffer` holding the value; a failure raised as _call does,
+        naming `function_name(name)`."""
         self.log.clear()
         self._one_vr[0], buffer[0] = variable.valueReference, value
         try:
@@ -227,7 +244,7 @@ class FmuSlave(FmuInstance):
             self.in_doubt = True
             raise
         if status > 1:
-            self.fail(what, status)
+            self.fail(f"{function_name}({name})", status)
 
     def _raw_set_integer(self):
         return self._raw_int_setter("fmi2SetInteger")

@@ -104,6 +104,10 @@ class IntegratedModel:
         """None: the compiled loop cannot integrate a model-exchange component (it runs the Python loop)."""
         return None
 
+    def native_start_calls(self):
+        """None: a model-exchange run starts through the Python calls (its integrator starts with it)."""
+        return None
+
     def describe_stepping(self, t: float) -> str:
         solver = self.integrator.name if self.integrator else self.options.solver
         return f"component {self.name!r} was stepping (model exchange, {solver}, from t = {t!r} s)"
