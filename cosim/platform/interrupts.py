@@ -26,6 +26,11 @@ from typing import Callable, Iterator
 from cosim.errors import PicklableError
 from cosim.platform import one_shot_handlers
 
+try:  # the handler as installed: signal.getsignal converts it to an enum member first (~3 us, once per run)
+    from _signal import getsignal as _installed_handler
+except ImportError:  # not CPython
+    _installed_handler = signal.getsignal
+
 EXIT_CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
 HARD_STOP_WINDOW = 1.0  # [s] a second SIGINT within this time of the first stops at once
 
@@ -283,7 +288,7 @@ def run_flag(timeout: float | None = None, stepping: Callable[[], str] | None = 
         flag.request(_RECEIVED[0])
     own_handler = None
     if (threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            and _installed_handler(signal.SIGINT) is signal.default_int_handler):
         own_handler = signal.signal(signal.SIGINT, _handler)  # library use: Ctrl-C stops at a step boundary too
     timer = None
     if timeout is not None:

@@ -91,8 +91,9 @@ def _run_sweep_held(spec: dict, out: Path, scheduler, workers, resume: bool, ser
         with _bar(ran, progress) as bar:
             try:
                 if serial:
-                    size, used = batch_size(ran, 1, run_seconds, spec.get("batch_size")), 1
-                    _run_serially(plan, files, columns, todo, size, store, bar)
+                    used = 1
+                    size = _run_serially(plan, files, columns, todo, (run_seconds, spec.get("batch_size")), store,
+                                         bar)
                 else:
                     used = max(1, len(client.scheduler_info(n_workers=-1)["workers"]))
                     size = _run_on_dask(client, plan, files, columns, todo, used,
@@ -117,18 +118,30 @@ def _check_serial(scheduler, workers, dashboard) -> None:
                                 f"with {' or '.join(given)}")
 
 
-def _run_serially(plan, files, columns, todo, size, store, bar) -> None:
-    """Batches in this process. SIGINT / SIGTERM (a flag, see run_sweep) stop the run in progress at its next macro
-    step (a signal landing inside a pythonfmu FMU would otherwise turn into that run's fmi2Fatal) and end the loop
-    with the finished runs kept. A second Ctrl-C within a second stops at once."""
-    for first, stop in batches(todo, size):
+def _run_serially(plan, files, columns, todo, sizing, store, bar) -> int:
+    """Batches in this process, sized as the cluster's tasks are (sizing: estimated seconds per run, fixed batch
+    size or None; the measured run time once runs have finished: a batch's set-up is then a small share of it);
+    returns the median runs per batch. SIGINT / SIGTERM (a flag, see run_sweep) stop the run in progress at its next
+    macro step (a signal landing inside a pythonfmu FMU would otherwise turn into that run's fmi2Fatal) and end the
+    loop with the finished runs kept. A second Ctrl-C within a second stops at once."""
+    estimate, fixed = sizing
+    per_run = MeasuredRunTime(estimate)
+    sizes: list[int] = []
+
+    def next_size(left: int) -> int:
+        sizes.append(batch_size(left, 1, float(per_run), fixed))
+        return sizes[-1]
+
+    for first, stop in batches(todo, next_size):
         batch = run_batch(plan, files, first, _slice(columns, first, stop),
                           should_stop=lambda: interrupts.received() is not None)
         if batch is not None:
+            per_run.add(batch["wall_time_s"])
             store.add(batch)
             bar.update(len(batch["index"]))
         if interrupts.received() is not None:
             break
+    return int(np.median(sizes)) if sizes else 0
 
 
 def _slice(columns: dict, first: int, stop: int) -> dict:

@@ -25,7 +25,7 @@ from cosim.platform.bounded_read import read_bounded_bytes
 from cosim.platform.json_text import loads_json
 from cosim.platform.npz_files import npz_array, open_npz
 from cosim.platform.number_text import number_from_text
-from cosim.formats.csv_lines import csv_line
+from cosim.formats.csv_lines import csv_cell, csv_line
 from cosim.platform.tool_files import atomic_path
 
 TEXT_COLUMNS = ("status", "error")
@@ -239,12 +239,17 @@ class ResultStore:
             with open(temporary, "w", encoding="utf-8", newline="") as f:
                 f.write(csv_line(names))  # the tool's one CSV writer: every cell quoted as it needs
                 for start in range(0, n, block):
-                    columns = [maps[name][start:start + block].tolist() for name in names]
-                    f.writelines(csv_line(row) for row in zip(*[[_text(v) for v in column] for column in columns]))
+                    columns = [_cells(maps[name][start:start + block]) for name in names]
+                    f.writelines(",".join(row) + "\n" for row in zip(*columns))
 
 
-def _text(value) -> str:
-    return repr(value) if isinstance(value, float) else str(value)
+def _cells(column: np.ndarray) -> list[str]:
+    """A column's CSV cells: text quoted as it needs (csv_cell); a number's text (repr of a float, digits, True or
+    False) never needs quotes, so it is written as it is."""
+    values = column.tolist()
+    if column.dtype.kind == "U":
+        return [csv_cell(str(v)) for v in values]
+    return [repr(v) for v in values] if column.dtype.kind == "f" else [str(v) for v in values]
 
 
 def read_results(out) -> dict[str, np.ndarray]:
