@@ -210,7 +210,7 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
             limit = max(floor, 10 * longest)
             if time.monotonic() - progress_at > limit:
                 raise _stalled(client, store, limit)
-            time.sleep(0.02)
+            _wait_for_one(running, 0.05)
             continue
         ready = running.next_batch(block=False)  # every task finished by now, their rows fetched together
         progress_at = time.monotonic()
@@ -258,6 +258,19 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
                 for r in _take(pending, window - len(ranges)):
                     running.add(submit(*r, retries))
     return int(np.median(sizes)) if sizes else 0
+
+
+def _wait_for_one(running, seconds: float) -> None:
+    """Until a task of `running` (distributed.as_completed) finishes, at most `seconds` [s]: woken by its
+    thread_condition, which it notifies after queueing a finished task (a 20 ms sleep made every sweep wait up to
+    that long for its last task, 5 % of a 2000-run sweep on 2 workers); a sleep where it has none."""
+    condition = getattr(running, "thread_condition", None)
+    if condition is None:
+        time.sleep(0.02)
+        return
+    with condition:
+        if not running.has_ready():
+            condition.wait(timeout=seconds)
 
 
 def _fetch(client, ready: list, seconds: float) -> dict:
