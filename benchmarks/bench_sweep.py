@@ -45,8 +45,10 @@ def measure(data: dict, fmus: dict, out: Path, scheduler: str | None, workers: i
     from cosim.sweep.store import read_results
 
     from cosim.master.prepared_run import time_spent
+    from cosim.sweep.engine import transfer_spent
 
     time_spent(clear=True)
+    transfer_spent(clear=True)
     if scheduler is None:
         summary = run_sweep(data, out, serial=True, progress=False, fmus=fmus)
     else:
@@ -56,12 +58,13 @@ def measure(data: dict, fmus: dict, out: Path, scheduler: str | None, workers: i
     spent = time_spent(clear=True) if scheduler is None else {}  # the runs of this process (serial) only
     return {"seconds": summary["seconds"], "rate": summary["runs"] / summary["seconds"],
             "overhead": 1.0 - busy / (workers * summary["seconds"]), "batch": summary["batch_size"],
-            "run_s": busy / summary["runs"], "spent": spent, "runs": summary["runs"]}
+            "run_s": busy / summary["runs"], "spent": spent, "runs": summary["runs"],
+            "transfer": transfer_spent(clear=True)}
 
 
 PHASE_NAMES = {"instances": "instantiate + plan (fresh runs only)", "initialize": "setup, start values, initialize",
-               "step": "step (kernel) + table", "keep": "metrics (the runner's keep)",
-               "end": "end: terminate + reset (or free)"}
+               "step": "step (kernel, rows written)", "record": "record: the rows made a table",
+               "keep": "metrics (the runner's keep)", "end": "end: terminate + reset (or free)"}
 
 
 def phases(measurements: list[dict]) -> str:
@@ -83,6 +86,21 @@ def phases(measurements: list[dict]) -> str:
     for name, values in rows.items():
         lines.append(f"| {name} | {spread([1e6 * v for v in values], '.0f')} | "
                      f"{100 * statistics.median(values) / total:.0f} |")
+    return "\n".join(lines)
+
+
+def transfers(results: dict) -> str:
+    """The trip of the cluster's rows, per run (median over the rounds): the worker packing them, the client fetching
+    (its gathers) and storing them (buffer, part files) [us] (cosim.sweep.engine.transfer_spent)."""
+    lines = ["| transfer to the client, per run | pack (worker) [us] | fetch (client) [us] | store (client) [us] |",
+             "|---|---|---|---|"]
+    for label, ms in results.items():
+        if label == "serial":
+            continue
+        per = {k: [m["transfer"].get(k, 0.0) / max(1, m["transfer"].get("runs", 0)) * 1e6 for m in ms]
+               for k in ("pack", "fetch", "store")}
+        lines.append(f"| {label} | {spread(per['pack'], '.1f')} | {spread(per['fetch'], '.1f')} | "
+                     f"{spread(per['store'], '.1f')} |")
     return "\n".join(lines)
 
 
@@ -113,12 +131,13 @@ def table(results: dict, state: str, runs: int) -> str:
     if "2 workers" not in results:  # --serial-only
         return "\n".join(lines + ["", phases(results["serial"])])
     pairs = [results["2 workers"][k]["rate"] / results["1 worker"][k]["rate"] for k in range(len(results["serial"]))]
+    lines += ["", transfers(results)]
     lines += ["", f"- 2 workers / 1 worker = {rate['2 workers'] / rate['1 worker']:.2f} (per round: "
                   f"{min(pairs):.2f}-{max(pairs):.2f})   [goal >= 1.7 on 2 idle cores]",
               f"- 1 worker / serial = {rate['1 worker'] / rate['serial']:.2f}",
               f"- overhead, 2 workers = {statistics.median(100 * m['overhead'] for m in results['2 workers']):.1f} %"
               "   [goal < 5 %]", "", phases(results["serial"]),
-              "", "(the workers' transfer to the client is in their overhead: the share of their time not in runs)"]
+              "", "(the transfer to the client is also in the workers' overhead: the share of their time not in runs)"]
     return "\n".join(lines)
 
 

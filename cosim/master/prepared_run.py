@@ -42,15 +42,15 @@ from cosim.platform.fmpy_logging import logging_callbacks
 from cosim.platform.interrupts import Interrupted, run_flag
 
 _LIVE: "weakref.WeakSet[PreparedSystem]" = weakref.WeakSet()  # their instances are freed at interpreter exit
-PHASES = ("instances", "initialize", "step", "keep", "end")
+PHASES = ("instances", "initialize", "step", "record", "keep", "end")
 _SPENT: Counter = Counter()  # phase -> seconds spent in this process's prepared runs (perf_counter), and "runs"
 
 
 def time_spent(clear: bool = False) -> dict[str, float]:
     """Where this process's prepared runs spent their time [s]: instances (instantiate and plan: a fresh run only),
-    initialize (setup, start values, initialization, first row), step (the macro steps and the table), keep (the
-    caller's keep: a sweep's metrics), end (terminate and reset, or free); "runs" counts the runs. clear: start
-    counting again."""
+    initialize (setup, start values, initialization, first row), step (the macro steps, their rows written), record
+    (the rows made the result table), keep (the caller's keep: a sweep's metrics), end (terminate and reset, or
+    free); "runs" counts the runs. clear: start counting again."""
     spent = dict(_SPENT)
     if clear:
         _SPENT.clear()
@@ -106,7 +106,7 @@ class PreparedSystem:
         stamps.append(time.perf_counter())
         self._recycle()
         stamps.append(time.perf_counter())
-        if len(stamps) == 6:
+        if len(stamps) == len(PHASES) + 1:
             for phase, start, end in zip(PHASES, stamps, stamps[1:]):
                 _SPENT[phase] += end - start
             _SPENT["runs"] += 1
@@ -207,6 +207,7 @@ class PreparedSystem:
                         self._shape[4] = CompiledStart.for_shape(coupling, algorithm, inputs, compiled)
                 self._stamps.append(time.perf_counter())
                 self._step(coupling, inputs, algorithm, recorder, retry, compiled, stop, watch, n_steps)
+                self._stamps.append(time.perf_counter())
                 result = recorder.result().view(SimulationResult)
                 result.events = (retry.events if retry else []) + clock_events(slaves)
                 self._stamps.append(time.perf_counter())

@@ -42,6 +42,13 @@ def unpack(packed: dict | None) -> dict | None:
 
 def run_packed(plan, files: dict, first: int, columns: dict) -> dict | None:
     """A dask task: cosim.sweep.runner.run_batch on the worker, its rows packed for the trip back."""
+    import time
+
     from cosim.sweep.runner import run_batch
 
-    return pack(run_batch(plan, files, first, columns))
+    batch = run_batch(plan, files, first, columns)
+    started = time.perf_counter()
+    packed = pack(batch)
+    if packed is not None:
+        packed["pack_s"] = time.perf_counter() - started  # what the trip cost the worker [s] (the client counts it)
+    return packed

@@ -10,6 +10,7 @@ import signal
 import sys
 import time
 import uuid
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -214,7 +215,9 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
             continue
         ready = running.next_batch(block=False)  # every task finished by now, their rows fetched together
         progress_at = time.monotonic()
+        fetching = time.perf_counter()
         fetched = _fetch(client, ready, floor)
+        _CLIENT["fetch"] += time.perf_counter() - fetching
         for future in ready:
             first, stop, tries = ranges.pop(future.key)
             status, result, error, again = future.status, None, None, False
@@ -227,9 +230,13 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
                 # from a worker that died after the task finished waits for it to be computed again: bounded)
                 status = "lost"
             if result is not None:
+                storing = time.perf_counter()
                 per_run.add(result["wall_time_s"])
                 store.add(result)
                 bar.update(stop - first)
+                _CLIENT["store"] += time.perf_counter() - storing
+                _CLIENT["pack"] += float(fetched[future.key].get("pack_s", 0.0)) if future.key in fetched else 0.0
+                _CLIENT["runs"] += stop - first
             elif (status != "error" or _inputs_failed(inputs, error)) and lost.get((first, stop), 0) < 3:
                 # lost with its inputs, or failed because they did (a worker died computing them): not its own fault
                 lost[(first, stop)] = lost.get((first, stop), 0) + 1
@@ -258,6 +265,18 @@ def _run_on_dask(client, plan, files, columns, todo, workers, sizing, retries, s
                 for r in _take(pending, window - len(ranges)):
                     running.add(submit(*r, retries))
     return int(np.median(sizes)) if sizes else 0
+
+
+_CLIENT: Counter = Counter()  # what the trip of the cluster's rows cost [s]: the workers' packing (pack), the
+# client's fetching (fetch: the gathers) and storing (store: unpack excluded, buffer, part files); "runs" counts
+
+
+def transfer_spent(clear: bool = False) -> dict[str, float]:
+    """What moving this process's cluster sweeps' rows cost [s] (see _CLIENT); clear: start counting again."""
+    spent = dict(_CLIENT)
+    if clear:
+        _CLIENT.clear()
+    return spent
 
 
 def _wait_for_one(running, seconds: float) -> None:

@@ -104,7 +104,7 @@ def test_keep_runs_before_the_end_and_phases_are_counted(controller_native_fmu, 
         prepared.close()
     assert seen == [(201, None, [True, True])] * 3  # the instances had not ended yet
     spent = time_spent()
-    assert spent["runs"] == 3 and all(spent[phase] > 0 for phase in ("initialize", "step", "keep", "end"))
+    assert spent["runs"] == 3 and all(spent[phase] > 0 for phase in ("initialize", "step", "record", "keep", "end"))
 
 
 def end_system(fmu, mode: int) -> System:
