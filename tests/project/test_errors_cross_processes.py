@@ -4,6 +4,7 @@ args cannot be rebuilt by BaseException's pickling, and the parent then saw Brok
 the worker's SweepInterrupted (seen: `paper` interrupted while a sweep scenario ran in a worker)."""
 import importlib
 import inspect
+import io
 import pickle
 import pkgutil
 
@@ -45,8 +46,18 @@ def same(a, b) -> bool:
     return a == b if not isinstance(a, BaseException) else str(a) == str(b)
 
 
+def plain_dumps(value) -> bytes:
+    """pickle.dumps without the reducers others registered with copyreg: importing dask.distributed installs tblib's
+    for every exception class, which rebuilds any exception (this check then passed whatever ran before it)."""
+    buffer = io.BytesIO()
+    pickler = pickle.Pickler(buffer)
+    pickler.dispatch_table = {}
+    pickler.dump(value)
+    return buffer.getvalue()
+
+
 def assert_round_trip(error: BaseException) -> None:
-    again = pickle.loads(pickle.dumps(error))
+    again = pickle.loads(plain_dumps(error))
     assert type(again) is type(error) and str(again) == str(error)
     assert len(again.args) == len(error.args) and all(same(a, b) for a, b in zip(again.args, error.args))
     assert vars(again).keys() == vars(error).keys()
@@ -72,5 +83,12 @@ class Plain(RuntimeError):
 
 
 def test_the_check_fails_without_the_mixin():
+    with pytest.raises(TypeError):
+        assert_round_trip(Plain("plant", 1.0))
+
+
+def test_the_check_fails_without_the_mixin_after_dask_was_imported():
+    import distributed  # noqa: F401 - installs tblib's exception reducers in this process
+
     with pytest.raises(TypeError):
         assert_round_trip(Plain("plant", 1.0))
