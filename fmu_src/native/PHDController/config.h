@@ -13,6 +13,7 @@ typedef struct ModelData {
     double qd_filtered, qdd_filtered;             /* velocity low-pass y [rad/s], y' [rad/s2] */
     double filter_wc, filter_h;                   /* (wc, h) the coefficients below were made for */
     double p11, p12, p21, p22;                    /* exact ZOH transition matrix of the low-pass */
+    int parameters_checked;                       /* they passed model_check_parameters since they last changed */
 } ModelData;
 
 #endif

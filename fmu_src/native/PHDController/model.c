@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "exact_shortcuts.h"
 #include "model.h"
 
 enum { LAW_PHD = 1, LAW_PD = 2, LAW_HYSTERETIC = 3 };
@@ -32,9 +33,11 @@ static double feedback_torque(const ModelData *m, double dq, double dqd) {
     return hysteretic_torque(dq, dqd, m->k, m->beta);
 }
 
-/* feedback law + mgl_ff*sin(q), clipped to +-tau_max when tau_max > 0 (Python's min/max comparisons) */
+/* feedback law + mgl_ff*sin(q), clipped to +-tau_max when tau_max > 0 (Python's min/max comparisons); without
+   feed-forward (mgl_ff = 0) sin is not called where the sum cannot change a bit (adds_only_a_zero) */
 static double controller_torque(const ModelData *m, double q_des, double qd_des, double q, double qd) {
-    double tau = feedback_torque(m, q_des - q, qd_des - qd) + m->mgl_ff * sin(q);
+    double tau = feedback_torque(m, q_des - q, qd_des - qd);
+    if (!adds_only_a_zero(tau, m->mgl_ff, q)) tau = tau + m->mgl_ff * sin(q);
     if (m->tau_max > 0.0) {
         double low = tau > -m->tau_max ? tau : -m->tau_max; /* max(-tau_max, tau) */
         tau = low < m->tau_max ? low : m->tau_max;          /* min(tau_max, low) */
@@ -180,12 +183,9 @@ fmi2Status model_get_real(const ModelData *m, fmi2ValueReference vr, double *val
     return fmi2OK;
 }
 
-fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
+/* a parameter (every Real but the inputs) */
+static fmi2Status set_parameter(ModelData *m, fmi2ValueReference vr, double value) {
     switch (vr) {
-    case VR_q_des: m->q_des = value; break;
-    case VR_qd_des: m->qd_des = value; break;
-    case VR_q: m->q = value; break;
-    case VR_qd: m->qd = value; break;
     case VR_k: m->k = value; break;
     case VR_beta: m->beta = value; break;
     case VR_delta: m->delta = value; break;
@@ -195,6 +195,18 @@ fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
     case VR_tau_max: m->tau_max = value; break;
     case VR_mgl_ff: m->mgl_ff = value; break;
     default: return fmi2Error;
+    }
+    m->parameters_checked = 0; /* check the parameters again at the next step */
+    return fmi2OK;
+}
+
+fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
+    switch (vr) {
+    case VR_q_des: m->q_des = value; break;
+    case VR_qd_des: m->qd_des = value; break;
+    case VR_q: m->q = value; break;
+    case VR_qd: m->qd = value; break;
+    default: return set_parameter(m, vr, value);
     }
     return fmi2OK;
 }
@@ -208,6 +220,7 @@ fmi2Status model_get_integer(const ModelData *m, fmi2ValueReference vr, int *val
 fmi2Status model_set_integer(ModelData *m, fmi2ValueReference vr, int value) {
     if (vr != VR_law) return fmi2Error;
     m->law = value;
+    m->parameters_checked = 0;
     return fmi2OK;
 }
 
@@ -218,5 +231,6 @@ void model_write_state(const ModelData *m, char *bytes) { memcpy(bytes, m, sizeo
 int model_read_state(ModelData *m, const char *bytes, size_t size) {
     if (size != sizeof(*m)) return 1;
     memcpy(m, bytes, sizeof(*m));
+    m->parameters_checked = 0; /* bytes from elsewhere: check their parameters at the next step */
     return 0;
 }

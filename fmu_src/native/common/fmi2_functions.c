@@ -132,8 +132,9 @@ FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 
 FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Instance *in = c;
-    char msg[MESSAGE_SIZE] = "";
-    if (model_check_parameters(&in->m, msg)) return refuse(in, fmi2Error, "%s", msg);
+    char msg[MESSAGE_SIZE];
+    msg[0] = '\0';
+    if (model_parameters_refused(&in->m, msg)) return refuse(in, fmi2Error, "%s", msg);
     if (model_exit_initialization(&in->m, msg) != fmi2OK) return refuse(in, fmi2Error, "%s", msg);
 #ifdef MODEL_EXCHANGE
     if (in->type == fmi2ModelExchange) {
@@ -351,12 +352,13 @@ FMI2_Export fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2V
 FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     Instance *in = c;
-    char msg[MESSAGE_SIZE] = "";
+    char msg[MESSAGE_SIZE]; /* no initializer: `= ""` zero-fills all 1 KiB on every step; the terminator is enough */
+    msg[0] = '\0';
     if (in->type != fmi2CoSimulation)
         return refuse(in, fmi2Error, "fmi2DoStep is a co-simulation function; this instance is model exchange");
     if (in->mode != MODE_STEPPING)
         return refuse(in, fmi2Error, "fmi2DoStep is allowed only after initialization");
-    if (model_check_parameters(&in->m, msg)) return refuse(in, fmi2Error, "%s", msg);
+    if (model_parameters_refused(&in->m, msg)) return refuse(in, fmi2Error, "%s", msg);
     fmi2Status status = model_do_step(&in->m, t, h, msg);
     if (status == fmi2OK) return fmi2OK;
     if (status == fmi2Discard) in->terminate_requested = 1;
@@ -414,8 +416,9 @@ static fmi2Status me_allowed(Instance *in, unsigned allowed, const char *functio
 #define AFTER_INIT (IN(MODE_EVENT) | IN(MODE_CONTINUOUS) | IN(MODE_TERMINATED))
 
 static fmi2Status me_checked(Instance *in) { /* parameters (tunable ones may change) and inputs */
-    char msg[MESSAGE_SIZE] = "", text[32];
-    if (model_check_parameters(&in->m, msg)) return refuse(in, fmi2Error, "%s", msg);
+    char msg[MESSAGE_SIZE], text[32];
+    msg[0] = '\0';
+    if (model_parameters_refused(&in->m, msg)) return refuse(in, fmi2Error, "%s", msg);
     if (model_me_non_finite_input(&in->m, msg)) {
         size_t used = strlen(msg);
         snprintf(msg + used, MESSAGE_SIZE - used, "; t = %s s refused", format_real(in->m.time, text, sizeof(text)));

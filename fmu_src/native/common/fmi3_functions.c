@@ -238,9 +238,10 @@ FMI3_Export fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean t
 
 FMI3_Export fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
     Instance *in = c;
-    char msg[MESSAGE_SIZE] = "";
+    char msg[MESSAGE_SIZE];
+    msg[0] = '\0';
     REQUIRE(in, in->mode == MODE_INITIALIZATION, "fmi3ExitInitializationMode", "Initialization Mode");
-    if (model_check_parameters(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
+    if (model_parameters_refused(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
 #ifdef MODEL_CLOCKED
     char text[32];
     if (!(isfinite(sample_period(in)) && sample_period(in) > 0.0))
@@ -595,8 +596,9 @@ FMI3_Export fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *dis
 #endif
 #ifdef MODEL_CLOCKED
     if (in->clock_active && !in->clock_updated) {
-        char msg[MESSAGE_SIZE] = "";
-        if (model_check_parameters(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
+        char msg[MESSAGE_SIZE];
+        msg[0] = '\0';
+        if (model_parameters_refused(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
         fmi3Status status = (fmi3Status)model_do_step(&in->m, in->time, sample_period(in), msg);
         in->clock_updated = 1;
         if (status != fmi3OK) {
@@ -623,8 +625,9 @@ FMI3_Export fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h,
     if (in->model_exchange)
         return refuse(in, fmi3Error, "fmi3DoStep is a co-simulation function; this instance is model exchange");
     REQUIRE(in, in->mode == MODE_STEP, "fmi3DoStep", "Step Mode");
-    char msg[MESSAGE_SIZE] = "";
-    if (model_check_parameters(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
+    char msg[MESSAGE_SIZE];
+    msg[0] = '\0';
+    if (model_parameters_refused(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
 #ifndef MODEL_CLOCKED
     fmi3Status status = (fmi3Status)model_do_step(&in->m, t, h, msg);
     if (status != fmi3OK) {
@@ -800,8 +803,9 @@ static fmi3Status me_allowed(Instance *in, unsigned allowed, const char *functio
 }
 
 static fmi3Status me_checked(Instance *in) { /* parameters (tunable ones may change) and inputs */
-    char msg[MESSAGE_SIZE] = "", text[32];
-    if (model_check_parameters(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
+    char msg[MESSAGE_SIZE], text[32];
+    msg[0] = '\0';
+    if (model_parameters_refused(&in->m, msg)) return refuse(in, fmi3Error, "%s", msg);
     if (model_me_non_finite_input(&in->m, msg)) {
         size_t used = strlen(msg);
         snprintf(msg + used, MESSAGE_SIZE - used, "; t = %s s refused", format_real(in->m.time, text, sizeof(text)));

@@ -19,6 +19,16 @@ void model_set_start_values(ModelData *m);
 /* 0 when the parameters are valid, else 1 and every reason in msg ("; "-separated, as the Python twin). */
 int model_check_parameters(const ModelData *m, char *msg);
 
+/* model_check_parameters, run only when a parameter may have changed since it last passed: ModelData's
+   `parameters_checked` is set here, and cleared (0) by model_set_start_values (memset), model_read_state and every
+   model_set_real / model_set_integer of a parameter. The stepping functions call this before every step. */
+static inline int model_parameters_refused(ModelData *m, char *msg) {
+    if (m->parameters_checked) return 0;
+    if (model_check_parameters(m, msg)) return 1;
+    m->parameters_checked = 1;
+    return 0;
+}
+
 /* fmi2ExitInitializationMode after the parameters passed: returns fmi2OK or fmi2Error (msg says why). */
 fmi2Status model_exit_initialization(ModelData *m, char *msg);
 

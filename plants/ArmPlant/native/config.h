@@ -31,6 +31,11 @@ typedef struct ModelData {
     double x[4];                                      /* q [rad], qd [rad/s], tau_act [N.m], tau_act' [N.m/s] */
     double line_delay;                                /* sea_delay the delay line was made with [s] */
     PythonRandom rng;                                 /* encoder noise generator */
+    int parameters_checked;                           /* they passed model_check_parameters since they last changed */
+    int substeps_valid;                               /* max_substep is that of the current parameters */
+    double max_substep;                               /* longest RK4 substep [s] */
+    double substeps_for, substeps, substep;           /* the last integrated duration [s], its substep count and
+                                                         length [s] */
     DelayEntry *entries;                              /* delay line: entries[head .. head + count - 1] */
     size_t head, count, capacity;
     /* model exchange only */

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "exact_shortcuts.h"
 #include "model.h"
 
 #define RK4_PHASE_PER_SUBSTEP 0.05 /* largest |lambda|*h of an RK4 substep [rad] */
@@ -29,42 +30,104 @@ static double max_substep(const ModelData *m) {
     return rate > 0.0 ? RK4_PHASE_PER_SUBSTEP / rate : INFINITY;
 }
 
-/* dx = f(x): arm J*qdd = torque + tau_dist - mgl*sin(q) - b_visc*qd, actuator tau_act'' = wn^2 (u_d - tau_act)
-   - 2 zeta wn tau_act' (or tau_act = u_d when wn = 0: then the actuator states have derivative 0). The one
-   derivative of the model: rk4_step's stages (co-simulation) and fmi2GetDerivatives (model exchange). */
+/* the parameters' products of rk4_step (wn2 = sea_wn*sea_wn, c = 2*sea_zeta*sea_wn), the same expressions,
+   evaluated once per integrated piece instead of once per derivative */
+typedef struct {
+    double J, mgl, b_visc, wn2, c;
+} Coefficients;
+
+static Coefficients coefficients(const ModelData *m) {
+    return (Coefficients){m->J, m->mgl, m->b_visc, m->sea_wn * m->sea_wn, 2.0 * m->sea_zeta * m->sea_wn};
+}
+
+/* qdd = ((torque_sum - mgl*sin(q)) - b_visc*qd) / J [rad/s2], torque_sum = torque + tau_dist [N.m]. A term whose
+   coefficient is 0 (mgl = 0: no gravity; b_visc = 0) is skipped where subtracting it cannot change a bit
+   (adds_only_a_zero): then sin is not called. */
+static inline double arm_acceleration(const Coefficients *k, double torque_sum, double q, double qd) {
+    double r = adds_only_a_zero(torque_sum, k->mgl, q) ? torque_sum : torque_sum - k->mgl * sin(q);
+    if (!adds_only_a_zero(r, k->b_visc, qd)) r = r - k->b_visc * qd;
+    return r / k->J;
+}
+
+/* tau_act'' = wn^2 (u_d - tau_act) - 2 zeta wn tau_act' [N.m/s2] of the series-elastic actuator (sea_wn > 0) */
+static inline double actuator_acceleration(const Coefficients *k, double u_d, double ta, double tr) {
+    return k->wn2 * (u_d - ta) - k->c * tr;
+}
+
+/* dx = f(x) for fmi2GetDerivatives (model exchange), from the same two equations as the RK4 steps below: with the
+   actuator (sea_wn > 0) the arm's torque is tau_act = x[2]; without it u_d, and the actuator states have
+   derivative 0 */
 static void derivatives(const ModelData *m, const double x[4], double u_d, double tau_dist, double dx[4]) {
-    int sea = m->sea_wn > 0.0;
-    double wn2 = m->sea_wn * m->sea_wn, c = 2.0 * m->sea_zeta * m->sea_wn;
-    double drive = sea ? tau_dist : u_d + tau_dist;
+    Coefficients k = coefficients(m);
     dx[0] = x[1];
-    dx[1] = ((sea ? x[2] : 0.0) + drive - m->mgl * sin(x[0]) - m->b_visc * x[1]) / m->J;
-    dx[2] = sea ? x[3] : 0.0;
-    dx[3] = sea ? wn2 * (u_d - x[2]) - c * x[3] : 0.0;
+    if (m->sea_wn > 0.0) {
+        dx[1] = arm_acceleration(&k, x[2] + tau_dist, x[0], x[1]);
+        dx[2] = x[3], dx[3] = actuator_acceleration(&k, u_d, x[2], x[3]);
+    } else {
+        dx[1] = arm_acceleration(&k, 0.0 + (u_d + tau_dist), x[0], x[1]);
+        dx[2] = 0.0, dx[3] = 0.0;
+    }
 }
 
-/* One classical RK4 step of h [s] with constant inputs (rk4_step), elementwise in the order of the shared RK4:
-   x + h/6 * (((k1 + 2 k2) + 2 k3) + k4) */
-static void rk4_step(const ModelData *m, double x[4], double u_d, double tau_dist, double h) {
-    double k1[4], k2[4], k3[4], k4[4], s[4], h2 = 0.5 * h;
-    derivatives(m, x, u_d, tau_dist, k1);
-    for (int i = 0; i < 4; i++) s[i] = x[i] + h2 * k1[i];
-    derivatives(m, s, u_d, tau_dist, k2);
-    for (int i = 0; i < 4; i++) s[i] = x[i] + h2 * k2[i];
-    derivatives(m, s, u_d, tau_dist, k3);
-    for (int i = 0; i < 4; i++) s[i] = x[i] + h * k3[i];
-    derivatives(m, s, u_d, tau_dist, k4);
+/* One classical RK4 step of h [s] with constant inputs, with the actuator (4 states): rk4_step unrolled as the
+   Python writes it, stage by stage on scalars, x + h/6 * (((k1 + 2 k2) + 2 k3) + k4) elementwise */
+static void sea_rk4_step(const Coefficients *k, double x[4], double u_d, double tau_dist, double h) {
+    const double h2 = 0.5 * h;
+    const double q = x[0], qd = x[1], ta = x[2], tr = x[3];
+    double k1q = qd, k1v = arm_acceleration(k, ta + tau_dist, q, qd);
+    double k1t = tr, k1r = actuator_acceleration(k, u_d, ta, tr);
+    double q2 = q + h2 * k1q, v2 = qd + h2 * k1v, t2 = ta + h2 * k1t, r2 = tr + h2 * k1r;
+    double k2q = v2, k2v = arm_acceleration(k, t2 + tau_dist, q2, v2);
+    double k2t = r2, k2r = actuator_acceleration(k, u_d, t2, r2);
+    double q3 = q + h2 * k2q, v3 = qd + h2 * k2v, t3 = ta + h2 * k2t, r3 = tr + h2 * k2r;
+    double k3q = v3, k3v = arm_acceleration(k, t3 + tau_dist, q3, v3);
+    double k3t = r3, k3r = actuator_acceleration(k, u_d, t3, r3);
+    double q4 = q + h * k3q, v4 = qd + h * k3v, t4 = ta + h * k3t, r4 = tr + h * k3r;
+    double k4q = v4, k4v = arm_acceleration(k, t4 + tau_dist, q4, v4);
+    double k4t = r4, k4r = actuator_acceleration(k, u_d, t4, r4);
     double h6 = h / 6.0;
-    for (int i = 0; i < 4; i++) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    x[0] = q + h6 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q), x[1] = qd + h6 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    x[2] = ta + h6 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t), x[3] = tr + h6 * (k1r + 2.0 * k2r + 2.0 * k3r + k4r);
 }
 
-/* x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than max_substep (integrate) */
-static void integrate(const ModelData *m, double x[4], double u_d, double tau_dist, double duration) {
+/* the same for the ideal actuator: q and qd only (the actuator states do not act on them, and integrate sets
+   them after the substeps) */
+static void ideal_rk4_step(const Coefficients *k, double x[2], double torque_sum, double h) {
+    const double h2 = 0.5 * h, q = x[0], qd = x[1];
+    double k1q = qd, k1v = arm_acceleration(k, torque_sum, q, qd);
+    double q2 = q + h2 * k1q, v2 = qd + h2 * k1v;
+    double k2q = v2, k2v = arm_acceleration(k, torque_sum, q2, v2);
+    double q3 = q + h2 * k2q, v3 = qd + h2 * k2v;
+    double k3q = v3, k3v = arm_acceleration(k, torque_sum, q3, v3);
+    double q4 = q + h * k3q, v4 = qd + h * k3v;
+    double k4q = v4, k4v = arm_acceleration(k, torque_sum, q4, v4);
+    double h6 = h / 6.0;
+    x[0] = q + h6 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q), x[1] = qd + h6 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+}
+
+/* a parameter may have changed: check it again before the next step, and recompute what is derived from it */
+static void parameters_changed(ModelData *m) { m->parameters_checked = 0, m->substeps_valid = 0; }
+
+/* x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than max_substep (integrate).
+   max_substep is computed once per parameter set (as PlantParams.max_substep), and the substep count and length
+   once per duration (a fixed communication step gives the same duration every step): the same expressions. */
+static void integrate(ModelData *m, double x[4], double u_d, double tau_dist, double duration) {
     if (duration <= 0.0) return;
-    double n = ceil(duration / max_substep(m) - 1e-9);
-    if (n < 1.0) n = 1.0;
-    double h = duration / n;
-    for (double i = 0.0; i < n; i += 1.0) rk4_step(m, x, u_d, tau_dist, h);
-    if (m->sea_wn == 0.0) x[2] = u_d, x[3] = 0.0; /* ideal actuator: the applied torque is the delayed command */
+    if (!m->substeps_valid) m->max_substep = max_substep(m), m->substeps_for = NAN, m->substeps_valid = 1;
+    if (!(duration == m->substeps_for)) {
+        double n = ceil(duration / m->max_substep - 1e-9);
+        if (n < 1.0) n = 1.0;
+        m->substeps_for = duration, m->substeps = n, m->substep = duration / n;
+    }
+    double n = m->substeps, h = m->substep;
+    Coefficients k = coefficients(m);
+    if (m->sea_wn > 0.0) {
+        for (double i = 0.0; i < n; i += 1.0) sea_rk4_step(&k, x, u_d, tau_dist, h);
+    } else { /* sea_wn = 0 (the checked parameters are >= 0) */
+        double torque_sum = 0.0 + (u_d + tau_dist);
+        for (double i = 0.0; i < n; i += 1.0) ideal_rk4_step(&k, x, torque_sum, h);
+        x[2] = u_d, x[3] = 0.0; /* ideal actuator: the applied torque is the delayed command */
+    }
 }
 
 /* ---- delay line u_d(t) = tau_cmd(t - delay) of (switch time, value) entries (DelayLine) ---- */
@@ -195,7 +258,8 @@ void model_set_start_values(ModelData *m) {
     m->enc_res = START_enc_res, m->noise_std = START_noise_std, m->seed = START_seed;
     m->sample_period = START_sample_period;
     m->x[0] = m->q0, m->x[1] = m->qd0;
-    python_random_seed(&m->rng, m->seed);
+    /* model_exit_initialization seeds the generator for the run: here only when publish draws (noise_std > 0) */
+    if (m->noise_std > 0.0) python_random_seed(&m->rng, m->seed);
     publish(m, 1, 0.0);
 }
 
@@ -272,15 +336,9 @@ fmi2Status model_get_real(const ModelData *m, fmi2ValueReference vr, double *val
     return fmi2OK;
 }
 
-fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
+/* a parameter (every Real but the inputs) */
+static fmi2Status set_parameter(ModelData *m, fmi2ValueReference vr, double value) {
     switch (vr) {
-    case VR_tau_cmd:
-        m->tau_cmd = value;
-#ifdef MODEL_EXCHANGE
-        if (m->me_running) return model_me_command_set(m);
-#endif
-        break;
-    case VR_tau_dist: m->tau_dist = value; break;
     case VR_J: m->J = value; break;
     case VR_mgl: m->mgl = value; break;
     case VR_b_visc: m->b_visc = value; break;
@@ -294,6 +352,21 @@ fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
     case VR_sample_period: m->sample_period = value; break;
     default: return fmi2Error;
     }
+    parameters_changed(m);
+    return fmi2OK;
+}
+
+fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
+    switch (vr) {
+    case VR_tau_cmd:
+        m->tau_cmd = value;
+#ifdef MODEL_EXCHANGE
+        if (m->me_running) return model_me_command_set(m);
+#endif
+        break;
+    case VR_tau_dist: m->tau_dist = value; break;
+    default: return set_parameter(m, vr, value);
+    }
     return fmi2OK;
 }
 
@@ -306,6 +379,7 @@ fmi2Status model_get_integer(const ModelData *m, fmi2ValueReference vr, int *val
 fmi2Status model_set_integer(ModelData *m, fmi2ValueReference vr, int value) {
     if (vr != VR_seed) return fmi2Error;
     m->seed = value;
+    parameters_changed(m);
     return fmi2OK;
 }
 
@@ -334,6 +408,7 @@ int model_read_state(ModelData *m, const char *bytes, size_t size) {
     free(m->entries);
     *m = flat;
     m->entries = entries, m->capacity = capacity;
+    parameters_changed(m); /* bytes from elsewhere: check their parameters at the next step */
     return 0;
 }
 
