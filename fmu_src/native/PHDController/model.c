@@ -108,6 +108,7 @@ int model_check_parameters(const ModelData *m, char *msg) {
 
 /* the first non-finite input as "input NAME = VALUE is not finite; ...", or 0 when all are finite */
 static int non_finite_input(const ModelData *m, char *msg) {
+    if (isfinite(m->q_des) && isfinite(m->qd_des) && isfinite(m->q) && isfinite(m->qd)) return 0; /* every step */
     const char *names[] = {"q_des", "qd_des", "q", "qd"};
     const double values[] = {m->q_des, m->qd_des, m->q, m->qd};
     char text[32];

@@ -32,7 +32,8 @@ static inline int model_parameters_refused(ModelData *m, char *msg) {
 /* fmi2ExitInitializationMode after the parameters passed: returns fmi2OK or fmi2Error (msg says why). */
 fmi2Status model_exit_initialization(ModelData *m, char *msg);
 
-/* One communication step from t [s] over h [s]: fmi2OK, or fmi2Discard with msg (bad input, step refused). */
+/* One communication step from t [s] over h [s]: fmi2OK, fmi2Discard with msg (bad input, step refused), or
+   fmi2Error with msg (the step cannot be taken, e.g. it needs too many substeps). */
 fmi2Status model_do_step(ModelData *m, double t, double h, char *msg);
 
 /* Get/set one variable by value reference: fmi2OK, or fmi2Error when vr is not a variable of that type. */

@@ -11,6 +11,7 @@
 #include "model.h"
 
 #define RK4_PHASE_PER_SUBSTEP 0.05 /* largest |lambda|*h of an RK4 substep [rad] */
+#define MAX_SUBSTEPS 10000         /* most RK4 substeps per integrated piece of a step (arm_dynamics.py) */
 
 /* ---- equations (arm_dynamics.py) ---- */
 
@@ -108,14 +109,39 @@ static void ideal_rk4_step(const Coefficients *k, double x[2], double torque_sum
 /* a parameter may have changed: check it again before the next step, and recompute what is derived from it */
 static void parameters_changed(ModelData *m) { m->parameters_checked = 0, m->substeps_valid = 0; }
 
-/* x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than max_substep (integrate).
-   max_substep is computed once per parameter set (as PlantParams.max_substep), and the substep count and length
-   once per duration (a fixed communication step gives the same duration every step): the same expressions. */
-static void integrate(ModelData *m, double x[4], double u_d, double tau_dist, double duration) {
-    if (duration <= 0.0) return;
+/* the parameter(s) behind fastest_rate, with their values, for messages (PlantParams.stiffest) */
+static const char *stiffest(const ModelData *m, char *text, size_t size) {
+    char a[32], b[32];
+    double gravity = sqrt(fabs(m->mgl) / m->J), friction = m->b_visc / m->J, best = gravity;
+    format_real(m->J, b, sizeof(b));
+    snprintf(text, size, "mgl = %s N.m with J = %s kg.m2", format_real(m->mgl, a, sizeof(a)), b);
+    if (friction > best)
+        best = friction, snprintf(text, size, "b_visc = %s N.m.s/rad with J = %s kg.m2",
+                                  format_real(m->b_visc, a, sizeof(a)), b);
+    if (m->sea_wn > 0.0 && fastest_rate(m) > best)
+        snprintf(text, size, "sea_wn = %s rad/s (sea_zeta = %s)", format_real(m->sea_wn, a, sizeof(a)),
+                 format_real(m->sea_zeta, b, sizeof(b)));
+    return text;
+}
+
+/* x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than max_substep (integrate):
+   0, or 1 with msg when that needs more than MAX_SUBSTEPS (PlantParams.substeps). max_substep is computed once
+   per parameter set (as PlantParams.max_substep), the substep count and length once per duration (a fixed
+   communication step gives the same duration every step): the same expressions. */
+static int integrate(ModelData *m, double x[4], double u_d, double tau_dist, double duration, char *msg) {
+    if (duration <= 0.0) return 0;
     if (!m->substeps_valid) m->max_substep = max_substep(m), m->substeps_for = NAN, m->substeps_valid = 1;
     if (!(duration == m->substeps_for)) {
-        double n = ceil(duration / m->max_substep - 1e-9);
+        double pieces = duration / m->max_substep;
+        if (pieces > MAX_SUBSTEPS) {
+            char who[160], text[32];
+            snprintf(msg, MESSAGE_SIZE, "%s makes the plant's fastest mode %.3g rad/s, which needs %.3g RK4 "
+                     "substeps in a %s s step; at most %d are allowed: lower that value or the communication step",
+                     stiffest(m, who, sizeof(who)), fastest_rate(m), ceil(pieces),
+                     format_real(duration, text, sizeof(text)), MAX_SUBSTEPS);
+            return 1;
+        }
+        double n = ceil(pieces - 1e-9);
         if (n < 1.0) n = 1.0;
         m->substeps_for = duration, m->substeps = n, m->substep = duration / n;
     }
@@ -128,6 +154,7 @@ static void integrate(ModelData *m, double x[4], double u_d, double tau_dist, do
         for (double i = 0.0; i < n; i += 1.0) ideal_rk4_step(&k, x, torque_sum, h);
         x[2] = u_d, x[3] = 0.0; /* ideal actuator: the applied torque is the delayed command */
     }
+    return 0;
 }
 
 /* ---- delay line u_d(t) = tau_cmd(t - delay) of (switch time, value) entries (DelayLine) ---- */
@@ -163,18 +190,19 @@ static int delay_push(ModelData *m, double t, double value) {
     return 0;
 }
 
-/* integrate over [t0, t1] piece by piece where u_d switches; switches within 1e-9*(t1 - t0) of an end snap to it */
-static void integrate_delayed(ModelData *m, double t0, double t1) {
+/* integrate over [t0, t1] piece by piece where u_d switches; switches within 1e-9*(t1 - t0) of an end snap to it;
+   0, or 1 with msg (integrate) */
+static int integrate_delayed(ModelData *m, double t0, double t1, char *msg) {
     double eps = 1e-9 * (t1 - t0);
     while (m->count > 1 && m->entries[m->head + 1].t <= t0 + eps) m->head++, m->count--;
     double start = t0, value = m->entries[m->head].value;
     for (size_t i = 1; i < m->count; i++) {
         const DelayEntry *e = &m->entries[m->head + i];
         if (e->t >= t1 - eps) break;
-        integrate(m, m->x, value, m->tau_dist, e->t - start);
+        if (integrate(m, m->x, value, m->tau_dist, e->t - start, msg)) return 1;
         start = e->t, value = e->value;
     }
-    integrate(m, m->x, value, m->tau_dist, t1 - start);
+    return integrate(m, m->x, value, m->tau_dist, t1 - start, msg);
 }
 
 /* ---- encoder (Encoder.angle) and outputs (ArmPlant._publish) ---- */
@@ -233,6 +261,7 @@ int model_check_parameters(const ModelData *m, char *msg) {
 }
 
 static int non_finite_input(const ModelData *m, char *msg) {
+    if (isfinite(m->tau_cmd) && isfinite(m->tau_dist)) return 0; /* every step: without building the tables */
     const char *names[] = {"tau_cmd", "tau_dist"};
     const double values[] = {m->tau_cmd, m->tau_dist};
     char text[32];
@@ -281,15 +310,17 @@ fmi2Status model_do_step(ModelData *m, double t, double h, char *msg) {
         snprintf(msg + used, MESSAGE_SIZE - used, "; step at t = %s s refused", format_real(t, text, sizeof(text)));
         return fmi2Discard;
     }
+    int refused;
     if (m->sea_delay == 0.0) { /* no delay: the held command acts over the whole step, [t, t + h] */
-        integrate(m, m->x, m->tau_cmd, m->tau_dist, (t + h) - t);
+        refused = integrate(m, m->x, m->tau_cmd, m->tau_dist, (t + h) - t, msg);
     } else {
         if (delay_push(m, t, m->tau_cmd)) {
             snprintf(msg, MESSAGE_SIZE, "out of memory for the delay line");
             return fmi2Error;
         }
-        integrate_delayed(m, t, t + h);
+        refused = integrate_delayed(m, t, t + h, msg);
     }
+    if (refused) return fmi2Error; /* the Python twin raises PlantParameterError (pythonfmu: fmi2Fatal) */
     publish(m, 0, h);
     return fmi2OK;
 }
