@@ -154,3 +154,35 @@ def test_model_exchange_derivatives_follow_a_tunable_change(plant_native_fmu):
         me.free()
     assert bits(before) == bits((0.0 + (1.0 + 0.0) - 0.0 * math.sin(0.3) - 0.0 * 0.1) / 0.5)
     assert bits(after) == bits((0.0 + (1.0 + 0.0) - 2.0 * math.sin(0.3) - 0.0 * 0.1) / 0.5)
+
+
+def noisy_readings(fmu, seeds: list[int], steps: int = 50) -> list[np.ndarray]:
+    """q_meas of one run per seed on one instance, reset between the runs (as a sweep reuses it: the binary stays
+    loaded, so what it keeps between runs is kept)."""
+    p = fmu.instance("seeds")
+    runs = []
+    try:
+        for k, seed in enumerate(seeds):
+            if k:
+                p.slave.reset()
+            p.initialize(noise_std=1e-3, seed=seed)
+            values = []
+            for n in range(steps):
+                p.set(tau_cmd=0.5)
+                p.step(n * H, H)
+                values.append(p.get("q_meas"))
+            runs.append(np.array(values))
+    finally:
+        p.free()
+    return runs
+
+
+def test_the_seeded_generator_copied_for_a_repeated_seed_draws_pythons_noise(plant_fmu, plant_native_fmu):
+    """The C plant keeps the generator of the last seed (python_random.c) and copies it for the next run with that
+    seed: seeds repeated, alternated, and -9 (which CPython seeds as 9) draw the Python plant's readings."""
+    seeds = [9, 9, 10, 9, -9, 10]
+    native = noisy_readings(plant_native_fmu, seeds)
+    python = dict(zip(seeds, noisy_readings(plant_fmu, seeds)))
+    for seed, readings in zip(seeds, native):
+        assert readings.view(np.int64).tolist() == python[seed].view(np.int64).tolist(), seed
+    assert not np.array_equal(python[9], python[10]) and np.array_equal(python[9], python[-9])

@@ -56,11 +56,36 @@ static uint32_t genrand_uint32(PythonRandom *r) {
     return y;
 }
 
+/* The generator of the last seed, copied instead of seeded again (init_by_array is ~1900 dependent steps, 4 us: a
+   sweep's runs mostly share their seed). One per process; a thread that finds it in use by another just seeds. */
+#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L && !defined(__STDC_NO_ATOMICS__)
+#include <stdatomic.h>
+#define SEED_CACHE 1
+static atomic_flag seed_cache_busy = ATOMIC_FLAG_INIT;
+static PythonRandom seeded;
+static int32_t seeded_with;
+static int seeded_valid;
+#endif
+
 void python_random_seed(PythonRandom *r, int32_t seed) {
+#ifdef SEED_CACHE
+    if (!atomic_flag_test_and_set_explicit(&seed_cache_busy, memory_order_acquire)) {
+        int hit = seeded_valid && seeded_with == seed;
+        if (hit) *r = seeded;
+        atomic_flag_clear_explicit(&seed_cache_busy, memory_order_release);
+        if (hit) return;
+    }
+#endif
     uint32_t key[1] = {seed < 0 ? (uint32_t)(-(int64_t)seed) : (uint32_t)seed}; /* |seed| fits 32 bits */
     init_by_array(r, key, 1);
     r->has_gauss_next = 0;
     r->gauss_next = 0.0;
+#ifdef SEED_CACHE
+    if (!atomic_flag_test_and_set_explicit(&seed_cache_busy, memory_order_acquire)) {
+        seeded = *r, seeded_with = seed, seeded_valid = 1;
+        atomic_flag_clear_explicit(&seed_cache_busy, memory_order_release);
+    }
+#endif
 }
 
 double python_random_random(PythonRandom *r) {
