@@ -1,6 +1,7 @@
 /* PHDController's native twin: the equations of fmu_src/phd_law.py, one function each, in the same order of
    floating-point operations (compile with -ffp-contract=off, no fast-math), and the variables of
-   fmu_src/phd_controller.py. Tests hold the two FMUs to identical outputs, bit for bit. */
+   fmu_src/phd_controller.py; a product with a zero coefficient is skipped only where it cannot change a bit
+   (exact_shortcuts.h). Tests hold the two FMUs to identical outputs, bit for bit. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>

@@ -1,6 +1,7 @@
 /* ArmPlant's native twin: the equations of plants/ArmPlant/arm_dynamics.py, one function each, in the same order
    of floating-point operations (compile with -ffp-contract=off, no fast-math), and the variables of
-   arm_plant.py. Tests hold the two FMUs to identical outputs, bit for bit. */
+   arm_plant.py; a product with a zero coefficient is skipped only where it cannot change a bit (exact_shortcuts.h).
+   Tests hold the two FMUs to identical outputs, bit for bit. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
