@@ -1,11 +1,13 @@
 /* PHDController's native twin: the equations of fmu_src/phd_law.py, one function each, in the same order of
    floating-point operations (compile with -ffp-contract=off, no fast-math), and the variables of
-   fmu_src/phd_controller.py. Tests hold the two FMUs to identical outputs, bit for bit. */
+   fmu_src/phd_controller.py; a product with a zero coefficient is skipped only where it cannot change a bit
+   (exact_shortcuts.h). Tests hold the two FMUs to identical outputs, bit for bit. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "exact_shortcuts.h"
 #include "model.h"
 
 enum { LAW_PHD = 1, LAW_PD = 2, LAW_HYSTERETIC = 3 };
@@ -32,9 +34,11 @@ static double feedback_torque(const ModelData *m, double dq, double dqd) {
     return hysteretic_torque(dq, dqd, m->k, m->beta);
 }
 
-/* feedback law + mgl_ff*sin(q), clipped to +-tau_max when tau_max > 0 (Python's min/max comparisons) */
+/* feedback law + mgl_ff*sin(q), clipped to +-tau_max when tau_max > 0 (Python's min/max comparisons); without
+   feed-forward (mgl_ff = 0) sin is not called where the sum cannot change a bit (adds_only_a_zero) */
 static double controller_torque(const ModelData *m, double q_des, double qd_des, double q, double qd) {
-    double tau = feedback_torque(m, q_des - q, qd_des - qd) + m->mgl_ff * sin(q);
+    double tau = feedback_torque(m, q_des - q, qd_des - qd);
+    if (!adds_only_a_zero(tau, m->mgl_ff, q)) tau = tau + m->mgl_ff * sin(q);
     if (m->tau_max > 0.0) {
         double low = tau > -m->tau_max ? tau : -m->tau_max; /* max(-tau_max, tau) */
         tau = low < m->tau_max ? low : m->tau_max;          /* min(tau_max, low) */
@@ -105,6 +109,7 @@ int model_check_parameters(const ModelData *m, char *msg) {
 
 /* the first non-finite input as "input NAME = VALUE is not finite; ...", or 0 when all are finite */
 static int non_finite_input(const ModelData *m, char *msg) {
+    if (isfinite(m->q_des) && isfinite(m->qd_des) && isfinite(m->q) && isfinite(m->qd)) return 0; /* every step */
     const char *names[] = {"q_des", "qd_des", "q", "qd"};
     const double values[] = {m->q_des, m->qd_des, m->q, m->qd};
     char text[32];
@@ -180,12 +185,9 @@ fmi2Status model_get_real(const ModelData *m, fmi2ValueReference vr, double *val
     return fmi2OK;
 }
 
-fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
+/* a parameter (every Real but the inputs) */
+static fmi2Status set_parameter(ModelData *m, fmi2ValueReference vr, double value) {
     switch (vr) {
-    case VR_q_des: m->q_des = value; break;
-    case VR_qd_des: m->qd_des = value; break;
-    case VR_q: m->q = value; break;
-    case VR_qd: m->qd = value; break;
     case VR_k: m->k = value; break;
     case VR_beta: m->beta = value; break;
     case VR_delta: m->delta = value; break;
@@ -195,6 +197,18 @@ fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
     case VR_tau_max: m->tau_max = value; break;
     case VR_mgl_ff: m->mgl_ff = value; break;
     default: return fmi2Error;
+    }
+    m->parameters_checked = 0; /* check the parameters again at the next step */
+    return fmi2OK;
+}
+
+fmi2Status model_set_real(ModelData *m, fmi2ValueReference vr, double value) {
+    switch (vr) {
+    case VR_q_des: m->q_des = value; break;
+    case VR_qd_des: m->qd_des = value; break;
+    case VR_q: m->q = value; break;
+    case VR_qd: m->qd = value; break;
+    default: return set_parameter(m, vr, value);
     }
     return fmi2OK;
 }
@@ -208,6 +222,7 @@ fmi2Status model_get_integer(const ModelData *m, fmi2ValueReference vr, int *val
 fmi2Status model_set_integer(ModelData *m, fmi2ValueReference vr, int value) {
     if (vr != VR_law) return fmi2Error;
     m->law = value;
+    m->parameters_checked = 0;
     return fmi2OK;
 }
 
@@ -218,5 +233,6 @@ void model_write_state(const ModelData *m, char *bytes) { memcpy(bytes, m, sizeo
 int model_read_state(ModelData *m, const char *bytes, size_t size) {
     if (size != sizeof(*m)) return 1;
     memcpy(m, bytes, sizeof(*m));
+    m->parameters_checked = 0; /* bytes from elsewhere: check their parameters at the next step */
     return 0;
 }

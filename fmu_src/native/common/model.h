@@ -19,10 +19,21 @@ void model_set_start_values(ModelData *m);
 /* 0 when the parameters are valid, else 1 and every reason in msg ("; "-separated, as the Python twin). */
 int model_check_parameters(const ModelData *m, char *msg);
 
+/* model_check_parameters, run only when a parameter may have changed since it last passed: ModelData's
+   `parameters_checked` is set here, and cleared (0) by model_set_start_values (memset), model_read_state and every
+   model_set_real / model_set_integer of a parameter. The stepping functions call this before every step. */
+static inline int model_parameters_refused(ModelData *m, char *msg) {
+    if (m->parameters_checked) return 0;
+    if (model_check_parameters(m, msg)) return 1;
+    m->parameters_checked = 1;
+    return 0;
+}
+
 /* fmi2ExitInitializationMode after the parameters passed: returns fmi2OK or fmi2Error (msg says why). */
 fmi2Status model_exit_initialization(ModelData *m, char *msg);
 
-/* One communication step from t [s] over h [s]: fmi2OK, or fmi2Discard with msg (bad input, step refused). */
+/* One communication step from t [s] over h [s]: fmi2OK, fmi2Discard with msg (bad input, step refused), or
+   fmi2Error with msg (the step cannot be taken, e.g. it needs too many substeps). */
 fmi2Status model_do_step(ModelData *m, double t, double h, char *msg);
 
 /* Get/set one variable by value reference: fmi2OK, or fmi2Error when vr is not a variable of that type. */
