@@ -13,7 +13,7 @@ import numpy as np
 
 # err[ERR_CODE]: how the chunk ended
 OK_CODE, GET_FAILED, SET_FAILED, STEP_FAILED, NAN_OUTPUT, SIGNAL_SET_FAILED, STOPPED, GET_DISCRETE_FAILED = range(8)
-START_FAILED = 8  # a run's start in compiled code (cosim.master.compiled_start_kernel): a set-up, start value or exit
+START_FAILED = 8  # a run's start in compiled code (compiled_kernel.start_run): a set-up, start value or exit failed
 # the slots of the error array: the code, the macro step n, the component, the status the call returned, the index
 # of the NaN output among the component's published values (GET_DISCRETE_FAILED: of the record group), and the
 # component in (or last in) do_step (-1: none)

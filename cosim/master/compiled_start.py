@@ -1,5 +1,5 @@
 """A prepared run's start in compiled code: set-up, start values, signals at the start time, initialization and the
-first row, in one call of cosim.master.compiled_start_kernel instead of about 30 Python-level FMI calls (60 us of a
+first row, in one call of cosim.master.compiled_kernel.start_run instead of about 30 Python-level FMI calls (60 us of a
 sweep run's 850 here).
 
 It makes the calls of the Python path (cosim.master.prepared_run._run) in the same order, on the same values, so
@@ -19,7 +19,7 @@ from cosim.master.initialization import is_loop
 from cosim.master.signals import value_before
 
 INT32 = (-2 ** 31, 2 ** 31 - 1)
-KINDS = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}  # compiled_start_kernel.REAL, INTEGER, BOOLEAN
+KINDS = {"Real": 0, "Integer": 1, "Enumeration": 1, "Boolean": 2}  # compiled_kernel.REAL, INTEGER, BOOLEAN
 
 
 class CompiledStart:
@@ -104,9 +104,9 @@ _START_RUN = []
 
 
 def _start_run():
-    """cosim.master.compiled_start_kernel.start_run (imported on first use: it loads numba)."""
+    """cosim.master.compiled_kernel.start_run (imported on first use: it loads numba)."""
     if not _START_RUN:
-        from cosim.master.compiled_start_kernel import start_run
+        from cosim.master.compiled_kernel import start_run
 
         _START_RUN.append(start_run)
     return _START_RUN[0]
