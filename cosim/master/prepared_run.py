@@ -9,6 +9,8 @@ instance ends, interrupts and the timeout stop within a step, the end is bounded
 that fails (or is interrupted) ends its instances as simulate does, and the next run starts from fresh ones; an
 instance whose reset is not trusted (cosim.platform.instance_pool.reset_trusted) or that returned Discard, Error or
 Fatal is freed, never run again. Results equal simulate's bit for bit (tests/master/test_prepared_runs_equal_fresh_runs).
+From the second run on, a system of this project's native twins starts its runs in compiled code
+(cosim.master.compiled_start: the same calls in the same order).
 """
 from __future__ import annotations
 
