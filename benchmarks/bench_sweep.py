@@ -8,7 +8,7 @@ and load imbalance at the end.
 
 Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Each round measures the three engines one after the
 other (interleaved), and the table gives the median and the range (min-max) over the rounds. Goal on 2 idle
-cores: 2 workers >= 1.7x 1 worker, overhead under 5 %. The clusters are started before the clock starts and
+cores: 2 workers >= 1.8x 1 worker (issue 22), overhead under 5 %. The clusters are started before the clock starts and
 warmed up by one sweep each; the FMUs are built once. --load also measures every engine with one core kept busy
 by a process the benchmark starts (and stops by its PID), and prints both tables. --fmus native (default): the C
 twins, what sweeps use when gcc builds them. Below the table: where a serial run's time goes (instantiate, initialize,
@@ -86,6 +86,8 @@ def phases(measurements: list[dict]) -> str:
     for name, values in rows.items():
         lines.append(f"| {name} | {spread([1e6 * v for v in values], '.0f')} | "
                      f"{100 * statistics.median(values) / total:.0f} |")
+    stepping = statistics.median(rows[PHASE_NAMES["step"]]) / total
+    lines += ["", f"- the kernel's stepping: {100 * stepping:.0f} % of a serial run's time   [goal >= 50 %]"]
     return "\n".join(lines)
 
 
@@ -128,12 +130,13 @@ def table(results: dict, state: str, runs: int) -> str:
                      f"{spread([m['seconds'] for m in ms], '.2f')} | {spread([1e3 * m['run_s'] for m in ms], '.1f')} | "
                      f"{ms[0]['batch']} | {spread([100 * m['overhead'] for m in ms], '.1f')} |")
     rate = {label: statistics.median(m["rate"] for m in ms) for label, ms in results.items()}
+    lines += ["", f"- serial: {rate['serial']:.0f} runs/s on one core   [goal >= 1500 on the native FMUs]"]
     if "2 workers" not in results:  # --serial-only
         return "\n".join(lines + ["", phases(results["serial"])])
     pairs = [results["2 workers"][k]["rate"] / results["1 worker"][k]["rate"] for k in range(len(results["serial"]))]
     lines += ["", transfers(results)]
     lines += ["", f"- 2 workers / 1 worker = {rate['2 workers'] / rate['1 worker']:.2f} (per round: "
-                  f"{min(pairs):.2f}-{max(pairs):.2f})   [goal >= 1.7 on 2 idle cores]",
+                  f"{min(pairs):.2f}-{max(pairs):.2f})   [goal >= 1.8 on 2 idle cores]",
               f"- 1 worker / serial = {rate['1 worker'] / rate['serial']:.2f}",
               f"- overhead, 2 workers = {statistics.median(100 * m['overhead'] for m in results['2 workers']):.1f} %"
               "   [goal < 5 %]", "", phases(results["serial"]),
