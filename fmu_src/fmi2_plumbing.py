@@ -102,41 +102,75 @@ def _balance_pythonfmu_release(slave) -> None:
 
 
 def _get_real(self, vrs):
-    """pythonfmu's get_real without its per-variable isinstance checks and getter lambdas."""
-    names = self._real_names
-    try:
-        return [getattr(self, names[vr]) for vr in vrs]
-    except KeyError as error:
-        raise TypeError(f"variable with valueReference={error.args[0]} is not a Real") from None
+    """pythonfmu's get_real without its per-variable isinstance checks and getter lambdas (a plain loop: the
+    cheapest form for the one to five variables a master reads per call)."""
+    names, values = self._real_names, []
+    for vr in vrs:
+        name = names.get(vr)
+        if name is None:
+            raise TypeError(f"variable with valueReference={vr} is not a Real")
+        values.append(getattr(self, name))
+    return values
 
 
 def _set_real(self, vrs, values):
     names, setters = self._real_names, self._real_setters
     for vr, value in zip(vrs, values):
-        if vr not in names:
+        name = names.get(vr)
+        if name is None:
             raise TypeError(f"variable with valueReference={vr} is not a Real")
         setter = setters[vr]
         if setter is None:
-            setattr(self, names[vr], value)
+            setattr(self, name, value)
         else:
             setter(value)
+
+
+# The entry points called once or more per step, by the form of their arguments (pythonfmu's names): their guards
+# take exactly these, because a guard of (self, *args) costs about 0.2 us more per call than a fixed-argument one.
+_PER_STEP_FORM = {"do_step": "step", "get_real": "get", "get_integer": "get", "get_boolean": "get",
+                  "get_string": "get", "set_real": "set", "set_integer": "set", "set_boolean": "set",
+                  "set_string": "set"}
+
+
+def _guard(method, form):
+    """method wrapped so that an exception escaping it balances pythonfmu's release first, then propagates."""
+    if form == "step":
+        def guarded(self, current_time, step_size):
+            try:
+                return method(self, current_time, step_size)
+            except BaseException:
+                _balance_pythonfmu_release(self)
+                raise
+    elif form == "get":
+        def guarded(self, vrs):
+            try:
+                return method(self, vrs)
+            except BaseException:
+                _balance_pythonfmu_release(self)
+                raise
+    elif form == "set":
+        def guarded(self, vrs, values):
+            try:
+                return method(self, vrs, values)
+            except BaseException:
+                _balance_pythonfmu_release(self)
+                raise
+    else:
+        def guarded(self, *args):
+            try:
+                return method(self, *args)
+            except BaseException:
+                _balance_pythonfmu_release(self)
+                raise
+    return functools.wraps(method)(guarded)
 
 
 def survives_exceptions(cls):
     """Class decorator: an exception escaping any FMI entry point still becomes fmi2Fatal with its message logged,
     but no longer corrupts the host's memory (see _balance_pythonfmu_release)."""
     for name in ENTRY_POINTS:
-        method = getattr(cls, name)
-
-        @functools.wraps(method)
-        def guarded(self, *args, _method=method):
-            try:
-                return _method(self, *args)
-            except BaseException:
-                _balance_pythonfmu_release(self)
-                raise
-
-        setattr(cls, name, guarded)
+        setattr(cls, name, _guard(getattr(cls, name), _PER_STEP_FORM.get(name)))
     cls.to_xml = _marked_to_xml(cls.to_xml)
     return cls
 

@@ -5,6 +5,7 @@ the inputs set before that step (zero-order hold); the velocity low-pass then ad
 phd_law.py; this file only declares variables and calls it. Standard library + bundled pythonfmu only.
 """
 from dataclasses import fields
+from math import isfinite
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
@@ -67,22 +68,22 @@ class PHDController(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         params = self._params.current()
-        bad = non_finite_input(self, INPUTS)
-        if bad:
+        q_des, qd_des, q, qd = self.q_des, self.qd_des, self.q, self.qd
+        if not (isfinite(q_des) and isfinite(qd_des) and isfinite(q) and isfinite(qd)):
+            bad = non_finite_input(self, INPUTS)
             self.log(f"{self.instance_name}: {bad}; step at t = {current_time!r} s refused", Fmi2Status.discard)
             return False
-        self.tau = self._law_output(params)
-        if params.wc > 0.0:
-            self._update_filter(params.wc, step_size)
-            self._qd_filtered, self._qdd_filtered = self._filter.advance(
-                self._qd_filtered, self._qdd_filtered, self.qd)
+        wc = params.wc
+        if wc > 0.0:
+            self.tau = controller_torque(params, q_des, qd_des, q, self._qd_filtered)
+            # the low-pass coefficients are recomputed when wc or h changed by more than 1e-9 relative: hosts that
+            # take h as a difference of float times (libcosim) jitter it by a few ulps, which must not change it
+            if wc != self._filter_wc or abs(step_size - self._filter_h) > 1e-9 * step_size:
+                self._filter, self._filter_wc, self._filter_h = FilterStep.exact(wc, step_size), wc, step_size
+            self._qd_filtered, self._qdd_filtered = self._filter.advance(self._qd_filtered, self._qdd_filtered, qd)
+        else:
+            self.tau = controller_torque(params, q_des, qd_des, q, qd)
         return True
-
-    def _update_filter(self, wc, h):
-        """Recompute the low-pass coefficients when wc or h changed by more than 1e-9 relative: hosts that take h
-        as a difference of float times (libcosim) jitter it by a few ulps, which must not change the result."""
-        if wc != self._filter_wc or abs(h - self._filter_h) > 1e-9 * h:
-            self._filter, self._filter_wc, self._filter_h = FilterStep.exact(wc, h), wc, h
 
     def _law_output(self, params: ControllerParams) -> float:
         qd = self._qd_filtered if params.wc > 0.0 else self.qd

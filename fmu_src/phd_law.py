@@ -106,7 +106,14 @@ def controller_torque(p: ControllerParams, q_des: float, qd_des: float, q: float
 
     qd [rad/s] is the velocity the law sees (already filtered when the low-pass is on).
     """
-    tau = feedback_torque(p, q_des - q, qd_des - qd) + p.mgl_ff * math.sin(q)
+    dq, dqd, law = q_des - q, qd_des - qd, p.law  # feedback_torque inlined: one call less per step
+    if law == LAW_PHD:
+        feedback = phd_torque(dq, dqd, p.k, p.beta, p.delta, p.nu)
+    elif law == LAW_PD:
+        feedback = pd_torque(dq, dqd, p.k, p.b)
+    else:
+        feedback = hysteretic_torque(dq, dqd, p.k, p.beta)
+    tau = feedback + p.mgl_ff * math.sin(q)
     if p.tau_max > 0.0:
         tau = min(p.tau_max, max(-p.tau_max, tau))
     return tau

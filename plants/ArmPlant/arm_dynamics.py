@@ -100,6 +100,11 @@ class PlantParams:
         return max(1, math.ceil(pieces - 1e-9))
 
     @cached_property
+    def rk4_constants(self) -> tuple:
+        """(sea_wn^2 [rad2/s2], 2*sea_zeta*sea_wn [rad/s], J, mgl, b_visc): rk4_step's constants, by its expressions."""
+        return self.sea_wn * self.sea_wn, 2.0 * self.sea_zeta * self.sea_wn, self.J, self.mgl, self.b_visc
+
+    @cached_property
     def max_substep(self) -> float:
         """Longest RK4 substep [s] (computed once per parameter set)."""
         rate = self.fastest_rate()
@@ -144,16 +149,71 @@ def rk4_step(p: PlantParams, x: State, u_d: float, tau_dist: float, h: float) ->
 
 
 def integrate(p: PlantParams, x: State, u_d: float, tau_dist: float, duration: float) -> State:
-    """x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than p.max_substep."""
+    """x after `duration` [s] with constant inputs, in equal RK4 substeps no longer than p.max_substep: n times
+    rk4_step, bit for bit (its stages unrolled on local floats, the constants taken once per parameter set)."""
     if duration <= 0.0:
         return x
     n = p.substeps(duration)
     h = duration / n
+    if p.sea_wn > 0.0:
+        return _rk4_actuated(p.rk4_constants, x, u_d, tau_dist, h, n)
+    return _rk4_ideal(p.rk4_constants, x, u_d, tau_dist, h, n)
+
+
+def _rk4_actuated(constants: tuple, x: State, u_d: float, tau_dist: float, h: float, n: int) -> State:
+    """n rk4_step's of h [s] with the actuator loop (sea_wn > 0): the same operations in the same order."""
+    wn2, c, J, mgl, b = constants
+    sin = math.sin
+    q, qd, ta, tr = x
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    for _ in range(n):  # one assignment per stage value: no tuples built in the loop
+        k1v = (ta + tau_dist - mgl * sin(q) - b * qd) / J
+        k1r = wn2 * (u_d - ta) - c * tr
+        q2 = q + h2 * qd
+        v2 = qd + h2 * k1v
+        t2 = ta + h2 * tr
+        r2 = tr + h2 * k1r
+        k2v = (t2 + tau_dist - mgl * sin(q2) - b * v2) / J
+        k2r = wn2 * (u_d - t2) - c * r2
+        q3 = q + h2 * v2
+        v3 = qd + h2 * k2v
+        t3 = ta + h2 * r2
+        r3 = tr + h2 * k2r
+        k3v = (t3 + tau_dist - mgl * sin(q3) - b * v3) / J
+        k3r = wn2 * (u_d - t3) - c * r3
+        q4 = q + h * v3
+        v4 = qd + h * k3v
+        t4 = ta + h * r3
+        r4 = tr + h * k3r
+        k4v = (t4 + tau_dist - mgl * sin(q4) - b * v4) / J
+        k4r = wn2 * (u_d - t4) - c * r4
+        q = q + h6 * (qd + 2.0 * v2 + 2.0 * v3 + v4)
+        qd = qd + h6 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        ta = ta + h6 * (tr + 2.0 * r2 + 2.0 * r3 + r4)
+        tr = tr + h6 * (k1r + 2.0 * k2r + 2.0 * k3r + k4r)
+    return q, qd, ta, tr
+
+
+def _rk4_ideal(constants: tuple, x: State, u_d: float, tau_dist: float, h: float, n: int) -> State:
+    """n rk4_step's of h [s] with the ideal actuator (sea_wn = 0): q and qd as rk4_step computes them; the
+    actuator's states, which do not feed back there, become (u_d, 0) as integrate() sets them."""
+    _, _, J, mgl, b = constants
+    sin = math.sin
+    q, qd = x[0], x[1]
+    lead = 0.0 + (u_d + tau_dist)  # rk4_step's first operation, ((0.0 + drive) - ...) - ..., the same each stage
+    h2 = 0.5 * h
+    h6 = h / 6.0
     for _ in range(n):
-        x = rk4_step(p, x, u_d, tau_dist, h)
-    if p.sea_wn == 0.0:
-        x = (x[0], x[1], u_d, 0.0)  # ideal actuator: the applied torque is the delayed command
-    return x
+        k1v = (lead - mgl * sin(q) - b * qd) / J
+        q2, v2 = q + h2 * qd, qd + h2 * k1v
+        k2v = (lead - mgl * sin(q2) - b * v2) / J
+        q3, v3 = q + h2 * v2, qd + h2 * k2v
+        k3v = (lead - mgl * sin(q3) - b * v3) / J
+        q4, v4 = q + h * v3, qd + h * k3v
+        k4v = (lead - mgl * sin(q4) - b * v4) / J
+        q, qd = q + h6 * (qd + 2.0 * v2 + 2.0 * v3 + v4), qd + h6 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return q, qd, u_d, 0.0
 
 
 class DelayLine:
@@ -173,10 +233,13 @@ class DelayLine:
     def pieces(self, t0: float, t1: float) -> list[tuple[float, float]]:
         """(duration [s], u_d [N.m]) pieces covering [t0, t1]; switches within 1e-9*(t1 - t0) of an end snap to it."""
         eps = 1e-9 * (t1 - t0)
-        while len(self.entries) > 1 and self.entries[1][0] <= t0 + eps:
-            self.entries.popleft()  # the value of entries[1] is already in effect at t0
-        pieces, start, value = [], t0, self.entries[0][1]
-        for switch, next_value in list(self.entries)[1:]:
+        entries = self.entries
+        while len(entries) > 1 and entries[1][0] <= t0 + eps:
+            entries.popleft()  # the value of entries[1] is already in effect at t0
+        if len(entries) == 1 or entries[1][0] >= t1 - eps:
+            return [(t1 - t0, entries[0][1])]  # no switch inside the step (the common case)
+        pieces, start, value = [], t0, entries[0][1]
+        for switch, next_value in list(entries)[1:]:
             if switch >= t1 - eps:
                 break
             pieces.append((switch - start, value))

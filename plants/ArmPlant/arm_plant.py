@@ -6,6 +6,7 @@ delayed command applied just before that point) and the encoder readings. No out
 The equations are in arm_dynamics.py; this file only declares variables and calls it.
 """
 from dataclasses import fields
+from math import isfinite
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
@@ -58,7 +59,7 @@ class ArmPlant(Fmi2Slave):
         self._x = (DEFAULTS.q0, DEFAULTS.qd0, 0.0, 0.0)
         self._delay = DelayLine(DEFAULTS.sea_delay)
         self._encoder = Encoder(DEFAULTS.seed)
-        self._publish(DEFAULTS, first=True)
+        self._publish(DEFAULTS, True)
         register_declared(self, VARIABLES, self._params.mark_changed)
 
     def exit_initialization_mode(self):
@@ -66,36 +67,38 @@ class ArmPlant(Fmi2Slave):
         self._x = (p.q0, p.qd0, 0.0, 0.0)  # the actuator starts unloaded; commands before the start are 0
         self._delay = DelayLine(p.sea_delay)
         self._encoder = Encoder(p.seed)
-        self._publish(p, first=True)
+        self._publish(p, True)
 
     def do_step(self, current_time, step_size):
         p = self._params.current()
-        bad = non_finite_input(self, INPUTS)
-        if bad:
+        tau_cmd, tau_dist = self.tau_cmd, self.tau_dist
+        if not (isfinite(tau_cmd) and isfinite(tau_dist)):
+            bad = non_finite_input(self, INPUTS)
             self.log(f"{self.instance_name}: {bad}; step at t = {current_time!r} s refused", Fmi2Status.discard)
             return False
         if p.sea_delay == 0.0:  # no delay: the held command acts over the whole step [t, t + h]
             # its length as the delayed path and a model-exchange master measure it: (t + h) - t, not h
-            self._x = integrate(p, self._x, self.tau_cmd, self.tau_dist,
-                                (current_time + step_size) - current_time)
+            self._x = integrate(p, self._x, tau_cmd, tau_dist, (current_time + step_size) - current_time)
         else:
-            self._delay.push(current_time, self.tau_cmd)
+            delay = self._delay
+            delay.push(current_time, tau_cmd)
             x = self._x
-            for duration, u_d in self._delay.pieces(current_time, current_time + step_size):
-                x = integrate(p, x, u_d, self.tau_dist, duration)
+            for duration, u_d in delay.pieces(current_time, current_time + step_size):
+                x = integrate(p, x, u_d, tau_dist, duration)
             self._x = x
-        self._publish(p, step_size=step_size)
+        self._publish(p, False, step_size)
         return True
 
-    def _publish(self, p: PlantParams, first=False, step_size=0.0):
+    def _publish(self, p: PlantParams, first: bool, step_size: float = 0.0):
         """Copy the state to the outputs and take an encoder reading."""
-        self.q, self.qd, self.tau_act, _ = self._x
+        q, qd, tau_act, _ = self._x
+        self.q, self.qd, self.tau_act = q, qd, tau_act
         if p.enc_res == 0.0 and p.noise_std == 0.0:
-            self.q_meas, self.qd_meas = self.q, self.qd
+            self.q_meas, self.qd_meas = q, qd
             return
         previous = self.q_meas
-        self.q_meas = self._encoder.angle(self.q, p.enc_res, p.noise_std)
-        self.qd_meas = p.qd0 if first else (self.q_meas - previous) / step_size
+        self.q_meas = q_meas = self._encoder.angle(q, p.enc_res, p.noise_std)
+        self.qd_meas = p.qd0 if first else (q_meas - previous) / step_size
 
     # Whole state, delay line and noise generator included, for fmi2GetFMUstate / fmi2SetFMUstate (JSON-able).
     def _get_fmu_state(self):
