@@ -114,16 +114,19 @@ def _get_real(self, vrs):
 
 
 def _set_real(self, vrs, values):
-    names, setters = self._real_names, self._real_setters
-    for vr, value in zip(vrs, values):
+    """pythonfmu's set_real likewise; vrs and values have the same length (pythonfmu passes both from nvr), and
+    values[i] is ~0.1 us cheaper per call than zip(vrs, values) for the one or two inputs set per step."""
+    names, setters, i = self._real_names, self._real_setters, 0
+    for vr in vrs:
         name = names.get(vr)
         if name is None:
             raise TypeError(f"variable with valueReference={vr} is not a Real")
         setter = setters[vr]
         if setter is None:
-            setattr(self, name, value)
+            setattr(self, name, values[i])
         else:
-            setter(value)
+            setter(values[i])
+        i += 1
 
 
 # The entry points called once or more per step, by the form of their arguments (pythonfmu's names): their guards
