@@ -1,4 +1,4 @@
-"""The system file (`system.yaml`): your own FMUs coupled without writing Python; its schema and its reader.
+"""The system file (`system.yaml`): your own FMUs coupled without writing Python, and its reader.
 
     # phd-cosim system file
     components:                       # instance name -> FMU (path relative to this file) and start values
@@ -13,19 +13,16 @@
     experiment: {start_time: 0.0, stop_time: 2.0, step: 0.001, algorithm: gauss-seidel, output_interval: 0.001}
 
 Every key is checked: an unknown or misspelt one is refused in one line that names the file and the key
-(`KEY = VALUE is not allowed; it must be ...`). Times are in s.
+(`KEY = VALUE is not allowed; it must be ...`). Times are in s. The schema (cosim.formats.system_schema, pydantic)
+is loaded only for a file that the plain look of cosim.formats.plainly_valid does not pass: a file that is fine
+is read without pydantic, and every refusal is the schema's.
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, ClassVar, Optional, Union
 
-from pydantic import BeforeValidator, Field, PlainValidator
-
-from cosim.formats.experiment_block import Experiment, ExperimentSpec
-from cosim.formats.schema_errors import Wording, validated
-from cosim.formats.schema_types import Integer, Number, Schema, finite, one_of, wrong
-from cosim.formats.signals_file import Signal
+from cosim.formats.experiment_defaults import Experiment
+from cosim.formats.plainly_valid import plainly_valid_system
 from cosim.formats.yaml_files import load_yaml_file
 from cosim.master.signals import signal_from_dict
 from cosim.master.system import Component, Connection, System
@@ -36,81 +33,20 @@ class SystemFileError(ValueError):
     """A system file that cannot be used; the message names the file and the key."""
 
 
-def _value(key: str, value, allowed: str, choices=None) -> str:
-    if choices:
-        return f"{key} = {value!r} is not known; choose {' or '.join(repr(c) for c in choices)}"
-    if not key:
-        return f"expected {allowed}, found {type(value).__name__} {value!r}"
-    return f"{key} = {value!r} is not allowed; it must be {'a positive number' if allowed == '> 0' else allowed}"
+def check_system_data(data, where: str) -> None:
+    """SystemFileError for the first problem of a loaded system file, in the schema's words."""
+    if not plainly_valid_system(data):
+        from cosim.formats.schema_errors import validated
+        from cosim.formats.system_schema import SYSTEM_WORDING, SystemSpec
 
-
-def _unknown(parent: str, key, allowed) -> str:
-    return f"{parent + ': ' if parent else ''}unknown key {key!r}; allowed: {sorted(map(str, allowed))}"
-
-
-SYSTEM_WORDING = Wording(value=_value, unknown=_unknown)
-
-
-def _name(value):
-    if not isinstance(value, str) or value.count(".") < 1 or value.startswith("."):
-        raise wrong("'component.variable'", value)
-    return value
-
-
-def _path(value):
-    if not isinstance(value, str):
-        raise wrong("a path", value)
-    return value
-
-
-def _start_value(value):
-    """A number (finite: the FMU's variable takes a float or a 32-bit int), true/false or a string."""
-    if not (isinstance(value, (bool, str)) or finite(value)):
-        raise wrong("a number, true/false or a string", value)
-    return value
-
-
-Name = Annotated[str, BeforeValidator(_name)]
-Positive = Annotated[Number, Field(gt=0)]
-StartValue = Annotated[Union[bool, int, float, str], PlainValidator(_start_value)]
-
-
-class _Part(Schema):
-    MISSING: ClassVar[str] = "the key {key!r} is missing"
-
-
-class ComponentSpec(_Part):
-    MAPPING: ClassVar[str] = "a mapping with the keys ['event_mode', 'fmu', 'interface', 'start', 'step_multiple']"
-    fmu: Annotated[str, BeforeValidator(_path)]
-    start: Optional[dict[str, StartValue]] = None
-    step_multiple: Annotated[Integer, Field(ge=1)] = 1
-    interface: one_of(("co-simulation", "model-exchange")) = None  # None: co-simulation when the FMU has it
-    event_mode: Optional[bool] = None  # an FMI 3.0 FMU without clocks in Event Mode (cosim.master.system.Component)
-
-
-class ConnectionSpec(_Part):
-    MAPPING: ClassVar[str] = "a mapping with the keys ['from', 'gain', 'offset', 'to']"
-    source: Name = Field(alias="from")
-    target: Name = Field(alias="to")
-    gain: Number = 1.0
-    offset: Number = 0.0
-
-
-class SystemSpec(_Part):
-    MAPPING: ClassVar[str] = "a mapping with the keys ['components', 'connections', 'experiment', 'record', " \
-                             "'signals']"
-    components: Annotated[dict[str, ComponentSpec], Field(min_length=1)]
-    connections: Optional[list[ConnectionSpec]] = None
-    signals: Optional[dict[Name, Signal]] = None
-    record: Optional[list[str]] = None
-    experiment: Optional[ExperimentSpec] = None
+        validated(SystemSpec, data, where, SystemFileError, SYSTEM_WORDING)
 
 
 def read_system_file(path) -> tuple[System, Experiment]:
     """(System, Experiment) from a system file; FMU paths are relative to the file's folder."""
     path = Path(path)
     data = load_yaml_file(path, SystemFileError)  # the reader of every YAML file: alias bombs, depth, 1.2 numbers
-    validated(SystemSpec, data, str(path), SystemFileError, SYSTEM_WORDING)
+    check_system_data(data, str(path))
     components = []
     for name, spec in data["components"].items():
         where = f"{path}: components.{name}"

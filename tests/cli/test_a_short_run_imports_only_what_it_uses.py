@@ -1,8 +1,9 @@
 """`phd-cosim simulate X.fmu` for 1 s (1000 steps) imports none of the heavy libraries a short run does not use:
 numba (and scipy, which numba imports), matplotlib, dask, distributed, pydantic, yaml, tqdm (no progress bar
 without a terminal). The same check on a run long enough for the compiled loop (loop 'auto' picks it where it pays
-for numba's start-up: cosim.master.compiled_loop.pays_off) sees numba, so the check is not vacuous; and with a
-system file (which needs pydantic and yaml to read it) it sees those."""
+for numba's start-up: cosim.master.compiled_loop.pays_off) sees numba, so the check is not vacuous. A system file
+needs yaml; a good one is read without pydantic (cosim.formats.plainly_valid), and a bad one loads the schema, which
+words its refusal."""
 from __future__ import annotations
 
 import json
@@ -36,13 +37,13 @@ runpy.run_module("cosim.cli", run_name="__main__")
 """
 
 
-def heavy_after(tmp_path: Path, *args) -> list[str]:
-    """The heavy top-level modules a `phd-cosim ARGS` process holds when it exits (it must exit 0)."""
+def heavy_after(tmp_path: Path, *args, exit_code: int = 0) -> list[str]:
+    """The heavy top-level modules a `phd-cosim ARGS` process holds when it exits (with exit_code)."""
     report = tmp_path / "loaded.json"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     done = subprocess.run([sys.executable, "-c", SCRIPT, str(report), json.dumps(HEAVY), *map(str, args)],
                           capture_output=True, text=True, cwd=tmp_path, env=env, timeout=240)
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == exit_code, done.stderr
     return json.loads(report.read_text())
 
 
@@ -61,10 +62,22 @@ def test_a_run_long_enough_for_the_compiled_loop_loads_numba(plant_native_fmu, t
     assert "numba" in loaded
 
 
-def test_a_system_file_loads_its_readers(controller_native_fmu, plant_native_fmu, tmp_path):
-    (tmp_path / "loop.yaml").write_text(
-        f"components:\n  ctrl: {{fmu: {controller_native_fmu.path}}}\n  plant: {{fmu: {plant_native_fmu.path}}}\n"
-        "connections:\n  - {from: plant.q_meas, to: ctrl.q}\n  - {from: plant.qd_meas, to: ctrl.qd}\n"
-        "  - {from: ctrl.tau, to: plant.tau_cmd}\nexperiment: {stop_time: 0.1, step: 0.001}\n")
+LOOP = ("components:\n  ctrl: {{fmu: {ctrl}}}\n  plant: {{fmu: {plant}}}\n"
+        "connections:\n  - {{from: plant.q_meas, to: ctrl.q}}\n  - {{from: plant.qd_meas, to: ctrl.qd}}\n"
+        "  - {{from: ctrl.tau, to: plant.tau_cmd}}\n"
+        "signals:\n  ctrl.q_des: {{kind: step, time: 0.0, after: 1.0}}\n"
+        "experiment: {{stop_time: 0.1, step: {step}}}\n")
+
+
+def test_a_good_system_file_is_read_without_pydantic(controller_native_fmu, plant_native_fmu, tmp_path):
+    (tmp_path / "loop.yaml").write_text(LOOP.format(ctrl=controller_native_fmu.path, plant=plant_native_fmu.path,
+                                                    step=0.001))
     loaded = heavy_after(tmp_path, "simulate", "loop.yaml", "--out", "r.csv", "--quiet")
-    assert {"pydantic", "yaml"} <= set(loaded) and "numba" not in loaded
+    assert "yaml" in loaded and "pydantic" not in loaded and "numba" not in loaded
+
+
+def test_a_bad_system_file_is_refused_by_its_schema(controller_native_fmu, plant_native_fmu, tmp_path):
+    (tmp_path / "loop.yaml").write_text(LOOP.format(ctrl=controller_native_fmu.path, plant=plant_native_fmu.path,
+                                                    step=-0.001))
+    loaded = heavy_after(tmp_path, "simulate", "loop.yaml", "--out", "r.csv", "--quiet", exit_code=2)
+    assert {"pydantic", "yaml"} <= set(loaded)
