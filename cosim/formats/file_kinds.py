@@ -3,7 +3,7 @@
 signals files and system files that live beside them, and refuses everything else it cannot read."""
 from __future__ import annotations
 
-from cosim.formats.signals_file import SignalsFile
+from cosim.formats.signals_schema import SignalsFile
 from cosim.formats.system_schema import SystemSpec
 
 SIGNALS_FILE, SYSTEM_FILE = "a signals file", "a system file"

@@ -1,5 +1,5 @@
 """A quick look at a loaded system or signals file, without pydantic: True only where the file's schema
-(cosim.formats.system_schema, cosim.formats.signals_file) surely accepts the data. False means "ask the schema", which
+(cosim.formats.system_schema, cosim.formats.signals_schema) surely accepts the data. False means "ask the schema", which
 then accepts the file or words its first problem as ever, so every message stays the schema's.
 
 Why: importing pydantic and building the schema's validators costs about 0.1 s, a fifth of a short run of the
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-MAX_TABLE_POINTS = 10_000_000  # entries of an inline table's times and values (cosim.formats.signals_file)
+MAX_TABLE_POINTS = 10_000_000  # entries of an inline table's times and values (cosim.formats.signals_schema)
 MAX_STEP_MULTIPLE = 2 ** 31 - 1  # larger ones are left to the schema
 
 SYSTEM_KEYS = {"components", "connections", "signals", "record", "experiment"}
@@ -23,7 +23,7 @@ SIGNALS_FILE_KEYS = {"signals", "record", "experiment"}
 INTERFACES = ("co-simulation", "model-exchange")
 EXPERIMENT_POSITIVE = {"step", "output_interval", "atol", "rk4_step"}  # > 0 [s or the atol's unit]
 EXPERIMENT_NUMBERS = {"start_time", "stop_time"}
-# kind -> (required keys, optional keys) of each signal (cosim.formats.signals_file's models)
+# kind -> (required keys, optional keys) of each signal (cosim.formats.signals_schema's models)
 SIGNAL_KEYS = {
     "constant": ({"value"}, set()),
     "step": ({"time", "after"}, {"before"}),
@@ -56,7 +56,7 @@ def _texts(value) -> bool:
     return type(value) is list and all(type(v) is str for v in value)
 
 
-def _qualified(name) -> bool:
+def qualified(name) -> bool:
     """component.variable, both parts non-empty: what both the system file and the signals file accept."""
     if type(name) is not str:
         return False
@@ -137,7 +137,7 @@ def _experiment(value) -> bool:
 def _system_name(name) -> bool:
     """A system file's 'component.variable' (cosim.formats.system_schema's Name), as the stricter signals-file
     form."""
-    return _qualified(name)
+    return qualified(name)
 
 
 def _component(spec) -> bool:
@@ -174,14 +174,14 @@ def plainly_valid_system(data) -> bool:
 
 
 def plainly_valid_signals_file(data) -> bool:
-    """True only when the signals file's schema (cosim.formats.signals_file.SignalsFile) surely accepts `data` (None,
+    """True only when the signals file's schema (cosim.formats.signals_schema.SignalsFile) surely accepts `data` (None,
     an empty file, is fine)."""
     if data is None:
         return True
     if not _mapping(data, SIGNALS_FILE_KEYS):
         return False
     record = data.get("record")
-    return (_signals(data.get("signals"), _qualified)
-            and (record is None or (type(record) is list and all(map(_qualified, record))
+    return (_signals(data.get("signals"), qualified)
+            and (record is None or (type(record) is list and all(map(qualified, record))
                                     and len(set(record)) == len(record)))
             and _experiment(data.get("experiment")))

@@ -14,7 +14,7 @@ from pydantic import BeforeValidator, Field, PlainValidator
 from cosim.formats.experiment_block import ExperimentSpec
 from cosim.formats.schema_errors import Wording
 from cosim.formats.schema_types import Integer, Number, Schema, finite, one_of, wrong
-from cosim.formats.signals_file import Signal
+from cosim.formats.signals_schema import Signal
 
 
 def _value(key: str, value, allowed: str, choices=None) -> str:

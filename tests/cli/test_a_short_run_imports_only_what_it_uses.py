@@ -81,3 +81,16 @@ def test_a_bad_system_file_is_refused_by_its_schema(controller_native_fmu, plant
                                                     step=-0.001))
     loaded = heavy_after(tmp_path, "simulate", "loop.yaml", "--out", "r.csv", "--quiet", exit_code=2)
     assert {"pydantic", "yaml"} <= set(loaded)
+
+
+def test_an_ssp_with_a_good_signals_file_is_read_without_pydantic(controller_native_fmu, plant_native_fmu, tmp_path):
+    from cosim.fmus.standard_loop import standard_closed_loop
+    from cosim.formats.ssp import write_ssp
+
+    write_ssp(standard_closed_loop(controller_native_fmu.path, plant_native_fmu.path, {}, {}), tmp_path / "loop.ssp",
+              stop_time=0.1)
+    (tmp_path / "loop.signals.yaml").write_text("signals:\n  ctrl.q_des: {kind: step, time: 0.0, after: 1.0}\n"
+                                                "record: [plant.q]\nexperiment: {step: 0.001}\n")
+    loaded = heavy_after(tmp_path, "simulate", "loop.ssp", "--out", "r.csv", "--quiet")
+    assert "yaml" in loaded and "pydantic" not in loaded
+    assert (tmp_path / "r.csv").read_text().splitlines()[0] == "time,plant.q"  # the signals file was read

@@ -14,7 +14,7 @@ from pydantic import ValidationError
 
 from cosim.formats import plainly_valid as plain
 from cosim.formats.experiment_block import ExperimentSpec
-from cosim.formats.signals_file import KINDS, SignalsFile
+from cosim.formats.signals_schema import KINDS, SignalsFile
 from cosim.formats.system_schema import ComponentSpec, ConnectionSpec, SystemSpec
 from cosim.formats.yaml_files import load_yaml_file
 
