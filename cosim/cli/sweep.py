@@ -5,7 +5,6 @@ too few workers), 2 bad input, 130 interrupted, 143 terminated; --resume continu
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 from pathlib import Path
 
@@ -100,6 +99,8 @@ def run_sweep_file(scenario: str, out: str | None, scheduler: str | None = None,
         again = ["phd-cosim", command, scenario, "--out", str(folder), "--resume",
                  *(["--serial"] if serial else []),
                  *[str(part) for flag, value in options if value is not None for part in (flag, value)]]
+        import shlex
+
         stop.note = f"`{shlex.join(again)}` runs the other {stop.runs - stop.kept}"
         raise
     except (SweepOutputError, ValueError) as error:

@@ -1,8 +1,6 @@
 """The project's one did-you-mean hint: close candidates for a misspelt name (difflib, case-insensitive too)."""
 from __future__ import annotations
 
-import difflib
-
 MAX_NAME = 200  # characters compared by difflib
 
 
@@ -10,6 +8,8 @@ def close_names(name, candidates, n: int = 3) -> list[str]:
     """Up to n candidates close to `name` (difflib ratio >= 0.6); a candidate equal but for case comes first.
     difflib compares in time quadratic in the lengths: a name over MAX_NAME characters, or the candidates of
     more than MAX_NAME characters, get the case-insensitive match only."""
+    import difflib  # loaded where a name is misspelt, not by every run
+
     candidates = [str(c) for c in candidates]
     name = str(name)
     close = difflib.get_close_matches(name, [c for c in candidates if len(c) <= MAX_NAME], n=n, cutoff=0.6) \

@@ -30,7 +30,6 @@ import atexit
 import fcntl
 import os
 import re
-import secrets
 import shutil
 import stat
 import sys
@@ -193,7 +192,7 @@ def resolve_output(path) -> tuple[Path, bool]:
 
 
 def part_name(target: Path) -> Path:
-    return target.with_name(f".{target.name}.phd-cosim.{os.getpid()}.{secrets.token_hex(4)}.part")
+    return target.with_name(f".{target.name}.phd-cosim.{os.getpid()}.{os.urandom(4).hex()}.part")
 
 
 @contextmanager
@@ -325,7 +324,7 @@ def new_temporary_folder(what: str) -> str:
     parent = tempfile.gettempdir()
     for _ in range(100):
         lock, fd = _new_locked(lambda: os.path.join(parent, f"phd-cosim-{what}.{os.getpid()}."
-                                                            f"{secrets.token_hex(6)}{_LOCK}"), 0o600)
+                                                            f"{os.urandom(6).hex()}{_LOCK}"), 0o600)
         folder = lock[:-len(_LOCK)]
         try:
             os.mkdir(folder, 0o700)

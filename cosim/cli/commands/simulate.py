@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 
@@ -101,8 +102,11 @@ def run(args: argparse.Namespace) -> int:
     from cosim.platform.results_stdout import ResultsOnStdout
 
     # `--out -`: what FMU code prints goes to stderr, standard output carries the CSV alone
-    with ResultsOnStdout(args.out == "-") as stdout, temporary_folder("ssp") as fmu_dir:
-        remove_on_hard_stop(fmu_dir)
+    # an SSP's FMUs are unpacked into a folder of this run's; an .fmu or a system file needs none
+    unpacks = Path(str(args.system)).suffix.lower() == ".ssp"
+    with ResultsOnStdout(args.out == "-") as stdout, (temporary_folder("ssp") if unpacks else nullcontext()) as fmu_dir:
+        if fmu_dir is not None:
+            remove_on_hard_stop(fmu_dir)
         try:
             system, config, metadata = prepare(args, fmu_dir)
             if args.plot:  # the figure's line count before the run, not after it
