@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -92,6 +91,8 @@ def _match(args: argparse.Namespace) -> int:
               f"{', '.join(overflow)}; choose inputs whose results are finite numbers", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.json:
+        import json
+
         print(json.dumps(m.as_dict(), indent=2))
     else:
         print(f"PD  k_PD = {m.k_pd:g} N.m/rad, b_PD = {m.b_pd:g} N.m.s/rad on m = {m.inertia:g} kg.m2: "

@@ -3,7 +3,6 @@ and Enumerations, bool Booleans) and .npz with metadata, atomically (see
 cosim.platform.tool_files: `-` is standard output, devices and FIFOs are written through, symbolic links followed)."""
 from __future__ import annotations
 
-import json
 import re
 import warnings
 from pathlib import Path
@@ -11,7 +10,6 @@ from pathlib import Path
 import numpy as np
 
 from cosim.platform.csv_rows import read_csv_rows
-from cosim.platform.json_text import loads_json
 from cosim.platform.npz_files import npz_array, open_npz
 from cosim.formats.csv_lines import csv_line
 from cosim.platform.tool_files import STDOUT, output_file
@@ -101,6 +99,8 @@ NPZ_HEADER_LIMIT = 64 * 2 ** 20
 
 def write_npz(result: np.ndarray, path, metadata: dict) -> Path:
     """`result` (structured array) and `metadata` (JSON text) in one compressed .npz."""
+    import json  # an .npz's metadata; a CSV needs none
+
     with output_file(path, "wb") as f, warnings.catch_warnings():
         warnings.filterwarnings("ignore", "Stored array in format", UserWarning)  # > 65535-byte header: npy 2.0
         np.savez_compressed(f, result=result, metadata=np.array(json.dumps(metadata, sort_keys=True)))
@@ -110,6 +110,8 @@ def write_npz(result: np.ndarray, path, metadata: dict) -> Path:
 def read_npz(path) -> tuple[np.ndarray, dict]:
     """(structured array, metadata) of a file written by write_npz, however many columns (headers up to
     NPZ_HEADER_LIMIT bytes): the fields keep their types."""
+    from cosim.platform.json_text import loads_json
+
     with open_npz(path, max_header_size=NPZ_HEADER_LIMIT) as data:  # a zip from anyone: archive limits first
         result = npz_array(data, "result", str(path), NPZ_HEADER_LIMIT)  # shape checked against its bytes
         metadata = loads_json(str(npz_array(data, "metadata", str(path), NPZ_HEADER_LIMIT)), f"{path}: metadata")

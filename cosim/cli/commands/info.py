@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from cosim.platform.text_forms import one_line
@@ -36,6 +35,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"phd-cosim info: {one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.json:
+        import json
+
         print(json.dumps(json_ready(info), indent=2, allow_nan=False))  # strict JSON: no NaN or Infinity
     else:
         print(format_fmu(info) if kind == "fmu" else format_system(info))

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -38,7 +37,7 @@ def read_result(path) -> tuple:
             result, metadata = read_npz(path)
             return result, dict(metadata.get("units") or {}), list(metadata.get("discrete") or ())
         return read_csv(path), {}, []
-    except (ValueError, KeyError, OSError, json.JSONDecodeError) as error:
+    except (ValueError, KeyError, OSError) as error:  # json.JSONDecodeError is a ValueError
         text = " ".join(str(error).split()).removeprefix(f"{path}: ")  # said once
         raise ValueError(f"{path}: not a result file of phd-cosim: {text}") from None
 
