@@ -10,7 +10,6 @@ from cosim.master.discrete_signals import DISCRETE_TYPES, allowed_values, fits
 from cosim.platform.csv_rows import read_csv_rows
 from cosim.platform.globs import glob_filter, is_glob
 from cosim.platform.wording import article
-from cosim.master.signals import Table, cell_number
 from cosim.master.system import System
 from cosim.master.coupling import RECORD_DTYPES
 from cosim.master.fmi.variable_types import array_problem, loop_variables
@@ -58,6 +57,7 @@ def input_table_signals(system: System, path, interpolation: str = "auto") -> di
     before the first row the first value, after the last the last. Integer/Enumeration and Boolean columns are
     always held and must hold whole numbers / 0 and 1 (`True`/`False` cells, as result CSVs write them, are 1/0)."""
     from cosim.master.fmi.files import open_fmu
+    from cosim.master.signals import Table, cell_number  # loaded where a run has an --input table
 
     path = Path(path)
     if interpolation not in INTERPOLATIONS:
@@ -66,7 +66,7 @@ def input_table_signals(system: System, path, interpolation: str = "auto") -> di
     if len(rows) < 2 or len(rows[0]) < 2:
         raise ValueError(f"--input {path}: expected a header 'time,input,...' and at least one row")
     header = [h.strip() for h in rows[0]]
-    columns = list(zip(*[[_float(path, i + 2, j, cell) for j, cell in enumerate(r)] for i, r in
+    columns = list(zip(*[[_float(path, i + 2, j, cell, cell_number) for j, cell in enumerate(r)] for i, r in
                          enumerate(rows[1:]) if _width(path, i + 2, r, len(header))]))
     times = columns[0]
     if any(b < a for a, b in zip(times, times[1:])):
@@ -109,8 +109,8 @@ def _width(path, line: int, row: list, width: int) -> bool:
     return True
 
 
-def _float(path, line: int, column: int, cell: str) -> float:
-    """The number in a cell (cosim.master.signals.cell_number); `True`/`False` (as result CSVs write Booleans, any
+def _float(path, line: int, column: int, cell: str, cell_number) -> float:
+    """The number in a cell (cell_number: cosim.master.signals'); `True`/`False` (as result CSVs write Booleans, any
     case) are 1.0/0.0."""
     value = cell_number(cell)
     if value != value and cell.strip().lower() != "nan":

@@ -36,7 +36,6 @@ from cosim.master.algorithms import GaussSeidel, Jacobi, JacobiExchangeAfterStep
 from cosim.master.compiled_layout import (ERR_CODE, ERR_COMPONENT, ERR_INDEX, ERR_STATUS, ERR_STEP, ERR_STEPPING,
                                           GET_DISCRETE_FAILED, GET_FAILED, OK_CODE, SET_FAILED, SIGNAL_SET_FAILED,
                                           STEP_FAILED, STOPPED, KernelArrays, new_error_array)
-from cosim.master.signal_arrays import signal_on_grid
 
 
 def numba_available() -> bool:
@@ -279,6 +278,8 @@ class CompiledLoop:
         """Each signal at each grid point, the floats the Python loop's scalar calls give (cosim.master.signal_arrays)."""
         if not self.sig_functions:
             return np.zeros((len(times), 1))
+        from cosim.master.signal_arrays import signal_on_grid  # loaded where a run has signals
+
         return np.column_stack([signal_on_grid(f, times) for f in self.sig_functions])
 
     def _raise(self) -> None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 
-from cosim.master.signals import Constant, FromCallable, Step, Table
 from cosim.platform.wording import article
 
 INT32_MIN, INT32_MAX = -2 ** 31, 2 ** 31 - 1
@@ -34,6 +33,8 @@ def fits(kind: str, value) -> bool:
 
 def signal_problem(signal, kind: str) -> str | None:
     """Why `signal` cannot drive a `kind` input (one clause), or None when it can."""
+    from cosim.master.signals import Constant, FromCallable, Step, Table  # loaded where a run has signals
+
     if isinstance(signal, FromCallable):
         return None  # checked value by value while it runs
     if isinstance(signal, Constant):

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.master.signals import Table
-
 
 def system_input_files(system) -> list[Path]:
     """Every FMU file of `system`'s components and every CSV file its table signals were read from."""
     files = [Path(c.fmu) for c in system.components]
+    if not system.signals:
+        return files
+    from cosim.master.signals import Table  # loaded where a run has signals
+
     files += [s.source for s in system.signals.values() if isinstance(s, Table) and s.source is not None]
     return files

@@ -7,7 +7,6 @@ from __future__ import annotations
 from cosim.errors import ConfigurationError
 from cosim.master.discrete_signals import DISCRETE_TYPES, discrete_value, signal_problem
 from cosim.master.fmu_interface import FmuInstance
-from cosim.master.signals import value_before
 from cosim.master.system import split_name
 from cosim.platform.wording import article
 
@@ -71,7 +70,12 @@ class InputSignals:
     def apply(self, t: float, coupling, initial: bool = False) -> None:
         """Set every driven input to its signal's value at t [s] (initial: just before t, as fmpy initializes a
         table's input: cosim.master.signals.value_before); the component's outputs may follow at once."""
-        value = (lambda signal: value_before(signal, t)) if initial else (lambda signal: signal(t))
+        if initial and self:  # (without signals there is nothing to set, nor a module to load)
+            from cosim.master.signals import value_before
+
+            value = lambda signal: value_before(signal, t)  # noqa: E731
+        else:
+            value = lambda signal: signal(t)  # noqa: E731
         for i, access, signals in self._groups:
             access.set([value(signal) for signal in signals])
             coupling.mark_stepped(i)
