@@ -1,12 +1,12 @@
 """`phd-cosim simulate X.fmu` for 1 s (1000 steps) imports none of the heavy libraries a short run does not use:
 numba (and scipy, which numba imports), matplotlib, dask, distributed, pydantic, yaml, tqdm (no progress bar
-without a terminal). The same check on a run long enough for the compiled loop (loop 'auto' picks it where it pays
+without a terminal), nor the lighter modules it has no use for (UNUSED: the signals' module without signals, json for
+a CSV). The same check on a run long enough for the compiled loop (loop 'auto' picks it where it pays
 for numba's start-up: cosim.master.compiled_loop.pays_off) sees numba, so the check is not vacuous. A system file
 needs yaml; a good one is read without pydantic (cosim.formats.plainly_valid), and a bad one loads the schema, which
 words its refusal."""
 from __future__ import annotations
 
-import json
 import math
 import os
 import subprocess
@@ -19,16 +19,18 @@ from cosim.master.compiled_loop import NUMBA_START_S, PYTHON_STEP_S, numba_avail
 
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ["numba", "llvmlite", "scipy", "matplotlib", "dask", "distributed", "pydantic", "yaml", "tqdm"]
+# and modules of ours or the standard library a run loads only where it uses them (a name with a dot: that module)
+UNUSED = ["cosim.master.signals", "json", "difflib", "secrets", "shlex"]
 
-# the CLI in this interpreter; at exit (after main's SystemExit) the heavy modules loaded go to the file argv[1]
+# the CLI in this interpreter; at exit (after main's SystemExit) the modules of argv[2] loaded go to the file argv[1]
 SCRIPT = """
-import atexit, json, runpy, sys
-report, heavy = sys.argv[1], json.loads(sys.argv[2])
+import atexit, runpy, sys
+report, heavy = sys.argv[1], sys.argv[2].split(",")  # no json here: json is one of the modules looked for
 
 
 def loaded():
     with open(report, "w") as out:
-        json.dump(sorted({m.split(".")[0] for m in sys.modules} & set(heavy)), out)
+        out.write(" ".join(sorted(({m.split(".")[0] for m in sys.modules} | set(sys.modules)) & set(heavy))))
 
 
 atexit.register(loaded)
@@ -39,18 +41,19 @@ runpy.run_module("cosim.cli", run_name="__main__")
 
 def heavy_after(tmp_path: Path, *args, exit_code: int = 0) -> list[str]:
     """The heavy top-level modules a `phd-cosim ARGS` process holds when it exits (with exit_code)."""
-    report = tmp_path / "loaded.json"
+    report = tmp_path / "loaded.txt"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run([sys.executable, "-c", SCRIPT, str(report), json.dumps(HEAVY), *map(str, args)],
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(report), ",".join(HEAVY + UNUSED), *map(str, args)],
                           capture_output=True, text=True, cwd=tmp_path, env=env, timeout=240)
     assert done.returncode == exit_code, done.stderr
-    return json.loads(report.read_text())
+    return report.read_text().split()
 
 
 @pytest.mark.parametrize("kind", ["native", "pythonfmu"])
 def test_a_one_second_run_loads_no_heavy_library(kind, request, tmp_path):
     fmu = request.getfixturevalue("plant_native_fmu" if kind == "native" else "plant_fmu")
-    assert heavy_after(tmp_path, "simulate", fmu.path, "--stop-time", "1", "--out", "r.csv", "--quiet") == []
+    loaded = heavy_after(tmp_path, "simulate", fmu.path, "--stop-time", "1", "--out", "r.csv", "--quiet")
+    assert loaded == ([] if kind == "native" else ["json"])  # nor UNUSED (pythonfmu's fmi2slave imports json)
     assert len((tmp_path / "r.csv").read_text().splitlines()) == 1 + 1001  # header, t = 0 .. 1 s every 1 ms
 
 
@@ -74,6 +77,7 @@ def test_a_good_system_file_is_read_without_pydantic(controller_native_fmu, plan
                                                     step=0.001))
     loaded = heavy_after(tmp_path, "simulate", "loop.yaml", "--out", "r.csv", "--quiet")
     assert "yaml" in loaded and "pydantic" not in loaded and "numba" not in loaded
+    assert "cosim.master.signals" in loaded  # its step signal: the check of UNUSED above is not vacuous
 
 
 def test_a_bad_system_file_is_refused_by_its_schema(controller_native_fmu, plant_native_fmu, tmp_path):
