@@ -7,7 +7,7 @@ from pydantic import Field
 
 from cosim.formats.schema_types import Number, Schema, one_of
 from cosim.formats.experiment_defaults import Experiment  # noqa: F401 - read with the spec by the file readers
-from cosim.master.algorithms import ALGORITHM_NAMES
+from cosim.master.algorithm_names import ALGORITHM_NAMES
 from cosim.master.integrators import SOLVERS
 
 

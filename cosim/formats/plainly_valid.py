@@ -114,7 +114,7 @@ def _signals(value, input_name) -> bool:
 def _experiment(value) -> bool:
     if value is None:
         return True
-    from cosim.master.algorithms import ALGORITHM_NAMES  # loaded already where a run follows
+    from cosim.master.algorithm_names import ALGORITHM_NAMES
     from cosim.master.integrators import SOLVERS
 
     keys = EXPERIMENT_NUMBERS | EXPERIMENT_POSITIVE | {"algorithm", "solver", "rtol"}

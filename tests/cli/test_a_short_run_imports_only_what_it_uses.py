@@ -39,11 +39,12 @@ runpy.run_module("cosim.cli", run_name="__main__")
 """
 
 
-def heavy_after(tmp_path: Path, *args, exit_code: int = 0) -> list[str]:
-    """The heavy top-level modules a `phd-cosim ARGS` process holds when it exits (with exit_code)."""
+def heavy_after(tmp_path: Path, *args, exit_code: int = 0, names=tuple(HEAVY + UNUSED)) -> list[str]:
+    """Which of `names` (top-level packages, or modules with a dot) a `phd-cosim ARGS` process holds when it exits
+    (with exit_code)."""
     report = tmp_path / "loaded.txt"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run([sys.executable, "-c", SCRIPT, str(report), ",".join(HEAVY + UNUSED), *map(str, args)],
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(report), ",".join(names), *map(str, args)],
                           capture_output=True, text=True, cwd=tmp_path, env=env, timeout=240)
     assert done.returncode == exit_code, done.stderr
     return report.read_text().split()
@@ -98,3 +99,16 @@ def test_an_ssp_with_a_good_signals_file_is_read_without_pydantic(controller_nat
     loaded = heavy_after(tmp_path, "simulate", "loop.ssp", "--out", "r.csv", "--quiet")
     assert "yaml" in loaded and "pydantic" not in loaded
     assert (tmp_path / "r.csv").read_text().splitlines()[0] == "time,plant.q"  # the signals file was read
+
+
+@pytest.mark.parametrize("args, code", [(["--version"], 0), (["simulate", "--help"], 0),
+                                        (["simulate", "x.fmu", "--step", "-1"], 2)])
+def test_the_version_help_and_bad_options_load_no_numpy_or_fmpy(args, code, tmp_path):
+    """The parser needs the algorithms' names alone (cosim.master.algorithm_names), not the algorithms."""
+    assert heavy_after(tmp_path, *args, exit_code=code, names=("numpy", "fmpy", "cosim.master.algorithms")) == []
+
+
+def test_a_run_loads_numpy_and_fmpy(plant_native_fmu, tmp_path):  # the check above is not vacuous
+    loaded = heavy_after(tmp_path, "simulate", plant_native_fmu.path, "--stop-time", "0.01", "--out", "r.csv",
+                         "--quiet", names=("numpy", "fmpy", "cosim.master.algorithms"))
+    assert loaded == ["cosim.master.algorithms", "fmpy", "numpy"]

@@ -16,7 +16,7 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 def register(sub) -> None:
     from cosim.cli.options import finite, integer
-    from cosim.master.algorithms import ALGORITHM_NAMES
+    from cosim.master.algorithm_names import ALGORITHM_NAMES  # the names alone: no numpy, no fmpy
 
     p = sub.add_parser("simulate", help="run a single FMU, an SSP or a system file (.yaml) on this master",
                        description="Run X.fmu (one component named after its model identifier), X.ssp (with "
