@@ -141,6 +141,8 @@ def main() -> int:
         out.mkdir()
         table = commands(fmus, system, out)
         measure(table, 1, folder)  # warm-up: .pyc files written, caches filled
+        print("Children run without PYTHONDONTWRITEBYTECODE after one unmeasured warm-up round: both tools start from "
+              ".pyc files, as installed with pip.\n", flush=True)
         print(report(measure(table, args.rounds, folder), "no added load", args.rounds), flush=True)
         if args.load:
             load = subprocess.Popen([sys.executable, "-c", "while True: pass"])

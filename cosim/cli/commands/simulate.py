@@ -88,7 +88,6 @@ def run(args: argparse.Namespace) -> int:
     from cosim.master.execution import PartialResultError, simulate
     from cosim.formats.results import write_result
     from cosim.errors import SimulationError
-    from cosim.formats.ssp.values import SspError  # not the package: a run of an FMU reads no SSP
 
     from cosim.platform.output_path import check_output_file
 
@@ -113,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
                 from cosim.formats.plotting import check_line_count
 
                 check_line_count(list(system.record) or _default_record(system), f"--plot {Path(args.out).with_suffix('.png')}")
-        except (SspError, ValueError, OSError) as error:
+        except (ValueError, OSError) as error:  # SspError, SystemFileError, ConfigurationError are ValueErrors
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         def keep(rows, error) -> None:
             """The rows on disk before any FMU code runs at the end (fmi2Terminate, fmi2FreeInstance)."""
