@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 
@@ -15,7 +16,7 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 def register(sub) -> None:
     from cosim.cli.options import finite, integer
-    from cosim.master.algorithms import ALGORITHM_NAMES
+    from cosim.master.algorithm_names import ALGORITHM_NAMES  # the names alone: no numpy, no fmpy
 
     p = sub.add_parser("simulate", help="run a single FMU, an SSP or a system file (.yaml) on this master",
                        description="Run X.fmu (one component named after its model identifier), X.ssp (with "
@@ -87,7 +88,6 @@ def run(args: argparse.Namespace) -> int:
     from cosim.master.execution import PartialResultError, simulate
     from cosim.formats.results import write_result
     from cosim.errors import SimulationError
-    from cosim.formats.ssp.values import SspError  # not the package: a run of an FMU reads no SSP
 
     from cosim.platform.output_path import check_output_file
 
@@ -101,15 +101,18 @@ def run(args: argparse.Namespace) -> int:
     from cosim.platform.results_stdout import ResultsOnStdout
 
     # `--out -`: what FMU code prints goes to stderr, standard output carries the CSV alone
-    with ResultsOnStdout(args.out == "-") as stdout, temporary_folder("ssp") as fmu_dir:
-        remove_on_hard_stop(fmu_dir)
+    # an SSP's FMUs are unpacked into a folder of this run's; an .fmu or a system file needs none
+    unpacks = Path(str(args.system)).suffix.lower() == ".ssp"
+    with ResultsOnStdout(args.out == "-") as stdout, (temporary_folder("ssp") if unpacks else nullcontext()) as fmu_dir:
+        if fmu_dir is not None:
+            remove_on_hard_stop(fmu_dir)
         try:
             system, config, metadata = prepare(args, fmu_dir)
             if args.plot:  # the figure's line count before the run, not after it
                 from cosim.formats.plotting import check_line_count
 
                 check_line_count(list(system.record) or _default_record(system), f"--plot {Path(args.out).with_suffix('.png')}")
-        except (SspError, ValueError, OSError) as error:
+        except (ValueError, OSError) as error:  # SspError, SystemFileError, ConfigurationError are ValueErrors
             return _fail(_in_file(args.system, error), EXIT_BAD_INPUT)
         def keep(rows, error) -> None:
             """The rows on disk before any FMU code runs at the end (fmi2Terminate, fmi2FreeInstance)."""
