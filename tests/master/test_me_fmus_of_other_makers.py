@@ -322,10 +322,10 @@ def test_blow_up_follows_its_closed_form_until_no_solver_can_go_on(me_blow_up_fm
     np.testing.assert_allclose(result["x"], 1.0 / (1.0 - result["time"]), rtol=1e-6)
 
 
-def test_instantiating_as_co_simulation_is_refused(me_oscillator_fmu):
+def test_instantiating_as_co_simulation_is_refused(me_oscillator_fmu, tmp_path):
     from fmpy.fmi2 import FMU2Slave
 
     with pytest.raises(Exception):  # fmpy finds no fmi2DoStep, or the FMU refuses fmi2CoSimulation
         slave = FMU2Slave(guid=me_oscillator_fmu.md.guid, modelIdentifier="Oscillator", instanceName="cs",
-                          unzipDirectory=str(extract(str(me_oscillator_fmu.path))))
+                          unzipDirectory=str(extract(str(me_oscillator_fmu.path), str(tmp_path / "unzipped"))))
         slave.instantiate()

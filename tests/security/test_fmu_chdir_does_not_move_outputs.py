@@ -77,7 +77,7 @@ def test_fmpy_alone_is_moved_by_the_same_fmu(tmp_path):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
         md = read_model_description({str(fmu)!r})
-        slave = FMU2Slave(guid=md.guid, unzipDirectory=extract({str(fmu)!r}),
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=extract({str(fmu)!r}, {str(tmp_path / 'unzipped')!r}),
                           modelIdentifier=md.coSimulation.modelIdentifier, instanceName="c")
         slave.instantiate()
         print(os.getcwd())

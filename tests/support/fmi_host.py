@@ -1,6 +1,8 @@
 """A minimal FMI 2.0 co-simulation host over fmpy's low-level API, for tests: instances with captured logs."""
 from __future__ import annotations
 
+import atexit
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -13,6 +15,13 @@ from cosim.platform.fmpy_logging import logging_callbacks
 __all__ = ["FMICallException", "Fmu", "Instance", "refused_at_initialization"]
 
 _unzipped: dict[Path, str] = {}
+
+
+@atexit.register
+def _remove_unzipped() -> None:
+    """The folders fmpy's extract made (in the system's temporary folder) go with the test process."""
+    for folder in _unzipped.values():
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 @dataclass

@@ -2,6 +2,11 @@
 ecos (ecospy) and OSP libcosim (libcosimpy). Variables are named 'component.variable'."""
 from __future__ import annotations
 
+import contextlib
+import os
+import shutil
+import tempfile
+
 import numpy as np
 
 
@@ -10,6 +15,27 @@ def ecos_run(variable: str, steps: int, h: float, ssp=None, fmus: dict | None = 
     """`variable` after initialization and after each of `steps` steps of h [s] in ecos, from an SSP archive
     (its parameter set initialValues) or built from fmus {name: Fmu}, connections [(source, target)] and values
     {name: {var: value}}."""
+    with _private_temporary_folder():
+        return _ecos_run(variable, steps, h, ssp, fmus, connections, values)
+
+
+@contextlib.contextmanager
+def _private_temporary_folder():
+    """TMPDIR pointed at a new folder while ecos runs, removed after: ecos unpacks every SSP into an ecos_ssp_*
+    folder of the system's temporary folder and leaves it there (hundreds per suite run)."""
+    folder, before = tempfile.mkdtemp(prefix="ecos-run."), os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = folder
+    try:
+        yield folder
+    finally:
+        if before is None:
+            os.environ.pop("TMPDIR", None)
+        else:
+            os.environ["TMPDIR"] = before
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _ecos_run(variable, steps, h, ssp, fmus, connections, values) -> np.ndarray:
     from ecospy import EcosSimulation, EcosSimulationStructure
 
     structure = None
