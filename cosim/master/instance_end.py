@@ -6,7 +6,8 @@ caller waits for at most END_SECONDS: one long-lived worker per process, fed by 
 thread per run cost more than a short run's stepping). An instance whose end has not returned by then is left as it is (its thread
 stays blocked in the FMU; later ends go to a new worker) and recorded in `stuck()`; the command line then says so in one line and exits
 (cosim.cli.exit_policy), as no later call into that FMU could be trusted. A crash in the end (SIGSEGV) ends the
-process, the rows already kept.
+process, the rows already kept. This project's native twins (`ends_promptly`: straight-line C that returns) end in
+the caller's thread when no other instance ends with them.
 """
 from __future__ import annotations
 
@@ -71,6 +72,13 @@ def end_instances(instances: Sequence, seconds: float | None = None, keep_deferr
     del _DEFERRED[:cut]
     pending = [i for i in [*instances, *waiting] if not getattr(i, "freed", False)]
     if not pending:
+        return []
+    if all(getattr(i, "ends_promptly", False) for i in pending):
+        for instance in pending:  # this project's C twins: their end is straight-line C that returns, ended here
+            try:                  # (handing them to the worker cost a thread switch, ~1 ms on a busy machine)
+                instance.free()
+            except Exception:  # noqa: BLE001 - as on the worker: the results are what counts
+                pass
         return []
     if seconds is None:
         try:

@@ -68,3 +68,15 @@ def test_an_exception_in_one_end_does_not_stop_the_others_or_the_worker():
     third = Ending("c")
     assert instance_end.end_instances([third], seconds=5) == [] and third.freed
     assert third.thread is second.thread
+
+
+def test_the_native_twins_end_in_the_callers_thread_and_a_mix_on_the_worker():
+    twins = [Ending("t1"), Ending("t2")]
+    for twin in twins:
+        twin.ends_promptly = True  # as FmuSlave says of this project's C twins
+    assert instance_end.end_instances(twins, seconds=5) == []
+    assert all(t.freed and t.thread is threading.current_thread() for t in twins)
+    twin, other = Ending("t3"), Ending("other")
+    twin.ends_promptly = True
+    assert instance_end.end_instances([twin, other], seconds=5) == []
+    assert twin.thread is other.thread is not threading.current_thread()  # one that may block: both bounded
