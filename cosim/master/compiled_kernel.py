@@ -337,8 +337,8 @@ REAL, INTEGER, BOOLEAN = range(3)  # the kinds of start values
 
 @intrinsic
 def _call_setup(typingctx, function, component, start_time):
-    """fmi2SetupExperiment(component, toleranceDefined = 0, tolerance = 0.0, startTime, stopTimeDefined = 0,
-    stopTime = 0.0), as fmpy's setupExperiment(None, startTime) calls it."""
+    """NativeStartCalls.setup(component, tolerance defined = 0, tolerance = 0.0, start_time, stop time defined = 0,
+    stop time = 0.0): no tolerance and no stop time, as the Python start sets up the experiment."""
     signature = types.int32(types.int64, types.int64, types.float64)
 
     def codegen(context, builder, sig, args):
@@ -352,7 +352,7 @@ def _call_setup(typingctx, function, component, start_time):
 
 @intrinsic
 def _call_component(typingctx, function, component):
-    """int32 f(component): fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2Terminate, fmi2Reset."""
+    """int32 f(component): NativeStartCalls.enter, exit, terminate or reset."""
     signature = types.int32(types.int64, types.int64)
 
     def codegen(context, builder, sig, args):

@@ -57,21 +57,20 @@ class NativeCalls(NamedTuple):
 
 
 class NativeStartCalls(NamedTuple):
-    """Addresses (ints) of FMI 2.0 co-simulation functions with the component as first argument (NativeCalls'
-    `component`), for a run's start and end made in compiled code by an adapter that vouches its FMU changes
-    nothing of the host (no chdir, no signal handler):
+    """Addresses (ints) of the C functions that start a run of a co-simulation component, with NativeCalls'
+    `component` as first argument, for a start in compiled code (cosim.master.compiled_start), offered by an
+    adapter that vouches its FMU changes nothing of the host (no chdir, no signal handler):
 
-    setup: fmi2SetupExperiment(c, int32 toleranceDefined, double tolerance, double startTime, int32
-    stopTimeDefined, double stopTime); enter / exit / terminate / reset: int32 f(c) (fmi2EnterInitializationMode,
-    fmi2ExitInitializationMode, fmi2Terminate, fmi2Reset); set_integer / set_boolean: as NativeCalls.get_integer."""
+    setup: int32 f(c, int32 tolerance_defined, double tolerance, double start_time, int32 stop_time_defined, double
+    stop_time), the experiment's set-up; enter / exit: int32 f(c), entering and leaving initialization mode;
+    set_integer / set_boolean: as NativeCalls.get_integer, setting. A status > 1 is a failure (the caller then
+    starts the run again through the adapter's own calls, which name it)."""
 
     setup: int
     enter: int
     exit: int
     set_integer: int
     set_boolean: int
-    terminate: int
-    reset: int
 
 
 class Reals(ABC):
@@ -193,7 +192,7 @@ class FmuInstance(ABC):
         return None
 
     def native_start_calls(self) -> NativeStartCalls | None:
-        """The C functions that set up, initialize and end a run of this component, for a compiled start
+        """The C functions that set up and initialize a run of this component, for a compiled start
         (cosim.master.compiled_start), or None: its runs start through the Python calls above."""
         return None
 

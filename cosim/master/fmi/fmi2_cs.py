@@ -163,12 +163,12 @@ class FmuSlave(FmuInstance):
 
     def native_start_calls(self) -> NativeStartCalls | None:
         """This project's native twins only (their C changes nothing of the host, so no check is skipped): the
-        functions of a run's start and end (cosim.master.compiled_start)."""
+        functions of a run's start (cosim.master.compiled_start)."""
         if not self.leaves_host_alone:
             return None
         dll = self.fmu.dll
         names = ("fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
-                 "fmi2SetInteger", "fmi2SetBoolean", "fmi2Terminate", "fmi2Reset")
+                 "fmi2SetInteger", "fmi2SetBoolean")
         return NativeStartCalls(*(_address(getattr(dll, name)) for name in names))
 
     def native_failed(self, call: str, status: int) -> None:
