@@ -26,9 +26,9 @@ import json, resource, sys, time
 from pathlib import Path
 sys.path.insert(0, {bench!r})
 import bench_sweep
-try:
+if {new_layout!r}:
     from cosim.fmus.choose import loop_fmus
-except ImportError:  # older checkouts
+else:  # older checkouts (an installed checkout's finder would fill in cosim.fmus from elsewhere)
     from cosim.sweep.plan import loop_fmus
 from cosim.sweep.engine import run_sweep
 fmus = loop_fmus({kind!r}, Path({fmu_dir!r}))
@@ -44,13 +44,17 @@ print(json.dumps({{"rate": summary["runs"] / wall, "cpu_us": 1e6 * cpu / summary
 def one(checkout: Path, folder: Path, runs: int, kind: str, k: int) -> dict:
     out = folder / f"{checkout.name}-{k}"
     code = CHILD.format(bench=str(HERE), kind=kind, fmu_dir=str(folder / f"fmu-{checkout.name}"), runs=runs,
-                        out=str(out))
+                        out=str(out), new_layout=(checkout / "cosim" / "fmus" / "choose.py").is_file())
     env = {**os.environ, "PYTHONPATH": str(checkout)}
-    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900,
-                          cwd=folder)
+    check = "import cosim, cosim.sweep.engine as e; print(e.__file__)"
+    done = subprocess.run([sys.executable, "-c", code + "\n" + check.replace("; ", "\n")], env=env,
+                          capture_output=True, text=True, timeout=900, cwd=folder)
     if done.returncode:
         raise SystemExit(f"{checkout}: the sweep failed:\n{done.stderr[-2000:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    *_, measured, engine = done.stdout.strip().splitlines()
+    if not Path(engine).resolve().is_relative_to(checkout):
+        raise SystemExit(f"{checkout}: its sweep ran {engine}, not its own code")
+    return json.loads(measured)
 
 
 def spread(values: list[float], form: str) -> str:

@@ -93,7 +93,7 @@ MAX_CHUNK = 2 ** 20   # steps per chunk at most (the chunk's signal values and r
 NUMBA_START_S = 0.6     # importing numba (0.4 s, scipy.linalg through its BLAS check included) and loading the
                         # cached kernel (0.2 s): what the first compiled run of a process pays before its first step [s]
 PYTHON_STEP_S = 5e-6    # what the Python loop costs more than the compiled one per component per macro step [s]
-                        # (native twins 9.5 against 0.2 us, pythonfmu 22.0 against 9.7 us per step of two components)
+                        # (native twins 10.8 against 0.18 us, pythonfmu 18.4 against 6.7 us per step of two components)
 _PROCESS = {"python_s": 0.0, "expected_s": 0.0}  # Python-loop seconds paid so far, compiled-loop work announced
 
 
