@@ -145,10 +145,25 @@ def has_loaded(pid: int, library: str) -> bool:
         return False
 
 
+def sigint_delivered_and_caught(pid: int) -> bool:
+    """Whether no SIGINT is pending for the process and its handler is installed (/proc/PID/status: ShdPnd,
+    SigPnd, SigCgt): the first signal was taken and the hard-stop watcher has made the one-shot handler again."""
+    bit = 1 << (signal.SIGINT - 1)
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            masks = {k: int(v, 16) for k, v in (line.split(":\t") for line in f if line[:6] in
+                                                 ("ShdPnd", "SigPnd", "SigCgt"))}
+    except (OSError, ValueError):
+        return True  # gone: nothing to wait for
+    return not (masks.get("ShdPnd", 0) | masks.get("SigPnd", 0)) & bit and bool(masks.get("SigCgt", 0) & bit)
+
+
 def test_a_second_sigint_within_a_second_stops_at_once(long_loop, tmp_path):
     """Both signals come while the run steps: after numba's import (a C extension's start-up holds the GIL, and
     the handlers are one-shot at the C level, so a second SIGINT then meets the default action: exit -2, seen on a
-    loaded machine when the signals came at a fixed 2 s)."""
+    loaded machine when the signals came at a fixed 2 s). The second comes once the first was taken and the
+    watcher made the handler one-shot again: a fixed 20 ms gap met the default action too on a busy machine (the
+    watcher thread not yet scheduled), which is the one-shot design's purpose when the GIL is held, not this case."""
     process, temporary = start(["simulate", long_loop, "--step", "1e-3", "--out", "r.csv", "--quiet"], tmp_path)
     deadline = time.monotonic() + 60
     while process.poll() is None and not has_loaded(process.pid, "numba/_dispatcher") and time.monotonic() < deadline:
@@ -156,7 +171,11 @@ def test_a_second_sigint_within_a_second_stops_at_once(long_loop, tmp_path):
     time.sleep(1.0)
     os.kill(process.pid, signal.SIGINT)
     time.sleep(0.02)
-    os.kill(process.pid, signal.SIGINT)
+    deadline = time.monotonic() + 1.0  # "within a second"
+    while process.poll() is None and not sigint_delivered_and_caught(process.pid) and time.monotonic() < deadline:
+        time.sleep(0.002)
+    if process.poll() is None:
+        os.kill(process.pid, signal.SIGINT)
     code, err = finish(process)
     assert code == 130, err
     assert_nothing_left(tmp_path, temporary)
