@@ -1,6 +1,6 @@
 """A prepared run's start in compiled code: set-up, start values, signals at the start time, initialization and the
 first row, in one call of cosim.master.compiled_kernel.start_run instead of about 30 Python-level FMI calls (README,
-"Sweeps": where a serial run's time goes).
+"Sweeps and design maps": where a serial run's time goes).
 
 It makes the calls of the Python path (cosim.master.prepared_run._run) in the same order, on the same values, so
 the run's rows are the same bit for bit (tests/master/test_compiled_starts_equal_python_starts.py). It is taken
