@@ -96,7 +96,7 @@ class CompiledStart:
         if not _start_run()(self.compiled.arrays, float(t0), self.calls, *tape, self.init_order, sig0, row):
             return False
         for slave in self.coupling.slaves:
-            slave.time, slave.initialized = t0, True
+            slave.initialized = True  # (their times: CompiledLoop.store_state, from the kernel's slave_time)
         return row
 
 

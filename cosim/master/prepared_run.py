@@ -135,21 +135,14 @@ class PreparedSystem:
 
     def _recycle(self) -> None:
         """After a run whose rows are kept: each instance terminated and reset on the end worker (bounded; this
-        project's native twins, whose end cannot block, in this thread); all kept when every one came back reset,
-        else all freed (the next run instantiates and plans again)."""
+        project's native twins, whose end cannot block, in this thread: end_instances); all kept when every one came
+        back reset, else all freed (the next run instantiates and plans again)."""
         held = self._slaves
         recycling = [_Recycling(slave) for slave in held]
-        if all(getattr(slave, "ends_promptly", False) for slave in held):
-            stuck = []  # this project's C twins: their end is straight-line C, ended here (a thread's wake-up
-            for recycle in recycling:  # costs more than the whole end on a busy machine)
-                try:
-                    recycle.free()
-                except Exception:  # noqa: BLE001 - as on the end worker: not reset, so not run again
-                    recycle.reset = False
-            if deferred_count():  # a dry run's instances end after this run's rows, as with simulate
-                end_instances([])  # (one stuck there is its own line; the held instances are reset)
-        else:
-            stuck = end_instances(recycling)
+        twins = all(r.ends_promptly for r in recycling)  # ended in this thread by end_instances
+        stuck = end_instances(recycling, keep_deferred=deferred_count() if twins else 0)
+        if twins and deferred_count():  # a dry run's instances end after this run's rows, as with simulate
+            end_instances([])  # (one stuck there is its own line; the held instances are reset)
         if stuck or not all(r.reset for r in recycling):
             self._slaves, self._shape = [], None
             for slave in held:
@@ -278,6 +271,11 @@ class _Recycling:
     @property
     def ending(self) -> str:
         return self.slave.ending
+
+    @property
+    def ends_promptly(self) -> bool:
+        """This project's C twin: end_instances ends it in the caller's thread."""
+        return getattr(self.slave, "ends_promptly", False)
 
     def free(self) -> None:
         self.reset = self.slave.recycle()
