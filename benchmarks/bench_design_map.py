@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import logging
 import math
 import os
 import signal
@@ -129,20 +128,20 @@ def worker_pids(client) -> list[int]:
 
 @contextlib.contextmanager
 def local_cluster(workers: int):
-    """A LocalCluster of `workers` single-threaded worker processes on 127.0.0.1 and a client to it; at the end it
-    is closed, any worker process still alive then is stopped by its PID, and so is the resource tracker process
-    that starting the workers (multiprocessing's spawn) left (it would otherwise outlive this script briefly)."""
-    from distributed import Client, LocalCluster
+    """A local cluster of `workers` single-threaded worker processes on 127.0.0.1, started as `phd-cosim sweep
+    --workers N` starts its own (cosim.sweep.local_cluster), and a client to it; at the end it is closed, any worker
+    process still alive then is stopped by its PID, and so is the resource tracker process that starting the workers
+    (multiprocessing's spawn) left (it would otherwise outlive this script briefly)."""
+    from distributed import Client
 
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
-    client = Client(cluster)
-    pids = worker_pids(client)
+    from cosim.sweep.local_cluster import local_cluster as product_cluster
+
+    pids: list[int] = []
     try:
-        yield client, cluster, pids
+        with product_cluster(workers, dashboard=False) as cluster, Client(cluster) as client:
+            pids = worker_pids(client)
+            yield client, cluster, pids
     finally:
-        client.close()
-        cluster.close()
         for pid in pids:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)

@@ -8,8 +8,9 @@ and load imbalance at the end.
 
 Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Each round measures the three engines one after the
 other (interleaved), and the table gives the median and the range (min-max) over the rounds. Goal on 2 idle
-cores: 2 workers >= 1.8x 1 worker (issue 22), overhead under 5 %. The clusters are started before the clock starts and
-warmed up by one sweep each; the FMUs are built once. --load also measures every engine with one core kept busy
+cores: 2 workers >= 1.8x 1 worker (issue 22), overhead under 5 %. Each cluster is started as the product starts its own
+(cosim.sweep.local_cluster), only for its own measurement, before the clock starts, and warmed up by a short sweep;
+the FMUs are built once. --load also measures every engine with one core kept busy
 by a process the benchmark starts (and stops by its PID), and prints both tables. --fmus native (default): the C
 twins, what sweeps use when gcc builds them. Below the table: where a serial run's time goes (instantiate, initialize,
 step, metrics, end, the runner and the engine around the runs), measured by perf_counter stamps in each run
@@ -26,6 +27,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+WARM_RUNS = 200  # the sweep that warms a new cluster up (every worker runs some), not timed
 
 
 def spec(runs: int, stop_time: float, fmus: str) -> dict:
@@ -106,14 +109,26 @@ def transfers(results: dict) -> str:
     return "\n".join(lines)
 
 
-def rounds(data: dict, fmus: dict, folder: Path, clusters: dict, count: int) -> dict:
-    """{engine: [measurement per round]}, the engines interleaved within each round."""
-    engines = {"serial": (None, 1), **{label: (c.scheduler_address, n) for label, (c, n) in clusters.items()}}
+def rounds(data: dict, fmus: dict, folder: Path, engines: dict, count: int) -> dict:
+    """{engine: [measurement per round]}, the engines interleaved within each round. engines: {label: workers,
+    None for serial}. Each cluster lives only while it is measured, started as `phd-cosim sweep --workers N`
+    starts its own (cosim.sweep.local_cluster) and warmed up by a short sweep before the clock starts: a second,
+    idle cluster's periodic work (about 10 % of a core for 2 workers) would otherwise come out of the measured one's
+    cores, on 2 workers, and out of the spare core on 1."""
+    from cosim.sweep.local_cluster import local_cluster
+
+    warm = spec(WARM_RUNS, data["simulation"]["stop_time"], data["fmus"])
     results: dict = {label: [] for label in engines}
     for r in range(count):
-        for label, (address, workers) in engines.items():
+        for label, workers in engines.items():
             out = folder / f"{label.replace(' ', '_')}-{r}"
-            results[label].append(measure(data, fmus, out, address, workers))
+            if workers is None:
+                results[label].append(measure(data, fmus, out, None, 1))
+                continue
+            with local_cluster(workers, dashboard=False) as cluster:
+                measure(warm, fmus, folder / f"warm-{label.replace(' ', '_')}-{r}", cluster.scheduler_address,
+                        workers)  # the workers' imports, FMUs, numba cache
+                results[label].append(measure(data, fmus, out, cluster.scheduler_address, workers))
     return results
 
 
@@ -166,29 +181,21 @@ def main() -> None:
                         help="the C twins (what sweeps use when gcc builds them) or the pythonfmu FMUs")
     parser.add_argument("--serial-only", action="store_true", help="measure the serial engine only (no clusters)")
     args = parser.parse_args()
-    from distributed import LocalCluster
-
     from cosim.fmus.choose import loop_fmus
 
-    with tempfile.TemporaryDirectory() as tmp, contextlib.ExitStack() as stack:
+    with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         fmus = loop_fmus(args.fmus, folder / "fmu")
         data = spec(args.runs, args.stop_time, args.fmus)
-        clusters = {}
         measure(data, fmus, folder / "warm-serial", None, 1)  # this process's imports, FMUs, numba cache
-        for label, n in () if args.serial_only else (("1 worker", 1), ("2 workers", 2)):
-            cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                       host="127.0.0.1", dashboard_address="127.0.0.1:0"))
-            measure(data, fmus, folder / f"warm-{n}", cluster.scheduler_address, n)  # imports, FMUs, numba cache
-            clusters[label] = (cluster, n)
+        engines = {"serial": None} if args.serial_only else {"serial": None, "1 worker": 1, "2 workers": 2}
         print(f"{args.stop_time:g} s runs (1 ms step), T.4 PHD and PD on the hardware-like loop, {args.fmus} FMUs\n")
-        print(table(rounds(data, fmus, folder / "idle", clusters, args.rounds), "no added load", args.runs),
+        print(table(rounds(data, fmus, folder / "idle", engines, args.rounds), "no added load", args.runs),
               flush=True)
         if args.load:
             with one_core_busy():
-                print("\n" + table(rounds(data, fmus, folder / "load", clusters, args.rounds),
+                print("\n" + table(rounds(data, fmus, folder / "load", engines, args.rounds),
                                    "one core kept busy by a load process", args.runs), flush=True)
-
 
 if __name__ == "__main__":
     main()

@@ -4,8 +4,6 @@ a bounded window and their rows streamed to the output folder as they finish."""
 from __future__ import annotations
 
 import contextlib
-import logging
-import os
 import signal
 import sys
 import time
@@ -359,14 +357,10 @@ def _failed_row(plan: SweepPlan, columns: dict, index: int, error) -> dict:
 @contextlib.contextmanager
 def _client(scheduler: str | None, workers: int | None, dashboard: bool):
     """A dask Client: to `scheduler` (or DASK_SCHEDULER_ADDRESS; see cluster.connect: every stage bounded in time,
-    `workers` = the workers to wait for), else to a LocalCluster on 127.0.0.1 with `workers` (default: the cores)
-    single-threaded worker processes, logging nothing below CRITICAL: every run's error is in its row and a
-    cluster that cannot run the sweep is one line, while a cluster closed with runs in flight (Ctrl-C) has its
-    workers log a traceback each for heartbeats the closing scheduler no longer answers. Without `dashboard` no
-    HTTP route is served: the scheduler and workers cannot run without an HTTP server, so theirs listen on
-    127.0.0.1, on a free port, with no routes."""
-    import dask
-    from distributed import Client, LocalCluster
+    `workers` = the workers to wait for), else to a local cluster (cosim.sweep.local_cluster) of `workers`."""
+    from distributed import Client
+
+    from cosim.sweep.local_cluster import local_cluster
 
     found = scheduler_address(scheduler)
     check_workers(workers, remote=found is not None, dashboard=dashboard)
@@ -374,22 +368,13 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
         with connect(*found, workers) as client:
             yield client
         return
-    quiet = {} if dashboard else {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}
-    with contextlib.ExitStack() as stack:
-        stack.enter_context(dask.config.set(quiet))
-        # SIGINT blocked while the cluster starts its event-loop thread: every worker process its nannies spawn
-        # from that thread (now or after a worker died) inherits the block, so a terminal Ctrl-C (sent to the
-        # whole process group) never reaches a worker; this process alone decides, and closes the cluster.
-        # SIGTERM is left alone: the nannies stop stuck workers with it.
-        with interrupts.children_start_deaf((signal.SIGINT,)):
-            cluster = stack.enter_context(LocalCluster(
-                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address="127.0.0.1:8787" if dashboard else "127.0.0.1:0",
-                scheduler_kwargs={"dashboard": dashboard}, silence_logs=logging.CRITICAL))
-            client = stack.enter_context(Client(cluster))
-        if dashboard:
-            print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
-        yield client
+    with local_cluster(workers, dashboard) as cluster:
+        with interrupts.children_start_deaf((signal.SIGINT,)):  # as the cluster's (see local_cluster)
+            client = Client(cluster)
+        with client:
+            if dashboard:
+                print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
+            yield client
 
 
 def _bar(total: int, progress: bool):

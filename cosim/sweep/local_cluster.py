@@ -1,0 +1,43 @@
+"""The dask LocalCluster a sweep starts when it is given no scheduler: single-threaded worker processes on
+127.0.0.1, logging nothing below CRITICAL, and without a dashboard nothing periodic that only a dashboard reads.
+
+Every run's error is in its row and a cluster that cannot run the sweep is one line, while a cluster closed with
+runs in flight (Ctrl-C) has its workers log a traceback each for heartbeats the closing scheduler no longer
+answers: hence CRITICAL. Without a dashboard no HTTP route is served (the scheduler and workers cannot run
+without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no routes), and the workers' statistical
+profiler is off: it samples the running thread every 10 ms for the dashboard's profile page, taking the GIL from the
+run in progress, which cost the 2-worker sweep of benchmarks/bench_sweep.py a few per cent on 2 cores."""
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import signal
+from typing import Iterator
+
+from cosim.platform import interrupts
+
+WITHOUT_DASHBOARD = {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": [],
+                     "distributed.worker.profile.enabled": False}
+"""dask settings of a local cluster started without --dashboard (dask's defaults otherwise)."""
+
+
+@contextlib.contextmanager
+def local_cluster(workers: int | None, dashboard: bool) -> Iterator:
+    """A LocalCluster of `workers` (default: the cores) worker processes; the dashboard on 127.0.0.1:8787 if
+    `dashboard`. Closed, its processes stopped, on leaving the block."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({} if dashboard else WITHOUT_DASHBOARD):  # the nannies pass it on to their workers
+        # SIGINT blocked while the cluster starts its event-loop thread: every worker process its nannies spawn
+        # from that thread (now or after a worker died) inherits the block, so a terminal Ctrl-C (sent to the
+        # whole process group) never reaches a worker; this process alone decides, and closes the cluster.
+        # SIGTERM is left alone: the nannies stop stuck workers with it.
+        with interrupts.children_start_deaf((signal.SIGINT,)):
+            cluster = LocalCluster(
+                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address="127.0.0.1:8787" if dashboard else "127.0.0.1:0",
+                scheduler_kwargs={"dashboard": dashboard}, silence_logs=logging.CRITICAL)
+        with cluster:
+            yield cluster
