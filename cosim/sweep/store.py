@@ -244,11 +244,13 @@ class ResultStore:
 
 
 def _cells(column: np.ndarray) -> list[str]:
-    """A column's CSV cells: text quoted as it needs (csv_cell); a number's text (repr of a float, digits, True or
-    False) never needs quotes, so it is written as it is."""
+    """A column's CSV cells: text quoted as it needs (csv_cell, once per distinct text: a status or a controller
+    name repeats over the rows); a number's text (repr of a float, digits, True or False) never needs quotes, so it
+    is written as it is."""
     values = column.tolist()
     if column.dtype.kind == "U":
-        return [csv_cell(str(v)) for v in values]
+        cells: dict[str, str] = {}
+        return [cells[v] if v in cells else cells.setdefault(v, csv_cell(v)) for v in values]
     return [repr(v) for v in values] if column.dtype.kind == "f" else [str(v) for v in values]
 
 
