@@ -4,9 +4,11 @@
 Every run's error is in its row and a cluster that cannot run the sweep is one line, while a cluster closed with
 runs in flight (Ctrl-C) has its workers log a traceback each for heartbeats the closing scheduler no longer
 answers: hence CRITICAL. Without a dashboard no HTTP route is served (the scheduler and workers cannot run
-without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no routes), and the workers' statistical
+without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no routes); the workers' statistical
 profiler is off: it samples the running thread every 10 ms for the dashboard's profile page, taking the GIL from the
-run in progress, which cost the 2-worker sweep of benchmarks/bench_sweep.py a few per cent on 2 cores."""
+run in progress (2 workers: 4902 against 4665 runs/s, medians of 4 interleaved rounds of 20,000 runs); and the event
+loops measure their health every 200 ms instead of 20 ms (a figure for the dashboard and for warnings this logging
+drops): an idle 2-worker cluster then takes 4.7-4.8 % of a core instead of 7.9-8.9 % (its 3 processes over 10 s, twice)."""
 from __future__ import annotations
 
 import contextlib
@@ -18,7 +20,7 @@ from typing import Iterator
 from cosim.platform import interrupts
 
 WITHOUT_DASHBOARD = {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": [],
-                     "distributed.worker.profile.enabled": False}
+                     "distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "200ms"}
 """dask settings of a local cluster started without --dashboard (dask's defaults otherwise)."""
 
 

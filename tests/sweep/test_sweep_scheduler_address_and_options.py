@@ -206,9 +206,15 @@ def _http_status(host: str, port: int, path: str):
         return None  # not HTTP: dask's own protocol
 
 
+def _tick_ms(dask_worker) -> float:
+    """How often the worker's event loop measures its health [ms]."""
+    return dask_worker.periodic_callbacks["tick"].callback_time
+
+
 def test_a_local_cluster_without_dashboard_serves_no_http_route_profiles_nothing_and_listens_on_loopback_only(capsys):
-    """Without --dashboard nothing only a dashboard reads runs: no HTTP route, and no worker samples its running
-    thread for dask's profile page (it takes the GIL from the runs every 10 ms); with --dashboard both are there."""
+    """Without --dashboard nothing only a dashboard reads runs: no HTTP route, no worker samples its running
+    thread for dask's profile page (it takes the GIL from the runs every 10 ms), and the event loops measure their
+    health every 200 ms, not dask's 20 ms; with --dashboard dask's defaults are kept."""
     import psutil
 
     from cosim.sweep.engine import _client
@@ -231,11 +237,13 @@ def test_a_local_cluster_without_dashboard_serves_no_http_route_profiles_nothing
         profiling = client.run(lambda dask_worker: sorted(dask_worker.periodic_callbacks))
         assert len(profiling) == 1 and all("heartbeat" in names and "profile" not in names  # its callbacks are seen
                                            for names in profiling.values()), profiling
+        assert set(client.run(_tick_ms).values()) == {200.0}
     with _client(None, 1, dashboard=True) as client:  # the same check finds the dashboard when it is asked for
         dashboard = client.scheduler_info()["services"]["dashboard"]
         assert _http_status("127.0.0.1", dashboard, "/health") == 200
         assert all("profile" in names for names in client.run(
             lambda dask_worker: sorted(dask_worker.periodic_callbacks)).values())
+        assert set(client.run(_tick_ms).values()) == {20.0}  # dask's default
     assert f"dask dashboard: http://127.0.0.1:{dashboard}/status" in capsys.readouterr().err  # where it is
 
 
