@@ -8,11 +8,11 @@ and load imbalance at the end.
 
 Runs: T.4's PHD and PD on the hardware-like loop (1 ms step). Each round measures the three engines one after the
 other (interleaved), and the table gives the median and the range (min-max) over the rounds. Goal on 2 idle
-cores: 2 workers >= 1.8x 1 worker (issue 22), overhead under 5 %. Each cluster is started as the product starts its own
-(cosim.sweep.local_cluster), only for its own measurement, before the clock starts, and warmed up by a short sweep;
-the FMUs are built once. --load also measures every engine with one core kept busy
-by a process the benchmark starts (and stops by its PID), and prints both tables. --fmus native (default): the C
-twins, what sweeps use when gcc builds them. Below the table: where a serial run's time goes (instantiate, initialize,
+cores: 2 workers >= 1.8x 1 worker (issue 22), overhead under 5 %. Each cluster is started as the product starts
+its own (cosim.sweep.local_cluster), only for its own measurement, before the clock starts, and warmed up by a short
+sweep; the FMUs are built once. --load also measures every engine with one core kept busy by a process the
+benchmark starts (and stops by its PID), and prints both tables. --fmus native (default): the C twins, what sweeps
+use when gcc builds them. Below the table: where a serial run's time goes (instantiate, initialize,
 step, metrics, end, the runner and the engine around the runs), measured by perf_counter stamps in each run
 (cosim.master.prepared_run.time_spent). PHD_COSIM_PREPARED_RUNS=0 measures the old path (a fresh simulate() per run).
 """
@@ -196,6 +196,7 @@ def main() -> None:
             with one_core_busy():
                 print("\n" + table(rounds(data, fmus, folder / "load", engines, args.rounds),
                                    "one core kept busy by a load process", args.runs), flush=True)
+
 
 if __name__ == "__main__":
     main()

@@ -8,7 +8,8 @@ without an HTTP server, so theirs listen on 127.0.0.1, on a free port, with no r
 profiler is off: it samples the running thread every 10 ms for the dashboard's profile page, taking the GIL from the
 run in progress (2 workers: 4902 against 4665 runs/s, medians of 4 interleaved rounds of 20,000 runs); and the event
 loops measure their health every 200 ms instead of 20 ms (a figure for the dashboard and for warnings this logging
-drops): an idle 2-worker cluster then takes 4.7-4.8 % of a core instead of 7.9-8.9 % (its 3 processes over 10 s, twice)."""
+drops): an idle 2-worker cluster then takes 4.7-4.8 % of a core instead of 7.9-8.9 % (its 3 processes over 10 s,
+measured twice)."""
 from __future__ import annotations
 
 import contextlib
