@@ -360,7 +360,7 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
     `workers` = the workers to wait for), else to a local cluster (cosim.sweep.local_cluster) of `workers`."""
     from distributed import Client
 
-    from cosim.sweep.local_cluster import local_cluster
+    from cosim.sweep.local_cluster import dashboard_note, local_cluster
 
     found = scheduler_address(scheduler)
     check_workers(workers, remote=found is not None, dashboard=dashboard)
@@ -368,13 +368,11 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
         with connect(*found, workers) as client:
             yield client
         return
-    with local_cluster(workers, dashboard) as cluster:
-        with interrupts.children_start_deaf((signal.SIGINT,)):  # as the cluster's (see local_cluster)
-            client = Client(cluster)
-        with client:
-            if dashboard:
-                print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
-            yield client
+    with local_cluster(workers, dashboard) as cluster, Client(cluster) as client:  # (the cluster's loop: no thread)
+        if dashboard:
+            note = dashboard_note()
+            print(f"dask dashboard: {client.dashboard_link}" + (f" ({note})" if note else ""), file=sys.stderr)
+        yield client
 
 
 def _bar(total: int, progress: bool):
