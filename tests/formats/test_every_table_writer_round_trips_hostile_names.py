@@ -98,12 +98,14 @@ def test_a_planted_huge_npz_header_is_still_refused(tmp_path, monkeypatch):
 
 
 def test_sweep_results_csv_reads_back(tmp_path):
+    """Texts that need quotes are quoted each time they come (the table quotes each distinct text once)."""
     names = ["index", "status", "error"] + [n.replace("/", "_") for n in hostile_names(30, 5)]
-    manifest = {"spec_hash": "x", "runs": 4, "columns": names}
+    manifest = {"spec_hash": "x", "runs": 7, "columns": names}
     store = ResultStore(tmp_path / "sweep", manifest, resume=False)
-    batch = {"index": np.arange(4), "status": np.array(["ok", "failed", "ok", "ok"]),
-             "error": np.array(["", 'ValueError: a,b "quoted"', "", "x\ty"])}
-    batch.update({n: np.arange(4) * 1.5 + i for i, n in enumerate(names[3:])})
+    batch = {"index": np.arange(7), "status": np.array(["ok", "failed", "failed", "ok", "failed", "failed", "ok"]),
+             "error": np.array(["", 'ValueError: a,b "quoted"', 'ValueError: a,b "quoted"', "x\ty",
+                                " lead,\nline", " lead,\nline", ""])}
+    batch.update({n: np.arange(7) * 1.5 + i for i, n in enumerate(names[3:])})
     store.add(batch)
     store.finish()
     with open(tmp_path / "sweep" / "results.csv", newline="", encoding="utf-8") as f:
