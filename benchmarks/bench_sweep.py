@@ -117,7 +117,8 @@ def rounds(data: dict, fmus: dict, folder: Path, engines: dict, count: int) -> d
     cores, on 2 workers, and out of the spare core on 1."""
     from cosim.sweep.local_cluster import local_cluster
 
-    warm = spec(WARM_RUNS, data["simulation"]["stop_time"], data["fmus"])
+    warm = spec(min(WARM_RUNS, len(data["parameters"]["grid"]["plant.J"]) * 2), data["simulation"]["stop_time"],
+                data["fmus"])
     results: dict = {label: [] for label in engines}
     for r in range(count):
         for label, workers in engines.items():

@@ -4,6 +4,7 @@ reported in one line within a bounded time (exit 1), and nothing is written to -
 and serves no HTTP route without --dashboard; contradictory options are refused."""
 import http.client
 import http.server
+import json
 import os
 import signal
 import socket
@@ -206,6 +207,16 @@ def _http_status(host: str, port: int, path: str):
         return None  # not HTTP: dask's own protocol
 
 
+def _sitemap(host: str, port: int):
+    """The paths distributed's /sitemap.json lists (the one route its HTTP server always has), or None when the
+    port does not answer HTTP."""
+    try:
+        with urllib.request.urlopen(f"http://{host}:{port}/sitemap.json", timeout=5) as reply:
+            return json.loads(reply.read())["paths"]
+    except (OSError, ValueError, KeyError, http.client.HTTPException):
+        return None
+
+
 def _tick_ms(dask_worker) -> float:
     """How often the worker's event loop measures its health [ms]."""
     return dask_worker.periodic_callbacks["tick"].callback_time
@@ -230,6 +241,9 @@ def test_a_local_cluster_without_dashboard_serves_no_http_route_profiles_nothing
         assert len(sockets) >= 3, sockets  # the scheduler's and the worker's ports: the check is not vacuous
         dashboard = client.scheduler_info()["services"]["dashboard"]
         assert _http_status("127.0.0.1", dashboard, "/health") == 404  # an HTTP server, without routes
+        sitemaps = [_sitemap(host, port) for host, port in sockets]
+        assert sitemaps.count(None) < len(sitemaps), sitemaps  # the HTTP servers among the sockets are found
+        assert all(paths in (None, ["/sitemap.json"]) for paths in sitemaps), sitemaps  # it lists itself alone
         for host, port in sockets:
             assert host == "127.0.0.1", (host, port)
             for path in ("/metrics", "/health", "/status", "/info/main/workers.html"):
@@ -244,7 +258,12 @@ def test_a_local_cluster_without_dashboard_serves_no_http_route_profiles_nothing
         assert all("profile" in names for names in client.run(
             lambda dask_worker: sorted(dask_worker.periodic_callbacks)).values())
         assert set(client.run(_tick_ms).values()) == {20.0}  # dask's default
-    assert f"dask dashboard: http://127.0.0.1:{dashboard}/status" in capsys.readouterr().err  # where it is
+        with urllib.request.urlopen(f"http://127.0.0.1:{dashboard}/status", timeout=5) as reply:
+            page = reply.read().decode()
+    err = capsys.readouterr().err
+    assert f"dask dashboard: http://127.0.0.1:{dashboard}/status" in err  # where it is
+    without_bokeh = "Dask needs bokeh" in page  # what distributed serves when bokeh is not installed
+    assert ("need bokeh >= 3.1.0, which is not installed here" in err) == without_bokeh, (err, page[:200])
 
 
 def test_a_bad_stall_time_is_refused_in_one_line_before_any_work(tmp_path):
