@@ -113,7 +113,7 @@ def rounds(data: dict, fmus: dict, folder: Path, engines: dict, count: int) -> d
     """{engine: [measurement per round]}, the engines interleaved within each round. engines: {label: workers,
     None for serial}. Each cluster lives only while it is measured, started as `phd-cosim sweep --workers N`
     starts its own (cosim.sweep.local_cluster) and warmed up by a short sweep before the clock starts: a second,
-    idle cluster's periodic work (about 10 % of a core for 2 workers) would otherwise come out of the measured one's
+    idle cluster's periodic work (5-9 % of a core for 2 workers) would otherwise come out of the measured one's
     cores, on 2 workers, and out of the spare core on 1."""
     from cosim.sweep.local_cluster import local_cluster
 

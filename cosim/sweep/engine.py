@@ -368,7 +368,7 @@ def _client(scheduler: str | None, workers: int | None, dashboard: bool):
         with connect(*found, workers) as client:
             yield client
         return
-    with local_cluster(workers, dashboard) as cluster, Client(cluster) as client:  # (the cluster's loop: no thread)
+    with local_cluster(workers, dashboard) as cluster, Client(cluster) as client:  # on the cluster's event loop
         if dashboard:
             note = dashboard_note()
             print(f"dask dashboard: {client.dashboard_link}" + (f" ({note})" if note else ""), file=sys.stderr)
