@@ -109,16 +109,14 @@ def transfers(results: dict) -> str:
     return "\n".join(lines)
 
 
-def rounds(data: dict, fmus: dict, folder: Path, engines: dict, count: int) -> dict:
+def rounds(data: dict, warm: dict, fmus: dict, folder: Path, engines: dict, count: int) -> dict:
     """{engine: [measurement per round]}, the engines interleaved within each round. engines: {label: workers,
     None for serial}. Each cluster lives only while it is measured, started as `phd-cosim sweep --workers N`
-    starts its own (cosim.sweep.local_cluster) and warmed up by a short sweep before the clock starts: a second,
+    starts its own (cosim.sweep.local_cluster) and warmed up by the sweep `warm` before the clock starts: a second,
     idle cluster's periodic work (5-9 % of a core for 2 workers) would otherwise come out of the measured one's
     cores, on 2 workers, and out of the spare core on 1."""
     from cosim.sweep.local_cluster import local_cluster
 
-    warm = spec(min(WARM_RUNS, len(data["parameters"]["grid"]["plant.J"]) * 2), data["simulation"]["stop_time"],
-                data["fmus"])
     results: dict = {label: [] for label in engines}
     for r in range(count):
         for label, workers in engines.items():
@@ -188,14 +186,15 @@ def main() -> None:
         folder = Path(tmp)
         fmus = loop_fmus(args.fmus, folder / "fmu")
         data = spec(args.runs, args.stop_time, args.fmus)
+        warm = spec(min(WARM_RUNS, args.runs), args.stop_time, args.fmus)
         measure(data, fmus, folder / "warm-serial", None, 1)  # this process's imports, FMUs, numba cache
         engines = {"serial": None} if args.serial_only else {"serial": None, "1 worker": 1, "2 workers": 2}
         print(f"{args.stop_time:g} s runs (1 ms step), T.4 PHD and PD on the hardware-like loop, {args.fmus} FMUs\n")
-        print(table(rounds(data, fmus, folder / "idle", engines, args.rounds), "no added load", args.runs),
+        print(table(rounds(data, warm, fmus, folder / "idle", engines, args.rounds), "no added load", args.runs),
               flush=True)
         if args.load:
             with one_core_busy():
-                print("\n" + table(rounds(data, fmus, folder / "load", engines, args.rounds),
+                print("\n" + table(rounds(data, warm, fmus, folder / "load", engines, args.rounds),
                                    "one core kept busy by a load process", args.runs), flush=True)
 
 
